@@ -1,0 +1,115 @@
+//! `texforge bench`: every operation that trades speed for accuracy, measured
+//! on both, into tables that regenerate BENCHMARKS.md. The references that
+//! the errors are measured against live here (bench code), written
+//! independently of the fast paths.
+//!
+//! Each section is a function returning tables; [`SECTIONS`] lists them in
+//! the order BENCHMARKS.md shows them.
+
+pub mod srgb;
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+/// Options every section gets.
+#[derive(Debug, Clone, Copy)]
+pub struct BenchConfig {
+    /// Smaller inputs and fewer repetitions (for smoke tests and CI).
+    pub quick: bool,
+    /// Threads for the "all threads" columns.
+    pub threads: usize,
+}
+
+/// One table: a title, a sentence on what it measures, and rows of cells.
+#[derive(Debug, Clone, Serialize)]
+pub struct Table {
+    pub title: String,
+    pub note: String,
+    pub headers: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    pub fn new(title: impl Into<String>, note: impl Into<String>, headers: &[&str]) -> Self {
+        Table {
+            title: title.into(),
+            note: note.into(),
+            headers: headers.iter().map(|s| s.to_string()).collect(),
+            rows: vec![],
+        }
+    }
+    pub fn row(&mut self, cells: Vec<String>) {
+        debug_assert_eq!(cells.len(), self.headers.len());
+        self.rows.push(cells);
+    }
+    pub fn to_markdown(&self) -> String {
+        let mut s = format!(
+            "### {}\n\n{}\n\n| {} |\n|{}|\n",
+            self.title,
+            self.note,
+            self.headers.join(" | "),
+            "---|".repeat(self.headers.len())
+        );
+        for r in &self.rows {
+            s += &format!("| {} |\n", r.join(" | "));
+        }
+        s
+    }
+}
+
+/// A named section of the benchmark.
+pub struct Section {
+    pub name: &'static str,
+    pub title: &'static str,
+    pub run: fn(&BenchConfig) -> Vec<Table>,
+}
+
+/// All sections, in BENCHMARKS.md order.
+pub const SECTIONS: &[Section] = &[Section { name: "srgb", title: "sRGB codec", run: srgb::run }];
+
+/// Run `f` on a pool of `threads` threads.
+pub fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool").install(f)
+}
+
+/// The best (minimum) wall time of `reps` runs of `f`, in seconds, and the last result.
+pub fn time_best<R>(reps: usize, mut f: impl FnMut() -> R) -> (f64, R) {
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..reps.max(1) {
+        let t = Instant::now();
+        let r = f();
+        best = best.min(t.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    (best, last.expect("at least one run"))
+}
+
+/// One line describing the machine, for the head of BENCHMARKS.md.
+pub fn machine_description() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    format!("{cpu}, {cores} hardware threads, {} {}", std::env::consts::OS, std::env::consts::ARCH)
+}
+
+/// Format a float with `digits` significant digits, for table cells.
+pub fn sig(v: f64, digits: usize) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-4..6).contains(&mag) {
+        return format!("{v:.*e}", digits.saturating_sub(1));
+    }
+    let decimals = (digits as i32 - 1 - mag).max(0) as usize;
+    format!("{v:.decimals$}")
+}

@@ -1,0 +1,264 @@
+//! The pivot type: an image of 1-4 interleaved f32 channels in linear light,
+//! with what it means (colour space it came from / goes to, alpha mode,
+//! semantic), and the texture container of levels, faces and layers.
+
+pub mod srgb;
+mod texture;
+
+pub use texture::{Levels, Texture, full_chain_len, level_size};
+
+/// How the values were (or will be) encoded in a file. Pixels in an [`Image`]
+/// are always linear; this only says which transfer function I/O applies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColorSpace {
+    /// IEC 61966-2-1 sRGB transfer function (colour channels only; alpha is linear).
+    Srgb,
+    /// No transfer function.
+    Linear,
+}
+
+/// What the last channel of a 2- or 4-channel image is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlphaMode {
+    /// No alpha channel.
+    None,
+    /// Colour is not multiplied by alpha.
+    Straight,
+    /// Colour is already multiplied by alpha.
+    Premultiplied,
+}
+
+/// What the values stand for; decides defaults such as the mip filter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Semantic {
+    Color,
+    /// Tangent-space unit vectors in RGB, stored as n * 0.5 + 0.5.
+    NormalMap,
+    Height,
+    /// Anything else: masks, roughness, arbitrary numbers.
+    Data,
+}
+
+/// Width x height texels of `channels` interleaved f32 values, row 0 at the top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    width: u32,
+    height: u32,
+    channels: u8,
+    data: Vec<f32>,
+    pub color_space: ColorSpace,
+    pub alpha: AlphaMode,
+    pub semantic: Semantic,
+}
+
+impl Image {
+    /// A black (all-zero) image. Panics on 0 channels or more than 4: that is
+    /// a programming error, never an input error (readers check before).
+    pub fn new(width: u32, height: u32, channels: u8) -> Self {
+        Self::from_vec(width, height, channels, vec![0.0; width as usize * height as usize * channels as usize])
+    }
+
+    /// Wrap interleaved data; `data.len()` must be width * height * channels.
+    pub fn from_vec(width: u32, height: u32, channels: u8, data: Vec<f32>) -> Self {
+        assert!((1..=4).contains(&channels), "channels must be 1-4, got {channels}");
+        assert_eq!(data.len(), width as usize * height as usize * channels as usize, "data length");
+        let alpha = if channels == 2 || channels == 4 { AlphaMode::Straight } else { AlphaMode::None };
+        Image { width, height, channels, data, color_space: ColorSpace::Linear, alpha, semantic: Semantic::Color }
+    }
+
+    /// An image whose texel (x, y) channel c is f(x, y, c).
+    pub fn from_fn(width: u32, height: u32, channels: u8, mut f: impl FnMut(u32, u32, usize) -> f32) -> Self {
+        let mut data = Vec::with_capacity(width as usize * height as usize * channels as usize);
+        for y in 0..height {
+            for x in 0..width {
+                for c in 0..channels as usize {
+                    data.push(f(x, y, c));
+                }
+            }
+        }
+        Self::from_vec(width, height, channels, data)
+    }
+
+    /// The same metadata (colour space, alpha, semantic) with other pixels.
+    pub fn with_meta_of(mut self, other: &Image) -> Self {
+        self.color_space = other.color_space;
+        self.alpha = if self.has_alpha() { other.alpha } else { AlphaMode::None };
+        self.semantic = other.semantic;
+        self
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    pub fn channels(&self) -> usize {
+        self.channels as usize
+    }
+    /// True for 2 and 4 channels (gray+alpha, RGBA).
+    pub fn has_alpha(&self) -> bool {
+        self.channels == 2 || self.channels == 4
+    }
+    pub fn texel_count(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+    pub fn data_mut(&mut self) -> &mut [f32] {
+        &mut self.data
+    }
+    pub fn into_data(self) -> Vec<f32> {
+        self.data
+    }
+    /// Row y, all channels interleaved.
+    pub fn row(&self, y: u32) -> &[f32] {
+        let n = self.width as usize * self.channels as usize;
+        &self.data[y as usize * n..][..n]
+    }
+    pub fn row_mut(&mut self, y: u32) -> &mut [f32] {
+        let n = self.width as usize * self.channels as usize;
+        &mut self.data[y as usize * n..][..n]
+    }
+    /// The channels of texel (x, y).
+    pub fn texel(&self, x: u32, y: u32) -> &[f32] {
+        let c = self.channels as usize;
+        &self.data[(y as usize * self.width as usize + x as usize) * c..][..c]
+    }
+    pub fn texel_mut(&mut self, x: u32, y: u32) -> &mut [f32] {
+        let c = self.channels as usize;
+        let w = self.width as usize;
+        &mut self.data[(y as usize * w + x as usize) * c..][..c]
+    }
+
+    /// The number of NaN or infinite values, and the first one's (x, y, channel).
+    pub fn nonfinite(&self) -> (usize, Option<(u32, u32, usize)>) {
+        let c = self.channels as usize;
+        let mut count = 0;
+        let mut first = None;
+        for (i, v) in self.data.iter().enumerate() {
+            if !v.is_finite() {
+                count += 1;
+                if first.is_none() {
+                    let t = i / c;
+                    first = Some(((t % self.width as usize) as u32, (t / self.width as usize) as u32, i % c));
+                }
+            }
+        }
+        (count, first)
+    }
+
+    /// Per channel (min, max) over finite values; None where a channel has none.
+    pub fn channel_ranges(&self) -> Vec<Option<(f32, f32)>> {
+        let c = self.channels as usize;
+        let mut ranges = vec![None::<(f32, f32)>; c];
+        for px in self.data.chunks_exact(c) {
+            for (r, &v) in ranges.iter_mut().zip(px) {
+                if v.is_finite() {
+                    *r = Some(match *r {
+                        None => (v, v),
+                        Some((lo, hi)) => (lo.min(v), hi.max(v)),
+                    });
+                }
+            }
+        }
+        ranges
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn texel_addressing_is_row_major_interleaved() {
+        let img = Image::from_fn(3, 2, 2, |x, y, c| (y * 100 + x * 10) as f32 + c as f32);
+        assert_eq!(img.texel(2, 1), &[120.0, 121.0]);
+        assert_eq!(img.row(1)[0], 100.0);
+        assert_eq!(img.alpha, AlphaMode::Straight);
+    }
+
+    #[test]
+    fn nonfinite_reports_count_and_first_position() {
+        let mut img = Image::new(4, 3, 3);
+        img.texel_mut(2, 1)[1] = f32::NAN;
+        img.texel_mut(3, 2)[0] = f32::INFINITY;
+        assert_eq!(img.nonfinite(), (2, Some((2, 1, 1))));
+        assert_eq!(img.channel_ranges()[1], Some((0.0, 0.0)));
+    }
+}
+
+/// Rec. 709 / sRGB luminance weights for linear RGB.
+pub const LUMA_709: [f32; 3] = [0.2126, 0.7152, 0.0722];
+
+impl Image {
+    /// The same texels with `n` channels: gray is replicated into RGB, a new
+    /// alpha channel is 1, colour reduced to one channel is its Rec. 709
+    /// luminance (other semantics keep the first channel), a dropped alpha is
+    /// simply dropped (straight colour stays as it is).
+    pub fn to_channels(&self, n: usize) -> Image {
+        let c = self.channels();
+        if c == n {
+            return self.clone();
+        }
+        assert!((1..=4).contains(&n), "channels must be 1-4, got {n}");
+        let colour = self.semantic == Semantic::Color;
+        let mut data = Vec::with_capacity(self.texel_count() * n);
+        for px in self.data.chunks_exact(c) {
+            // (gray-or-rgb, alpha) of the source texel
+            let (rgb, a) = match c {
+                1 => ([px[0]; 3], None),
+                2 => ([px[0]; 3], Some(px[1])),
+                3 => ([px[0], px[1], px[2]], None),
+                _ => ([px[0], px[1], px[2]], Some(px[3])),
+            };
+            let gray = if c >= 3 && colour {
+                rgb[0] * LUMA_709[0] + rgb[1] * LUMA_709[1] + rgb[2] * LUMA_709[2]
+            } else {
+                rgb[0]
+            };
+            match n {
+                1 => data.push(gray),
+                2 if c == 3 && !colour => data.extend_from_slice(&rgb[..2]),
+                2 => data.extend_from_slice(&[gray, a.unwrap_or(1.0)]),
+                3 => data.extend_from_slice(&rgb),
+                _ => data.extend_from_slice(&[rgb[0], rgb[1], rgb[2], a.unwrap_or(1.0)]),
+            }
+        }
+        let mut out = Image::from_vec(self.width, self.height, n as u8, data);
+        out.color_space = self.color_space;
+        out.semantic = self.semantic;
+        out.alpha = if !out.has_alpha() {
+            AlphaMode::None
+        } else if self.has_alpha() {
+            self.alpha
+        } else if n == 2 && c == 3 && !colour {
+            AlphaMode::None // RG data, not gray + alpha
+        } else {
+            AlphaMode::Straight
+        };
+        out
+    }
+}
+
+#[cfg(test)]
+mod channel_tests {
+    use super::*;
+
+    #[test]
+    fn channel_conversion_replicates_gray_and_adds_opaque_alpha() {
+        let gray = Image::from_vec(1, 1, 1, vec![0.25]);
+        assert_eq!(gray.to_channels(4).data(), &[0.25, 0.25, 0.25, 1.0]);
+        let rgb = Image::from_vec(1, 1, 3, vec![1.0, 0.0, 0.0]);
+        assert_eq!(rgb.to_channels(1).data(), &[0.2126]);
+        assert_eq!(rgb.to_channels(4).data(), &[1.0, 0.0, 0.0, 1.0]);
+        let mut normal = Image::from_vec(1, 1, 3, vec![0.5, 0.25, 1.0]);
+        normal.semantic = Semantic::NormalMap;
+        assert_eq!(normal.to_channels(2).data(), &[0.5, 0.25]);
+        assert_eq!(normal.to_channels(2).alpha, AlphaMode::None);
+    }
+}

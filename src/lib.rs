@@ -1,0 +1,19 @@
+//! texforge: texture-asset preprocessing.
+//!
+//! Every algorithm works on [`image::Image`], 1-4 channels of f32 linear
+//! light; files are decoded once at the edge ([`io`]) and encoded again there.
+//!
+//! Modules:
+//! - [`error`]: the crate-wide [`Error`], sorted by cause, always naming the file
+//! - [`image`]: the pivot image type, colour spaces, sRGB transfer functions, textures of levels / faces / layers
+//! - [`io`]: PNG, JPEG, TGA, HDR, OpenEXR and KTX2 readers and writers, limits, atomic writes
+//! - [`bench`]: the speed-against-error tables of `texforge bench` (and BENCHMARKS.md)
+//! - [`cli`]: the command-line definitions (no algorithms)
+
+pub mod bench;
+pub mod cli;
+pub mod error;
+pub mod image;
+pub mod io;
+
+pub use error::{Error, Result};
