@@ -7,13 +7,16 @@
 //! - [`error`]: the crate-wide [`Error`], sorted by cause, always naming the file
 //! - [`image`]: the pivot image type, colour spaces, sRGB transfer functions, textures of levels / faces / layers
 //! - [`io`]: PNG, JPEG, TGA, HDR, OpenEXR and KTX2 readers and writers, limits, atomic writes
+//! - [`filter`], [`mip`]: resampling kernels, polyphase weights and address modes; gamma-correct mip and rip chains
 //! - [`bench`]: the speed-against-error tables of `texforge bench` (and BENCHMARKS.md)
 //! - [`cli`]: the command-line definitions (no algorithms)
 
 pub mod bench;
 pub mod cli;
 pub mod error;
+pub mod filter;
 pub mod image;
 pub mod io;
+pub mod mip;
 
 pub use error::{Error, Result};
