@@ -26,12 +26,9 @@ fn noise(w: u32, h: u32, c: u8) -> Image {
 /// values, no alpha handling), with its own loops over the f64 weight table.
 fn reference_level(
     data: &[f64],
-    w: usize,
-    h: usize,
-    c: usize,
+    (w, h, c): (usize, usize, usize),
     kernel: &Kernel,
-    dw: usize,
-    dh: usize,
+    (dw, dh): (usize, usize),
     address: Address,
 ) -> Vec<f64> {
     let axis = |n: usize, d: usize| -> Vec<Vec<(usize, f64)>> {
@@ -73,16 +70,8 @@ fn reference_chain(img: &Image, o: &MipOptions) -> Vec<Vec<f64>> {
             Source::Base => (w, h, &base),
             Source::Previous => (level_size(w, l - 1), level_size(h, l - 1), &out[l as usize - 1]),
         };
-        let lvl = reference_level(
-            src,
-            sw as usize,
-            sh as usize,
-            c,
-            &o.kernel,
-            level_size(w, l) as usize,
-            level_size(h, l) as usize,
-            o.address_u,
-        );
+        let dst = (level_size(w, l) as usize, level_size(h, l) as usize);
+        let lvl = reference_level(src, (sw as usize, sh as usize, c), &o.kernel, dst, o.address_u);
         out.push(lvl);
     }
     out
@@ -141,7 +130,7 @@ fn constant_images_stay_exactly_constant() {
         for kernel in KERNELS {
             for address in [Address::Wrap, Address::Mirror, Address::Clamp] {
                 for from in [Source::Base, Source::Previous] {
-                    let value = [0.3f32, 0.7071, 1e-3];
+                    let value = [0.3f32, 0.7, 1e-3];
                     let img = Image::from_fn(w, h, 3, |_, _, c| value[c]);
                     let chain = mip::build_mip_chain(&img, &opts(kernel, from, address)).unwrap();
                     for (l, level) in chain.iter().enumerate() {
@@ -391,16 +380,8 @@ fn rip_levels_are_every_axis_reduction() {
             for i in 1..x_count {
                 let (sw, src) =
                     if from == Source::Base { (37, &base) } else { (level_size(37, i as u32 - 1), &row_ref[i - 1]) };
-                let r = reference_level(
-                    src,
-                    sw as usize,
-                    20,
-                    3,
-                    &kernel,
-                    level_size(37, i as u32) as usize,
-                    20,
-                    Address::Clamp,
-                );
+                let dst = (level_size(37, i as u32) as usize, 20);
+                let r = reference_level(src, (sw as usize, 20, 3), &kernel, dst, Address::Clamp);
                 row_ref.push(r);
             }
             for i in 0..x_count {
@@ -414,7 +395,7 @@ fn rip_levels_are_every_axis_reduction() {
                         } else {
                             (level_size(20, j as u32 - 1) as usize, &prev)
                         };
-                        prev = reference_level(src, lw, sh, 3, &kernel, lw, lh, Address::Clamp);
+                        prev = reference_level(src, (lw, sh, 3), &kernel, (lw, lh), Address::Clamp);
                     }
                     let level = &levels[j * x_count + i];
                     assert_eq!((level.width() as usize, level.height() as usize), (lw, lh));
