@@ -30,10 +30,9 @@ fn decode_error(path: &Path, format: FileFormat, e: image::ImageError) -> Error 
 
 pub(super) fn read(path: &Path, bytes: &[u8], format: FileFormat, opts: &ReadOptions) -> Result<Loaded> {
     let mut reader = ImageReader::with_format(Cursor::new(bytes), image_format(format));
+    // Our own check below names the limit that was hit; the decoder's own
+    // allocation cap is only a second line of defence.
     let mut limits = image::Limits::default();
-    limits.max_image_width = Some(opts.limits.max_side);
-    limits.max_image_height = Some(opts.limits.max_side);
-    // the decoder's own buffers are at most the f32 size we allow
     limits.max_alloc = Some(opts.limits.max_bytes);
     reader.limits(limits);
     // dimensions first: refuse absurd sizes before any pixel is decoded
