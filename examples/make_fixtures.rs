@@ -15,9 +15,27 @@ fn main() -> texforge::Result<()> {
         let t = x as f32 / 63.0;
         let s = y as f32 / 63.0;
         match c {
-            0 => if checker { 0.9 * t } else { 0.05 },
-            1 => if checker { 0.6 * s } else { 0.2 + 0.3 * t },
-            2 => if checker { 0.1 } else { 0.8 * (1.0 - s) },
+            0 => {
+                if checker {
+                    0.9 * t
+                } else {
+                    0.05
+                }
+            }
+            1 => {
+                if checker {
+                    0.6 * s
+                } else {
+                    0.2 + 0.3 * t
+                }
+            }
+            2 => {
+                if checker {
+                    0.1
+                } else {
+                    0.8 * (1.0 - s)
+                }
+            }
             _ => (x as f32 + 0.5) / 64.0,
         }
     });

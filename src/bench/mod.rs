@@ -45,7 +45,7 @@ impl Table {
     }
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
-            "### {}\n\n{}\n\n| {} |\n|{}|\n",
+            "### {}\n\n{}\n\n| {} |\n|{}\n",
             self.title,
             self.note,
             self.headers.join(" | "),
@@ -112,4 +112,23 @@ pub fn sig(v: f64, digits: usize) -> String {
     }
     let decimals = (digits as i32 - 1 - mag).max(0) as usize;
     format!("{v:.decimals$}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn markdown_table_has_one_separator_cell_per_column() {
+        let mut t = Table::new("T", "note", &["a", "b"]);
+        t.row(vec!["1".into(), "2".into()]);
+        assert_eq!(t.to_markdown(), "### T\n\nnote\n\n| a | b |\n|---|---|\n| 1 | 2 |\n");
+    }
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(sig(1234.5678, 3), "1235");
+        assert_eq!(sig(0.012345, 3), "0.0123");
+        assert_eq!(sig(1.5e-7, 2), "1.5e-7");
+    }
 }

@@ -8,7 +8,11 @@ use std::process::{Command, Output};
 /// Run texforge with `args`; returns (exit code, stdout, stderr).
 pub fn texforge(args: &[&str]) -> (i32, String, String) {
     let out: Output = Command::new(env!("CARGO_BIN_EXE_texforge")).args(args).output().expect("run texforge");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 /// Assert a failed run: exit `code`, exactly one line on stderr that names
