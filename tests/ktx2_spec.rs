@@ -743,3 +743,20 @@ fn srgb_override_on_read() {
     let codes: Vec<f32> = stored[0].iter().map(|&c| c as f32 / 255.0).collect();
     assert_eq!(loaded.texture.base().data(), &codes[..]);
 }
+
+#[test]
+fn orientation_other_than_rd_is_flipped_on_read() {
+    let img = Image::from_fn(3, 2, 1, |x, y, _| (10 * y + x) as f32 / 255.0);
+    let t = Texture::single(img.clone());
+    let bytes = write(&t, PixelFormat::R8_UNORM);
+    let at = bytes.windows(17).position(|w| w == b"KTXorientation\0rd").unwrap() + 15;
+    for (value, expect) in
+        [(b"rd", [0, 1, 2, 10, 11, 12]), (b"ru", [10, 11, 12, 0, 1, 2]), (b"lu", [12, 11, 10, 2, 1, 0])]
+    {
+        let mut b = bytes.clone();
+        b[at..at + 2].copy_from_slice(value);
+        let loaded = read(&b);
+        let codes: Vec<u32> = loaded.texture.base().data().iter().map(|v| (v * 255.0).round() as u32).collect();
+        assert_eq!(codes, expect, "KTXorientation {}", String::from_utf8_lossy(value));
+    }
+}

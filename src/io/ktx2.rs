@@ -143,6 +143,10 @@ pub fn default_format(image: &Image, source_float: bool) -> PixelFormat {
 // ---------------------------------------------------------------------------
 // Sample codecs
 
+/// Images of fewer samples are converted on the calling thread: handing tiny
+/// images to the thread pool costs more than it saves (mip tails, cube faces).
+const PARALLEL_SAMPLES: usize = 1 << 15;
+
 /// The largest finite half value.
 const HALF_MAX: f32 = 65504.0;
 
@@ -440,9 +444,12 @@ pub fn write(path: &Path, texture: &Texture, format: PixelFormat) -> Result<Vec<
             let start = out.len();
             let row_bytes = img.width() as usize * block;
             out.resize(start + row_bytes * img.height() as usize, 0);
-            out[start..].par_chunks_mut(row_bytes).enumerate().for_each(|(y, row)| {
-                encode_row(img.row(y as u32), channels, kind, row);
-            });
+            let encode = |(y, row): (usize, &mut [u8])| encode_row(img.row(y as u32), channels, kind, row);
+            if img.texel_count() * channels < PARALLEL_SAMPLES {
+                out[start..].chunks_mut(row_bytes).enumerate().for_each(encode);
+            } else {
+                out[start..].par_chunks_mut(row_bytes).enumerate().for_each(encode);
+            }
         }
     }
     debug_assert_eq!(out.len(), total);
@@ -488,6 +495,39 @@ fn precheck_dfd(bytes: &[u8]) -> std::result::Result<(), String> {
         data = &data[size..];
     }
     Ok(())
+}
+
+/// (flip x, flip y) to bring a file's `KTXorientation` to "rd"; a missing or
+/// malformed key means the default "rd".
+fn orientation_flips<D: AsRef<[u8]>>(reader: &ktx2::Reader<D>) -> (bool, bool) {
+    let Some((_, value)) = reader.key_value_data().find(|(k, _)| *k == "KTXorientation") else {
+        return (false, false);
+    };
+    let value = value.strip_suffix(&[0]).unwrap_or(value);
+    match value {
+        [x, y, ..] if matches!(x, b'r' | b'l') && matches!(y, b'd' | b'u') => (*x == b'l', *y == b'u'),
+        _ => (false, false),
+    }
+}
+
+fn flip(img: &mut Image, flip_x: bool, flip_y: bool) {
+    let (w, h, c) = (img.width() as usize, img.height() as usize, img.channels());
+    let data = img.data_mut();
+    if flip_y {
+        for y in 0..h / 2 {
+            let (top, bottom) = data.split_at_mut((h - 1 - y) * w * c);
+            top[y * w * c..(y + 1) * w * c].swap_with_slice(&mut bottom[..w * c]);
+        }
+    }
+    if flip_x {
+        for row in data.chunks_exact_mut(w * c) {
+            for x in 0..w / 2 {
+                for k in 0..c {
+                    row.swap(x * c + k, (w - 1 - x) * c + k);
+                }
+            }
+        }
+    }
 }
 
 /// Decode a KTX2 file held in `bytes` (`path` names it in errors).
@@ -593,9 +633,12 @@ pub fn read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                 let row_src = w as usize * block;
                 let row_len = w as usize * channels;
                 let mut data = vec![0f32; row_len * h as usize];
-                data.par_chunks_mut(row_len).zip(src.par_chunks(row_src)).for_each(|(out, row)| {
-                    decode_row(row, channels, kind, srgb_colour, out);
-                });
+                let decode = |(out, row): (&mut [f32], &[u8])| decode_row(row, channels, kind, srgb_colour, out);
+                if data.len() < PARALLEL_SAMPLES {
+                    data.chunks_mut(row_len).zip(src.chunks(row_src)).for_each(decode);
+                } else {
+                    data.par_chunks_mut(row_len).zip(src.par_chunks(row_src)).for_each(decode);
+                }
                 let mut img = Image::from_vec(w, h, channels as u8, data);
                 img.color_space = color_space;
                 img.semantic = Semantic::Color;
@@ -608,6 +651,15 @@ pub fn read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             })
             .collect();
         levels.push(level_images);
+    }
+    // Our images have row 0 at the top, x to the right ("rd"); a 2D file that
+    // declares another orientation is flipped into it. (Cube faces have a
+    // fixed orientation in KTX2, whatever the key says.)
+    if faces == 1 {
+        let (flip_x, flip_y) = orientation_flips(&reader);
+        if flip_x || flip_y {
+            levels.iter_mut().flatten().for_each(|img| flip(img, flip_x, flip_y));
+        }
     }
     let levels =
         if levels.len() == 1 { Levels::Singular(levels.pop().expect("one level")) } else { Levels::Mip(levels) };
