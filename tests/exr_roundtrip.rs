@@ -586,7 +586,7 @@ fn binary_reports_bad_files_in_one_line() {
         assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{name}: {stderr}");
         assert!(stderr.contains(name) && stderr.contains("cannot decode"), "{name}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!stderr.contains("panicked at"), "{stderr}");
         assert!(out.stdout.is_empty());
     }
 }
@@ -621,4 +621,46 @@ fn convert_png_to_float_exr_and_describe_it() {
             assert_eq!(p[c], s[c] * s[3]);
         }
     }
+}
+
+/// A tiled single-level file whose first tile claims to be in level (1, 0):
+/// the exr crate asserts on it (a panic), which must become a decode error.
+fn panicking_file(dir: &Path) -> PathBuf {
+    use x::WritableImage;
+    let n = 23 * 17;
+    let list = x::AnyChannels::sort(smallvec(x::AnyChannel::new("Y", f32s(n, 0.0))));
+    let encoding = x::Encoding {
+        compression: x::Compression::Uncompressed,
+        blocks: x::Blocks::Tiles(x::Vec2(8, 8)),
+        line_order: x::LineOrder::Increasing,
+    };
+    let path = dir.join("panics.exr");
+    let layer = x::Layer::new((23, 17), x::LayerAttributes::default(), encoding, list);
+    x::Image::from_layer(layer).write().to_file(&path).unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    // the offset table (3 x 3 tiles) ends where its first entry points
+    let chunks = 9;
+    let table = (0..bytes.len() - 8)
+        .find(|&p| u64::from_le_bytes(bytes[p..p + 8].try_into().unwrap()) == (p + chunks * 8) as u64)
+        .expect("offset table");
+    let first = table + chunks * 8;
+    // chunk: tile x, tile y, level x, level y (i32 each), size, data
+    assert_eq!(&bytes[first..first + 16], &[0u8; 16], "tile (0, 0) of level (0, 0)");
+    bytes[first + 8] = 1;
+    std::fs::write(&path, &bytes).unwrap();
+    path
+}
+
+#[test]
+fn a_panic_in_the_exr_crate_becomes_a_decode_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = panicking_file(dir.path());
+    let err = io::read(&path, &allow()).unwrap_err();
+    assert!(matches!(err, Error::Decode { .. }), "{err}");
+    assert!(err.to_string().contains("exr decoder panicked"), "{err}");
+    let out = texforge(&["info", path.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("panics.exr: cannot decode") && !stderr.contains("panicked at"), "{stderr}");
 }

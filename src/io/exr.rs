@@ -526,7 +526,9 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .map(|s| s.to_string())
         .or_else(|| payload.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "unknown panic".to_string());
-    text.replace('\n', " ")
+    // one line, and short: the crate's assertion messages carry debug dumps
+    let line: String = text.replace('\n', " ").chars().take(160).collect();
+    line
 }
 
 // ---------------------------------------------------------------------------
