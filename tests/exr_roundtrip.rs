@@ -664,3 +664,44 @@ fn a_panic_in_the_exr_crate_becomes_a_decode_error() {
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(stderr.contains("panics.exr: cannot decode") && !stderr.contains("panicked at"), "{stderr}");
 }
+
+#[test]
+fn info_json_lists_every_level_of_mip_and_rip_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let sizes = [(37u32, 20u32), (18, 10), (9, 5), (4, 2), (2, 1), (1, 1)];
+    let mip = Texture::mip(sizes.iter().map(|&(w, h)| Image::new(w, h, 3)).collect());
+    let path = dir.path().join("mip.exr");
+    io::write(&path, &mip, Encoding::Exr { half: true }).unwrap();
+    let out = texforge(&["info", "--json", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["level_mode"], "mip");
+    assert_eq!(json["levels"], serde_json::json!([[37, 20], [18, 10], [9, 5], [4, 2], [2, 1], [1, 1]]));
+    assert_eq!((json["encoding"].as_str(), json["bits_per_channel"].as_u64()), (Some("half"), Some(16)));
+
+    let levels =
+        (0..2).flat_map(|j| (0..3).map(move |i| vec![Image::new((5u32 >> i).max(1), (3u32 >> j).max(1), 1)])).collect();
+    let rip = Texture { faces: 1, layers: 1, is_array: false, levels: Levels::Rip { x_count: 3, y_count: 2, levels } };
+    let path = dir.path().join("rip.exr");
+    io::write(&path, &rip, Encoding::Exr { half: false }).unwrap();
+    let out = texforge(&["info", "--json", path.to_str().unwrap()]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["level_mode"], "rip");
+    assert_eq!(json["levels"], serde_json::json!([[5, 3], [2, 3], [1, 3], [5, 1], [2, 1], [1, 1]]));
+}
+
+#[test]
+fn a_data_window_away_from_the_origin_is_the_image() {
+    use x::WritableImage;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("offset.exr");
+    let n = 6 * 4;
+    let mut layer = layer(None, (6, 4), vec![("Y", f32s(n, 0.0))]);
+    layer.attributes.layer_position = x::Vec2(-3, 7);
+    let attributes = x::ImageAttributes::new(x::IntegerBounds::new((0, 0), (16, 16)));
+    x::Image::from_layers(attributes, x::SmallVec::from_vec(vec![layer])).write().to_file(&path).unwrap();
+    let loaded = io::read(&path, &allow()).unwrap();
+    let img = loaded.texture.base();
+    assert_eq!((img.width(), img.height()), (6, 4));
+    assert_eq!(img.data(), (0..n).map(|i| i as f32).collect::<Vec<_>>());
+}

@@ -98,8 +98,9 @@ const HALF_MAX: f32 = 65504.0;
 /// Largest integer below which every u32 converts to f32 exactly.
 const F32_EXACT_INT: u32 = 1 << 24;
 
-/// Compressed blocks decompressed per parallel batch (bounds the memory held at once).
-const BATCH: usize = 256;
+/// Compressed blocks decompressed per parallel batch, per worker thread (bounds
+/// the memory held at once while keeping every thread busy).
+const BLOCKS_PER_THREAD: usize = 4;
 
 // ---------------------------------------------------------------------------
 // Reading
@@ -353,9 +354,10 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let mut collector = spec.create_channels_reader(header).map_err(|e| exr_error(path, e))?;
     let mut chunks = reader.filter_chunks(false, |_, _, block| block.layer == part).map_err(|e| exr_error(path, e))?;
     let meta = chunks.meta_data().clone();
+    let batch_len = BLOCKS_PER_THREAD * rayon::current_num_threads().max(1);
     loop {
         let batch: Vec<Chunk> =
-            chunks.by_ref().take(BATCH).collect::<exr::error::Result<_>>().map_err(|e| exr_error(path, e))?;
+            chunks.by_ref().take(batch_len).collect::<exr::error::Result<_>>().map_err(|e| exr_error(path, e))?;
         if batch.is_empty() {
             break;
         }
@@ -626,10 +628,10 @@ fn build(path: &Path, texture: &Texture, half: bool) -> Result<ExrImage> {
         3 => &["R", "G", "B"],
         _ => &["R", "G", "B", "A"],
     };
-    let premultiply = base.has_alpha() && base.alpha == AlphaMode::Straight;
-    // per image channel, its samples at every level
+    // per image channel, its samples at every level (each level premultiplied by its own alpha mode)
     let mut planes: Vec<Vec<FlatSamples>> = (0..c).map(|_| Vec::with_capacity(images.len())).collect();
     for img in &images {
+        let premultiply = img.has_alpha() && img.alpha == AlphaMode::Straight;
         for (ch, plane) in planes.iter_mut().enumerate() {
             plane.push(channel_samples(img, ch, premultiply, half));
         }
@@ -674,4 +676,87 @@ fn channel_samples(img: &Image, ch: usize, premultiply: bool, half: bool) -> Fla
 /// f32 -> half, saturating finite values at +-65504 instead of overflowing to infinity.
 fn to_half(v: f32) -> f16 {
     f16::from_f32(if v.is_finite() { v.clamp(-HALF_MAX, HALF_MAX) } else { v })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layer(part: usize, name: &str, channels: &[&str]) -> LayerInfo {
+        let channels = channels.iter().enumerate().map(|(i, c)| (c.to_string(), i)).collect();
+        LayerInfo { part, name: name.to_string(), channels }
+    }
+
+    #[test]
+    fn the_default_colour_layer_wins_then_the_only_rgb_one() {
+        let single = [layer(0, "depth", &["Z"])];
+        assert_eq!(choose_layer(&single), Ok(0));
+        let with_default = [layer(0, "", &["A", "Y"]), layer(0, "normal", &["B", "G", "R"])];
+        assert_eq!(choose_layer(&with_default), Ok(0));
+        // a default layer without colour does not decide; the only RGB layer does
+        let depth_default = [layer(0, "", &["Z"]), layer(1, "beauty", &["A", "B", "G", "R"])];
+        assert_eq!(choose_layer(&depth_default), Ok(1));
+        let stereo = [layer(0, "left", &["B", "G", "R"]), layer(1, "right", &["B", "G", "R"])];
+        let msg = choose_layer(&stereo).unwrap_err();
+        assert!(msg.contains("'left' (B,G,R), 'right' (B,G,R)"), "{msg}");
+        let two_defaults = [layer(0, "", &["B", "G", "R"]), layer(1, "", &["B", "G", "R"])];
+        assert!(choose_layer(&two_defaults).unwrap_err().contains("'(default)' (B,G,R), '(default)' (B,G,R)"));
+    }
+
+    #[test]
+    fn channel_sets_map_to_image_channels() {
+        let m = map_channels(&layer(0, "", &["A", "B", "G", "R"])).unwrap();
+        assert_eq!(m.sources, [Some(3), Some(2), Some(1), Some(0)]);
+        assert_eq!((m.alpha, m.semantic), (AlphaMode::Premultiplied, Semantic::Color));
+        let m = map_channels(&layer(0, "", &["B", "G", "R", "Z"])).unwrap();
+        assert_eq!((m.sources, m.alpha), (vec![Some(2), Some(1), Some(0)], AlphaMode::None));
+        let m = map_channels(&layer(0, "", &["a", "y"])).unwrap(); // case-insensitive fallback
+        assert_eq!(m.sources, [Some(1), Some(0)]);
+        let m = map_channels(&layer(0, "", &["G", "R"])).unwrap();
+        assert_eq!((m.sources, m.alpha, m.semantic), (vec![Some(1), Some(0)], AlphaMode::None, Semantic::Data));
+        let m = map_channels(&layer(0, "", &["A", "G", "R"])).unwrap();
+        assert_eq!(m.sources, [Some(2), Some(1), None, Some(0)]);
+        let m = map_channels(&layer(0, "", &["Z"])).unwrap();
+        assert_eq!((m.sources, m.semantic), (vec![Some(0)], Semantic::Data));
+        assert!(map_channels(&layer(0, "", &["U", "V"])).is_none());
+        assert!(map_channels(&layer(0, "", &["A", "R"])).is_none());
+    }
+
+    #[test]
+    fn half_conversion_saturates_and_keeps_non_finite() {
+        assert_eq!(to_half(1e6).to_f32(), 65504.0);
+        assert_eq!(to_half(-65536.0).to_f32(), -65504.0);
+        assert_eq!(to_half(65504.0).to_bits(), 0x7bff);
+        assert_eq!(to_half(f32::INFINITY).to_f32(), f32::INFINITY);
+        assert!(to_half(f32::NAN).is_nan());
+        // the smallest half denormal, 2^-24, and half of it (a tie: rounds to even, 0)
+        assert_eq!(to_half(2f32.powi(-24)).to_bits(), 1);
+        assert_eq!(to_half(2f32.powi(-25)).to_bits(), 0);
+    }
+
+    #[test]
+    fn round_down_sizes_follow_the_texture_conventions() {
+        let g = |mode| Geometry { mode, round_up: true, x_count: 0, y_count: 0, sizes: vec![] };
+        assert_eq!(
+            round_down_sizes(&g(LevelMode::MipMap), 37, 20),
+            [(37, 20), (18, 10), (9, 5), (4, 2), (2, 1), (1, 1)]
+        );
+        let rip = round_down_sizes(&g(LevelMode::RipMap), 5, 3);
+        assert_eq!(rip, [(5, 3), (2, 3), (1, 3), (5, 1), (2, 1), (1, 1)]);
+        // the exr crate agrees for ROUND_DOWN
+        let exr: Vec<_> = rip_map_levels(RoundingMode::Down, Vec2(5, 3)).map(|(_, s)| (s.0, s.1)).collect();
+        assert_eq!(exr, rip);
+    }
+
+    #[test]
+    fn panics_become_errors_also_from_worker_threads() {
+        let r = quietly(|| -> u32 { panic!("boom\nsecond line") });
+        assert_eq!(panic_message(&*r.unwrap_err()), "boom second line");
+        let r = quietly(|| {
+            (0..64).into_par_iter().map(|i| quiet_thread(|| if i == 37 { panic!("worker") } else { i })).sum::<i32>()
+        });
+        assert_eq!(panic_message(&*r.unwrap_err()), "worker");
+        assert_eq!(quietly(|| 5).unwrap(), 5);
+        assert!(!QUIET.with(Cell::get), "the flag is restored");
+    }
 }
