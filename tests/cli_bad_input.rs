@@ -184,3 +184,41 @@ fn convert_png_to_png_16_and_info() {
     assert_eq!(v["encoding"], "RGBA16");
     assert_eq!(files_in(dir.path()), ["good.png", "out16.png"]);
 }
+
+#[test]
+fn nonfinite_floats_are_refused_or_repaired() {
+    use texforge::image::{Image, Texture};
+    use texforge::io::{self, Encoding, NonFinite, ReadOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let mut img = Image::from_fn(4, 3, 3, |x, y, c| (x + y + c as u32) as f32 * 0.25);
+    img.texel_mut(2, 1)[1] = f32::NAN;
+    img.texel_mut(3, 2)[0] = f32::INFINITY;
+    img.texel_mut(0, 2)[2] = f32::NEG_INFINITY;
+    let input = arg(dir.path(), "nan.exr");
+    io::write(input.as_ref(), &Texture::single(img), Encoding::Exr { half: false }).unwrap();
+    let out = arg(dir.path(), "out.exr");
+    assert_fails(
+        &["convert", &input, "-o", &out],
+        1,
+        "nan.exr",
+        "3 non-finite value(s) (NaN or Inf), first at texel (2, 1) channel 1",
+    );
+    assert_eq!(files_in(dir.path()), ["nan.exr"]);
+
+    let (code, json, _) = texforge(&["info", &input, "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!((v["nan_count"].as_u64(), v["inf_count"].as_u64()), (Some(1), Some(2)));
+
+    let allow = ReadOptions { nonfinite: NonFinite::Allow, ..Default::default() };
+    for (mode, nan, inf) in [("clamp", 0.0, f32::MAX), ("zero", 0.0, 0.0)] {
+        let (code, _, err) = texforge(&["convert", &input, "-o", &out, "--nonfinite", mode, "--format", "float"]);
+        assert_eq!(code, 0, "{err}");
+        let back = io::read(out.as_ref(), &allow).unwrap();
+        let b = back.texture.base();
+        assert_eq!(b.texel(2, 1)[1], nan, "{mode}");
+        assert_eq!(b.texel(3, 2)[0], inf, "{mode}");
+        assert_eq!(b.texel(0, 2)[2], -inf, "{mode}");
+        assert_eq!(b.texel(1, 1)[0], 0.5, "{mode}: finite values untouched");
+    }
+}
