@@ -65,7 +65,7 @@ fn opts(kernel: Kernel, from: Source) -> MipOptions {
     MipOptions { kernel, from, ..Default::default() }
 }
 
-/// Max and RMS difference in codes of every level against the f64 reference.
+/// Max and RMS difference in codes of levels 1.. (`fast`) against the f64 reference.
 fn code_error(fast: &[Vec<u8>], codes: &[u8], n: u32, k: RefKernel, from: Source) -> (u32, f64) {
     let t: Vec<f64> = (0..256).map(|c| srgb::decode_exact(c as f64 / 255.0)).collect();
     let base: Vec<f64> =
@@ -73,7 +73,7 @@ fn code_error(fast: &[Vec<u8>], codes: &[u8], n: u32, k: RefKernel, from: Source
     let levels = full_chain_len(n, n) as usize;
     let reference = reference::chain(&base, n as usize, n as usize, 4, k, from == Source::Base, levels);
     let (mut max, mut sq, mut count) = (0u32, 0f64, 0usize);
-    for (f, r) in fast.iter().zip(&reference).skip(1) {
+    for (f, r) in fast.iter().zip(reference.iter().skip(1)) {
         for (i, (&a, &b)) in f.iter().zip(r).enumerate() {
             let d = a.abs_diff(reference::code(b, i % 4 != 3)) as u32;
             max = max.max(d);
@@ -146,12 +146,12 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     for (name, kernel, rk) in FILTERS {
         for from in [Source::Previous, Source::Base] {
             let o = opts(kernel, from);
-            let run = || mip::srgb8::build_mip_chain_srgb8(&codes, n, n, 4, &o).expect("chain");
+            let run = || mip::srgb8::build_mip_levels_srgb8(&codes, n, n, 4, &o).expect("chain");
             let (s1, out1) = on_threads(1, || time_best(reps, run));
             let (sn, outn) = on_threads(cfg.threads, || time_best(reps, run));
             let (max, rms) = if from == Source::Base {
                 let small = test_rgba8(err_n_base);
-                let fast = mip::srgb8::build_mip_chain_srgb8(&small, err_n_base, err_n_base, 4, &o).expect("chain");
+                let fast = mip::srgb8::build_mip_levels_srgb8(&small, err_n_base, err_n_base, 4, &o).expect("chain");
                 code_error(&fast, &small, err_n_base, rk, from)
             } else {
                 code_error(&out1, &codes, n, rk, from)

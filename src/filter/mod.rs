@@ -14,7 +14,7 @@ mod kernel;
 mod pass;
 
 pub use kernel::{KAISER_DEFAULT, Kernel, bessel_i0};
-pub(crate) use pass::{horizontal_dyn, rows_per_task, vertical_row};
+pub(crate) use pass::{horizontal_dyn, rows_per_task, vertical_blocked, vertical_row};
 pub use pass::{resample_2d, resample_cols, resample_rows};
 
 /// What an index outside [0, n) reads (notes §2, per axis).
@@ -97,22 +97,32 @@ impl Polyphase {
         // so footprint edges that meet the kernel's breakpoints meet them exactly
         let den = 2.0 * if r >= 1.0 { src_len } else { dst_len } as f64;
         let (s2, d2) = (src_len as i64, 2 * dst_len as i64);
+        // the weights depend only on the phase: the integer offset of the centre from
+        // the first tap, (2j + 1) src - 2 dst first, which also fixes the tap count
+        // (ratio 2 has a single phase, so its table is integrated once)
+        let mut phases: std::collections::HashMap<i64, (i64, Vec<f64>)> = std::collections::HashMap::new();
         (0..dst_len)
             .map(|j| {
                 let centre = (j as f64 + 0.5) * r;
                 let first = (centre - support).floor() as i64;
                 let last = (centre + support).ceil() as i64; // exclusive
-                let edge = |i: i64| (d2 * i - (2 * j as i64 + 1) * s2) as f64 / den;
-                let mut w: Vec<f64> = (first..last).map(|i| kernel.integrate(edge(i), edge(i + 1))).collect();
-                let sum: f64 = w.iter().sum();
-                for v in &mut w {
-                    *v /= sum;
-                }
-                // drop zero taps at both ends so the table stays tight
-                let lead = w.iter().take_while(|v| **v == 0.0).count();
-                let trail = w.iter().rev().take_while(|v| **v == 0.0).count();
-                let w = w[lead..w.len() - trail].to_vec();
-                (first + lead as i64, w)
+                let phase = (2 * j as i64 + 1) * s2 - d2 * first;
+                let (lead, w) = phases
+                    .entry(phase)
+                    .or_insert_with(|| {
+                        let edge = |i: i64| (d2 * i - (2 * j as i64 + 1) * s2) as f64 / den;
+                        let mut w: Vec<f64> = (first..last).map(|i| kernel.integrate(edge(i), edge(i + 1))).collect();
+                        let sum: f64 = w.iter().sum();
+                        for v in &mut w {
+                            *v /= sum;
+                        }
+                        // drop zero taps at both ends so the table stays tight
+                        let lead = w.iter().take_while(|v| **v == 0.0).count();
+                        let trail = w.iter().rev().take_while(|v| **v == 0.0).count();
+                        (lead as i64, w[lead..w.len() - trail].to_vec())
+                    })
+                    .clone();
+                (first + lead, w)
             })
             .collect()
     }

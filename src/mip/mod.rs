@@ -273,6 +273,8 @@ fn finish(
                     // a fully transparent texel has no colour; never divide noise by ~0
                     *v = if a > 0.0 { *v / a } else { 0.0 };
                 }
+                // coverage outside [0, 1] (a sharp kernel's ringing) means nothing
+                px[c - 1] = a.clamp(0.0, 1.0);
             }
             Image::from_vec(w, h, c as u8, d)
         }

@@ -5,19 +5,75 @@
 //! the f32 path does (io decode, `build_mip_chain`, PNG/KTX2 encode), in the
 //! same order, so the bytes are identical; `tests/mip_srgb8.rs` proves it.
 
+use std::sync::LazyLock;
+
 use rayon::prelude::*;
 
 use super::{MipError, MipOptions, Source, mip_level_count};
-use crate::filter::{Polyphase, horizontal_dyn, resample_2d, rows_per_task, vertical_row};
+use crate::filter::{Polyphase, horizontal_dyn, rows_per_task, vertical_blocked, vertical_row};
 use crate::image::{Image, level_size, srgb};
+
+/// c / 255 for every code: the value io decodes linear alpha to (a table, not a division).
+static ALPHA: LazyLock<[f32; 256]> = LazyLock::new(|| std::array::from_fn(|c| c as f32 / 255.0));
+
+/// Linear light -> 8-bit sRGB code without a data-dependent branch: the
+/// bucket of the value (exponent and top 8 mantissa bits) gives the code at
+/// the bucket's start, and one comparison with the next code's exact
+/// threshold finishes (a bucket is far narrower than a code, so it holds at
+/// most one threshold). Built from the shared table's exact thresholds, so
+/// it returns what [`srgb::encode_u8`] does for every f32 (tested).
+struct Encoder {
+    /// thresholds[k] = smallest f32 of code >= k, k = 1..=255; [256] = +inf.
+    next: [f32; 257],
+    bucket: Vec<u8>,
+}
+
+const SHIFT: u32 = 15;
+const LOW: u32 = (127 - 13) << 23; // below 2^-13 every code is 0
+
+static ENCODER: LazyLock<Encoder> = LazyLock::new(|| {
+    let t = srgb::encode_u8_table().thresholds();
+    let mut next = [f32::INFINITY; 257];
+    next[..256].copy_from_slice(t);
+    let code_of = |v: f32| t[1..].iter().take_while(|&&x| x <= v).count() as u8;
+    let buckets = ((1f32.to_bits() - LOW) >> SHIFT) as usize;
+    let bucket = (0..buckets).map(|b| code_of(f32::from_bits(LOW + ((b as u32) << SHIFT)))).collect();
+    Encoder { next, bucket }
+});
+
+impl Encoder {
+    #[inline]
+    fn encode(&self, l: f32) -> u8 {
+        let bits = l.to_bits();
+        if bits < LOW {
+            return 0; // zero, tiny, and (as their bit patterns are below) nothing else
+        }
+        if bits >= 1f32.to_bits() {
+            return if l.is_nan() || l.is_sign_negative() { 0 } else { 255 };
+        }
+        let code = self.bucket[((bits - LOW) >> SHIFT) as usize];
+        code + (l >= self.next[code as usize + 1]) as u8
+    }
+}
+
+/// The same code as `srgb::unorm_u8` (round half up of v * 255 in f64, clamped), inlined.
+#[inline]
+fn alpha_code(v: f32) -> u8 {
+    if v > 0.0 {
+        if v >= 1.0 { 255 } else { (v as f64 * 255.0 + 0.5) as u8 }
+    } else {
+        0 // also NaN
+    }
+}
 
 /// Decode one row of codes (sRGB colour, linear alpha) to linear f32, alpha premultiplied.
 fn decode_row(codes: &[u8], out: &mut [f32], channels: usize) {
     let t = srgb::decode_u8_table();
+    let alpha = &*ALPHA;
     match channels {
         4 => {
             for (o, p) in out.chunks_exact_mut(4).zip(codes.chunks_exact(4)) {
-                let a = p[3] as f32 / 255.0;
+                let a = alpha[p[3] as usize];
                 o[0] = t[p[0] as usize] * a;
                 o[1] = t[p[1] as usize] * a;
                 o[2] = t[p[2] as usize] * a;
@@ -26,7 +82,7 @@ fn decode_row(codes: &[u8], out: &mut [f32], channels: usize) {
         }
         2 => {
             for (o, p) in out.chunks_exact_mut(2).zip(codes.chunks_exact(2)) {
-                let a = p[1] as f32 / 255.0;
+                let a = alpha[p[1] as usize];
                 o[0] = t[p[0] as usize] * a;
                 o[1] = a;
             }
@@ -39,23 +95,200 @@ fn decode_row(codes: &[u8], out: &mut [f32], channels: usize) {
     }
 }
 
-/// Encode one level (premultiplied linear f32) to codes: divide alpha out, sRGB table, alpha unorm.
-fn encode_level(data: &[f32], channels: usize) -> Vec<u8> {
-    let enc = srgb::encode_u8_table();
-    let mut out = vec![0u8; data.len()];
-    out.par_chunks_mut(channels * 4096).zip(data.par_chunks(channels * 4096)).for_each(|(o, d)| {
-        if channels == 2 || channels == 4 {
-            for (op, px) in o.chunks_exact_mut(channels).zip(d.chunks_exact(channels)) {
-                let a = px[channels - 1];
-                for k in 0..channels - 1 {
-                    let v = if a > 0.0 { px[k] / a } else { 0.0 };
-                    op[k] = enc.encode(v);
-                }
-                op[channels - 1] = srgb::unorm_u8(a);
+/// Encode premultiplied linear f32 texels to codes: divide alpha out, sRGB table, alpha unorm.
+fn encode_row(data: &[f32], out: &mut [u8], channels: usize) {
+    let enc = &*ENCODER;
+    if channels == 2 || channels == 4 {
+        for (op, px) in out.chunks_exact_mut(channels).zip(data.chunks_exact(channels)) {
+            let a = px[channels - 1];
+            for k in 0..channels - 1 {
+                let v = if a > 0.0 { px[k] / a } else { 0.0 };
+                op[k] = enc.encode(v);
             }
+            op[channels - 1] = alpha_code(a);
+        }
+    } else {
+        for (op, &v) in out.iter_mut().zip(data) {
+            *op = enc.encode(v);
+        }
+    }
+}
+
+fn encode_level(data: &[f32], channels: usize) -> Vec<u8> {
+    let mut out = vec![0u8; data.len()];
+    let n = channels * 4096;
+    out.par_chunks_mut(n).zip(data.par_chunks(n)).for_each(|(o, d)| encode_row(d, o, channels));
+    out
+}
+
+/// A few rows of one level, least recently used evicted first. Slots are
+/// stable: a row stays where it is until it is evicted.
+struct RowCache {
+    slots: Vec<(usize, u64, Vec<f32>)>,
+    cap: usize,
+    clock: u64,
+}
+
+impl RowCache {
+    fn find(&mut self, row: usize) -> Option<usize> {
+        self.clock += 1;
+        let k = self.slots.iter().position(|s| s.0 == row)?;
+        self.slots[k].1 = self.clock;
+        Some(k)
+    }
+    /// A slot and its buffer of `len` values for a new row (the least recently used one's, when full).
+    fn take(&mut self, len: usize) -> (usize, Vec<f32>) {
+        if self.slots.len() < self.cap {
+            self.slots.push((usize::MAX, 0, Vec::new()));
+            return (self.slots.len() - 1, vec![0f32; len]);
+        }
+        let k = (0..self.slots.len()).min_by_key(|&k| self.slots[k].1).expect("cap >= 1");
+        self.slots[k].0 = usize::MAX;
+        (k, std::mem::take(&mut self.slots[k].2))
+    }
+    fn insert(&mut self, slot: usize, row: usize, data: Vec<f32>) -> usize {
+        self.clock += 1;
+        self.slots[slot] = (row, self.clock, data);
+        slot
+    }
+}
+
+/// The chain from the previous level, streamed: row i of level l is computed
+/// on demand from the rows of level l-1 it needs (decoded codes for level 0),
+/// and each level keeps only the rows its successor is still reading. Every
+/// row is a pure function of the base, so bands of rows can be streamed
+/// independently (in parallel) and rows recomputed where bands meet.
+struct Stream<'a> {
+    codes: &'a [u8],
+    channels: usize,
+    /// Texels across, per level.
+    widths: Vec<usize>,
+    /// Axis weights from level l-1 to level l, at index l-1.
+    axes: &'a [(Polyphase, Polyphase)],
+    caches: Vec<RowCache>,
+    acc: Vec<Vec<f32>>,
+}
+
+impl Stream<'_> {
+    fn new<'a>(codes: &'a [u8], channels: usize, widths: Vec<usize>, axes: &'a [(Polyphase, Polyphase)]) -> Stream<'a> {
+        let count = widths.len();
+        let caches = (0..count)
+            .map(|l| RowCache { slots: vec![], cap: axes.get(l).map_or(1, |(_, py)| py.taps) + 4, clock: 0 })
+            .collect();
+        Stream { codes, channels, widths, axes, caches, acc: vec![vec![]; count] }
+    }
+
+    /// Row i of level l, cached; returns its slot in `caches[l]`.
+    fn ensure(&mut self, l: usize, i: usize) -> usize {
+        if let Some(k) = self.caches[l].find(i) {
+            return k;
+        }
+        let c = self.channels;
+        let len = self.widths[l] * c;
+        let (slot, mut buf) = self.caches[l].take(len);
+        if l == 0 {
+            decode_row(&self.codes[i * len..][..len], &mut buf, c);
         } else {
-            for (op, &v) in o.iter_mut().zip(d) {
-                *op = enc.encode(v);
+            let (px, py) = &self.axes[l - 1];
+            let src_len = self.widths[l - 1] * c;
+            let mut acc = std::mem::take(&mut self.acc[l]);
+            acc.resize(src_len, 0.0);
+            if py.is_identity() {
+                let k = self.ensure(l - 1, i);
+                acc.copy_from_slice(&self.caches[l - 1].slots[k].2);
+            } else {
+                // every source row resident at once (the cache holds taps + 4 rows, and
+                // only this level's cache is touched below), then the same blocked
+                // arithmetic as `vertical_row`
+                let r = py.centre[i] as usize;
+                let centre = self.ensure(l - 1, r);
+                let mut taps: Vec<(usize, f32)> = Vec::with_capacity(py.taps);
+                for t in 0..py.taps {
+                    let (si, w) = (py.index[i * py.taps + t] as usize, py.weight[i * py.taps + t]);
+                    if w == 0.0 || si == r {
+                        continue;
+                    }
+                    taps.push((self.ensure(l - 1, si), w));
+                }
+                debug_assert!(self.caches[l - 1].slots[centre].0 == r, "centre row evicted");
+                let rows = &self.caches[l - 1].slots;
+                vertical_blocked(&mut acc, &rows[centre].2, taps.iter().map(|&(k, w)| (&rows[k].2[..], w)), py.base[i]);
+            }
+            if px.is_identity() {
+                buf.copy_from_slice(&acc);
+            } else {
+                horizontal_dyn(&mut buf, &acc, px, c);
+            }
+            self.acc[l] = acc;
+        }
+        self.caches[l].insert(slot, i, buf)
+    }
+}
+
+/// The previous-level chain of levels 1.. into `out` (one slice per level, rows
+/// [lo, hi) of it per band), streamed band by band.
+fn stream_chain(codes: &[u8], channels: usize, w: u32, h: u32, count: u32, opts: &MipOptions) -> Vec<Vec<u8>> {
+    let widths: Vec<usize> = (0..count).map(|l| level_size(w, l) as usize).collect();
+    let heights: Vec<usize> = (0..count).map(|l| level_size(h, l) as usize).collect();
+    let axes: Vec<(Polyphase, Polyphase)> = (1..count as usize)
+        .map(|l| {
+            (
+                Polyphase::new(&opts.kernel, widths[l - 1], widths[l], opts.address_u),
+                Polyphase::new(&opts.kernel, heights[l - 1], heights[l], opts.address_v),
+            )
+        })
+        .collect();
+    // the highest source row each output row reads, per level
+    let reach: Vec<Vec<usize>> = axes
+        .iter()
+        .map(|(_, py)| {
+            (0..py.dst_len)
+                .map(|j| py.index[j * py.taps..][..py.taps].iter().copied().max().unwrap_or(0) as usize)
+                .collect()
+        })
+        .collect();
+    let mut out: Vec<Vec<u8>> = (1..count as usize).map(|l| vec![0u8; widths[l] * heights[l] * channels]).collect();
+    let bands = rayon::current_num_threads().clamp(1, heights.get(1).copied().unwrap_or(1));
+    // split every level's output into the bands' row ranges
+    let bounds = |l: usize, b: usize| b * heights[l] / bands;
+    let mut per_band: Vec<Vec<&mut [u8]>> = (0..bands).map(|_| Vec::new()).collect();
+    for (li, level) in out.iter_mut().enumerate() {
+        let l = li + 1;
+        let row = widths[l] * channels;
+        let mut rest: &mut [u8] = level;
+        for (b, slices) in per_band.iter_mut().enumerate() {
+            let rows = bounds(l, b + 1) - bounds(l, b);
+            let (mine, tail) = rest.split_at_mut(rows * row);
+            slices.push(mine);
+            rest = tail;
+        }
+    }
+    per_band.into_par_iter().enumerate().for_each(|(b, mut slices)| {
+        let mut s = Stream::new(codes, channels, widths.clone(), &axes);
+        let n = count as usize;
+        let lo: Vec<usize> = (0..n).map(|l| bounds(l, b)).collect();
+        let hi: Vec<usize> = (0..n).map(|l| bounds(l, b + 1)).collect();
+        let mut next = lo.clone();
+        let emit = |s: &mut Stream, l: usize, j: usize, slices: &mut Vec<&mut [u8]>| {
+            let k = s.ensure(l, j);
+            let row = widths[l] * channels;
+            encode_row(&s.caches[l].slots[k].2, &mut slices[l - 1][(j - lo[l]) * row..][..row], channels);
+        };
+        while next[1] < hi[1] {
+            emit(&mut s, 1, next[1], &mut slices);
+            next[1] += 1;
+            // deeper rows as soon as the rows they read above have been made
+            for l in 2..n {
+                while next[l] < hi[l] && reach[l - 1][next[l]] < next[l - 1] {
+                    emit(&mut s, l, next[l], &mut slices);
+                    next[l] += 1;
+                }
+            }
+        }
+        for l in 2..n {
+            while next[l] < hi[l] {
+                emit(&mut s, l, next[l], &mut slices);
+                next[l] += 1;
             }
         }
     });
@@ -105,12 +338,13 @@ fn level_from_codes(codes: &[u8], channels: usize, px: &Polyphase, py: &Polyphas
     out
 }
 
-/// The mip chain of 8-bit sRGB codes (`channels` 1-4; the last of 2 or 4 is
-/// straight linear alpha), as codes per level; the same bytes as decoding to
-/// an [`Image`], [`build_mip_chain`](super::build_mip_chain) and encoding
-/// each level to 8-bit sRGB. Coverage and normal maps are not on this path
-/// (they are refused here: use the f32 path).
-pub fn build_mip_chain_srgb8(
+/// Levels 1.. of the mip chain of 8-bit sRGB codes (`channels` 1-4; the last
+/// of 2 or 4 is straight linear alpha), as codes per level (level 0 is the
+/// input itself); the same bytes as decoding to an [`Image`],
+/// [`build_mip_chain`](super::build_mip_chain) and encoding each level to
+/// 8-bit sRGB. Coverage and normal maps are not on this path (they are
+/// refused here: use the f32 path).
+pub fn build_mip_levels_srgb8(
     codes: &[u8],
     w: u32,
     h: u32,
@@ -123,24 +357,44 @@ pub fn build_mip_chain_srgb8(
     }
     opts.validate(&Image::new(1, 1, channels as u8))?;
     let count = mip_level_count(w, h, opts);
-    let mut out = vec![codes.to_vec()];
-    let mut prev: Option<(Vec<f32>, u32, u32)> = None;
+    if opts.from == Source::Previous {
+        return Ok(stream_chain(codes, channels, w, h, count, opts));
+    }
+    let mut out = Vec::with_capacity(count as usize - 1);
     for l in 1..count {
         let (lw, lh) = (level_size(w, l), level_size(h, l));
-        let level = match (&prev, opts.from) {
-            (Some((d, pw, ph)), Source::Previous) => {
-                let px = Polyphase::new(&opts.kernel, *pw as usize, lw as usize, opts.address_u);
-                let py = Polyphase::new(&opts.kernel, *ph as usize, lh as usize, opts.address_v);
-                resample_2d(d, channels, &px, &py)
-            }
-            _ => {
-                let px = Polyphase::new(&opts.kernel, w as usize, lw as usize, opts.address_u);
-                let py = Polyphase::new(&opts.kernel, h as usize, lh as usize, opts.address_v);
-                level_from_codes(codes, channels, &px, &py)
-            }
-        };
-        out.push(encode_level(&level, channels));
-        prev = Some((level, lw, lh));
+        let px = Polyphase::new(&opts.kernel, w as usize, lw as usize, opts.address_u);
+        let py = Polyphase::new(&opts.kernel, h as usize, lh as usize, opts.address_v);
+        out.push(encode_level(&level_from_codes(codes, channels, &px, &py), channels));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn branchless_encoder_matches_the_exact_encoder() {
+        let t = srgb::encode_u8_table().thresholds();
+        for &x in &t[1..] {
+            for v in [f32::from_bits(x.to_bits() - 1), x, f32::from_bits(x.to_bits() + 1)] {
+                assert_eq!(ENCODER.encode(v), srgb::encode_u8_exact(v), "at {v:e}");
+            }
+        }
+        let mut bits = 0u32;
+        while bits <= 1.5f32.to_bits() {
+            let v = f32::from_bits(bits);
+            assert_eq!(ENCODER.encode(v), srgb::encode_u8_exact(v), "at {v:e}");
+            bits += 101;
+        }
+        for v in [f32::NAN, -0.0, -1.0, f32::INFINITY, f32::NEG_INFINITY, 1.0, 2.0, f32::MIN_POSITIVE] {
+            assert_eq!(ENCODER.encode(v), srgb::encode_u8_exact(v), "at {v}");
+            assert_eq!(alpha_code(v), srgb::unorm_u8(v), "at {v}");
+        }
+        for k in 0..=100_000 {
+            let v = k as f32 / 100_000.0;
+            assert_eq!(alpha_code(v), srgb::unorm_u8(v), "at {v}");
+        }
+    }
 }

@@ -100,23 +100,33 @@ impl RefKernel {
     }
 }
 
+/// Adaptive Simpson on [a, b] to tolerance `tol` (Richardson-corrected).
 fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
-    fn rec(f: &dyn Fn(f64) -> f64, a: f64, b: f64, fa: f64, fm: f64, fb: f64, whole: f64, tol: f64, depth: u32) -> f64 {
-        let m = 0.5 * (a + b);
-        let (lm, rm) = (0.5 * (a + m), 0.5 * (m + b));
+    // (a, b) with f at a, mid, b, and the panel's Simpson estimate
+    struct Panel {
+        a: f64,
+        b: f64,
+        fa: f64,
+        fm: f64,
+        fb: f64,
+        whole: f64,
+    }
+    fn rec(f: &dyn Fn(f64) -> f64, p: Panel, tol: f64, depth: u32) -> f64 {
+        let m = 0.5 * (p.a + p.b);
+        let (lm, rm) = (0.5 * (p.a + m), 0.5 * (m + p.b));
         let (flm, frm) = (f(lm), f(rm));
-        let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
-        let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
-        if depth == 0 || (left + right - whole).abs() <= 15.0 * tol {
-            left + right + (left + right - whole) / 15.0
+        let left = (m - p.a) / 6.0 * (p.fa + 4.0 * flm + p.fm);
+        let right = (p.b - m) / 6.0 * (p.fm + 4.0 * frm + p.fb);
+        if depth == 0 || (left + right - p.whole).abs() <= 15.0 * tol {
+            left + right + (left + right - p.whole) / 15.0
         } else {
-            rec(f, a, m, fa, flm, fm, left, tol / 2.0, depth - 1)
-                + rec(f, m, b, fm, frm, fb, right, tol / 2.0, depth - 1)
+            rec(f, Panel { a: p.a, b: m, fa: p.fa, fm: flm, fb: p.fm, whole: left }, tol / 2.0, depth - 1)
+                + rec(f, Panel { a: m, b: p.b, fa: p.fm, fm: frm, fb: p.fb, whole: right }, tol / 2.0, depth - 1)
         }
     }
     let (fa, fb, fm) = (f(a), f(b), f(0.5 * (a + b)));
     let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-    rec(f, a, b, fa, fm, fb, whole, tol, depth)
+    rec(f, Panel { a, b, fa, fm, fb, whole }, tol, depth)
 }
 
 /// Mirrored repeat (edge texel repeated), the bench's address mode.
@@ -186,8 +196,9 @@ pub fn chain(
 ) -> Vec<Vec<f64>> {
     let mut pre = base.to_vec();
     for px in pre.chunks_exact_mut(c) {
-        for i in 0..c - 1 {
-            px[i] *= px[c - 1];
+        let a = px[c - 1];
+        for v in &mut px[..c - 1] {
+            *v *= a;
         }
     }
     let mut out = vec![base.to_vec()];
@@ -199,9 +210,10 @@ pub fn chain(
         let mut straight = level.clone();
         for px in straight.chunks_exact_mut(c) {
             let a = px[c - 1];
-            for i in 0..c - 1 {
-                px[i] = if a > 0.0 { px[i] / a } else { 0.0 };
+            for v in &mut px[..c - 1] {
+                *v = if a > 0.0 { *v / a } else { 0.0 };
             }
+            px[c - 1] = a.clamp(0.0, 1.0);
         }
         out.push(straight);
         prev = (level, lw, lh);
