@@ -69,13 +69,13 @@ pub struct MipArgs {
     #[arg(long, value_enum)]
     pub filter: Option<FilterArg>,
     /// Kaiser half-width, in output texels.
-    #[arg(long, value_name = "W")]
+    #[arg(long, value_name = "W", allow_negative_numbers = true)]
     pub kaiser_width: Option<f64>,
     /// Kaiser window shape (0 = plain truncated sinc).
-    #[arg(long, value_name = "A")]
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
     pub kaiser_alpha: Option<f64>,
     /// Kaiser sinc stretch (below 1 blurs, above 1 sharpens).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub kaiser_stretch: Option<f64>,
     /// Filter each level from the base or from the previous level.
     #[arg(long, value_enum, default_value_t = FromArg::Previous)]
@@ -90,7 +90,7 @@ pub struct MipArgs {
     #[arg(long, value_enum)]
     pub address_v: Option<AddressArg>,
     /// Keep the alpha-test coverage at threshold T (alpha > T) of level 0 at every level.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub coverage: Option<f32>,
     /// RGB (or RG) are unit normals stored as n * 0.5 + 0.5: filter, renormalize, re-encode.
     #[arg(long)]
@@ -99,7 +99,7 @@ pub struct MipArgs {
     #[arg(long)]
     pub toksvig: bool,
     /// Level-0 roughness for --toksvig when the normal map has no 4th channel.
-    #[arg(long, value_name = "R", default_value_t = 0.0)]
+    #[arg(long, value_name = "R", default_value_t = 0.0, allow_negative_numbers = true)]
     pub roughness: f32,
     /// The values are data, not colour: box filter by default, alpha not premultiplied.
     #[arg(long)]
