@@ -125,7 +125,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             "Mip chain of a {n}x{n} RGBA8 sRGB image (8-bit path: decode by table, filter in f32, encode by table)"
         ),
         format!(
-            "Whole chain ({} levels), best of {reps}; Mpix/s counts input texels. A memcpy of the chain's {} MiB ({:.1} ms on one thread) is the yardstick. Error: codes of levels 1.. against the f64 reference (exact sRGB curve, kernels integrated by adaptive Simpson), max and RMS; from-base rows measured on a {err_n_base}x{err_n_base} image, the others on the full one. Identical: the bytes on 1 and {} threads are equal.",
+            "Whole chain ({} levels), best of {reps} (from base: 1 run); Mpix/s counts input texels. A memcpy of the chain's {} MiB ({:.1} ms on one thread) is the yardstick. Error: codes of levels 1.. against the f64 reference (exact sRGB curve, kernels integrated by adaptive Simpson), max and RMS; from-base rows measured on a {err_n_base}x{err_n_base} image, the others on the full one. Identical: the bytes on 1 and {} threads are equal.",
             full_chain_len(n, n),
             chain_bytes >> 20,
             memcpy_s * 1e3,
@@ -147,6 +147,8 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         for from in [Source::Previous, Source::Base] {
             let o = opts(kernel, from);
             let run = || mip::srgb8::build_mip_levels_srgb8(&codes, n, n, 4, &o).expect("chain");
+            // from-base chains run a wide filter per level: one run each keeps the section short
+            let reps = if from == Source::Base { 1 } else { reps };
             let (s1, out1) = on_threads(1, || time_best(reps, run));
             let (sn, outn) = on_threads(cfg.threads, || time_best(reps, run));
             let (max, rms) = if from == Source::Base {
@@ -174,7 +176,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let mut tf = Table::new(
         format!("Mip chain of a {n}x{n} RGBA float image (f32 path, HDR values over five decades, straight alpha)"),
         format!(
-            "Whole chain, best of {reps}. Error against the f64 reference over levels 1..: max |difference| / the level's peak value, and RMS difference / the level's RMS (worst level); from-base rows measured on a {err_n_base}x{err_n_base} image."
+            "Whole chain, best of {reps} (from base: 1 run). Error against the f64 reference over levels 1..: max |difference| / the level's peak value, and RMS difference / the level's RMS (worst level); from-base rows measured on a {err_n_base}x{err_n_base} image."
         ),
         &["filter", "from", "1 thread ms", "Mpix/s", "all threads ms", "max rel err", "RMS rel err", "identical"],
     );
@@ -182,6 +184,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         for from in [Source::Previous, Source::Base] {
             let o = opts(kernel, from);
             let run = || mip::build_mip_chain(&hdr, &o).expect("chain");
+            let reps = if from == Source::Base { 1 } else { reps };
             let (s1, out1) = on_threads(1, || time_best(reps, run));
             let (sn, outn) = on_threads(cfg.threads, || time_best(reps, run));
             let (max, rms) = if from == Source::Base {
