@@ -97,9 +97,11 @@ fn fast_path_bytes_equal_the_f32_path() {
 }
 
 #[test]
-fn fast_path_is_identical_on_one_and_two_threads() {
-    let (w, h) = (517, 263);
+fn fast_path_is_identical_on_one_two_and_three_threads() {
+    // tall enough that 2 and 3 threads stream in bands (64 rows per band at the split level)
+    let (w, h) = (61, 1100);
     let src = codes(w, h, 4, 5);
+    let dir = tempfile::tempdir().unwrap();
     let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
     for kernel in [Kernel::Box, KAISER_DEFAULT] {
         for address in [Address::Mirror, Address::Wrap] {
@@ -108,6 +110,7 @@ fn fast_path_is_identical_on_one_and_two_threads() {
             let b = pool(2).install(|| mip::srgb8::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap());
             let c = pool(3).install(|| mip::srgb8::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap());
             assert!(a == b && b == c, "{kernel} {address:?}");
+            assert!(a[..] == via_f32_and_png(&src, w, h, 4, &o, dir.path())[1..], "{kernel} {address:?}: f32 path");
         }
     }
 }

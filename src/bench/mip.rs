@@ -105,10 +105,10 @@ fn float_error(fast: &[Image], image: &Image, k: RefKernel, from: Source) -> (f6
 
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let n: u32 = if cfg.quick { 256 } else { 4096 };
-    // the f64 reference of the wide from-base filters is slow: their errors are measured on a smaller image
-    let err_n_base: u32 = if cfg.quick { 128 } else { 1024 };
+    // from-base chains (a wide filter per level, and its f64 reference) run on a smaller image
+    let small: u32 = if cfg.quick { 128 } else { 1024 };
     let reps = if cfg.quick { 1 } else { 3 };
-    let texels = n as f64 * n as f64;
+    let reps_f32 = if cfg.quick { 1 } else { 2 };
     let codes = test_rgba8(n);
     let chain_bytes = (0..full_chain_len(n, n)).map(|l| ((n >> l).max(1) as usize).pow(2) * 4).sum::<usize>();
     // the memory-speed yardstick: copying as many bytes as the 8-bit chain reads and writes
@@ -125,7 +125,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             "Mip chain of a {n}x{n} RGBA8 sRGB image (8-bit path: decode by table, filter in f32, encode by table)"
         ),
         format!(
-            "Whole chain ({} levels), best of {reps} (from base: 1 run); Mpix/s counts input texels. A memcpy of the chain's {} MiB ({:.1} ms on one thread) is the yardstick. Error: codes of levels 1.. against the f64 reference (exact sRGB curve, kernels integrated by adaptive Simpson), max and RMS; from-base rows measured on a {err_n_base}x{err_n_base} image, the others on the full one. Identical: the bytes on 1 and {} threads are equal.",
+            "Whole chain ({} levels at {n}²), best of {reps}; from-base rows on a {small}² image of the same generator (a wide filter per level). Mpix/s counts input texels. A memcpy of the {n}² chain's {} MiB ({:.1} ms, one thread, same run) is the yardstick. Error: codes of levels 1.. against the f64 reference (exact sRGB curve, kernels integrated by adaptive Simpson, written apart from the fast path), max and RMS. Identical: the bytes on 1 and {} threads are equal.",
             full_chain_len(n, n),
             chain_bytes >> 20,
             memcpy_s * 1e3,
@@ -143,27 +143,22 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             "identical",
         ],
     );
+    let small_codes = test_rgba8(small);
     for (name, kernel, rk) in FILTERS {
         for from in [Source::Previous, Source::Base] {
             let o = opts(kernel, from);
-            let run = || mip::srgb8::build_mip_levels_srgb8(&codes, n, n, 4, &o).expect("chain");
-            // from-base chains run a wide filter per level: one run each keeps the section short
-            let reps = if from == Source::Base { 1 } else { reps };
+            // from-base chains run a wide filter per level: they are measured on the smaller image
+            let (img, m) = if from == Source::Base { (&small_codes, small) } else { (&codes, n) };
+            let run = || mip::srgb8::build_mip_levels_srgb8(img, m, m, 4, &o).expect("chain");
             let (s1, out1) = on_threads(1, || time_best(reps, run));
             let (sn, outn) = on_threads(cfg.threads, || time_best(reps, run));
-            let (max, rms) = if from == Source::Base {
-                let small = test_rgba8(err_n_base);
-                let fast = mip::srgb8::build_mip_levels_srgb8(&small, err_n_base, err_n_base, 4, &o).expect("chain");
-                code_error(&fast, &small, err_n_base, rk, from)
-            } else {
-                code_error(&out1, &codes, n, rk, from)
-            };
+            let (max, rms) = code_error(&out1, img, m, rk, from);
             t8.row(vec![
                 name.into(),
-                format!("{from:?}").to_lowercase(),
+                format!("{} ({m}²)", format!("{from:?}").to_lowercase()),
                 sig(s1 * 1e3, 3),
-                sig(s1 / memcpy_s, 3),
-                sig(texels / s1 / 1e6, 3),
+                if m == n { sig(s1 / memcpy_s, 3) } else { "-".into() },
+                sig(m as f64 * m as f64 / s1 / 1e6, 3),
                 sig(sn * 1e3, 3),
                 max.to_string(),
                 sig(rms, 2),
@@ -176,29 +171,24 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let mut tf = Table::new(
         format!("Mip chain of a {n}x{n} RGBA float image (f32 path, HDR values over five decades, straight alpha)"),
         format!(
-            "Whole chain, best of {reps} (from base: 1 run). Error against the f64 reference over levels 1..: max |difference| / the level's peak value, and RMS difference / the level's RMS (worst level); from-base rows measured on a {err_n_base}x{err_n_base} image."
+            "Whole chain (levels as Images, level 0 included), best of {reps_f32}; from-base rows on a {small}² image. Error against the f64 reference over levels 1..: max |difference| / the level's peak value, and RMS difference / the level's RMS (worst level)."
         ),
         &["filter", "from", "1 thread ms", "Mpix/s", "all threads ms", "max rel err", "RMS rel err", "identical"],
     );
+    let small_hdr = test_rgba_f32(small);
     for (name, kernel, rk) in FILTERS {
         for from in [Source::Previous, Source::Base] {
             let o = opts(kernel, from);
-            let run = || mip::build_mip_chain(&hdr, &o).expect("chain");
-            let reps = if from == Source::Base { 1 } else { reps };
-            let (s1, out1) = on_threads(1, || time_best(reps, run));
-            let (sn, outn) = on_threads(cfg.threads, || time_best(reps, run));
-            let (max, rms) = if from == Source::Base {
-                let small = test_rgba_f32(err_n_base);
-                let fast = mip::build_mip_chain(&small, &o).expect("chain");
-                float_error(&fast, &small, rk, from)
-            } else {
-                float_error(&out1, &hdr, rk, from)
-            };
+            let (img, m) = if from == Source::Base { (&small_hdr, small) } else { (&hdr, n) };
+            let run = || mip::build_mip_chain(img, &o).expect("chain");
+            let (s1, out1) = on_threads(1, || time_best(reps_f32, run));
+            let (sn, outn) = on_threads(cfg.threads, || time_best(reps_f32, run));
+            let (max, rms) = float_error(&out1, img, rk, from);
             tf.row(vec![
                 name.into(),
-                format!("{from:?}").to_lowercase(),
+                format!("{} ({m}²)", format!("{from:?}").to_lowercase()),
                 sig(s1 * 1e3, 3),
-                sig(texels / s1 / 1e6, 3),
+                sig(m as f64 * m as f64 / s1 / 1e6, 3),
                 sig(sn * 1e3, 3),
                 sig(max, 2),
                 sig(rms, 2),

@@ -10,7 +10,7 @@ use std::sync::LazyLock;
 use rayon::prelude::*;
 
 use super::{MipError, MipOptions, Source, mip_level_count};
-use crate::filter::{Polyphase, horizontal_dyn, rows_per_task, vertical_blocked, vertical_row};
+use crate::filter::{Polyphase, horizontal_dyn, resample_2d, rows_per_task, vertical_blocked, vertical_row};
 use crate::image::{Image, level_size, srgb};
 
 /// c / 255 for every code: the value io decodes linear alpha to (a table, not a division).
@@ -247,51 +247,88 @@ fn stream_chain(codes: &[u8], channels: usize, w: u32, h: u32, count: u32, opts:
                 .collect()
         })
         .collect();
-    let mut out: Vec<Vec<u8>> = (1..count as usize).map(|l| vec![0u8; widths[l] * heights[l] * channels]).collect();
-    let bands = rayon::current_num_threads().clamp(1, heights.get(1).copied().unwrap_or(1));
-    // split every level's output into the bands' row ranges
-    let bounds = |l: usize, b: usize| b * heights[l] / bands;
-    let mut per_band: Vec<Vec<&mut [u8]>> = (0..bands).map(|_| Vec::new()).collect();
-    for (li, level) in out.iter_mut().enumerate() {
-        let l = li + 1;
-        let row = widths[l] * channels;
-        let mut rest: &mut [u8] = level;
-        for (b, slices) in per_band.iter_mut().enumerate() {
-            let rows = bounds(l, b + 1) - bounds(l, b);
-            let (mine, tail) = rest.split_at_mut(rows * row);
-            slices.push(mine);
-            rest = tail;
+    let n = count as usize;
+    if n < 2 {
+        return vec![];
+    }
+    // Bands of rows run in parallel down to level `split`, whose f32 rows are
+    // kept; the small levels below it follow from those (every band would
+    // need all of them). Band edges sit at the same place in every level, so
+    // a band recomputes only a filter's reach of rows beyond its edges.
+    let mut bands = rayon::current_num_threads().max(1);
+    let mut split = n - 1;
+    if bands > 1 {
+        match (1..n).rev().find(|&l| heights[l] >= 64 * bands) {
+            Some(l) => split = l,
+            None => bands = 1,
         }
     }
-    per_band.into_par_iter().enumerate().for_each(|(b, mut slices)| {
+    let bounds = |l: usize, b: usize| {
+        if b == bands { heights[l] } else { (b * heights[split] / bands) << (split - l) }
+    };
+    let mut out: Vec<Vec<u8>> = (1..n).map(|l| vec![0u8; widths[l] * heights[l] * channels]).collect();
+    let mut kept = vec![0f32; widths[split] * heights[split] * channels];
+    // split the streamed levels' outputs (and the kept level) into the bands' row ranges
+    let mut per_band: Vec<(Vec<&mut [u8]>, &mut [f32])> = Vec::with_capacity(bands);
+    {
+        let mut rests: Vec<&mut [u8]> = out.iter_mut().take(split).map(|v| &mut v[..]).collect();
+        let mut kept_rest: &mut [f32] = &mut kept;
+        for b in 0..bands {
+            let mut slices = Vec::with_capacity(split);
+            for (li, rest) in rests.iter_mut().enumerate() {
+                let l = li + 1;
+                let rows = bounds(l, b + 1) - bounds(l, b);
+                let (mine, tail) = std::mem::take(rest).split_at_mut(rows * widths[l] * channels);
+                slices.push(mine);
+                *rest = tail;
+            }
+            let rows = bounds(split, b + 1) - bounds(split, b);
+            let (mine, tail) = std::mem::take(&mut kept_rest).split_at_mut(rows * widths[split] * channels);
+            kept_rest = tail;
+            per_band.push((slices, mine));
+        }
+    }
+    per_band.into_par_iter().enumerate().for_each(|(b, (mut slices, kept_rows))| {
         let mut s = Stream::new(codes, channels, widths.clone(), &axes);
-        let n = count as usize;
-        let lo: Vec<usize> = (0..n).map(|l| bounds(l, b)).collect();
-        let hi: Vec<usize> = (0..n).map(|l| bounds(l, b + 1)).collect();
+        let top = split + 1;
+        let lo: Vec<usize> = (0..top).map(|l| bounds(l, b)).collect();
+        let hi: Vec<usize> = (0..top).map(|l| bounds(l, b + 1)).collect();
         let mut next = lo.clone();
-        let emit = |s: &mut Stream, l: usize, j: usize, slices: &mut Vec<&mut [u8]>| {
+        let mut emit = |s: &mut Stream, l: usize, j: usize, slices: &mut Vec<&mut [u8]>| {
             let k = s.ensure(l, j);
             let row = widths[l] * channels;
-            encode_row(&s.caches[l].slots[k].2, &mut slices[l - 1][(j - lo[l]) * row..][..row], channels);
+            let data = &s.caches[l].slots[k].2;
+            encode_row(data, &mut slices[l - 1][(j - lo[l]) * row..][..row], channels);
+            if l == split {
+                kept_rows[(j - lo[l]) * row..][..row].copy_from_slice(data);
+            }
         };
         while next[1] < hi[1] {
             emit(&mut s, 1, next[1], &mut slices);
             next[1] += 1;
             // deeper rows as soon as the rows they read above have been made
-            for l in 2..n {
+            for l in 2..top {
                 while next[l] < hi[l] && reach[l - 1][next[l]] < next[l - 1] {
                     emit(&mut s, l, next[l], &mut slices);
                     next[l] += 1;
                 }
             }
         }
-        for l in 2..n {
+        for l in 2..top {
             while next[l] < hi[l] {
                 emit(&mut s, l, next[l], &mut slices);
                 next[l] += 1;
             }
         }
     });
+    // the small levels, from the kept one, with the same passes
+    let mut prev = kept;
+    for l in split + 1..n {
+        let (px, py) = &axes[l - 1];
+        let level = resample_2d(&prev, channels, px, py);
+        out[l - 1] = encode_level(&level, channels);
+        prev = level;
+    }
     out
 }
 
