@@ -103,26 +103,11 @@ fn vertical_finish_avx2(out: &mut [f32], centre: &[f32], b: f32) {
     vertical_finish_portable(out, centre, b)
 }
 
-/// Horizontal resampling of one row of `C` channels.
+/// Horizontal resampling of one row of `C` channels (portable).
 #[inline]
 fn horizontal_row<const C: usize>(out: &mut [f32], src: &[f32], px: &Polyphase) {
-    let taps = px.taps;
     for (j, o) in out.chunks_exact_mut(C).enumerate() {
-        let r = px.centre[j] as usize;
-        let centre: [f32; C] = std::array::from_fn(|c| src[r * C + c]);
-        let mut acc = [0f32; C];
-        let idx = &px.index[j * taps..][..taps];
-        let wts = &px.weight[j * taps..][..taps];
-        for (&i, &w) in idx.iter().zip(wts) {
-            let s = &src[i as usize * C..][..C];
-            for c in 0..C {
-                acc[c] += w * (s[c] - centre[c]);
-            }
-        }
-        let b = px.base[j];
-        for c in 0..C {
-            o[c] = acc[c] + b * centre[c];
-        }
+        horizontal_one::<C>(o, src, px, j);
     }
 }
 
@@ -131,8 +116,77 @@ pub(crate) fn horizontal_dyn(out: &mut [f32], src: &[f32], px: &Polyphase, chann
         1 => horizontal_row::<1>(out, src, px),
         2 => horizontal_row::<2>(out, src, px),
         3 => horizontal_row::<3>(out, src, px),
-        4 => horizontal_row::<4>(out, src, px),
+        4 => {
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                return unsafe { horizontal4_avx2(out, src, px) };
+            }
+            horizontal_row::<4>(out, src, px)
+        }
         _ => unreachable!("1-4 channels"),
+    }
+}
+
+/// The RGBA horizontal pass two output texels at a time (one per 128-bit
+/// half): lane for lane the operations of `horizontal_row::<4>`, in the same
+/// order, so the results are the same bits (tested).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn horizontal4_avx2(out: &mut [f32], src: &[f32], px: &Polyphase) {
+    use std::arch::x86_64::*;
+    let (taps, n) = (px.taps, px.dst_len);
+    assert!(out.len() == n * 4 && src.len() == px.src_len * 4, "row sizes");
+    assert!(px.index.len() == n * taps && px.weight.len() == n * taps && px.centre.len() == n && px.base.len() == n);
+    // every index and centre is below src_len (Polyphase::new maps them through the address mode)
+    debug_assert!(px.index.iter().chain(&px.centre).all(|&i| (i as usize) < px.src_len));
+    let sp = src.as_ptr();
+    let texel = |i: u32| {
+        let i = (i as usize).min(px.src_len - 1) * 4; // never out of bounds, even for a corrupt table
+        // SAFETY: i + 4 <= src.len() by the clamp and the assert above.
+        unsafe { _mm_loadu_ps(sp.add(i)) }
+    };
+    let mut j = 0;
+    while j + 1 < n {
+        let c = _mm256_set_m128(texel(px.centre[j + 1]), texel(px.centre[j]));
+        let mut acc = _mm256_setzero_ps();
+        let (i0, i1) = (&px.index[j * taps..][..taps], &px.index[(j + 1) * taps..][..taps]);
+        let (w0, w1) = (&px.weight[j * taps..][..taps], &px.weight[(j + 1) * taps..][..taps]);
+        for k in 0..taps {
+            let s = _mm256_set_m128(texel(i1[k]), texel(i0[k]));
+            let w = _mm256_set_m128(_mm_set1_ps(w1[k]), _mm_set1_ps(w0[k]));
+            acc = _mm256_add_ps(acc, _mm256_mul_ps(w, _mm256_sub_ps(s, c)));
+        }
+        let b = _mm256_set_m128(_mm_set1_ps(px.base[j + 1]), _mm_set1_ps(px.base[j]));
+        let o = _mm256_add_ps(acc, _mm256_mul_ps(b, c));
+        let dst = &mut out[j * 4..j * 4 + 8];
+        // SAFETY: dst holds exactly 8 floats.
+        unsafe { _mm256_storeu_ps(dst.as_mut_ptr(), o) };
+        j += 2;
+    }
+    if j < n {
+        horizontal_one::<4>(&mut out[j * 4..j * 4 + 4], src, px, j);
+    }
+}
+
+/// Output texel j of the horizontal pass, portable.
+#[inline]
+fn horizontal_one<const C: usize>(o: &mut [f32], src: &[f32], px: &Polyphase, j: usize) {
+    let taps = px.taps;
+    let r = px.centre[j] as usize;
+    let centre: [f32; C] = std::array::from_fn(|c| src[r * C + c]);
+    let mut acc = [0f32; C];
+    let idx = &px.index[j * taps..][..taps];
+    let wts = &px.weight[j * taps..][..taps];
+    for (&i, &w) in idx.iter().zip(wts) {
+        let s = &src[i as usize * C..][..C];
+        for c in 0..C {
+            acc[c] += w * (s[c] - centre[c]);
+        }
+    }
+    let b = px.base[j];
+    for c in 0..C {
+        o[c] = acc[c] + b * centre[c];
     }
 }
 
@@ -199,5 +253,25 @@ mod tests {
         vertical_finish(&mut a, &c, 0.999_999_9);
         vertical_finish_portable(&mut b, &c, 0.999_999_9);
         assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+
+    #[test]
+    fn wide_horizontal_pass_equals_the_portable_one_bit_for_bit() {
+        use super::super::{Address, KAISER_DEFAULT, Kernel};
+        for (kernel, src_len, dst_len, address) in [
+            (KAISER_DEFAULT, 37, 18, Address::Mirror),
+            (KAISER_DEFAULT, 64, 32, Address::Border),
+            (Kernel::Box, 9, 4, Address::Clamp),
+            (Kernel::Lanczos3, 100, 7, Address::Wrap),
+            (Kernel::Mitchell, 3, 1, Address::Mirror),
+        ] {
+            let px = Polyphase::new(&kernel, src_len, dst_len, address);
+            let src: Vec<f32> = (0..src_len * 4).map(|k| ((k * 7919) % 1000) as f32 * 0.37 - 90.0).collect();
+            let mut a = vec![0f32; dst_len * 4];
+            let mut b = a.clone();
+            horizontal_dyn(&mut a, &src, &px, 4);
+            horizontal_row::<4>(&mut b, &src, &px);
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{kernel} {src_len}->{dst_len}");
+        }
     }
 }
