@@ -100,8 +100,8 @@ fn main() {
     let bytes = (0..full_chain_len(n, n)).map(|l| ((n >> l).max(1) as usize).pow(2) * 4).sum::<usize>();
     let (src, mut dst) = (vec![3u8; bytes], vec![0u8; bytes]);
     let (memcpy, _) = best(reps.max(3), || {
-        dst.copy_from_slice(&src);
-        dst[bytes / 3]
+        dst.copy_from_slice(std::hint::black_box(&src));
+        std::hint::black_box(&dst);
     });
     println!("mip chain of a {n}x{n} RGBA8 sRGB image, one thread, best of {reps}");
     println!("memcpy of the chain's {:.1} MiB: {:.3} ms", bytes as f64 / (1 << 20) as f64, memcpy * 1e3);

@@ -115,8 +115,8 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let src = vec![7u8; chain_bytes];
     let mut dst = vec![0u8; chain_bytes];
     let (memcpy_s, _) = time_best(reps.max(3), || {
-        dst.copy_from_slice(&src);
-        dst[chain_bytes / 2]
+        dst.copy_from_slice(std::hint::black_box(&src));
+        std::hint::black_box(&dst);
     });
     drop((src, dst));
 
