@@ -7,11 +7,13 @@
 //! - [`error`]: the crate-wide [`Error`], sorted by cause, always naming the file
 //! - [`image`]: the pivot image type, colour spaces, sRGB transfer functions, textures of levels / faces / layers
 //! - [`io`]: PNG, JPEG, TGA, HDR, OpenEXR and KTX2 readers and writers, limits, atomic writes
+//! - [`env`]: environment maps: cube faces, nets, lat-long, Blinn-Newell, sphere maps, conversions, cube mips, SH
 //! - [`bench`]: the speed-against-error tables of `texforge bench` (and BENCHMARKS.md)
 //! - [`cli`]: the command-line definitions (no algorithms)
 
 pub mod bench;
 pub mod cli;
+pub mod env;
 pub mod error;
 pub mod image;
 pub mod io;

@@ -3,6 +3,7 @@
 
 mod bench;
 mod convert;
+mod env;
 mod info;
 
 use std::path::PathBuf;
@@ -31,6 +32,8 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Re-encode a texture in another format (PNG, OpenEXR, KTX2).
     Convert(convert::ConvertArgs),
+    /// Convert environment maps between cube, faces, crosses, strips, lat-long, Blinn-Newell and sphere layouts.
+    Env(env::EnvArgs),
     /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
     Bench(bench::BenchArgs),
 }
@@ -60,6 +63,7 @@ impl Cli {
         match self.command {
             Command::Info(a) => info::run(a),
             Command::Convert(a) => convert::run(a),
+            Command::Env(a) => env::run(a),
             Command::Bench(a) => bench::run(a),
         }
     }
