@@ -154,6 +154,61 @@ fn longitude(p: f32, q: f32, offset: f32) -> f32 {
     if u >= 1.0 { u - 1.0 } else { u }
 }
 
+/// atan(t) for t in [0, 1], to about 1e-7 (Cephes' atanf: one reduction by
+/// pi/4 and a degree-9 odd polynomial); a fast path for resampling.
+#[inline]
+fn atan01(t: f32) -> f32 {
+    let (base, x) = if t > 0.414_213_57 { (std::f32::consts::FRAC_PI_4, (t - 1.0) / (t + 1.0)) } else { (0.0, t) };
+    let z = x * x;
+    base + (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * x + x
+}
+
+/// atan2(y, x) to about 1e-7 rad, with atan2(0, 0) = 0; a fast path whose
+/// reference is `f32::atan2` (tests compare the two).
+#[inline]
+pub fn atan2_fast(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
+    if den == 0.0 {
+        return 0.0;
+    }
+    let mut r = atan01(num / den);
+    if ay > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 { -r } else { r }
+}
+
+/// Longitude like [`longitude`], through [`atan2_fast`].
+#[inline]
+fn longitude_fast(p: f32, q: f32, offset: f32) -> f32 {
+    let u = atan2_fast(p, q) * (1.0 / TAU) + offset;
+    let u = if u < 0.0 { u + 1.0 } else { u };
+    if u >= 1.0 { u - 1.0 } else { u }
+}
+
+impl Projection {
+    /// [`uv`](Self::uv) of a direction of any (non-zero) length, through
+    /// [`atan2_fast`]: the resampler's fast path, within about 1e-7 of `uv`.
+    #[inline]
+    pub fn uv_fast(self, p: Vec3) -> (f32, f32) {
+        match self {
+            Projection::LatLong => {
+                let u = longitude_fast(p.x, p.z, 0.5);
+                (u, atan2_fast((p.x * p.x + p.z * p.z).sqrt(), p.y) * (1.0 / PI))
+            }
+            Projection::BlinnNewell => {
+                let u = longitude_fast(p.y, p.x, 0.0);
+                (u, atan2_fast((p.x * p.x + p.y * p.y).sqrt(), -p.z) * (1.0 / PI))
+            }
+            Projection::Sphere => sphere_uv(p.normalize_or(Vec3::Z)),
+        }
+    }
+}
+
 /// Lat-long (u, v) of `d`. At the poles (x = z = 0) u = 0.5; on the seam
 /// (looking along -Z) u = 0, never 1.
 pub fn latlong_uv(d: Vec3) -> (f32, f32) {

@@ -51,7 +51,7 @@ impl<'a> Source<'a> {
         }
     }
 
-    /// Bilinear value in direction `d` (unit), `channels` values into `out`.
+    /// Bilinear value in direction `d` (any non-zero length), `channels` values into `out`.
     #[inline]
     pub fn sample(&self, d: Vec3, out: &mut [f32]) {
         match self {
@@ -110,45 +110,53 @@ impl<'a> Source<'a> {
 /// is even; the sphere map clamps to its edges.
 #[inline]
 fn sample_panorama(image: &Image, projection: Projection, d: Vec3, out: &mut [f32]) {
-    let (u, v) = projection.uv(d);
-    let (w, h) = (image.width() as i64, image.height() as i64);
+    let (u, v) = projection.uv_fast(d);
+    let (w, h) = (image.width() as i32, image.height() as i32);
     let x = u * w as f32 - 0.5;
     let y = v * h as f32 - 0.5;
     let (x0f, y0f) = (x.floor(), y.floor());
     let (fx, fy) = (x - x0f, y - y0f);
-    let (x0, y0) = (x0f as i64, y0f as i64);
-    let at = |xi: i64, yi: i64| -> (u32, u32) {
-        if projection == Projection::Sphere {
-            return (xi.clamp(0, w - 1) as u32, yi.clamp(0, h - 1) as u32);
-        }
-        let half = if w % 2 == 0 { w / 2 } else { 0 };
-        let (xi, yi) = if yi < 0 {
-            (xi + half, 0)
-        } else if yi >= h {
-            (xi + half, h - 1)
-        } else {
-            (xi, yi)
-        };
-        (xi.rem_euclid(w) as u32, yi as u32)
+    let (xi, yi) = ((x0f as i32).clamp(-1, w - 1), (y0f as i32).clamp(-1, h - 1));
+    let (cols, rows) = if projection == Projection::Sphere {
+        ([xi.max(0), (xi + 1).min(w - 1)], [yi.max(0), (yi + 1).min(h - 1)])
+    } else {
+        ([if xi < 0 { w - 1 } else { xi }, if xi + 1 >= w { 0 } else { xi + 1 }], [yi, yi + 1])
     };
-    let (a, b, c, e) = (at(x0, y0), at(x0 + 1, y0), at(x0, y0 + 1), at(x0 + 1, y0 + 1));
-    let (t00, t10, t01, t11) =
-        (image.texel(a.0, a.1), image.texel(b.0, b.1), image.texel(c.0, c.1), image.texel(e.0, e.1));
-    for k in 0..out.len().min(image.channels()) {
-        let top = t00[k] + (t10[k] - t00[k]) * fx;
-        let bot = t01[k] + (t11[k] - t01[k]) * fx;
-        out[k] = top + (bot - top) * fy;
+    let half = if w % 2 == 0 { w / 2 } else { 0 };
+    let c = image.channels();
+    let data = image.data();
+    // index of (column, row), continuing over the poles
+    let at = |col: i32, row: i32| -> usize {
+        let (col, row) = if row < 0 {
+            ((col + half) % w, 0)
+        } else if row >= h {
+            ((col + half) % w, h - 1)
+        } else {
+            (col, row)
+        };
+        (row as usize * w as usize + col as usize) * c
+    };
+    let (i00, i10, i01, i11) = (at(cols[0], rows[0]), at(cols[1], rows[0]), at(cols[0], rows[1]), at(cols[1], rows[1]));
+    for (k, o) in out.iter_mut().enumerate().take(c) {
+        let top = data[i00 + k] + (data[i10 + k] - data[i00 + k]) * fx;
+        let bot = data[i01 + k] + (data[i11 + k] - data[i01 + k]) * fx;
+        *o = top + (bot - top) * fy;
     }
 }
 
-/// An output surface: one cube face, or a whole panorama.
+/// An output surface: one cube face (with its basis), or a whole panorama.
 #[derive(Debug, Clone, Copy)]
 enum Target {
-    Face { face: Face, n: u32 },
+    Face { n: u32, m: Vec3, s: Vec3, t: Vec3 },
     Panorama { projection: Projection, w: u32, h: u32 },
 }
 
 impl Target {
+    fn face(face: Face, n: u32) -> Target {
+        let (m, s, t) = face.basis();
+        Target::Face { n, m, s, t }
+    }
+
     fn size(self) -> (u32, u32) {
         match self {
             Target::Face { n, .. } => (n, n),
@@ -156,31 +164,45 @@ impl Target {
         }
     }
 
-    /// Unit direction at continuous texel coordinates (x, y).
+    /// Direction at continuous texel coordinates (x, y), not normalized, and
+    /// the area element dOmega / dx dy up to a constant (0 outside the map).
     #[inline]
-    fn dir(self, x: f32, y: f32) -> Vec3 {
+    fn dir_weight(self, x: f32, y: f32) -> (Vec3, f32) {
         match self {
-            Target::Face { face, n } => {
-                let (m, s, t) = face.basis();
-                let (a, b) = (2.0 * x / n as f32 - 1.0, 2.0 * y / n as f32 - 1.0);
-                (m + a * s + b * t).normalize()
-            }
-            Target::Panorama { projection, w, h } => projection.dir(x / w as f32, y / h as f32),
-        }
-    }
-
-    /// The area element dOmega / dx dy up to a constant; 0 outside the map.
-    #[inline]
-    fn weight(self, x: f32, y: f32) -> f32 {
-        match self {
-            Target::Face { n, .. } => {
-                let (a, b) = (2.0 * x / n as f32 - 1.0, 2.0 * y / n as f32 - 1.0);
-                let q = 1.0 + a * a + b * b;
-                1.0 / (q * q.sqrt())
+            Target::Face { n, m, s, t } => {
+                let k = 2.0 / n as f32;
+                let p = m + (x * k - 1.0) * s + (y * k - 1.0) * t;
+                let q = p.length_squared();
+                (p, 1.0 / (q * q.sqrt()))
             }
             Target::Panorama { projection, w, h } => {
                 let (u, v) = (x / w as f32, y / h as f32);
-                if projection.inside(u, v) { projection.area_weight(u, v) } else { 0.0 }
+                let wgt = if projection.inside(u, v) { projection.area_weight(u, v) } else { 0.0 };
+                (projection.dir(u, v), wgt)
+            }
+        }
+    }
+
+    /// The unit direction at the centre of texel (xf, yf) and the changes of
+    /// the unit direction across the texel along x and along y.
+    #[inline]
+    fn axes(self, xf: f32, yf: f32) -> (Vec3, Vec3, Vec3) {
+        match self {
+            Target::Face { n, m, s, t } => {
+                let k = 2.0 / n as f32;
+                let p = m + ((xf + 0.5) * k - 1.0) * s + ((yf + 0.5) * k - 1.0) * t;
+                let inv = 1.0 / p.length();
+                let d = p * inv;
+                // d(p / |p|) = (dp - d (d . dp)) / |p|, with dp = k s or k t
+                let ex = (s - d * d.dot(s)) * (inv * k);
+                let ey = (t - d * d.dot(t)) * (inv * k);
+                (d, ex, ey)
+            }
+            Target::Panorama { projection, w, h } => {
+                let at = |x: f32, y: f32| projection.dir(x / w as f32, y / h as f32);
+                let ex = at(xf + 1.0, yf + 0.5) - at(xf, yf + 0.5);
+                let ey = at(xf + 0.5, yf + 1.0) - at(xf + 0.5, yf);
+                (at(xf + 0.5, yf + 0.5), ex, ey)
             }
         }
     }
@@ -189,6 +211,49 @@ impl Target {
 fn count(extent: f32, scale: f32, max: u32) -> u32 {
     let n = (extent * scale).ceil();
     if n.is_nan() || n >= max as f32 { max } else { (n as u32).max(1) }
+}
+
+/// Samples along x and y for the output texel whose corner is (xf, yf).
+#[inline]
+fn sample_counts(src: &Source, target: Target, xf: f32, yf: f32, sampling: Sampling) -> (u32, u32) {
+    match sampling {
+        Sampling::Point => (1, 1),
+        Sampling::Footprint { scale, max } => {
+            let (centre, ex, ey) = target.axes(xf, yf);
+            (count(src.texels_along(centre, ex), scale, max), count(src.texels_along(centre, ey), scale, max))
+        }
+    }
+}
+
+/// The mean number of samples per output texel that converting `src` to a
+/// cube of `size` (or, with `panorama`, to that projection of height `size`) takes.
+pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampling: Sampling) -> f64 {
+    let targets: Vec<Target> = match panorama {
+        None => Face::ALL.iter().map(|&face| Target::face(face, size)).collect(),
+        Some(projection) => {
+            let w = if projection == Projection::Sphere { size } else { 2 * size };
+            vec![Target::Panorama { projection, w, h: size }]
+        }
+    };
+    let mut total = 0u64;
+    let mut texels = 0u64;
+    for t in targets {
+        let (w, h) = t.size();
+        let per_row: Vec<u64> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                (0..w)
+                    .map(|x| {
+                        let (nx, ny) = sample_counts(src, t, x as f32, y as f32, sampling);
+                        (nx * ny) as u64
+                    })
+                    .sum()
+            })
+            .collect();
+        total += per_row.iter().sum::<u64>();
+        texels += w as u64 * h as u64;
+    }
+    total as f64 / texels as f64
 }
 
 /// Render `target` from `src` into w x h x channels texels, rows in parallel.
@@ -202,26 +267,18 @@ fn render(src: &Source, target: Target, sampling: Sampling) -> Vec<f32> {
         for x in 0..w as usize {
             let xf = x as f32;
             let out = &mut row[x * c..(x + 1) * c];
-            let (nx, ny) = match sampling {
-                Sampling::Point => (1, 1),
-                Sampling::Footprint { scale, max } => {
-                    let centre = target.dir(xf + 0.5, yf + 0.5);
-                    let ex = target.dir(xf + 1.0, yf + 0.5) - target.dir(xf, yf + 0.5);
-                    let ey = target.dir(xf + 0.5, yf + 1.0) - target.dir(xf + 0.5, yf);
-                    (count(src.texels_along(centre, ex), scale, max), count(src.texels_along(centre, ey), scale, max))
-                }
-            };
+            let (nx, ny) = sample_counts(src, target, xf, yf, sampling);
             let mut acc = [0.0f32; 4];
             let mut wsum = 0.0f32;
             for j in 0..ny {
                 let sy = yf + (j as f32 + 0.5) / ny as f32;
                 for i in 0..nx {
                     let sx = xf + (i as f32 + 0.5) / nx as f32;
-                    let wgt = target.weight(sx, sy);
+                    let (d, wgt) = target.dir_weight(sx, sy);
                     if wgt <= 0.0 {
                         continue;
                     }
-                    src.sample(target.dir(sx, sy), &mut val[..c]);
+                    src.sample(d, &mut val[..c]);
                     for k in 0..c {
                         acc[k] += wgt * val[k];
                     }
@@ -243,7 +300,7 @@ pub fn to_cube(src: &Source, size: u32, sampling: Sampling) -> CubeMap {
     let c = src.channels() as u8;
     let faces = Face::ALL
         .iter()
-        .map(|&face| Image::from_vec(size, size, c, render(src, Target::Face { face, n: size }, sampling)))
+        .map(|&face| Image::from_vec(size, size, c, render(src, Target::face(face, size), sampling)))
         .collect();
     CubeMap::from_faces(faces)
 }

@@ -1,0 +1,547 @@
+//! Environment-map conversions: speed against error on an analytic sky whose
+//! per-texel averages are known. The sky is a sum of real spherical
+//! harmonics up to band 4 (in the lat-long frame: colatitude from +Y,
+//! longitude atan2(x, z)) plus a small bright disc (a "sun"). Reference
+//! texel averages are computed here in f64, independently of `env`:
+//! lat-long texels separably (Gauss-Legendre in colatitude times the closed
+//! form in longitude), cube texels by 2x2 Gauss-Legendre with the exact
+//! area element, and the disc by 32x32 midpoint sub-texels on the texels
+//! its rim crosses.
+
+use std::f64::consts::{PI, TAU};
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::{BenchConfig, Table, on_threads, sig, time_best};
+use crate::env::dir::{Face, cube_coords, cube_dir, cube_texel_solid_angle, equirect_texel_solid_angle};
+use crate::env::resample::{self, Sampling, Source};
+use crate::env::{CubeMap, Projection, mips};
+use crate::image::Image;
+
+/// The analytic environment.
+struct Sky {
+    /// (l, m, c_lm) of the band-limited part.
+    coeffs: Vec<(i32, i32, f64)>,
+    /// (l, m, c_lm K_lm): the coefficients times the normalization
+    scaled: Vec<(usize, i32, f64)>,
+    sun: DVec3,
+    sun_cos: f64,
+    sun_radiance: f64,
+}
+
+/// Channel gains: the three channels are the same sky scaled (the errors are
+/// measured on channel 0, the time is that of real RGB data).
+const GAINS: [f64; 3] = [1.0, 0.8, 0.6];
+
+impl Sky {
+    fn new() -> Self {
+        let mut coeffs = vec![(0, 0, 3.0)];
+        // fixed pseudo-random coefficients, small enough that L > 0 everywhere
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        for l in 1..=4 {
+            for m in -l..=l {
+                seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                let r = ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0;
+                coeffs.push((l, m, 0.35 * r / l as f64));
+            }
+        }
+        let radius = 2.0f64.to_radians();
+        let scaled = coeffs.iter().map(|&(l, m, c)| (l as usize, m, c * Self::norm(l, m))).collect();
+        Sky {
+            coeffs,
+            scaled,
+            sun: DVec3::new(0.55, 0.62, -0.35).normalize(),
+            sun_cos: radius.cos(),
+            sun_radiance: 200.0,
+        }
+    }
+
+    /// Q_l^m(z) = P_l^m(z) / (1 - z^2)^(m/2) (no Condon-Shortley phase), m >= 0.
+    fn q(l: i32, m: i32, z: f64) -> f64 {
+        let mut pmm = 1.0;
+        for k in 0..m {
+            pmm *= (2 * k + 1) as f64;
+        }
+        if l == m {
+            return pmm;
+        }
+        let mut p1 = z * (2 * m + 1) as f64 * pmm;
+        let mut p0 = pmm;
+        for ll in m + 2..=l {
+            let p2 = ((2 * ll - 1) as f64 * z * p1 - (ll + m - 1) as f64 * p0) / (ll - m) as f64;
+            p0 = p1;
+            p1 = p2;
+        }
+        p1
+    }
+
+    fn norm(l: i32, m: i32) -> f64 {
+        let m = m.abs();
+        let mut ratio = 1.0;
+        for k in (l - m + 1)..=(l + m) {
+            ratio /= k as f64;
+        }
+        let k = ((2 * l + 1) as f64 / (4.0 * PI) * ratio).sqrt();
+        if m == 0 { k } else { k * 2f64.sqrt() }
+    }
+
+    /// The band-limited part at unit d: Y_lm as polynomials in (x, y, z),
+    /// r^m cos(m phi) = Re (z + i x)^m, r^m sin(m phi) = Im (z + i x)^m.
+    fn harmonics(&self, d: DVec3) -> f64 {
+        let mut pw = [(1.0f64, 0.0f64); 5];
+        for m in 1..5 {
+            let (re, im) = pw[m - 1];
+            pw[m] = (re * d.z - im * d.x, re * d.x + im * d.z);
+        }
+        // q[l][m] = Q_l^m(y) by the same recurrence as Sky::q
+        let mut q = [[0.0f64; 5]; 5];
+        let mut pmm = 1.0;
+        for m in 0..5usize {
+            q[m][m] = pmm;
+            pmm *= (2 * m + 1) as f64;
+            if m < 4 {
+                q[m + 1][m] = d.y * (2 * m + 1) as f64 * q[m][m];
+            }
+            for l in m + 2..5 {
+                q[l][m] = ((2 * l - 1) as f64 * d.y * q[l - 1][m] - (l + m - 1) as f64 * q[l - 2][m]) / (l - m) as f64;
+            }
+        }
+        self.scaled
+            .iter()
+            .map(|&(l, m, cn)| {
+                let (re, im) = pw[m.unsigned_abs() as usize];
+                cn * q[l][m.unsigned_abs() as usize] * if m >= 0 { re } else { im }
+            })
+            .sum()
+    }
+
+    fn sun(&self, d: DVec3) -> f64 {
+        if d.dot(self.sun) >= self.sun_cos { self.sun_radiance } else { 0.0 }
+    }
+
+    /// True if a texel around `c` of angular radius `r` may touch the disc.
+    fn near_sun(&self, c: DVec3, r: f64) -> bool {
+        c.dot(self.sun).clamp(-1.0, 1.0).acos() <= self.sun_cos.acos() + r
+    }
+
+    /// Reference lat-long of w x h: per-texel averages.
+    fn latlong(&self, w: u32, h: u32) -> Vec<f64> {
+        const G: [(f64, f64); 4] = [
+            (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+            (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+            (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+            (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+        ];
+        // row integrals of K Q(cos rho) sin^m(rho) sin(rho) d rho, two 4-point panels per row
+        let rows: Vec<Vec<f64>> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                let (r0, r1) = (PI * y as f64 / h as f64, PI * (y + 1) as f64 / h as f64);
+                self.coeffs
+                    .iter()
+                    .map(|&(l, m, c)| {
+                        let mut s = 0.0;
+                        for p in 0..2 {
+                            let (a, b) = (r0 + (r1 - r0) * p as f64 / 2.0, r0 + (r1 - r0) * (p + 1) as f64 / 2.0);
+                            for &(x, wg) in &G {
+                                let rho = 0.5 * (a + b) + 0.5 * (b - a) * x;
+                                let (sr, cr) = rho.sin_cos();
+                                s += 0.5 * (b - a) * wg * Self::q(l, m.abs(), cr) * sr.powi(m.abs()) * sr;
+                            }
+                        }
+                        c * Self::norm(l, m) * s
+                    })
+                    .collect()
+            })
+            .collect();
+        let cols: Vec<Vec<f64>> = (0..w)
+            .map(|x| {
+                let (p0, p1) = (TAU * (x as f64 / w as f64 - 0.5), TAU * ((x + 1) as f64 / w as f64 - 0.5));
+                self.coeffs
+                    .iter()
+                    .map(|&(_, m, _)| {
+                        let mf = m.abs() as f64;
+                        match m {
+                            0 => p1 - p0,
+                            m if m > 0 => ((mf * p1).sin() - (mf * p0).sin()) / mf,
+                            _ => -((mf * p1).cos() - (mf * p0).cos()) / mf,
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut out = vec![0.0; (w * h) as usize];
+        out.par_chunks_mut(w as usize).enumerate().for_each(|(y, row)| {
+            let omega = equirect_texel_solid_angle(w, h, y as u32);
+            for (x, o) in row.iter_mut().enumerate() {
+                let sh: f64 = rows[y].iter().zip(&cols[x]).map(|(a, b)| a * b).sum();
+                let dir = |u: f64, v: f64| {
+                    let (sp, cp) = (TAU * (u - 0.5)).sin_cos();
+                    let (st, ct) = (PI * (0.5 - v)).sin_cos();
+                    DVec3::new(ct * sp, st, ct * cp)
+                };
+                let (uc, vc) = ((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64);
+                let rad = 2.0 * (PI / h as f64).hypot(TAU / w as f64 * (PI * vc).sin());
+                let mut sun = 0.0;
+                if self.near_sun(dir(uc, vc), rad) {
+                    const K: u32 = 32;
+                    let (mut acc, mut wsum) = (0.0, 0.0);
+                    for j in 0..K {
+                        let v = (y as f64 + (j as f64 + 0.5) / K as f64) / h as f64;
+                        let wgt = (PI * v).sin();
+                        for i in 0..K {
+                            let u = (x as f64 + (i as f64 + 0.5) / K as f64) / w as f64;
+                            acc += wgt * self.sun(dir(u, v));
+                            wsum += wgt;
+                        }
+                    }
+                    sun = acc / wsum;
+                }
+                *o = sh / omega + sun;
+            }
+        });
+        out
+    }
+
+    /// Reference cube of n^2 faces: per-texel averages, faces in order.
+    fn cube(&self, n: u32) -> Vec<Vec<f64>> {
+        const G2: [f64; 2] = [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8];
+        Face::ALL
+            .iter()
+            .map(|&f| {
+                let (m, s, t) = f.basis();
+                let (m, s, t) = (m.as_dvec3(), s.as_dvec3(), t.as_dvec3());
+                let mut out = vec![0.0; (n * n) as usize];
+                out.par_chunks_mut(n as usize).enumerate().for_each(|(y, row)| {
+                    for (x, o) in row.iter_mut().enumerate() {
+                        let at = |px: f64, py: f64| {
+                            let (a, b) = (2.0 * px / n as f64 - 1.0, 2.0 * py / n as f64 - 1.0);
+                            let q = 1.0 + a * a + b * b;
+                            ((m + a * s + b * t).normalize(), 1.0 / (q * q.sqrt()))
+                        };
+                        let (mut acc, mut wsum) = (0.0, 0.0);
+                        for gy in G2 {
+                            for gx in G2 {
+                                let (d, wgt) = at(x as f64 + 0.5 + 0.5 * gx, y as f64 + 0.5 + 0.5 * gy);
+                                acc += wgt * self.harmonics(d);
+                                wsum += wgt;
+                            }
+                        }
+                        let mut v = acc / wsum;
+                        let (c, _) = at(x as f64 + 0.5, y as f64 + 0.5);
+                        if self.near_sun(c, 4.0 / n as f64) {
+                            const K: u32 = 32;
+                            let (mut acc, mut wsum) = (0.0, 0.0);
+                            for j in 0..K {
+                                for i in 0..K {
+                                    let (d, wgt) = at(
+                                        x as f64 + (i as f64 + 0.5) / K as f64,
+                                        y as f64 + (j as f64 + 0.5) / K as f64,
+                                    );
+                                    acc += wgt * self.sun(d);
+                                    wsum += wgt;
+                                }
+                            }
+                            v += acc / wsum;
+                        }
+                        *o = v;
+                    }
+                });
+                out
+            })
+            .collect()
+    }
+}
+
+fn rgb_image(w: u32, h: u32, values: &[f64]) -> Image {
+    Image::from_fn(w, h, 3, |x, y, c| (values[(y * w + x) as usize] * GAINS[c]) as f32)
+}
+
+fn rgb_cube(n: u32, faces: &[Vec<f64>]) -> CubeMap {
+    CubeMap::from_fn(n, 3, |f, x, y, c| (faces[f.index()][(y * n + x) as usize] * GAINS[c]) as f32)
+}
+
+/// (RMS relative error, max relative error, relative total-energy error) of
+/// `out` (channel 0 of interleaved RGB) against `reference`, with the
+/// texel solid angles `omega`.
+fn errors(out: impl Iterator<Item = f64>, reference: &[f64], omega: impl Iterator<Item = f64>) -> (f64, f64, f64) {
+    let (mut sq, mut max, mut e_out, mut e_ref) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for ((o, &r), w) in out.zip(reference).zip(omega) {
+        let rel = (o - r).abs() / r.abs().max(1e-12);
+        sq += rel * rel;
+        max = max.max(rel);
+        e_out += o * w;
+        e_ref += r * w;
+    }
+    ((sq / reference.len() as f64).sqrt(), max, (e_out - e_ref) / e_ref)
+}
+
+fn cube_errors(out: &CubeMap, reference: &[Vec<f64>]) -> (f64, f64, f64) {
+    let n = out.size();
+    let flat: Vec<f64> = reference.iter().flatten().copied().collect();
+    let vals = out.faces().iter().flat_map(|f| f.data().chunks_exact(3).map(|t| t[0] as f64));
+    let omega = (0..6).flat_map(|_| (0..n * n).map(move |k| cube_texel_solid_angle(n, k % n, k / n)));
+    errors(vals, &flat, omega)
+}
+
+fn latlong_errors(out: &Image, reference: &[f64]) -> (f64, f64, f64) {
+    let (w, h) = (out.width(), out.height());
+    let vals = out.data().chunks_exact(3).map(|t| t[0] as f64);
+    let omega = (0..w * h).map(|k| equirect_texel_solid_angle(w, h, k / w));
+    errors(vals, reference, omega)
+}
+
+/// The largest error in the jump between neighbouring texels, relative to
+/// their mean, across the 12 cube edges and inside the faces (both away from
+/// the disc, whose rim makes large jumps of its own).
+fn seam_errors(out: &CubeMap, reference: &[Vec<f64>], sky: &Sky) -> (f64, f64) {
+    let n = out.size();
+    let o = |f: Face, x: u32, y: u32| out.face(f).texel(x, y)[0] as f64;
+    let r = |f: Face, x: u32, y: u32| reference[f.index()][(y * n + x) as usize];
+    let far = |f: Face, x: u32, y: u32| {
+        let c = cube_dir(f, (x as f32 + 0.5) / n as f32, (y as f32 + 0.5) / n as f32).as_dvec3();
+        !sky.near_sun(c, 12.0 / n as f64)
+    };
+    let jump = |a: (Face, u32, u32), b: (Face, u32, u32)| {
+        let (jo, jr) = (o(a.0, a.1, a.2) - o(b.0, b.1, b.2), r(a.0, a.1, a.2) - r(b.0, b.1, b.2));
+        (jo - jr).abs() / (0.5 * (r(a.0, a.1, a.2) + r(b.0, b.1, b.2))).abs().max(1e-12)
+    };
+    let (mut edge, mut inner) = (0.0f64, 0.0f64);
+    for &f in &Face::ALL {
+        for i in 0..n {
+            // the texel across each of the four edges, found by direction
+            for (x, y, s, t) in [
+                (0, i, -0.5, i as f32 + 0.5),
+                (n - 1, i, n as f32 + 0.5, i as f32 + 0.5),
+                (i, 0, i as f32 + 0.5, -0.5),
+                (i, n - 1, i as f32 + 0.5, n as f32 + 0.5),
+            ] {
+                let (g, gs, gt) = cube_coords(cube_dir(f, s / n as f32, t / n as f32));
+                let (gx, gy) = (((gs * n as f32) as u32).min(n - 1), ((gt * n as f32) as u32).min(n - 1));
+                if far(f, x, y) {
+                    edge = edge.max(jump((f, x, y), (g, gx, gy)));
+                }
+            }
+        }
+        for y in 0..n {
+            for x in 0..n {
+                if !far(f, x, y) {
+                    continue;
+                }
+                if x + 1 < n {
+                    inner = inner.max(jump((f, x, y), (f, x + 1, y)));
+                }
+                if y + 1 < n {
+                    inner = inner.max(jump((f, x, y), (f, x, y + 1)));
+                }
+            }
+        }
+    }
+    (edge, inner)
+}
+
+fn sampling_name(s: Sampling) -> String {
+    match s {
+        Sampling::Point => "bilinear point".into(),
+        Sampling::Footprint { scale: 1.0, .. } => "footprint".into(),
+        Sampling::Footprint { scale, .. } => format!("footprint x{scale}"),
+    }
+}
+
+pub fn run(cfg: &BenchConfig) -> Vec<Table> {
+    let sky = Sky::new();
+    let sizes: &[u32] = if cfg.quick { &[32] } else { &[128, 256, 512, 1024] };
+    let reps = if cfg.quick { 1 } else { 2 };
+    let all_samplings = [Sampling::default(), Sampling::Footprint { scale: 2.0, max: 32 }, Sampling::Point];
+    let headers = [
+        "conversion",
+        "sampling",
+        "samples / texel",
+        "1 thread (s)",
+        &format!("{} threads (s)", cfg.threads),
+        "RMS rel. error",
+        "max rel. error",
+        "energy error",
+        "max jump error: cube edges / inside faces",
+    ];
+    let mut t = Table::new(
+        "Environment maps: lat-long <-> cube",
+        format!(
+            "Analytic sky: real SH to band 4 plus a 2-degree disc of radiance 200 over a sky of about 0.85 (RGB f32). Inputs are exact per-texel averages; errors are per texel against the exact averages of the output texels (channel 0): RMS and max of |out - ref| / ref, the total energy sum(L Omega) with exact solid angles, and the largest error of the jump between neighbouring texels (relative) across the 12 cube edges vs inside faces (away from the disc). Times are the best of {reps}. \"footprint\" integrates each output texel's footprint (ceil(extent in source texels) samples per axis); \"bilinear point\" is one lookup per texel."
+        ),
+        &headers,
+    );
+    for &n in sizes {
+        let h = 2 * n;
+        let ref_ll = sky.latlong(2 * h, h);
+        let ref_cube = sky.cube(n);
+        let src_ll = rgb_image(2 * h, h, &ref_ll);
+        let src_cube = rgb_cube(n, &ref_cube);
+        let ll_source = Source::panorama(&src_ll, Projection::LatLong);
+        let cube_source = Source::cube(&src_cube);
+        // the largest size (the 4096x2048 -> 1024^2 target): one way each, default against point
+        let largest = !cfg.quick && n == *sizes.last().expect("sizes");
+        let samplings: &[Sampling] = if largest { &[all_samplings[0], all_samplings[2]] } else { &all_samplings };
+        for &s in samplings {
+            // lat-long -> cube
+            let (t1, _) = on_threads(1, || time_best(reps, || resample::to_cube(&ll_source, n, s)));
+            let (tn, cube) = on_threads(cfg.threads, || time_best(reps, || resample::to_cube(&ll_source, n, s)));
+            let spt = resample::mean_samples(&ll_source, None, n, s);
+            let (rms, max, energy) = cube_errors(&cube, &ref_cube);
+            let (edge, inner) = seam_errors(&cube, &ref_cube, &sky);
+            t.row(vec![
+                format!("latlong {}x{h} -> cube {n}^2", 2 * h),
+                sampling_name(s),
+                sig(spt, 3),
+                sig(t1, 3),
+                sig(tn, 3),
+                sig(rms, 3),
+                sig(max, 3),
+                sig(energy, 2),
+                format!("{} / {}", sig(edge, 2), sig(inner, 2)),
+            ]);
+            // cube -> lat-long
+            let (t1, _) = on_threads(1, || {
+                time_best(reps, || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s))
+            });
+            let (tn, ll) = on_threads(cfg.threads, || {
+                time_best(reps, || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s))
+            });
+            let spt = resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s);
+            let (rms, max, energy) = latlong_errors(&ll, &ref_ll);
+            t.row(vec![
+                format!("cube {n}^2 -> latlong {}x{h}", 2 * h),
+                sampling_name(s),
+                sig(spt, 3),
+                sig(t1, 3),
+                sig(tn, 3),
+                sig(rms, 3),
+                sig(max, 3),
+                sig(energy, 2),
+                "-".into(),
+            ]);
+            if largest {
+                continue;
+            }
+            // round trips (all threads only)
+            let (tn, back) = on_threads(cfg.threads, || {
+                time_best(1, || {
+                    let c = resample::to_cube(&ll_source, n, s);
+                    resample::to_panorama(&Source::cube(&c), Projection::LatLong, 2 * h, h, s)
+                })
+            });
+            let (rms, max, energy) = latlong_errors(&back, &ref_ll);
+            t.row(vec![
+                format!("latlong {}x{h} -> cube {n}^2 -> latlong", 2 * h),
+                sampling_name(s),
+                "-".into(),
+                "-".into(),
+                sig(tn, 3),
+                sig(rms, 3),
+                sig(max, 3),
+                sig(energy, 2),
+                "-".into(),
+            ]);
+            let (tn, back) = on_threads(cfg.threads, || {
+                time_best(1, || {
+                    let l = resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s);
+                    resample::to_cube(&Source::panorama(&l, Projection::LatLong), n, s)
+                })
+            });
+            let (rms, max, energy) = cube_errors(&back, &ref_cube);
+            let (edge, inner) = seam_errors(&back, &ref_cube, &sky);
+            t.row(vec![
+                format!("cube {n}^2 -> latlong -> cube"),
+                sampling_name(s),
+                "-".into(),
+                "-".into(),
+                sig(tn, 3),
+                sig(rms, 3),
+                sig(max, 3),
+                sig(energy, 2),
+                format!("{} / {}", sig(edge, 2), sig(inner, 2)),
+            ]);
+        }
+    }
+
+    // mip chains against the exact averages of each level
+    let n0 = if cfg.quick { 32 } else { 512 };
+    let base = rgb_cube(n0, &sky.cube(n0));
+    let (tm, chain) = on_threads(cfg.threads, || time_best(1, || mips::cube_mips(&base)));
+    let mut m = Table::new(
+        "Environment maps: cube mip chain",
+        format!(
+            "The analytic sky's cube of {n0}^2 faces, mipped (tent over the level above, taps weighted by exact solid angle, reading across face edges); each level against the exact per-texel averages of that level. Whole chain: {} s on {} threads.",
+            sig(tm, 3),
+            cfg.threads
+        ),
+        &[
+            "level",
+            "face",
+            "RMS rel. error",
+            "max rel. error",
+            "energy error",
+            "max jump error: cube edges / inside faces",
+        ],
+    );
+    for (l, level) in chain.iter().enumerate().skip(1) {
+        let n = level.size();
+        if n < 4 {
+            break;
+        }
+        let reference = sky.cube(n);
+        let (rms, max, energy) = cube_errors(level, &reference);
+        let (edge, inner) = seam_errors(level, &reference, &sky);
+        m.row(vec![
+            l.to_string(),
+            format!("{n}^2"),
+            sig(rms, 3),
+            sig(max, 3),
+            sig(energy, 2),
+            format!("{} / {}", sig(edge, 2), sig(inner, 2)),
+        ]);
+    }
+    vec![t, m]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn harmonics_table_matches_the_recurrence() {
+        let sky = Sky::new();
+        for d in [DVec3::new(0.3, -0.5, 0.2).normalize(), DVec3::Y, DVec3::new(-0.9, 0.1, -0.3).normalize()] {
+            let direct: f64 = sky
+                .coeffs
+                .iter()
+                .map(|&(l, m, c)| {
+                    let (rho, phi) = (d.y.acos(), d.x.atan2(d.z));
+                    let trig = if m >= 0 { (m as f64 * phi).cos() } else { (-m as f64 * phi).sin() };
+                    c * Sky::norm(l, m) * Sky::q(l, m.abs(), d.y) * rho.sin().powi(m.abs()) * trig
+                })
+                .sum();
+            assert!((sky.harmonics(d) - direct).abs() < 1e-12, "{d}");
+        }
+    }
+
+    #[test]
+    fn reference_texel_averages_agree_between_layouts() {
+        // the 1x1-face cube and a lat-long hold the same total energy
+        let sky = Sky::new();
+        let ll = sky.latlong(64, 32);
+        let e_ll: f64 = (0..64 * 32).map(|k| ll[k as usize] * equirect_texel_solid_angle(64, 32, k / 64)).sum();
+        let cube = sky.cube(16);
+        let e_cube: f64 = cube
+            .iter()
+            .flat_map(|f| {
+                f.iter().enumerate().map(|(k, v)| v * cube_texel_solid_angle(16, k as u32 % 16, k as u32 / 16))
+            })
+            .sum();
+        // the band-limited part integrates to c00 sqrt(4 pi); the disc to 2 pi (1 - cos r) K
+        let exact = 3.0 * (4.0 * PI).sqrt() + TAU * (1.0 - sky.sun_cos) * sky.sun_radiance;
+        assert!((e_ll - exact).abs() < 1e-3 * exact, "{e_ll} vs {exact}");
+        assert!((e_cube - exact).abs() < 1e-3 * exact, "{e_cube} vs {exact}");
+    }
+}
