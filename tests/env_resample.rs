@@ -291,3 +291,37 @@ fn irradiance_of_one_plus_y_is_pi_plus_two_thirds_pi_ny() {
         }
     }
 }
+
+#[test]
+fn straight_alpha_is_filtered_premultiplied() {
+    // the transparent half holds red that must not bleed into the opaque green half
+    let ll = Image::from_fn(64, 32, 4, |x, _, c| {
+        let opaque = x >= 32;
+        match (c, opaque) {
+            (0, false) => 1.0,
+            (1, true) => 1.0,
+            (3, true) => 1.0,
+            _ => 0.0,
+        }
+    });
+    assert_eq!(ll.alpha, texforge::image::AlphaMode::Straight);
+    let src = EnvMap::Panorama { projection: Projection::LatLong, image: ll };
+    let EnvMap::Cube(c) = src.convert(Layout::Cube, 8, Sampling::default()) else { unreachable!() };
+    let mut partial = 0;
+    for f in c.faces() {
+        assert_eq!(f.alpha, texforge::image::AlphaMode::Straight);
+        for t in f.data().chunks_exact(4) {
+            if t[3] > 0.0 {
+                assert!(t[0].abs() < 1e-6 && (t[1] - 1.0).abs() < 1e-5, "{t:?}");
+                partial += (t[3] < 1.0) as usize;
+            }
+        }
+    }
+    assert!(partial > 0, "no texel straddles the alpha edge");
+    for level in src.mips(std::path::Path::new("x")).unwrap() {
+        let EnvMap::Panorama { image, .. } = level else { unreachable!() };
+        for t in image.data().chunks_exact(4) {
+            assert!(t[3] == 0.0 || t[0].abs() < 1e-6, "{t:?}");
+        }
+    }
+}

@@ -346,32 +346,83 @@ fn sampling_name(s: Sampling) -> String {
         Sampling::Point => "bilinear point".into(),
         Sampling::Footprint { scale: 1.0, .. } => "footprint".into(),
         Sampling::Footprint { scale, .. } => format!("footprint x{scale}"),
+        Sampling::Sharp { scale: 1.0, .. } => "sharp".into(),
+        Sampling::Sharp { scale, .. } => format!("sharp x{scale}"),
+    }
+}
+
+fn score_cube(c: &CubeMap, reference: &[Vec<f64>], sky: &Sky) -> Vec<String> {
+    let (rms, max, energy) = cube_errors(c, reference);
+    let (edge, inner) = seam_errors(c, reference, sky);
+    vec![sig(rms, 3), sig(max, 3), sig(energy, 2), format!("{} / {}", sig(edge, 2), sig(inner, 2))]
+}
+
+fn score_ll(l: &Image, reference: &[f64]) -> Vec<String> {
+    let (rms, max, energy) = latlong_errors(l, reference);
+    vec![sig(rms, 3), sig(max, 3), sig(energy, 2), "-".into()]
+}
+
+const SHARP: Sampling = Sampling::Sharp { scale: 1.0, max: 32 };
+const POINT: Sampling = Sampling::Point;
+
+/// One measured conversion, as a table row.
+struct Row<'a> {
+    table: &'a mut Table,
+    threads: usize,
+    reps: usize,
+}
+
+impl Row<'_> {
+    /// Time `f` on 1 and on all threads (or all only), and add the row.
+    fn add<R: Send>(
+        &mut self,
+        name: String,
+        s: Sampling,
+        spt: Option<f64>,
+        one: bool,
+        f: impl Fn() -> R + Sync,
+        score: impl Fn(&R) -> Vec<String>,
+    ) {
+        let t1 = if one { Some(on_threads(1, || time_best(self.reps, &f)).0) } else { None };
+        let (tn, r) = on_threads(self.threads, || time_best(self.reps, &f));
+        let mut cells = vec![
+            name,
+            sampling_name(s),
+            spt.map_or("-".into(), |v| sig(v, 3)),
+            t1.map_or("-".into(), |v| sig(v, 3)),
+            sig(tn, 3),
+        ];
+        cells.extend(score(&r));
+        self.table.row(cells);
     }
 }
 
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let sky = Sky::new();
-    let sizes: &[u32] = if cfg.quick { &[32] } else { &[128, 256, 512, 1024] };
+    let sizes: &[u32] = if cfg.quick { &[16, 32] } else { &[128, 256, 512, 1024] };
     let reps = if cfg.quick { 1 } else { 2 };
-    let all_samplings = [Sampling::default(), Sampling::Footprint { scale: 2.0, max: 32 }, Sampling::Point];
+    let threads_col = format!("{} threads (s)", cfg.threads);
     let headers = [
         "conversion",
         "sampling",
         "samples / texel",
         "1 thread (s)",
-        &format!("{} threads (s)", cfg.threads),
+        threads_col.as_str(),
         "RMS rel. error",
         "max rel. error",
         "energy error",
         "max jump error: cube edges / inside faces",
     ];
-    let mut t = Table::new(
-        "Environment maps: lat-long <-> cube",
-        format!(
-            "Analytic sky: real SH to band 4 plus a 2-degree disc of radiance 200 over a sky of about 0.85 (RGB f32). Inputs are exact per-texel averages; errors are per texel against the exact averages of the output texels (channel 0): RMS and max of |out - ref| / ref, the total energy sum(L Omega) with exact solid angles, and the largest error of the jump between neighbouring texels (relative) across the 12 cube edges vs inside faces (away from the disc). Times are the best of {reps}. \"footprint\" integrates each output texel's footprint (ceil(extent in source texels) samples per axis); \"bilinear point\" is one lookup per texel."
-        ),
+    let note = format!(
+        "Analytic sky: real SH to band 4 plus a 2-degree disc of radiance 200 over a sky of about 0.85 (RGB f32). Inputs are the exact per-texel averages; errors are per texel against the exact averages of the output texels (channel 0): RMS and max of |out - ref| / ref (the max sits on the disc's rim, where any positive filter blurs), the total energy sum(L Omega) with exact solid angles, and the largest error of the jump between neighbouring texels (relative to their value) across the 12 cube edges vs inside faces, away from the disc. Times: best of {reps}. \"footprint\" (the default) integrates the bilinear reconstruction over each output texel's whole footprint, ceil(extent in source texels) stratified samples per axis; \"sharp\" takes one lookup up to a footprint of sqrt(3) source texels (where the source texels' own box and the bilinear tent already blur as much as the footprint) and the footprint integral beyond; \"bilinear point\" is one lookup at the texel centre."
+    );
+    let mut t = Table::new("Environment maps: lat-long <-> cube at the same texel density", note.clone(), &headers);
+    let mut minify = Table::new(
+        "Environment maps: minifying conversions",
+        "The largest inputs above (a 4096x2048 lat-long, a 1024^2 cube) to smaller outputs: here point sampling aliases. Same measures as above.",
         &headers,
     );
+    let mut largest: Option<(Image, CubeMap)> = None;
     for &n in sizes {
         let h = 2 * n;
         let ref_ll = sky.latlong(2 * h, h);
@@ -380,88 +431,88 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         let src_cube = rgb_cube(n, &ref_cube);
         let ll_source = Source::panorama(&src_ll, Projection::LatLong);
         let cube_source = Source::cube(&src_cube);
-        // the largest size (the 4096x2048 -> 1024^2 target): one way each, default against point
-        let largest = !cfg.quick && n == *sizes.last().expect("sizes");
-        let samplings: &[Sampling] = if largest { &[all_samplings[0], all_samplings[2]] } else { &all_samplings };
-        for &s in samplings {
-            // lat-long -> cube
-            let (t1, _) = on_threads(1, || time_best(reps, || resample::to_cube(&ll_source, n, s)));
-            let (tn, cube) = on_threads(cfg.threads, || time_best(reps, || resample::to_cube(&ll_source, n, s)));
+        let last = n == *sizes.last().expect("sizes");
+        let mut row = Row { table: &mut t, threads: cfg.threads, reps };
+        for s in [Sampling::default(), SHARP, POINT] {
+            if last && s == SHARP {
+                continue; // keep the full run short: the largest size compares the default and point
+            }
             let spt = resample::mean_samples(&ll_source, None, n, s);
-            let (rms, max, energy) = cube_errors(&cube, &ref_cube);
-            let (edge, inner) = seam_errors(&cube, &ref_cube, &sky);
-            t.row(vec![
+            row.add(
                 format!("latlong {}x{h} -> cube {n}^2", 2 * h),
-                sampling_name(s),
-                sig(spt, 3),
-                sig(t1, 3),
-                sig(tn, 3),
-                sig(rms, 3),
-                sig(max, 3),
-                sig(energy, 2),
-                format!("{} / {}", sig(edge, 2), sig(inner, 2)),
-            ]);
-            // cube -> lat-long
-            let (t1, _) = on_threads(1, || {
-                time_best(reps, || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s))
-            });
-            let (tn, ll) = on_threads(cfg.threads, || {
-                time_best(reps, || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s))
-            });
+                s,
+                Some(spt),
+                true,
+                || resample::to_cube(&ll_source, n, s),
+                |c: &CubeMap| score_cube(c, &ref_cube, &sky),
+            );
             let spt = resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s);
-            let (rms, max, energy) = latlong_errors(&ll, &ref_ll);
-            t.row(vec![
+            row.add(
                 format!("cube {n}^2 -> latlong {}x{h}", 2 * h),
-                sampling_name(s),
-                sig(spt, 3),
-                sig(t1, 3),
-                sig(tn, 3),
-                sig(rms, 3),
-                sig(max, 3),
-                sig(energy, 2),
-                "-".into(),
-            ]);
-            if largest {
+                s,
+                Some(spt),
+                true,
+                || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
+                |l: &Image| score_ll(l, &ref_ll),
+            );
+            if last {
                 continue;
             }
-            // round trips (all threads only)
-            let (tn, back) = on_threads(cfg.threads, || {
-                time_best(1, || {
+            row.add(
+                format!("latlong {}x{h} -> cube {n}^2 -> latlong", 2 * h),
+                s,
+                None,
+                false,
+                || {
                     let c = resample::to_cube(&ll_source, n, s);
                     resample::to_panorama(&Source::cube(&c), Projection::LatLong, 2 * h, h, s)
-                })
-            });
-            let (rms, max, energy) = latlong_errors(&back, &ref_ll);
-            t.row(vec![
-                format!("latlong {}x{h} -> cube {n}^2 -> latlong", 2 * h),
-                sampling_name(s),
-                "-".into(),
-                "-".into(),
-                sig(tn, 3),
-                sig(rms, 3),
-                sig(max, 3),
-                sig(energy, 2),
-                "-".into(),
-            ]);
-            let (tn, back) = on_threads(cfg.threads, || {
-                time_best(1, || {
+                },
+                |l: &Image| score_ll(l, &ref_ll),
+            );
+            row.add(
+                format!("cube {n}^2 -> latlong -> cube"),
+                s,
+                None,
+                false,
+                || {
                     let l = resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s);
                     resample::to_cube(&Source::panorama(&l, Projection::LatLong), n, s)
-                })
-            });
-            let (rms, max, energy) = cube_errors(&back, &ref_cube);
-            let (edge, inner) = seam_errors(&back, &ref_cube, &sky);
-            t.row(vec![
-                format!("cube {n}^2 -> latlong -> cube"),
-                sampling_name(s),
-                "-".into(),
-                "-".into(),
-                sig(tn, 3),
-                sig(rms, 3),
-                sig(max, 3),
-                sig(energy, 2),
-                format!("{} / {}", sig(edge, 2), sig(inner, 2)),
-            ]);
+                },
+                |c: &CubeMap| score_cube(c, &ref_cube, &sky),
+            );
+        }
+        if last {
+            largest = Some((src_ll, src_cube));
+        }
+    }
+
+    let (src_ll, src_cube) = largest.expect("a largest size");
+    let (big_n, big_h) = (src_cube.size(), src_ll.height());
+    let ll_source = Source::panorama(&src_ll, Projection::LatLong);
+    let cube_source = Source::cube(&src_cube);
+    let mut row = Row { table: &mut minify, threads: cfg.threads, reps };
+    for div in [4u32, 16] {
+        let (n, h) = (big_n / div, big_h / div);
+        let (ref_cube, ref_ll) = (sky.cube(n), sky.latlong(2 * h, h));
+        for s in [Sampling::default(), SHARP, POINT] {
+            let spt = resample::mean_samples(&ll_source, None, n, s);
+            row.add(
+                format!("latlong {}x{big_h} -> cube {n}^2", 2 * big_h),
+                s,
+                Some(spt),
+                false,
+                || resample::to_cube(&ll_source, n, s),
+                |c: &CubeMap| score_cube(c, &ref_cube, &sky),
+            );
+            let spt = resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s);
+            row.add(
+                format!("cube {big_n}^2 -> latlong {}x{h}", 2 * h),
+                s,
+                Some(spt),
+                false,
+                || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
+                |l: &Image| score_ll(l, &ref_ll),
+            );
         }
     }
 
@@ -502,7 +553,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             format!("{} / {}", sig(edge, 2), sig(inner, 2)),
         ]);
     }
-    vec![t, m]
+    vec![t, minify, m]
 }
 
 #[cfg(test)]

@@ -47,14 +47,24 @@ pub struct EnvArgs {
     /// Accept a lat-long / Blinn-Newell map that is not 2:1, or a sphere map that is not square.
     #[arg(long)]
     pub force: bool,
-    /// One bilinear lookup per output texel instead of integrating its footprint (aliases; for comparison).
-    #[arg(long)]
-    pub point_sampling: bool,
+    /// footprint: integrate each output texel's footprint (default); sharp: one
+    /// lookup where the footprint is under sqrt(3) source texels, the integral
+    /// beyond (less blur, small sources may gain or lose a few per cent of
+    /// energy); point: one bilinear lookup per texel (aliases when minifying).
+    #[arg(long, value_enum, default_value_t = SamplingArg::Footprint)]
+    pub sampling: SamplingArg,
     /// Output encoding, as for `convert` (PNG 8 | 16, EXR half | float, KTX2 rgba16f, rgba32f, rgb9e5, ...).
     #[arg(long, value_name = "F")]
     pub format: Option<String>,
     #[command(flatten)]
     pub input_args: InputArgs,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SamplingArg {
+    Footprint,
+    Sharp,
+    Point,
 }
 
 const FACE_TOKEN: &str = "{face}";
@@ -109,7 +119,11 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     let (map, float) = read_map(&args, &opts)?;
 
     let size = args.size.unwrap_or_else(|| map.default_size(args.to));
-    let sampling = if args.point_sampling { Sampling::Point } else { Sampling::default() };
+    let sampling = match args.sampling {
+        SamplingArg::Footprint => Sampling::default(),
+        SamplingArg::Sharp => Sampling::Sharp { scale: 1.0, max: 32 },
+        SamplingArg::Point => Sampling::Point,
+    };
     let converted = map.convert(args.to, size, sampling);
     let levels = if args.mips { converted.mips(out)? } else { vec![converted] };
     let irradiance = args.irradiance.as_ref().map(|_| env::sh::irradiance_json(&map));

@@ -23,7 +23,7 @@ pub use dir::{Face, Projection};
 pub use resample::{Sampling, Source};
 
 use crate::error::{Error, Result};
-use crate::image::{Image, Levels, Texture};
+use crate::image::{AlphaMode, Image, Levels, Texture};
 
 /// Every layout `texforge env` reads and writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -169,21 +169,41 @@ impl EnvMap {
     /// Where the layout holds the same texels (any cube layout from a cube of
     /// that size, the same panorama at the same size) they are copied exactly.
     pub fn convert(&self, to: Layout, size: u32, sampling: Sampling) -> EnvMap {
-        let out = match (self, to) {
-            (EnvMap::Cube(c), t) if t.is_cube() && c.size() == size => return self.clone(),
-            (EnvMap::Panorama { projection, image }, Layout::Panorama(p))
-                if *projection == p && image.height() == size && panorama_width(p, size) == image.width() =>
-            {
-                return self.clone();
+        let same = match (self, to) {
+            (EnvMap::Cube(c), t) => t.is_cube() && c.size() == size,
+            (EnvMap::Panorama { projection, image }, Layout::Panorama(p)) => {
+                *projection == p && image.height() == size && panorama_width(p, size) == image.width()
             }
-            (_, t) if t.is_cube() => EnvMap::Cube(resample::to_cube(&self.source(), size, sampling)),
-            (_, Layout::Panorama(p)) => EnvMap::Panorama {
+            _ => false,
+        };
+        if same {
+            return self.clone();
+        }
+        if self.straight_alpha() {
+            // filter colour premultiplied by alpha, then divide again
+            return self.map_images(premultiply).convert(to, size, sampling).map_images(unpremultiply);
+        }
+        let out = match to {
+            Layout::Panorama(p) => EnvMap::Panorama {
                 projection: p,
                 image: resample::to_panorama(&self.source(), p, panorama_width(p, size), size, sampling),
             },
-            _ => unreachable!("every layout is a cube or a panorama"),
+            _ => EnvMap::Cube(resample::to_cube(&self.source(), size, sampling)),
         };
         out.with_meta_of(self.meta())
+    }
+
+    fn straight_alpha(&self) -> bool {
+        let m = self.meta();
+        m.has_alpha() && m.alpha == AlphaMode::Straight
+    }
+
+    /// The same map with `f` applied to every image.
+    fn map_images(&self, f: impl Fn(&Image) -> Image) -> EnvMap {
+        match self {
+            EnvMap::Cube(c) => EnvMap::Cube(CubeMap::from_faces(c.faces().iter().map(&f).collect())),
+            EnvMap::Panorama { projection, image } => EnvMap::Panorama { projection: *projection, image: f(image) },
+        }
     }
 
     fn with_meta_of(self, meta: &Image) -> EnvMap {
@@ -198,6 +218,10 @@ impl EnvMap {
     /// The mip chain of this map (level 0 first): solid-angle weighted,
     /// seamless across cube edges, cos(latitude) weighted on lat-long maps.
     pub fn mips(&self, path: &Path) -> Result<Vec<EnvMap>> {
+        if self.straight_alpha() {
+            let levels = self.map_images(premultiply).mips(path)?;
+            return Ok(levels.into_iter().map(|l| l.map_images(unpremultiply)).collect());
+        }
         Ok(match self {
             EnvMap::Cube(c) => mips::cube_mips(c).into_iter().map(EnvMap::Cube).collect(),
             EnvMap::Panorama { projection: Projection::Sphere, .. } => {
@@ -247,4 +271,32 @@ pub fn face_texture(levels: &[EnvMap], face: Face) -> Texture {
         })
         .collect();
     if images.len() == 1 { Texture::single(images.into_iter().next().expect("one")) } else { Texture::mip(images) }
+}
+
+/// Colour times alpha (straight -> premultiplied).
+fn premultiply(image: &Image) -> Image {
+    let c = image.channels();
+    let mut out = image.clone();
+    for px in out.data_mut().chunks_exact_mut(c) {
+        let a = px[c - 1];
+        for v in &mut px[..c - 1] {
+            *v *= a;
+        }
+    }
+    out.alpha = AlphaMode::Premultiplied;
+    out
+}
+
+/// Colour divided by alpha again (0 where alpha is 0).
+fn unpremultiply(image: &Image) -> Image {
+    let c = image.channels();
+    let mut out = image.clone();
+    for px in out.data_mut().chunks_exact_mut(c) {
+        let a = px[c - 1];
+        for v in &mut px[..c - 1] {
+            *v = if a > 0.0 { *v / a } else { 0.0 };
+        }
+    }
+    out.alpha = AlphaMode::Straight;
+    out
 }

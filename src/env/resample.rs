@@ -3,8 +3,10 @@
 //! samples, each weighted by the output map's area element dOmega, each a
 //! bilinear lookup in the source (seamless across cube faces, wrapping in
 //! longitude and continuing over the poles). The counts come from the
-//! footprint's extent in source texels, so minification integrates every
-//! source texel (no aliasing) and magnification is one smooth bilinear lookup.
+//! footprint's extent in source texels (the Jacobian of the source's texel
+//! coordinates applied to the output texel's edges), so minification
+//! integrates every source texel (no aliasing) and magnification is one
+//! smooth bilinear lookup.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -19,9 +21,14 @@ pub enum Sampling {
     /// One bilinear lookup at the texel centre (aliases when minifying: the
     /// baseline the benchmark compares against).
     Point,
-    /// Stratified over the footprint: per axis ceil(scale x extent in source
-    /// texels) samples, at least 1, at most `max`.
+    /// The footprint integral: ceil(scale x extent in source texels)
+    /// stratified samples per axis (at most `max`) on a uniform grid over the
+    /// whole footprint, so nothing aliases and small bright sources keep
+    /// their energy. The default, with scale 1.
     Footprint { scale: f32, max: u32 },
+    /// Less blur at about the same density (see `sharp_axis`): one lookup up
+    /// to a footprint of sqrt(3) source texels, the footprint integral beyond.
+    Sharp { scale: f32, max: u32 },
 }
 
 impl Default for Sampling {
@@ -208,21 +215,48 @@ impl Target {
     }
 }
 
-fn count(extent: f32, scale: f32, max: u32) -> u32 {
-    let n = (extent * scale).ceil();
-    if n.is_nan() || n >= max as f32 { max } else { (n as u32).max(1) }
+/// How one output axis is sampled: `n` stratified samples spread evenly over
+/// the fraction `spread` of the texel (centred).
+#[derive(Debug, Clone, Copy)]
+struct Axis {
+    n: u32,
+    spread: f32,
 }
 
-/// Samples along x and y for the output texel whose corner is (xf, yf).
-#[inline]
-fn sample_counts(src: &Source, target: Target, xf: f32, yf: f32, sampling: Sampling) -> (u32, u32) {
-    match sampling {
-        Sampling::Point => (1, 1),
-        Sampling::Footprint { scale, max } => {
-            let (centre, ex, ey) = target.axes(xf, yf);
-            (count(src.texels_along(centre, ex), scale, max), count(src.texels_along(centre, ey), scale, max))
-        }
+/// The samples along one axis of an output texel spanning `extent` source
+/// texels. Up to a footprint of sqrt(3) source texels one bilinear lookup
+/// is the closest positive estimate of the texel's average: the source
+/// texels are box averages (variance 1/12 texel^2) and the bilinear tent adds
+/// 1/6, together already the variance e^2 / 12 of the footprint box at e =
+/// sqrt(3), so any spread of samples would only blur. Beyond it, the
+/// footprint integral. The price: between 1 and sqrt(3) the lookups are up to
+/// 1.7 source texels apart, so a source feature of a texel or two can gain or
+/// lose a few per cent of its energy.
+fn sharp_axis(extent: f32, scale: f32, max: u32) -> Axis {
+    if extent.is_nan() || extent * extent <= 3.0 {
+        return Axis { n: 1, spread: 0.0 };
     }
+    footprint_axis(extent, scale, max)
+}
+
+/// Samples over the whole texel: ceil(extent x scale) per axis.
+fn footprint_axis(extent: f32, scale: f32, max: u32) -> Axis {
+    let n = (extent * scale).ceil();
+    let n = if n.is_nan() || n >= max as f32 { max } else { (n as u32).max(1) };
+    Axis { n, spread: 1.0 }
+}
+
+/// The sampling of the output texel whose corner is (xf, yf), along x and y.
+#[inline]
+fn sample_axes(src: &Source, target: Target, xf: f32, yf: f32, sampling: Sampling) -> (Axis, Axis) {
+    let axis = match sampling {
+        Sampling::Point => return (Axis { n: 1, spread: 0.0 }, Axis { n: 1, spread: 0.0 }),
+        Sampling::Footprint { .. } => footprint_axis,
+        Sampling::Sharp { .. } => sharp_axis,
+    };
+    let (Sampling::Footprint { scale, max } | Sampling::Sharp { scale, max }) = sampling else { unreachable!() };
+    let (centre, ex, ey) = target.axes(xf, yf);
+    (axis(src.texels_along(centre, ex), scale, max), axis(src.texels_along(centre, ey), scale, max))
 }
 
 /// The mean number of samples per output texel that converting `src` to a
@@ -244,8 +278,8 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
             .map(|y| {
                 (0..w)
                     .map(|x| {
-                        let (nx, ny) = sample_counts(src, t, x as f32, y as f32, sampling);
-                        (nx * ny) as u64
+                        let (ax, ay) = sample_axes(src, t, x as f32, y as f32, sampling);
+                        (ax.n * ay.n) as u64
                     })
                     .sum()
             })
@@ -267,13 +301,13 @@ fn render(src: &Source, target: Target, sampling: Sampling) -> Vec<f32> {
         for x in 0..w as usize {
             let xf = x as f32;
             let out = &mut row[x * c..(x + 1) * c];
-            let (nx, ny) = sample_counts(src, target, xf, yf, sampling);
+            let (ax, ay) = sample_axes(src, target, xf, yf, sampling);
             let mut acc = [0.0f32; 4];
             let mut wsum = 0.0f32;
-            for j in 0..ny {
-                let sy = yf + (j as f32 + 0.5) / ny as f32;
-                for i in 0..nx {
-                    let sx = xf + (i as f32 + 0.5) / nx as f32;
+            for j in 0..ay.n {
+                let sy = yf + 0.5 + ((j as f32 + 0.5) / ay.n as f32 - 0.5) * ay.spread;
+                for i in 0..ax.n {
+                    let sx = xf + 0.5 + ((i as f32 + 0.5) / ax.n as f32 - 0.5) * ax.spread;
                     let (d, wgt) = target.dir_weight(sx, sy);
                     if wgt <= 0.0 {
                         continue;
