@@ -137,7 +137,7 @@ fn bad_ktx2_files_are_refused_cleanly() {
     // truncated, at several places
     for n in [20, 90, bytes.len() - 10] {
         std::fs::write(&bad, &bytes[..n]).unwrap();
-        refused(dir.path(), &bad, "cannot decode");
+        refused(dir.path(), &bad, "cannot decode: KTX2 truncated");
     }
     // a corrupted header: faceCount 0, then a DFD offset past the end, then a level count too large
     for (at, v) in [(36usize, 0u32), (48, 0x00ff_ffff), (40, 30)] {

@@ -14,6 +14,11 @@
 //! channels with the sRGB curve (alpha stays linear), UNORM rounds to nearest
 //! with clamping, half saturates finite values to +-65504, E5B9G9R9 follows the
 //! shared-exponent formula of the Vulkan / OpenGL specifications.
+//!
+//! Reading: every level, face and layer of those formats, after checking the
+//! header against the limits; sRGB formats decode to linear; a 2D file whose
+//! `KTXorientation` is not "rd" is flipped into it. Supercompressed,
+//! block-compressed, 3D and other formats are refused as unsupported.
 
 use std::borrow::Cow;
 use std::path::Path;
@@ -530,10 +535,23 @@ fn flip(img: &mut Image, flip_x: bool, flip_y: bool) {
     }
 }
 
+/// The `ktx2` crate's parse errors, in words that say what to look for.
+fn parse_error(e: ktx2::ParseError) -> String {
+    use ktx2::ParseError as P;
+    match e {
+        P::UnexpectedEnd => "KTX2 truncated or corrupt: a section or level lies past the end of the file".into(),
+        P::BadMagic => "not a KTX2 file (bad identifier)".into(),
+        P::ZeroWidth => "KTX2 pixelWidth is 0".into(),
+        P::ZeroFaceCount => "KTX2 faceCount is 0".into(),
+        P::InvalidSampleBitLength => "KTX2 data format descriptor has an invalid sample bit length".into(),
+        other => format!("KTX2: {other}"),
+    }
+}
+
 /// Decode a KTX2 file held in `bytes` (`path` names it in errors).
 pub fn read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     precheck_dfd(bytes).map_err(|e| Error::decode(path, format!("KTX2: {e}")))?;
-    let reader = ktx2::Reader::new(bytes).map_err(|e| Error::decode(path, format!("KTX2: {e}")))?;
+    let reader = ktx2::Reader::new(bytes).map_err(|e| Error::decode(path, parse_error(e)))?;
     let header = reader.header();
     if let Some(scheme) = header.supercompression_scheme {
         return Err(Error::unsupported(
