@@ -173,3 +173,46 @@ fn decoded_size_limit_applies_to_ktx2() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--max-bytes"));
     ok(&["info", p(&ktx), "--max-bytes", "140"]);
 }
+
+#[test]
+fn info_describes_cube_maps_arrays_and_non_finite_values() {
+    use texforge::image::{Image, Levels, Texture, level_size};
+    use texforge::io::{self, Encoding, PixelFormat};
+    let dir = tempfile::tempdir().unwrap();
+    // a cube map array (2 layers) of 3 mip levels, RGBA16F, one NaN and one Inf in the smallest level
+    let mut levels: Vec<Vec<Image>> = (0..3)
+        .map(|l| {
+            let n = level_size(4, l);
+            (0..12)
+                .map(|i| Image::from_fn(n, n, 4, |x, y, c| (i * 40 + l * 10 + x + y) as f32 + c as f32 * 0.25))
+                .collect()
+        })
+        .collect();
+    levels[2][5].data_mut()[0] = f32::NAN;
+    levels[2][7].data_mut()[1] = f32::INFINITY;
+    let t = Texture { faces: 6, layers: 2, is_array: true, levels: Levels::Mip(levels) };
+    let ktx = dir.path().join("cube.ktx2");
+    io::write(&ktx, &t, Encoding::Ktx2(PixelFormat::R16G16B16A16_SFLOAT)).unwrap();
+    let j = info_json(&ktx);
+    assert_eq!(j["level_mode"], "mip");
+    assert_eq!(j["levels"], serde_json::json!([[4, 4], [2, 2], [1, 1]]));
+    assert_eq!((j["faces"].as_u64(), j["layers"].as_u64(), j["is_array"].as_bool()), (Some(6), Some(2), Some(true)));
+    assert_eq!((j["nan_count"].as_u64(), j["inf_count"].as_u64()), (Some(1), Some(1)));
+    // min of R over finite values is image 0 level 0 texel (0, 0); max of A is image 11 level 2 + 0.75 (all exact in half)
+    assert_eq!(j["range"][0][0], 0.0);
+    assert_eq!(j["range"][3][1], 460.75);
+    let text = String::from_utf8(ok(&["info", p(&ktx)]).stdout).unwrap();
+    assert!(text.contains("6 (cube map)") && text.contains("2 (array)"), "{text}");
+
+    // convert refuses non-finite values by default (exit 1, no output), repairs them on request
+    let out = dir.path().join("out.ktx2");
+    let r = texforge(&["convert", p(&ktx), "-o", p(&out)]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("non-finite"));
+    assert!(!out.exists());
+    ok(&["convert", p(&ktx), "-o", p(&out), "--nonfinite", "zero"]);
+    let j = info_json(&out);
+    assert_eq!((j["nan_count"].as_u64(), j["inf_count"].as_u64()), (Some(0), Some(0)));
+    assert_eq!(j["encoding"], "R16G16B16A16_SFLOAT");
+    assert_eq!((j["faces"].as_u64(), j["layers"].as_u64()), (Some(6), Some(2)));
+}
