@@ -578,6 +578,16 @@ fn rgb9e5_matches_the_reference_encoder_and_decoder() {
     for rgb in &texels {
         assert_eq!(tfk::encode_rgb9e5(*rgb), rgb9e5_reference(*rgb), "{rgb:?}");
     }
+    // and on arbitrary f32 bit patterns (NaN, Inf, subnormals, negatives), and
+    // on values within 2^-16 .. 2^17 from random mantissa bits
+    for _ in 0..100_000 {
+        let r = rng.next();
+        let raw = [r as u32, (r >> 32) as u32, rng.next() as u32].map(f32::from_bits);
+        assert_eq!(tfk::encode_rgb9e5(raw), rgb9e5_reference(raw), "{raw:?}");
+        let near = [0, 1, 2]
+            .map(|k| f32::from_bits((((r >> (8 * k)) % 33) as u32 + 111) << 23 | (rng.next() as u32 & 0x7f_ffff)));
+        assert_eq!(tfk::encode_rgb9e5(near), rgb9e5_reference(near), "{near:?}");
+    }
     // through a file: stored codes are the reference's, read values are the spec decode
     let w = texels.len() as u32;
     let img = Image::from_vec(w, 1, 3, texels.iter().flatten().copied().collect());

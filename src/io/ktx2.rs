@@ -180,15 +180,21 @@ pub fn encode_rgb9e5(rgb: [f32; 3]) -> u32 {
     let c = rgb.map(|v| if v > 0.0 { (v as f64).min(sharedexp_max) } else { 0.0 });
     let max_c = c[0].max(c[1]).max(c[2]);
     // floor(log2(max_c)), exact from the bits; below 2^-16 the max(-B-1, ..) clamp wins
-    let floor_log2 = if max_c < 2f64.powi(-b - 1) { -b - 1 } else { ((max_c.to_bits() >> 52) & 0x7ff) as i32 - 1023 };
+    let floor_log2 = if max_c < pow2(-b - 1) { -b - 1 } else { ((max_c.to_bits() >> 52) & 0x7ff) as i32 - 1023 };
     let mut exp = floor_log2.max(-b - 1) + 1 + b;
-    let scale = |e: i32| 2f64.powi(e - b - n);
-    let max_s = (max_c / scale(exp) + 0.5).floor();
+    // v / 2^(exp - B - N), as an exact multiplication by the inverse power of two
+    let inv_scale = |e: i32| pow2(b + n - e);
+    let max_s = (max_c * inv_scale(exp) + 0.5).floor();
     if max_s >= f64::from(1u32 << n) {
         exp += 1;
     }
-    let s = c.map(|v| (v / scale(exp) + 0.5).floor() as u32);
+    let s = c.map(|v| (v * inv_scale(exp) + 0.5).floor() as u32);
     s[0] | (s[1] << 9) | (s[2] << 18) | ((exp as u32) << 27)
+}
+
+/// 2^k for a normal f64 exponent, built from its bits.
+fn pow2(k: i32) -> f64 {
+    f64::from_bits(((k + 1023) as u64) << 52)
 }
 
 /// E5B9G9R9_UFLOAT_PACK32 -> RGB: mantissa x 2^(exp - 15 - 9), exact in f32.
