@@ -283,6 +283,7 @@ fn check_spec(bytes: &[u8], e: &Expect) -> Vec<(usize, usize)> {
     let transfer = bytes[dfd_off + 14];
     let flags = bytes[dfd_off + 15];
     assert_eq!(model, 1, "KHR_DF_MODEL_RGBSDA");
+    assert_eq!(bytes[dfd_off + 13], 1, "KHR_DF_PRIMARIES_BT709");
     assert_eq!(transfer, if info.srgb { 2 } else { 1 }, "transfer function (2 sRGB, 1 linear)");
     assert_eq!(flags & 1, e.premultiplied as u8, "KHR_DF_FLAG_ALPHA_PREMULTIPLIED");
     assert_eq!(&bytes[dfd_off + 16..dfd_off + 20], &[0, 0, 0, 0], "texel block 1x1x1x1");
@@ -302,6 +303,14 @@ fn check_spec(bytes: &[u8], e: &Expect) -> Vec<(usize, usize)> {
             assert_eq!(bit_length, info.bits as u32, "sample {s} bit length");
             assert_eq!(bit_offset, s as u32 * info.bits as u32, "sample {s} bit offset");
             assert_eq!(qualifiers & 0x8 != 0, info.float, "sample {s} float qualifier");
+        }
+        assert_eq!(&bytes[at + 4..at + 8], &[0, 0, 0, 0], "sample {s} position");
+        let (lower, upper) = (u32_at(bytes, at + 8), u32_at(bytes, at + 12));
+        if e.format != PixelFormat::E5B9G9R9_UFLOAT_PACK32 {
+            // unorm: 0 .. 2^bits - 1; float: -1.0 .. 1.0 as f32 bits
+            let expected =
+                if info.float { ((-1.0f32).to_bits(), 1.0f32.to_bits()) } else { (0, (1u32 << info.bits) - 1) };
+            assert_eq!((lower, upper), expected, "sample {s} lower/upper");
         }
         let alpha = channel == 15;
         if info.srgb && alpha {
