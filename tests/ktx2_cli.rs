@@ -216,3 +216,35 @@ fn info_describes_cube_maps_arrays_and_non_finite_values() {
     assert_eq!(j["encoding"], "R16G16B16A16_SFLOAT");
     assert_eq!((j["faces"].as_u64(), j["layers"].as_u64()), (Some(6), Some(2)));
 }
+
+#[test]
+fn ktx2_mip_chain_through_openexr_and_back_keeps_every_sample() {
+    use texforge::image::{Image, Texture, level_size};
+    use texforge::io::{self, Encoding, PixelFormat};
+    let dir = tempfile::tempdir().unwrap();
+    // half-exact values, alpha 1 (premultiplying by it changes nothing), 9x5 full chain
+    let levels: Vec<Image> = (0..4)
+        .map(|l| {
+            Image::from_fn(level_size(9, l), level_size(5, l), 4, |x, y, c| {
+                if c == 3 { 1.0 } else { (x * 8 + y * 3 + c as u32 + l * 50) as f32 * 0.125 - 4.0 }
+            })
+        })
+        .collect();
+    let ktx = dir.path().join("a.ktx2");
+    io::write(&ktx, &Texture::mip(levels), Encoding::Ktx2(PixelFormat::R16G16B16A16_SFLOAT)).unwrap();
+    let exr = dir.path().join("a.exr");
+    ok(&["convert", p(&ktx), "-o", p(&exr)]);
+    let j = info_json(&exr);
+    assert_eq!(j["level_mode"], "mip");
+    assert_eq!(j["levels"], serde_json::json!([[9, 5], [4, 2], [2, 1], [1, 1]]));
+    let back = dir.path().join("b.ktx2");
+    ok(&["convert", p(&exr), "-o", p(&back)]);
+    assert_eq!(info_json(&back)["encoding"], "R16G16B16A16_SFLOAT", "float input stays RGBA16F");
+    // OpenEXR holds premultiplied colour, so the second KTX2 says so in its DFD
+    // flags (alpha is 1: the values are the same); every other byte is identical
+    let (a, mut b) = (std::fs::read(&ktx).unwrap(), std::fs::read(&back).unwrap());
+    let flags = u32_at(&a, 48) as usize + 15;
+    assert_eq!((a[flags], b[flags]), (0, 1), "KHR_DF_FLAG_ALPHA_PREMULTIPLIED after EXR");
+    b[flags] = 0;
+    assert!(a == b, "KTX2 -> EXR -> KTX2 is otherwise byte-identical");
+}
