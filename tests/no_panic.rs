@@ -8,8 +8,12 @@ use texforge::image::{Image, Texture};
 use texforge::io::{self, Encoding, ReadOptions};
 
 /// Read `bytes` saved as `name`; panics (failing the test) only if the reader did.
+/// Each call writes a new file: rewriting one file in place makes ext4 flush
+/// it on every close, which is 75x slower.
 fn read_must_not_panic(dir: &Path, name: &str, bytes: &[u8], what: &str) {
-    let p = dir.join(name);
+    static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let p = dir.join(format!("{n}-{name}"));
     std::fs::write(&p, bytes).unwrap();
     let r = catch_unwind(AssertUnwindSafe(|| io::read(&p, &ReadOptions::default())));
     match r {
