@@ -265,30 +265,61 @@ fn rgb_cube(n: u32, faces: &[Vec<f64>]) -> CubeMap {
 /// (RMS relative error, max relative error, relative total-energy error) of
 /// `out` (channel 0 of interleaved RGB) against `reference`, with the
 /// texel solid angles `omega`.
-fn errors(out: impl Iterator<Item = f64>, reference: &[f64], omega: impl Iterator<Item = f64>) -> (f64, f64, f64) {
-    let (mut sq, mut max, mut e_out, mut e_ref) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for ((o, &r), w) in out.zip(reference).zip(omega) {
+/// Per-texel errors of `out` (channel 0) against `reference`, with texel
+/// solid angles `omega` and whether each texel is away from the disc.
+struct Errors {
+    /// RMS of |out - ref| / ref over all texels, and over those away from the disc.
+    rms: f64,
+    rms_sky: f64,
+    max: f64,
+    /// (sum out Omega - sum ref Omega) / sum ref Omega.
+    energy: f64,
+}
+
+fn errors(out: impl Iterator<Item = f64>, reference: &[f64], omega: impl Iterator<Item = (f64, bool)>) -> Errors {
+    let (mut sq, mut sq_sky, mut n_sky, mut max, mut e_out, mut e_ref) =
+        (0.0f64, 0.0f64, 0usize, 0.0f64, 0.0f64, 0.0f64);
+    for ((o, &r), (w, far)) in out.zip(reference).zip(omega) {
         let rel = (o - r).abs() / r.abs().max(1e-12);
         sq += rel * rel;
+        if far {
+            sq_sky += rel * rel;
+            n_sky += 1;
+        }
         max = max.max(rel);
         e_out += o * w;
         e_ref += r * w;
     }
-    ((sq / reference.len() as f64).sqrt(), max, (e_out - e_ref) / e_ref)
+    Errors {
+        rms: (sq / reference.len() as f64).sqrt(),
+        rms_sky: if n_sky == 0 { f64::NAN } else { (sq_sky / n_sky as f64).sqrt() },
+        max,
+        energy: (e_out - e_ref) / e_ref,
+    }
 }
 
-fn cube_errors(out: &CubeMap, reference: &[Vec<f64>]) -> (f64, f64, f64) {
+fn cube_errors(out: &CubeMap, reference: &[Vec<f64>], sky: &Sky) -> Errors {
     let n = out.size();
     let flat: Vec<f64> = reference.iter().flatten().copied().collect();
     let vals = out.faces().iter().flat_map(|f| f.data().chunks_exact(3).map(|t| t[0] as f64));
-    let omega = (0..6).flat_map(|_| (0..n * n).map(move |k| cube_texel_solid_angle(n, k % n, k / n)));
+    let omega = Face::ALL.iter().flat_map(|&f| {
+        (0..n * n).map(move |k| {
+            let (x, y) = (k % n, k / n);
+            let c = cube_dir(f, (x as f32 + 0.5) / n as f32, (y as f32 + 0.5) / n as f32).as_dvec3();
+            (cube_texel_solid_angle(n, x, y), !sky.near_sun(c, (8.0 / n as f64).min(0.2)))
+        })
+    });
     errors(vals, &flat, omega)
 }
 
-fn latlong_errors(out: &Image, reference: &[f64]) -> (f64, f64, f64) {
+fn latlong_errors(out: &Image, reference: &[f64], sky: &Sky) -> Errors {
     let (w, h) = (out.width(), out.height());
     let vals = out.data().chunks_exact(3).map(|t| t[0] as f64);
-    let omega = (0..w * h).map(|k| equirect_texel_solid_angle(w, h, k / w));
+    let omega = (0..w * h).map(|k| {
+        let (x, y) = (k % w, k / w);
+        let c = crate::env::dir::latlong_dir((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32).as_dvec3();
+        (equirect_texel_solid_angle(w, h, y), !sky.near_sun(c, (4.0 * PI / h as f64).min(0.2)))
+    });
     errors(vals, reference, omega)
 }
 
@@ -351,15 +382,21 @@ fn sampling_name(s: Sampling) -> String {
     }
 }
 
-fn score_cube(c: &CubeMap, reference: &[Vec<f64>], sky: &Sky) -> Vec<String> {
-    let (rms, max, energy) = cube_errors(c, reference);
-    let (edge, inner) = seam_errors(c, reference, sky);
-    vec![sig(rms, 3), sig(max, 3), sig(energy, 2), format!("{} / {}", sig(edge, 2), sig(inner, 2))]
+fn cells(e: &Errors) -> Vec<String> {
+    vec![sig(e.rms, 3), sig(e.rms_sky, 3), sig(e.max, 3), sig(e.energy, 2)]
 }
 
-fn score_ll(l: &Image, reference: &[f64]) -> Vec<String> {
-    let (rms, max, energy) = latlong_errors(l, reference);
-    vec![sig(rms, 3), sig(max, 3), sig(energy, 2), "-".into()]
+fn score_cube(c: &CubeMap, reference: &[Vec<f64>], sky: &Sky) -> Vec<String> {
+    let (edge, inner) = seam_errors(c, reference, sky);
+    let mut v = cells(&cube_errors(c, reference, sky));
+    v.push(format!("{} / {}", sig(edge, 2), sig(inner, 2)));
+    v
+}
+
+fn score_ll(l: &Image, reference: &[f64], sky: &Sky) -> Vec<String> {
+    let mut v = cells(&latlong_errors(l, reference, sky));
+    v.push("-".into());
+    v
 }
 
 const SHARP: Sampling = Sampling::Sharp { scale: 1.0, max: 32 };
@@ -409,12 +446,13 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         "1 thread (s)",
         threads_col.as_str(),
         "RMS rel. error",
+        "RMS rel. error, sky",
         "max rel. error",
         "energy error",
         "max jump error: cube edges / inside faces",
     ];
     let note = format!(
-        "Analytic sky: real SH to band 4 plus a 2-degree disc of radiance 200 over a sky of about 0.85 (RGB f32). Inputs are the exact per-texel averages; errors are per texel against the exact averages of the output texels (channel 0): RMS and max of |out - ref| / ref (the max sits on the disc's rim, where any positive filter blurs), the total energy sum(L Omega) with exact solid angles, and the largest error of the jump between neighbouring texels (relative to their value) across the 12 cube edges vs inside faces, away from the disc. Times: best of {reps}. \"footprint\" (the default) integrates the bilinear reconstruction over each output texel's whole footprint, ceil(extent in source texels) stratified samples per axis; \"sharp\" takes one lookup up to a footprint of sqrt(3) source texels (where the source texels' own box and the bilinear tent already blur as much as the footprint) and the footprint integral beyond; \"bilinear point\" is one lookup at the texel centre."
+        "Analytic sky: real SH to band 4 plus a 2-degree disc of radiance 200 over a sky of about 0.85 (RGB f32). Inputs are the exact per-texel averages; errors are per texel against the exact averages of the output texels (channel 0): RMS and max of |out - ref| / ref (over all texels, where the disc's rim dominates: any positive filter spreads its light into the dim texels beside it, while a point sample mostly misses it; and over the sky away from the disc), the total energy sum(L Omega) with exact solid angles, and the largest error of the jump between neighbouring texels (relative to their value) across the 12 cube edges vs inside faces, away from the disc. Times: best of {reps}. \"footprint\" (the default) integrates the bilinear reconstruction over each output texel's whole footprint, ceil(extent in source texels) stratified samples per axis; \"sharp\" takes one lookup up to a footprint of sqrt(3) source texels (where the source texels' own box and the bilinear tent already blur as much as the footprint) and the footprint integral beyond; \"bilinear point\" is one lookup at the texel centre."
     );
     let mut t = Table::new("Environment maps: lat-long <-> cube at the same texel density", note.clone(), &headers);
     let mut minify = Table::new(
@@ -453,10 +491,10 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                 Some(spt),
                 true,
                 || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
-                |l: &Image| score_ll(l, &ref_ll),
+                |l: &Image| score_ll(l, &ref_ll, &sky),
             );
-            if last {
-                continue;
+            if last || (!cfg.quick && n != 256) {
+                continue; // round trips at one size keep the full run short
             }
             row.add(
                 format!("latlong {}x{h} -> cube {n}^2 -> latlong", 2 * h),
@@ -467,7 +505,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                     let c = resample::to_cube(&ll_source, n, s);
                     resample::to_panorama(&Source::cube(&c), Projection::LatLong, 2 * h, h, s)
                 },
-                |l: &Image| score_ll(l, &ref_ll),
+                |l: &Image| score_ll(l, &ref_ll, &sky),
             );
             row.add(
                 format!("cube {n}^2 -> latlong -> cube"),
@@ -494,7 +532,8 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     for div in [4u32, 16] {
         let (n, h) = (big_n / div, big_h / div);
         let (ref_cube, ref_ll) = (sky.cube(n), sky.latlong(2 * h, h));
-        for s in [Sampling::default(), SHARP, POINT] {
+        // (sharp equals the footprint integral when every footprint is over sqrt(3) source texels)
+        for s in [Sampling::default(), POINT] {
             let spt = resample::mean_samples(&ll_source, None, n, s);
             row.add(
                 format!("latlong {}x{big_h} -> cube {n}^2", 2 * big_h),
@@ -511,7 +550,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                 Some(spt),
                 false,
                 || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
-                |l: &Image| score_ll(l, &ref_ll),
+                |l: &Image| score_ll(l, &ref_ll, &sky),
             );
         }
     }
@@ -531,6 +570,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             "level",
             "face",
             "RMS rel. error",
+            "RMS rel. error, sky",
             "max rel. error",
             "energy error",
             "max jump error: cube edges / inside faces",
@@ -542,16 +582,9 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             break;
         }
         let reference = sky.cube(n);
-        let (rms, max, energy) = cube_errors(level, &reference);
-        let (edge, inner) = seam_errors(level, &reference, &sky);
-        m.row(vec![
-            l.to_string(),
-            format!("{n}^2"),
-            sig(rms, 3),
-            sig(max, 3),
-            sig(energy, 2),
-            format!("{} / {}", sig(edge, 2), sig(inner, 2)),
-        ]);
+        let mut row = vec![l.to_string(), format!("{n}^2")];
+        row.extend(score_cube(level, &reference, &sky));
+        m.row(row);
     }
     vec![t, minify, m]
 }

@@ -154,31 +154,21 @@ fn longitude(p: f32, q: f32, offset: f32) -> f32 {
     if u >= 1.0 { u - 1.0 } else { u }
 }
 
-/// atan(t) for t in [0, 1], to about 1e-7 (Cephes' atanf: one reduction by
-/// pi/4 and a degree-9 odd polynomial); a fast path for resampling.
-#[inline]
-fn atan01(t: f32) -> f32 {
-    let (base, x) = if t > 0.414_213_57 { (std::f32::consts::FRAC_PI_4, (t - 1.0) / (t + 1.0)) } else { (0.0, t) };
-    let z = x * x;
-    base + (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * x + x
-}
-
-/// atan2(y, x) to about 1e-7 rad, with atan2(0, 0) = 0; a fast path whose
-/// reference is `f32::atan2` (tests compare the two).
+/// atan2(y, x) to about 1e-7 rad, with atan2(0, 0) = 0 and no branches
+/// (Cephes' atanf polynomial after reducing to [0, tan(pi/8)]); the
+/// resampler's fast path, whose reference is `f32::atan2` (tests compare them).
 #[inline]
 pub fn atan2_fast(y: f32, x: f32) -> f32 {
     let (ax, ay) = (x.abs(), y.abs());
-    let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
-    if den == 0.0 {
-        return 0.0;
-    }
-    let mut r = atan01(num / den);
-    if ay > ax {
-        r = std::f32::consts::FRAC_PI_2 - r;
-    }
-    if x < 0.0 {
-        r = PI - r;
-    }
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    let t = if hi > 0.0 { lo / hi } else { 0.0 };
+    let big = t > 0.414_213_57;
+    let xr = if big { (t - 1.0) / (t + 1.0) } else { t };
+    let z = xr * xr;
+    let poly = (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * xr + xr;
+    let mut r = if big { std::f32::consts::FRAC_PI_4 + poly } else { poly };
+    r = if ay > ax { std::f32::consts::FRAC_PI_2 - r } else { r };
+    r = if x < 0.0 { PI - r } else { r };
     if y < 0.0 { -r } else { r }
 }
 

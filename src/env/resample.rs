@@ -79,7 +79,7 @@ impl<'a> Source<'a> {
                 let em = e.dot(m);
                 let da = (e.dot(s) - a * em) / ma;
                 let db = (e.dot(t) - bb * em) / ma;
-                0.5 * b.size() as f32 * da.hypot(db)
+                0.5 * b.size() as f32 * (da * da + db * db).sqrt()
             }
             Source::Panorama { image, projection } => {
                 let (w, h) = (image.width() as f32, image.height() as f32);
@@ -99,7 +99,7 @@ impl<'a> Source<'a> {
                         let du = (q * ep - p * eq) / r2 / std::f32::consts::TAU * w;
                         let dr = (p * ep + q * eq) / r;
                         let dv = (z * dr - r * ez) / (r2 + z * z) / std::f32::consts::PI * h;
-                        du.hypot(dv)
+                        (du * du + dv * dv).sqrt()
                     }
                     Projection::Sphere => {
                         let (u0, v0) = projection.uv((d - 0.5 * e).normalize());
