@@ -138,3 +138,25 @@ fn a_sun_of_1e5_on_a_1e_3_sky_stays_positive_and_keeps_its_energy() {
     env_ok(&[p(&src), "-o", p(&packed), "--to", "cube", "--format", "rgb9e5", "--size", "32"]);
     assert!(read(&packed).is_cube());
 }
+
+#[test]
+fn output_bytes_do_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ll = Image::from_fn(96, 48, 3, |x, y, c| 0.25 + ((x * 5 + y * 3 + c as u32) % 11) as f32);
+    let src = d.join("ll.exr");
+    io::write(&src, &Texture::single(ll), Encoding::Exr { half: false }).unwrap();
+    let mut outputs = vec![];
+    for threads in ["1", "2", "3"] {
+        let out = d.join(format!("cube_{threads}.ktx2"));
+        let status = bin()
+            .args(["--threads", threads, "env", p(&src), "-o", p(&out), "--to", "cube", "--mips", "--size", "20"])
+            .args(["--format", "rgba32f"])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        outputs.push(std::fs::read(&out).unwrap());
+    }
+    assert_eq!(outputs[0], outputs[1]);
+    assert_eq!(outputs[0], outputs[2]);
+}

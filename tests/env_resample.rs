@@ -325,3 +325,28 @@ fn straight_alpha_is_filtered_premultiplied() {
         }
     }
 }
+
+#[test]
+fn blinn_newell_and_sphere_maps_read_back_as_they_were_written() {
+    // cube -> panorama -> cube returns the sky (away from the sphere map's
+    // degenerate rim around -Z): a wrong orientation on either side would not
+    let cube = cube_of(16, linear);
+    let src = EnvMap::Cube(cube.clone());
+    for (p, size) in [(Projection::BlinnNewell, 64u32), (Projection::Sphere, 128)] {
+        let pano = src.convert(Layout::Panorama(p), size, Sampling::default());
+        let back = pano.convert(Layout::Cube, 16, Sampling::default());
+        let EnvMap::Cube(back) = back else { unreachable!() };
+        for f in Face::ALL {
+            for y in 0..16 {
+                for x in 0..16 {
+                    let d = cube_dir(f, (x as f32 + 0.5) / 16.0, (y as f32 + 0.5) / 16.0);
+                    if p == Projection::Sphere && d.z < -0.5 {
+                        continue;
+                    }
+                    let (a, b) = (back.face(f).texel(x, y)[0], cube.face(f).texel(x, y)[0]);
+                    assert!((a - b).abs() < 0.02, "{p:?} {f:?} ({x}, {y}): {a} vs {b}");
+                }
+            }
+        }
+    }
+}
