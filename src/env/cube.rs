@@ -335,9 +335,10 @@ impl BorderedCube {
         // (centre s n = i + 0.5) is bordered texel i + 1
         let x = (s * n + 0.5).clamp(0.5, n + 0.5);
         let y = (t * n + 0.5).clamp(0.5, n + 0.5);
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let (x0, y0) = ((x0 as usize).min(self.n as usize), (y0 as usize).min(self.n as usize));
+        // x, y >= 0.5: truncation is the floor
+        let (x0, y0) = (x as usize, y as usize);
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+        let (x0, y0) = (x0.min(self.n as usize), y0.min(self.n as usize));
         let stride = (self.n + 2) as usize;
         let c = self.channels;
         let base = f.index() * stride * stride;

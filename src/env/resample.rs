@@ -112,6 +112,14 @@ impl<'a> Source<'a> {
     }
 }
 
+/// floor(x) as an integer without a libm call (the x86-64 baseline has no
+/// rounding instruction); exact for |x| < 2^31.
+#[inline]
+pub(crate) fn floor_i32(x: f32) -> i32 {
+    let i = x as i32;
+    if (i as f32) > x { i - 1 } else { i }
+}
+
 /// Bilinear lookup in a panorama: longitude wraps, and a row beyond a pole
 /// continues over it (the row at the pole, half a turn away) when the width
 /// is even; the sphere map clamps to its edges.
@@ -121,9 +129,9 @@ fn sample_panorama(image: &Image, projection: Projection, d: Vec3, out: &mut [f3
     let (w, h) = (image.width() as i32, image.height() as i32);
     let x = u * w as f32 - 0.5;
     let y = v * h as f32 - 0.5;
-    let (x0f, y0f) = (x.floor(), y.floor());
-    let (fx, fy) = (x - x0f, y - y0f);
-    let (xi, yi) = ((x0f as i32).clamp(-1, w - 1), (y0f as i32).clamp(-1, h - 1));
+    let (xi, yi) = (floor_i32(x), floor_i32(y));
+    let (fx, fy) = (x - xi as f32, y - yi as f32);
+    let (xi, yi) = (xi.clamp(-1, w - 1), yi.clamp(-1, h - 1));
     let (cols, rows) = if projection == Projection::Sphere {
         ([xi.max(0), (xi + 1).min(w - 1)], [yi.max(0), (yi + 1).min(h - 1)])
     } else {
@@ -241,8 +249,8 @@ fn sharp_axis(extent: f32, scale: f32, max: u32) -> Axis {
 
 /// Samples over the whole texel: ceil(extent x scale) per axis.
 fn footprint_axis(extent: f32, scale: f32, max: u32) -> Axis {
-    let n = (extent * scale).ceil();
-    let n = if n.is_nan() || n >= max as f32 { max } else { (n as u32).max(1) };
+    let e = extent * scale;
+    let n = if e.is_nan() || e >= max as f32 { max } else { ((-floor_i32(-e)) as u32).max(1) }; // ceil
     Axis { n, spread: 1.0 }
 }
 
@@ -343,4 +351,22 @@ pub fn to_cube(src: &Source, size: u32, sampling: Sampling) -> CubeMap {
 pub fn to_panorama(src: &Source, projection: Projection, width: u32, height: u32, sampling: Sampling) -> Image {
     let data = render(src, Target::Panorama { projection, w: width, h: height }, sampling);
     Image::from_vec(width, height, src.channels() as u8, data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integer_floor_and_counts_match_std() {
+        for k in -4000..4000 {
+            let x = k as f32 * 0.00137 - 0.5;
+            assert_eq!(floor_i32(x), x.floor() as i32, "{x}");
+        }
+        for (e, n) in [(0.3f32, 1u32), (1.0, 1), (1.0001, 2), (2.5, 3), (40.0, 32), (f32::INFINITY, 32)] {
+            assert_eq!(footprint_axis(e, 1.0, 32).n, n, "{e}");
+        }
+        assert_eq!(sharp_axis(1.7, 1.0, 32).n, 1);
+        assert_eq!(sharp_axis(1.8, 1.0, 32).n, 2);
+    }
 }
