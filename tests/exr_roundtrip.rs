@@ -80,6 +80,15 @@ fn float_round_trips_bit_exact_for_every_channel_layout() {
         assert_eq!(loaded.source.encoding, "float");
         assert_eq!(loaded.source.bits_per_channel, 32);
         assert!(loaded.source.float);
+        // OpenEXR is linear by definition: --color srgb does not re-decode it
+        let path = dir.path().join(format!("f{c}.exr"));
+        let srgb = ReadOptions { assume: Some(ColorSpace::Srgb), ..allow() };
+        let again = io::read(&path, &srgb).unwrap();
+        assert_eq!(bits(again.texture.base()), bits(&img));
+        assert_eq!(
+            (again.source.color_space, again.texture.base().color_space),
+            (ColorSpace::Linear, ColorSpace::Linear)
+        );
     }
 }
 
