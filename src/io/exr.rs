@@ -391,9 +391,12 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let mut images = Vec::with_capacity(geo.sizes.len());
     for (level, &(lw, lh)) in geo.sizes.iter().enumerate() {
         let n = lw * lh;
-        let mut data = vec![0.0f32; n * c];
+        let mut planes: Vec<Option<&FlatSamples>> = Vec::with_capacity(c);
         for (ch, levels) in sample_levels.iter().enumerate() {
-            let Some(levels) = levels else { continue };
+            let Some(levels) = levels else {
+                planes.push(None);
+                continue;
+            };
             let samples = levels.get(level).ok_or_else(|| Error::decode(path, format!("level {level} is missing")))?;
             if samples.len() != n {
                 return Err(Error::decode(
@@ -401,9 +404,18 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                     format!("level {level} holds {} samples, its size {lw}x{lh} needs {n}", samples.len()),
                 ));
             }
-            let name = &header.channels.list[map.sources[ch].expect("source")].name;
-            write_channel(path, samples, &mut data, ch, c, name)?;
+            if let FlatSamples::U32(v) = samples
+                && let Some(&big) = v.iter().find(|&&s| s > F32_EXACT_INT)
+            {
+                let name = &header.channels.list[map.sources[ch].expect("source")].name;
+                return Err(Error::unsupported(
+                    path,
+                    format!("uint channel '{name}' holds {big}, above 2^24: f32 cannot hold it exactly"),
+                ));
+            }
+            planes.push(Some(samples));
         }
+        let data = interleave(&planes, lw, lh);
         let mut image = Image::from_vec(lw as u32, lh as u32, c as u8, data);
         image.color_space = ColorSpace::Linear;
         image.alpha = map.alpha;
@@ -455,30 +467,28 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     Ok(Loaded { texture, source })
 }
 
-/// Store one channel's planar samples into interleaved `data` at channel `ch` of `c`.
-fn write_channel(
-    path: &Path,
-    samples: &FlatSamples,
-    data: &mut [f32],
-    ch: usize,
-    c: usize,
-    name: &exr::meta::attribute::Text,
-) -> Result<()> {
-    let dst = data.chunks_exact_mut(c).map(|px| &mut px[ch]);
-    match samples {
-        FlatSamples::F16(v) => dst.zip(v).for_each(|(d, s)| *d = s.to_f32()),
-        FlatSamples::F32(v) => dst.zip(v).for_each(|(d, s)| *d = *s),
-        FlatSamples::U32(v) => {
-            if let Some(&big) = v.iter().find(|&&s| s > F32_EXACT_INT) {
-                return Err(Error::unsupported(
-                    path,
-                    format!("uint channel '{name}' holds {big}, above 2^24: f32 cannot hold it exactly"),
-                ));
+/// Interleave planar channels (None: a constant 0) into `lw * lh` texels,
+/// row by row in parallel (each output value depends on one input only).
+fn interleave(planes: &[Option<&FlatSamples>], lw: usize, lh: usize) -> Vec<f32> {
+    use half::slice::HalfFloatSliceExt;
+    let c = planes.len();
+    let mut data = vec![0.0f32; lw * lh * c];
+    data.par_chunks_mut(lw * c).enumerate().for_each(|(y, row)| {
+        let mut line = vec![0.0f32; lw];
+        for (ch, plane) in planes.iter().enumerate() {
+            let Some(plane) = plane else { continue };
+            let span = y * lw..(y + 1) * lw;
+            match plane {
+                FlatSamples::F16(v) => v[span].convert_to_f32_slice(&mut line),
+                FlatSamples::F32(v) => line.copy_from_slice(&v[span]),
+                FlatSamples::U32(v) => line.iter_mut().zip(&v[span]).for_each(|(d, s)| *d = *s as f32),
             }
-            dst.zip(v).for_each(|(d, s)| *d = *s as f32);
+            for (px, v) in row.chunks_exact_mut(c).zip(&line) {
+                px[ch] = *v;
+            }
         }
-    }
-    Ok(())
+    });
+    data
 }
 
 // ---------------------------------------------------------------------------
