@@ -326,8 +326,13 @@ fn output_is_deterministic() {
     );
     let (a, b) = (dir.path().join("a.exr"), dir.path().join("b.exr"));
     io::write(&a, &texture, Encoding::Exr { half: false }).unwrap();
-    io::write(&b, &texture, Encoding::Exr { half: false }).unwrap();
-    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+    // one thread takes the exr crate's sequential path: the same bytes
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    one.install(|| io::write(&b, &texture, Encoding::Exr { half: false })).unwrap();
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let read_one = one.install(|| io::read(&a, &allow())).unwrap();
+    assert!(read_one.texture == io::read(&a, &allow()).unwrap().texture);
+    assert!(read_one.texture == texture);
 }
 
 // ---------------------------------------------------------------------------

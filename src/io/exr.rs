@@ -67,8 +67,11 @@
 //!   products are exact (alpha 1, or a power of two without underflow).
 //! - half: finite values beyond +-65504 saturate to +-65504 instead of
 //!   overflowing to infinity; others round to nearest even; NaN / Inf stay.
+//!   A 4-channel image whose alpha mode is `None` is stored as it is.
 //! - Line order INCREASING: the exr crate then writes blocks in file order
-//!   whatever its threads do, so the bytes are the same on every run.
+//!   whatever its threads do, so the bytes are the same on every run and
+//!   thread count. Compression runs on the exr crate's own thread pool (all
+//!   cores), or sequentially when texforge runs on one thread (`--threads 1`).
 
 use std::cell::Cell;
 use std::io::Cursor;
@@ -95,7 +98,7 @@ use crate::image::{AlphaMode, ColorSpace, Image, Levels, Semantic, Texture, full
 /// Largest half value; finite values beyond it saturate here when written as half.
 const HALF_MAX: f32 = 65504.0;
 
-/// Largest integer below which every u32 converts to f32 exactly.
+/// Every integer up to 2^24 converts to f32 exactly; larger u32 samples are refused.
 const F32_EXACT_INT: u32 = 1 << 24;
 
 /// Compressed blocks decompressed per parallel batch, per worker thread (bounds
