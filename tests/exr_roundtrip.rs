@@ -546,34 +546,34 @@ fn limits_are_checked_on_all_levels_before_decoding() {
 
 fn sample_file(dir: &Path) -> (PathBuf, Vec<u8>) {
     let path = dir.join("good.exr");
-    let img = Image::from_fn(19, 13, 4, |x, y, c| level_value(0, x, y, c));
+    let img = Image::from_fn(9, 5, 4, |x, y, c| level_value(0, x, y, c));
     io::write(&path, &Texture::single(img), Encoding::Exr { half: true }).unwrap();
     let bytes = std::fs::read(&path).unwrap();
     (path, bytes)
 }
 
 #[test]
-fn every_truncation_and_many_bit_flips_fail_cleanly() {
+fn every_truncation_and_every_bit_flip_fail_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let (_, bytes) = sample_file(dir.path());
+    // the reader on the bytes in memory (io::read adds only the file read): fast enough for every case
     let bad = dir.path().join("bad.exr");
     for len in 0..bytes.len() {
-        std::fs::write(&bad, &bytes[..len]).unwrap();
-        let err = io::read(&bad, &allow()).expect_err("a truncated file must not decode");
+        let err = io::exr::read(&bad, &bytes[..len], &allow()).expect_err("a truncated file must not decode");
+        assert!(matches!(err, Error::Decode { .. }), "truncated to {len}: {err}");
         assert!(err.to_string().starts_with(&bad.display().to_string()), "{err}");
     }
-    // flip one bit in each byte (in turn): decoding may succeed with other values, but never panics
+    // every single-bit flip: decoding may succeed with other values, but never panics
     let mut ok = 0;
-    for i in 0..bytes.len() {
+    for i in 0..bytes.len() * 8 {
         let mut b = bytes.clone();
-        b[i] ^= 1 << (i % 8);
-        std::fs::write(&bad, &b).unwrap();
-        match io::read(&bad, &allow()) {
+        b[i / 8] ^= 1 << (i % 8);
+        match io::exr::read(&bad, &b, &allow()) {
             Ok(_) => ok += 1,
             Err(e) => assert!(e.to_string().starts_with(&bad.display().to_string()), "{e}"),
         }
     }
-    assert!(ok < bytes.len(), "some flips must be caught");
+    assert!(ok < bytes.len() * 4, "most flips must be caught ({ok} decoded)");
 }
 
 fn texforge(args: &[&str]) -> std::process::Output {
