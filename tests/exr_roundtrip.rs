@@ -719,3 +719,58 @@ fn a_data_window_away_from_the_origin_is_the_image() {
     assert_eq!((img.width(), img.height()), (6, 4));
     assert_eq!(img.data(), (0..n).map(|i| i as f32).collect::<Vec<_>>());
 }
+
+#[test]
+fn random_damage_to_every_compression_never_panics() {
+    use x::WritableImage;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("damaged.exr");
+    let mut state = 0x9E37_79B9_7F4A_7C15u64; // xorshift: the same damage every run
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let compressions = [
+        x::Compression::Uncompressed,
+        x::Compression::RLE,
+        x::Compression::ZIP1,
+        x::Compression::ZIP16,
+        x::Compression::PIZ,
+        x::Compression::PXR24,
+        x::Compression::B44,
+        x::Compression::B44A,
+    ];
+    let (w, h) = (23, 17);
+    let halfs =
+        |v: f32| x::FlatSamples::F16((0..w * h).map(|i| half::f16::from_f32(v + (i % 7) as f32 * 0.3)).collect());
+    for compression in compressions {
+        for blocks in [x::Blocks::ScanLines, x::Blocks::Tiles(x::Vec2(8, 8))] {
+            let channels = vec![
+                x::AnyChannel::new("R", halfs(1.0)),
+                x::AnyChannel::new("G", halfs(2.0)),
+                x::AnyChannel::new("B", x::FlatSamples::F32(vec![0.5; w * h])),
+                x::AnyChannel::new("A", halfs(0.5)),
+            ];
+            let encoding = x::Encoding { compression, blocks, line_order: x::LineOrder::Increasing };
+            let layer =
+                x::Layer::new((w, h), x::LayerAttributes::default(), encoding, x::AnyChannels::sort(channels.into()));
+            let mut bytes = Vec::new();
+            x::Image::from_layer(layer).write().to_buffered(std::io::Cursor::new(&mut bytes)).unwrap();
+            assert!(io::exr::read(&path, &bytes, &allow()).is_ok(), "{compression:?} {blocks:?} reads");
+            for _ in 0..400 {
+                let mut b = bytes.clone();
+                for _ in 0..1 + next() % 6 {
+                    let i = next() as usize % b.len();
+                    b[i] = next() as u8;
+                }
+                if let Err(e) = io::exr::read(&path, &b, &allow()) {
+                    let msg = e.to_string();
+                    assert!(msg.starts_with(&path.display().to_string()) && !msg.contains('\n'), "{msg}");
+                }
+            }
+        }
+    }
+    // (with exr 1.74.3 this damage includes one case where the crate panics: caught, a decode error)
+}
