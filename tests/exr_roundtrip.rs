@@ -470,6 +470,15 @@ fn other_channel_sets_map_to_data() {
     assert_eq!(loaded.source.encoding, "mixed (R,G,B half; A float)");
     assert_eq!(loaded.source.bits_per_channel, 32);
 
+    // luminance/chroma: Y alone would lose the colour, so refused
+    let path = dir.path().join("yc.exr");
+    write_layers(
+        &path,
+        vec![layer(None, (5, 2), vec![("Y", f32s(n, 0.0)), ("RY", f32s(n, 0.0)), ("BY", f32s(n, 0.0))])],
+    );
+    let msg = io::read(&path, &allow()).unwrap_err().to_string();
+    assert!(msg.contains("luminance/chroma"), "{msg}");
+
     // two channels with no meaning texforge knows: refused, named
     let path = dir.path().join("uv.exr");
     write_layers(&path, vec![layer(None, (5, 2), vec![("U", f32s(n, 0.0)), ("V", f32s(n, 0.0))])]);
@@ -524,6 +533,38 @@ fn round_up_levels_are_read_when_they_match_and_refused_otherwise() {
         loaded.texture.levels.as_slice().iter().map(|l| (l[0].width() as usize, l[0].height() as usize)).collect();
     assert_eq!(sizes, down);
     assert_eq!(loaded.source.encoding, "float");
+}
+
+#[test]
+fn round_up_rip_files_follow_the_same_rule() {
+    use x::WritableImage;
+    let dir = tempfile::tempdir().unwrap();
+    let round = exr::math::RoundingMode::Up;
+    for ((w, h), fits) in [((16usize, 4usize), true), ((5, 3), false)] {
+        let levels: Vec<_> = exr::meta::rip_map_levels(round, x::Vec2(w, h)).collect();
+        let count = x::Vec2(exr::meta::compute_level_count(round, w), exr::meta::compute_level_count(round, h));
+        let maps = levels.iter().enumerate().map(|(k, (_, s))| f32s(s.area(), k as f32 * 100.0)).collect();
+        let data =
+            x::Levels::Rip { rounding_mode: round, level_data: x::RipMaps { map_data: maps, level_count: count } };
+        let channels = x::AnyChannels::sort(smallvec(x::AnyChannel::new("Y", data)));
+        let encoding = x::Encoding { blocks: x::Blocks::Tiles(x::Vec2(4, 4)), ..x::Encoding::SMALL_LOSSLESS };
+        let path = dir.path().join(format!("rip{w}.exr"));
+        let layer = x::Layer::new((w, h), x::LayerAttributes::default(), encoding, channels);
+        x::Image::from_layer(layer).write().to_file(&path).unwrap();
+        let read = io::read(&path, &allow());
+        if fits {
+            let loaded = read.unwrap();
+            let Levels::Rip { x_count, y_count, levels: back } = &loaded.texture.levels else { panic!("rip") };
+            assert_eq!((*x_count, *y_count), (5, 3));
+            assert_eq!(loaded.source.encoding, "float, ROUND_UP levels");
+            let (i, j) = (3, 1); // 2 x 2, the ninth level in storage order
+            assert_eq!((back[j * 5 + i][0].width(), back[j * 5 + i][0].height()), (2, 2));
+            assert_eq!(back[j * 5 + i][0].data(), [800.0, 801.0, 802.0, 803.0]);
+        } else {
+            let msg = read.unwrap_err().to_string();
+            assert!(msg.contains("ROUND_UP levels (5x3, 3x3, 2x3, 1x3, 5x2, 3x2, ...)"), "{msg}");
+        }
+    }
 }
 
 #[test]

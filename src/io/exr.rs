@@ -14,8 +14,8 @@
 //!   B = 0 when A is present; a layer of exactly one channel (any name: `Z`,
 //!   `R`, `mask`) -> one channel of `Data`. Other channels in the chosen layer
 //!   (e.g. a `Z` beside R,G,B,A) are ignored; any other set is refused, naming
-//!   the channels. Subsampled channels (luminance/chroma files) and deep data
-//!   are refused.
+//!   the channels. Luminance/chroma images (RY, BY), subsampled channels and
+//!   deep data are refused.
 //! - **Samples.** half and float convert to f32 exactly; uint samples convert
 //!   exactly up to 2^24 and the read is refused above (an ID that f32 cannot
 //!   hold would silently change). `SourceInfo::encoding` is "half", "float",
@@ -314,6 +314,13 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         return Err(Error::decode(path, "OpenEXR file has no channels"));
     }
     let chosen = &layers[choose_layer(&layers).map_err(|m| Error::unsupported(path, m))?];
+    if chosen.find("RY").is_some() || chosen.find("BY").is_some() {
+        // taking Y alone would silently drop the colour
+        return Err(Error::unsupported(
+            path,
+            format!("layer {}: luminance/chroma (Y, RY, BY) images", chosen.describe()),
+        ));
+    }
     let map = map_channels(chosen).ok_or_else(|| {
         Error::unsupported(
             path,
