@@ -137,7 +137,7 @@ fn bad_ktx2_files_are_refused_cleanly() {
     // truncated, at several places
     for n in [20, 90, bytes.len() - 10] {
         std::fs::write(&bad, &bytes[..n]).unwrap();
-        refused(dir.path(), &bad, "cannot decode");
+        refused(dir.path(), &bad, "cannot decode: KTX2 truncated");
     }
     // a corrupted header: faceCount 0, then a DFD offset past the end, then a level count too large
     for (at, v) in [(36usize, 0u32), (48, 0x00ff_ffff), (40, 30)] {
@@ -172,4 +172,79 @@ fn decoded_size_limit_applies_to_ktx2() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--max-bytes"));
     ok(&["info", p(&ktx), "--max-bytes", "140"]);
+}
+
+#[test]
+fn info_describes_cube_maps_arrays_and_non_finite_values() {
+    use texforge::image::{Image, Levels, Texture, level_size};
+    use texforge::io::{self, Encoding, PixelFormat};
+    let dir = tempfile::tempdir().unwrap();
+    // a cube map array (2 layers) of 3 mip levels, RGBA16F, one NaN and one Inf in the smallest level
+    let mut levels: Vec<Vec<Image>> = (0..3)
+        .map(|l| {
+            let n = level_size(4, l);
+            (0..12)
+                .map(|i| Image::from_fn(n, n, 4, |x, y, c| (i * 40 + l * 10 + x + y) as f32 + c as f32 * 0.25))
+                .collect()
+        })
+        .collect();
+    levels[2][5].data_mut()[0] = f32::NAN;
+    levels[2][7].data_mut()[1] = f32::INFINITY;
+    let t = Texture { faces: 6, layers: 2, is_array: true, levels: Levels::Mip(levels) };
+    let ktx = dir.path().join("cube.ktx2");
+    io::write(&ktx, &t, Encoding::Ktx2(PixelFormat::R16G16B16A16_SFLOAT)).unwrap();
+    let j = info_json(&ktx);
+    assert_eq!(j["level_mode"], "mip");
+    assert_eq!(j["levels"], serde_json::json!([[4, 4], [2, 2], [1, 1]]));
+    assert_eq!((j["faces"].as_u64(), j["layers"].as_u64(), j["is_array"].as_bool()), (Some(6), Some(2), Some(true)));
+    assert_eq!((j["nan_count"].as_u64(), j["inf_count"].as_u64()), (Some(1), Some(1)));
+    // min of R over finite values is image 0 level 0 texel (0, 0); max of A is image 11 level 2 + 0.75 (all exact in half)
+    assert_eq!(j["range"][0][0], 0.0);
+    assert_eq!(j["range"][3][1], 460.75);
+    let text = String::from_utf8(ok(&["info", p(&ktx)]).stdout).unwrap();
+    assert!(text.contains("6 (cube map)") && text.contains("2 (array)"), "{text}");
+
+    // convert refuses non-finite values by default (exit 1, no output), repairs them on request
+    let out = dir.path().join("out.ktx2");
+    let r = texforge(&["convert", p(&ktx), "-o", p(&out)]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("non-finite"));
+    assert!(!out.exists());
+    ok(&["convert", p(&ktx), "-o", p(&out), "--nonfinite", "zero"]);
+    let j = info_json(&out);
+    assert_eq!((j["nan_count"].as_u64(), j["inf_count"].as_u64()), (Some(0), Some(0)));
+    assert_eq!(j["encoding"], "R16G16B16A16_SFLOAT");
+    assert_eq!((j["faces"].as_u64(), j["layers"].as_u64()), (Some(6), Some(2)));
+}
+
+#[test]
+fn ktx2_mip_chain_through_openexr_and_back_keeps_every_sample() {
+    use texforge::image::{Image, Texture, level_size};
+    use texforge::io::{self, Encoding, PixelFormat};
+    let dir = tempfile::tempdir().unwrap();
+    // half-exact values, alpha 1 (premultiplying by it changes nothing), 9x5 full chain
+    let levels: Vec<Image> = (0..4)
+        .map(|l| {
+            Image::from_fn(level_size(9, l), level_size(5, l), 4, |x, y, c| {
+                if c == 3 { 1.0 } else { (x * 8 + y * 3 + c as u32 + l * 50) as f32 * 0.125 - 4.0 }
+            })
+        })
+        .collect();
+    let ktx = dir.path().join("a.ktx2");
+    io::write(&ktx, &Texture::mip(levels), Encoding::Ktx2(PixelFormat::R16G16B16A16_SFLOAT)).unwrap();
+    let exr = dir.path().join("a.exr");
+    ok(&["convert", p(&ktx), "-o", p(&exr)]);
+    let j = info_json(&exr);
+    assert_eq!(j["level_mode"], "mip");
+    assert_eq!(j["levels"], serde_json::json!([[9, 5], [4, 2], [2, 1], [1, 1]]));
+    let back = dir.path().join("b.ktx2");
+    ok(&["convert", p(&exr), "-o", p(&back)]);
+    assert_eq!(info_json(&back)["encoding"], "R16G16B16A16_SFLOAT", "float input stays RGBA16F");
+    // OpenEXR holds premultiplied colour, so the second KTX2 says so in its DFD
+    // flags (alpha is 1: the values are the same); every other byte is identical
+    let (a, mut b) = (std::fs::read(&ktx).unwrap(), std::fs::read(&back).unwrap());
+    let flags = u32_at(&a, 48) as usize + 15;
+    assert_eq!((a[flags], b[flags]), (0, 1), "KHR_DF_FLAG_ALPHA_PREMULTIPLIED after EXR");
+    b[flags] = 0;
+    assert!(a == b, "KTX2 -> EXR -> KTX2 is otherwise byte-identical");
 }
