@@ -6,6 +6,7 @@
 //! Each section is a function returning tables; [`SECTIONS`] lists them in
 //! the order BENCHMARKS.md shows them.
 
+pub mod env;
 pub mod mip;
 pub mod srgb;
 
@@ -70,6 +71,7 @@ pub struct Section {
 pub const SECTIONS: &[Section] = &[
     Section { name: "srgb", title: "sRGB codec", run: srgb::run },
     Section { name: "mip", title: "Mip chains", run: mip::run },
+    Section { name: "env", title: "Environment maps", run: env::run },
 ];
 
 /// Run `f` on a pool of `threads` threads.
