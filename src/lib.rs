@@ -7,6 +7,7 @@
 //! - [`error`]: the crate-wide [`Error`], sorted by cause, always naming the file
 //! - [`image`]: the pivot image type, colour spaces, sRGB transfer functions, textures of levels / faces / layers
 //! - [`io`]: PNG, JPEG, TGA, HDR, OpenEXR and KTX2 readers and writers, limits, atomic writes
+//! - [`normal`]: height maps to tangent-space normal maps (operators, units, encodings) and back (Poisson)
 //! - [`bench`]: the speed-against-error tables of `texforge bench` (and BENCHMARKS.md)
 //! - [`cli`]: the command-line definitions (no algorithms)
 
@@ -15,5 +16,6 @@ pub mod cli;
 pub mod error;
 pub mod image;
 pub mod io;
+pub mod normal;
 
 pub use error::{Error, Result};

@@ -1,0 +1,324 @@
+//! Gradient operators and the height -> normal step, twice: a scalar f64
+//! reference that reads every tap through the address mode, and the fast
+//! path (padded rows in a ring buffer per band of rows, fixed-size blocks the
+//! compiler vectorizes, rayon over bands) that tests compare with it.
+//!
+//! Every operator is a list of [`Pair`]s of taps, the same list for both
+//! directions (the operators are symmetric under transposition):
+//! d/dx gets w * (h(x + along, y + across) - h(x - along, y + across)),
+//! d/drow gets w * (h(x + across, y + along) - h(x + across, y - along)),
+//! and the sum times `norm` is the slope in height units per texel. The
+//! weights are small integers and `norm` makes a ramp of slope 1 give 1:
+//! sum over pairs of 2 * along * w = 1 / norm. Powers of two where the
+//! operator allows it, so ramps come out exact.
+
+use rayon::prelude::*;
+
+use super::{Address, NormalParams, Operator};
+use crate::image::{Image, Semantic};
+
+/// Two taps on opposite sides of the centre, `along` texels away in the
+/// derivative direction and `across` texels off the axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair {
+    pub along: usize,
+    pub across: i64,
+    pub w: f32,
+}
+
+/// The pairs of an operator and the factor that makes its ramp response 1.
+pub fn stencil(op: Operator) -> (Vec<Pair>, f64) {
+    let sep = |smooth: &[f32], derivative: &[(usize, f32)], spacing: usize, scale: f32, out: &mut Vec<Pair>| {
+        let half = (smooth.len() / 2) as i64;
+        for (j, &a) in smooth.iter().enumerate() {
+            for &(along, d) in derivative {
+                let across = (j as i64 - half) * spacing as i64;
+                out.push(Pair { along: along * spacing, across, w: a * d * scale });
+            }
+        }
+    };
+    let mut p = Vec::new();
+    let norm = match op {
+        Operator::Central => {
+            p.push(Pair { along: 1, across: 0, w: 1.0 });
+            1.0 / 2.0
+        }
+        Operator::Sobel => {
+            sep(&[1.0, 2.0, 1.0], &[(1, 1.0)], 1, 1.0, &mut p);
+            1.0 / 8.0
+        }
+        Operator::Scharr => {
+            sep(&[3.0, 10.0, 3.0], &[(1, 1.0)], 1, 1.0, &mut p);
+            1.0 / 32.0
+        }
+        Operator::Prewitt => {
+            sep(&[1.0, 1.0, 1.0], &[(1, 1.0)], 1, 1.0, &mut p);
+            1.0 / 6.0
+        }
+        Operator::Sobel5 => {
+            sep(&[1.0, 4.0, 6.0, 4.0, 1.0], &[(1, 2.0), (2, 1.0)], 1, 1.0, &mut p);
+            1.0 / 128.0
+        }
+        Operator::Multiscale => {
+            // Sobel at spacing s has ramp response 8 s; weights 1/2, 1/4, 1/4
+            // over the common factor 1/128 are 8, 2 and 1.
+            for (s, m) in [(1, 8.0), (2, 2.0), (4, 1.0)] {
+                sep(&[1.0, 2.0, 1.0], &[(1, 1.0)], s, m, &mut p);
+            }
+            1.0 / 128.0
+        }
+    };
+    (p, norm)
+}
+
+/// The unit normal of slopes (sx, srow) in height units per texel, in f64,
+/// safe for any finite slope (the vector is scaled by its largest component first).
+fn normal_f64(gx: f64, grow: f64, p: &NormalParams) -> [f64; 3] {
+    let nx = -p.scale * gx;
+    let ny = if p.y_down { -p.scale * grow } else { p.scale * grow };
+    let m = nx.abs().max(ny.abs()).max(1.0);
+    let (a, b, c) = (nx / m, ny / m, 1.0 / m);
+    let len = (a * a + b * b + c * c).sqrt();
+    [a / len, b / len, c / len]
+}
+
+/// The scalar reference: every tap read through the address mode, sums in
+/// f64. Slow; for tests and the benchmark's checks.
+pub fn normals_reference(height: &Image, p: &NormalParams) -> Image {
+    assert_eq!(height.channels(), 1, "height fields have one channel");
+    let (w, h) = (height.width() as usize, height.height() as usize);
+    let (pairs, norm) = stencil(p.operator);
+    let at = |x: i64, y: i64| height.data()[p.address.index(y, h) * w + p.address.index(x, w)] as f64;
+    let mut data = Vec::with_capacity(w * h * 3);
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let (mut sx, mut srow) = (0.0, 0.0);
+            for q in &pairs {
+                let (a, c, w) = (q.along as i64, q.across, q.w as f64);
+                sx += w * (at(x + a, y + c) - at(x - a, y + c));
+                srow += w * (at(x + c, y + a) - at(x + c, y - a));
+            }
+            let n = normal_f64(sx * norm, srow * norm, p);
+            data.extend(n.iter().map(|&v| v as f32));
+        }
+    }
+    let mut out = Image::from_vec(w as u32, h as u32, 3, data);
+    out.semantic = Semantic::Data;
+    out
+}
+
+/// What the per-texel finish needs: the factors from the sums to the
+/// tangent-space components, and whether slopes can be squared in f32.
+#[derive(Debug, Clone, Copy)]
+struct Finish {
+    kx: f32,
+    ky: f32,
+    /// 1 / (scale * norm): the z component of the unscaled vector in the steep path.
+    kz: f32,
+    sx_sign: f32,
+    sy_sign: f32,
+    steep: bool,
+}
+
+impl Finish {
+    fn new(p: &NormalParams, norm: f64, max_sum: f64) -> Self {
+        let k = p.scale * norm;
+        let ky_sign = if p.y_down { -1.0 } else { 1.0 };
+        // squares of slopes up to 1e18 stay far from f32::MAX (3.4e38)
+        let steep = k * max_sum > 1e18 || !(k * max_sum).is_finite();
+        Finish {
+            kx: (-k) as f32,
+            ky: (k * ky_sign) as f32,
+            kz: (1.0 / k) as f32,
+            sx_sign: -1.0,
+            sy_sign: ky_sign as f32,
+            steep,
+        }
+    }
+
+    /// Normals of a block of sums (one per texel) into `out` (3 values per texel).
+    #[inline(always)]
+    fn block(&self, sx: &[f32; BLOCK], sy: &[f32; BLOCK], out: &mut [f32]) {
+        const N: usize = BLOCK;
+        let out: &mut [f32; 3 * N] = (&mut out[..3 * N]).try_into().expect("block");
+        let (mut nx, mut ny, mut nz) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
+        if !self.steep {
+            for i in 0..N {
+                let a = self.kx * sx[i];
+                let b = self.ky * sy[i];
+                let inv = 1.0 / (a * a + b * b + 1.0).sqrt();
+                nx[i] = a * inv;
+                ny[i] = b * inv;
+                nz[i] = inv;
+            }
+        } else {
+            // (sign sx, sign sy, 1 / k) is parallel to the normal and never
+            // overflows; scale by its largest component before squaring
+            for i in 0..N {
+                let (a, b, c) = (self.sx_sign * sx[i], self.sy_sign * sy[i], self.kz);
+                let m = 1.0 / a.abs().max(b.abs()).max(c);
+                let (a, b, c) = (a * m, b * m, c * m);
+                let inv = 1.0 / (a * a + b * b + c * c).sqrt();
+                nx[i] = a * inv;
+                ny[i] = b * inv;
+                nz[i] = c * inv;
+            }
+        }
+        for i in 0..N {
+            out[3 * i] = nx[i];
+            out[3 * i + 1] = ny[i];
+            out[3 * i + 2] = nz[i];
+        }
+    }
+}
+
+/// Texels per block in the fast path.
+const BLOCK: usize = 16;
+
+/// One output row from padded rows (each `w + 2r` long, texel x at x + r),
+/// `rows[r + d]` being image row y + d.
+fn row_general(rows: &[&[f32]], r: usize, pairs: &[Pair], fin: &Finish, out: &mut [f32]) {
+    let w = out.len() / 3;
+    let mut x0 = 0;
+    while x0 < w {
+        let n = BLOCK.min(w - x0);
+        let (mut sx, mut sy) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
+        for q in pairs {
+            let a = q.along;
+            let row = rows[(r as i64 + q.across) as usize];
+            let (plus, minus) = (&row[x0 + r + a..][..n], &row[x0 + r - a..][..n]);
+            for i in 0..n {
+                sx[i] += q.w * (plus[i] - minus[i]);
+            }
+            let col = (x0 as i64 + r as i64 + q.across) as usize;
+            let (plus, minus) = (&rows[r + a][col..][..n], &rows[r - a][col..][..n]);
+            for i in 0..n {
+                sy[i] += q.w * (plus[i] - minus[i]);
+            }
+        }
+        if n == BLOCK {
+            fin.block(&sx, &sy, &mut out[3 * x0..]);
+        } else {
+            let mut tmp = [0.0f32; 3 * BLOCK];
+            fin.block(&sx, &sy, &mut tmp);
+            out[3 * x0..3 * (x0 + n)].copy_from_slice(&tmp[..3 * n]);
+        }
+        x0 += n;
+    }
+}
+
+/// The 3x3 operators fused: smoothing (a0, a1, a0) across, [-1 0 1] along,
+/// all six differences in registers (about twice as fast as term passes).
+fn row_3x3(rows: &[&[f32]], a0: f32, a1: f32, fin: &Finish, out: &mut [f32]) {
+    let w = out.len() / 3;
+    let (pm, p0, pp) = (rows[0], rows[1], rows[2]);
+    let mut x0 = 0;
+    while x0 < w {
+        let n = BLOCK.min(w - x0);
+        let (mut sx, mut sy) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
+        if n == BLOCK {
+            let m: &[f32; BLOCK + 2] = pm[x0..x0 + BLOCK + 2].try_into().expect("row");
+            let c: &[f32; BLOCK + 2] = p0[x0..x0 + BLOCK + 2].try_into().expect("row");
+            let q: &[f32; BLOCK + 2] = pp[x0..x0 + BLOCK + 2].try_into().expect("row");
+            for i in 0..BLOCK {
+                sx[i] = a0 * (m[i + 2] - m[i]) + a1 * (c[i + 2] - c[i]) + a0 * (q[i + 2] - q[i]);
+                sy[i] = a0 * (q[i] - m[i]) + a1 * (q[i + 1] - m[i + 1]) + a0 * (q[i + 2] - m[i + 2]);
+            }
+            fin.block(&sx, &sy, &mut out[3 * x0..]);
+        } else {
+            for i in 0..n {
+                let j = x0 + i;
+                sx[i] = a0 * (pm[j + 2] - pm[j]) + a1 * (p0[j + 2] - p0[j]) + a0 * (pp[j + 2] - pp[j]);
+                sy[i] = a0 * (pp[j] - pm[j]) + a1 * (pp[j + 1] - pm[j + 1]) + a0 * (pp[j + 2] - pm[j + 2]);
+            }
+            let mut tmp = [0.0f32; 3 * BLOCK];
+            fin.block(&sx, &sy, &mut tmp);
+            out[3 * x0..3 * (x0 + n)].copy_from_slice(&tmp[..3 * n]);
+        }
+        x0 += n;
+    }
+}
+
+/// Copy image row `q` (any integer, through the address mode) into `dst`,
+/// padded with `r` addressed texels on each side.
+fn fill_padded(height: &Image, address: Address, q: i64, r: usize, dst: &mut [f32]) {
+    let (w, h) = (height.width() as usize, height.height() as usize);
+    let src = height.row(address.index(q, h) as u32);
+    dst[r..r + w].copy_from_slice(src);
+    for i in 1..=r {
+        dst[r - i] = src[address.index(-(i as i64), w)];
+        dst[r + w - 1 + i] = src[address.index((w - 1 + i) as i64, w)];
+    }
+}
+
+/// Rows [y0, y0 + out.len() / (3 w)) of the normal map.
+fn band(height: &Image, p: &NormalParams, pairs: &[Pair], fin: &Finish, y0: usize, out: &mut [f32]) {
+    let w = height.width() as usize;
+    let r = p.operator.radius();
+    let taps = 2 * r + 1;
+    let mut ring = vec![vec![0.0f32; w + 2 * r]; taps];
+    let slot = |q: i64| q.rem_euclid(taps as i64) as usize;
+    let y0 = y0 as i64;
+    for q in y0 - r as i64..=y0 + r as i64 {
+        fill_padded(height, p.address, q, r, &mut ring[slot(q)]);
+    }
+    let three = match p.operator {
+        Operator::Central => Some((0.0, 1.0)),
+        Operator::Sobel => Some((1.0, 2.0)),
+        Operator::Scharr => Some((3.0, 10.0)),
+        Operator::Prewitt => Some((1.0, 1.0)),
+        Operator::Sobel5 | Operator::Multiscale => None,
+    };
+    for (i, out_row) in out.chunks_exact_mut(3 * w).enumerate() {
+        let y = y0 + i as i64;
+        if i > 0 {
+            let q = y + r as i64;
+            fill_padded(height, p.address, q, r, &mut ring[slot(q)]);
+        }
+        let rows: Vec<&[f32]> = (-(r as i64)..=r as i64).map(|d| ring[slot(y + d)].as_slice()).collect();
+        match three {
+            Some((a0, a1)) => row_3x3(&rows, a0, a1, fin, out_row),
+            None => row_general(&rows, r, pairs, fin, out_row),
+        }
+    }
+}
+
+/// Unit normals (3 channels, signed, +Y up unless `p.y_down`) of a 1-channel
+/// height field, the fast path. Height values and `p.scale` must be finite
+/// (readers refuse NaN / Inf); any finite slope gives a finite unit vector.
+/// Byte-identical for any number of threads.
+pub fn normals(height: &Image, p: &NormalParams) -> Image {
+    assert_eq!(height.channels(), 1, "height fields have one channel");
+    let (w, h) = (height.width() as usize, height.height() as usize);
+    let (pairs, norm) = stencil(p.operator);
+    let (lo, hi) = height.channel_ranges()[0].unwrap_or((0.0, 0.0));
+    let gain: f64 = pairs.iter().map(|q| q.w.abs() as f64).sum();
+    let fin = Finish::new(p, norm, (hi as f64 - lo as f64) * gain);
+    let mut data = vec![0.0f32; w * h * 3];
+    // bands of rows: enough for load balance, few enough that refilling the
+    // ring at each band start costs nothing
+    let rows_per_band = h.div_ceil(256).max(4);
+    data.par_chunks_mut(rows_per_band * w * 3)
+        .enumerate()
+        .for_each(|(b, chunk)| band(height, p, &pairs, &fin, b * rows_per_band, chunk));
+    let mut out = Image::from_vec(w as u32, h as u32, 3, data);
+    out.semantic = Semantic::Data;
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_operator_has_ramp_response_one() {
+        for op in Operator::ALL {
+            let (pairs, norm) = stencil(op);
+            let ramp: f64 = pairs.iter().map(|q| 2.0 * q.along as f64 * q.w as f64).sum();
+            assert_eq!(ramp * norm, 1.0, "{op:?}");
+            let transverse: f64 = pairs.iter().map(|q| q.across as f64 * q.w as f64).sum();
+            assert_eq!(transverse, 0.0, "{op:?} is symmetric across");
+            assert!(pairs.iter().all(|q| q.along >= 1 && q.along <= op.radius() && q.across.unsigned_abs() as usize <= op.radius()));
+        }
+    }
+}
