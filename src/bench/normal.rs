@@ -162,7 +162,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let mut speed = Table::new(
         "Height -> normal map: speed",
         format!(
-            "f32 height in, 3 x f32 unit normals out, wrap addressing, sum-of-sines field; best of several runs. \
+            "f32 height in, 3 x f32 unit normals out (into a reused buffer), wrap addressing, sum-of-sines field; best of several runs. \
              Threads: 1 and {}. The last column compares the fast path with the scalar f64 reference (largest angle between them) at the smallest size.",
             cfg.threads
         ),
@@ -196,8 +196,11 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             for (oi, op) in Operator::ALL.into_iter().enumerate() {
                 let params = NormalParams { operator: op, address: Address::Wrap, scale: n as f64, y_down: false };
                 let normals = if field == Field::Sines {
-                    let (t1, _) = on_threads(1, || time_best(reps, || normal::normals(&height, &params)));
-                    let (tn, out) = on_threads(cfg.threads, || time_best(reps, || normal::normals(&height, &params)));
+                    // into a reused buffer: the kernel, not the page faults of a fresh 12n^2-byte allocation
+                    let mut out = normal::normals(&height, &params);
+                    let (t1, _) = on_threads(1, || time_best(reps, || normal::normals_into(&height, &params, &mut out)));
+                    let (tn, _) =
+                        on_threads(cfg.threads, || time_best(reps, || normal::normals_into(&height, &params, &mut out)));
                     let mp = (n * n) as f64 / 1e6;
                     let check = if n == sizes[0] {
                         let reference = normal::normals_reference(&height, &params);

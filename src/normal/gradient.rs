@@ -156,8 +156,9 @@ impl Finish {
             // overflows; scale by its largest component before squaring
             for i in 0..N {
                 let (a, b, c) = (self.sx_sign * sx[i], self.sy_sign * sy[i], self.kz);
-                let m = 1.0 / a.abs().max(b.abs()).max(c);
-                let (a, b, c) = (a * m, b * m, c * m);
+                // divisions, not a reciprocal: the largest component becomes exactly 1
+                let m = a.abs().max(b.abs()).max(c);
+                let (a, b, c) = (a / m, b / m, c / m);
                 let inv = 1.0 / (a * a + b * b + c * c).sqrt();
                 nx[i] = a * inv;
                 ny[i] = b * inv;
@@ -177,6 +178,7 @@ const BLOCK: usize = 16;
 
 /// One output row from padded rows (each `w + 2r` long, texel x at x + r),
 /// `rows[r + d]` being image row y + d.
+#[inline(always)]
 fn row_general(rows: &[&[f32]], r: usize, pairs: &[Pair], fin: &Finish, out: &mut [f32]) {
     let w = out.len() / 3;
     let mut x0 = 0;
@@ -209,6 +211,7 @@ fn row_general(rows: &[&[f32]], r: usize, pairs: &[Pair], fin: &Finish, out: &mu
 
 /// The 3x3 operators fused: smoothing (a0, a1, a0) across, [-1 0 1] along,
 /// all six differences in registers (about twice as fast as term passes).
+#[inline(always)]
 fn row_3x3(rows: &[&[f32]], a0: f32, a1: f32, fin: &Finish, out: &mut [f32]) {
     let w = out.len() / 3;
     let (pm, p0, pp) = (rows[0], rows[1], rows[2]);
@@ -252,6 +255,7 @@ fn fill_padded(height: &Image, address: Address, q: i64, r: usize, dst: &mut [f3
 }
 
 /// Rows [y0, y0 + out.len() / (3 w)) of the normal map.
+#[inline(always)]
 fn band(height: &Image, p: &NormalParams, pairs: &[Pair], fin: &Finish, y0: usize, out: &mut [f32]) {
     let w = height.width() as usize;
     let r = p.operator.radius();
@@ -288,22 +292,60 @@ fn band(height: &Image, p: &NormalParams, pairs: &[Pair], fin: &Finish, y0: usiz
 /// (readers refuse NaN / Inf); any finite slope gives a finite unit vector.
 /// Byte-identical for any number of threads.
 pub fn normals(height: &Image, p: &NormalParams) -> Image {
+    let mut out = Image::new(height.width(), height.height(), 3);
+    normals_into(height, p, &mut out);
+    out.semantic = Semantic::Data;
+    out
+}
+
+/// [`normals`] into an existing 3-channel image of the same size (no allocation).
+pub fn normals_into(height: &Image, p: &NormalParams, out: &mut Image) {
+    normals_impl(height, p, out, true);
+}
+
+/// [`normals_into`] with the wider vector units used when the CPU has them
+/// (`wide`) or not: both give the same bits (no fused multiply-add), which a
+/// test checks.
+pub fn normals_impl(height: &Image, p: &NormalParams, out: &mut Image, wide: bool) {
     assert_eq!(height.channels(), 1, "height fields have one channel");
+    assert_eq!((out.width(), out.height(), out.channels()), (height.width(), height.height(), 3), "output size");
     let (w, h) = (height.width() as usize, height.height() as usize);
     let (pairs, norm) = stencil(p.operator);
     let (lo, hi) = height.channel_ranges()[0].unwrap_or((0.0, 0.0));
     let gain: f64 = pairs.iter().map(|q| q.w.abs() as f64).sum();
     let fin = Finish::new(p, norm, (hi as f64 - lo as f64) * gain);
-    let mut data = vec![0.0f32; w * h * 3];
+    let avx2 = wide && has_avx2();
     // bands of rows: enough for load balance, few enough that refilling the
     // ring at each band start costs nothing
     let rows_per_band = h.div_ceil(256).max(4);
-    data.par_chunks_mut(rows_per_band * w * 3)
-        .enumerate()
-        .for_each(|(b, chunk)| band(height, p, &pairs, &fin, b * rows_per_band, chunk));
-    let mut out = Image::from_vec(w as u32, h as u32, 3, data);
-    out.semantic = Semantic::Data;
-    out
+    out.data_mut().par_chunks_mut(rows_per_band * w * 3).enumerate().for_each(|(b, chunk)| {
+        let y0 = b * rows_per_band;
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            // SAFETY: the CPU has AVX2 (checked at run time just above)
+            unsafe { band_avx2(height, p, &pairs, &fin, y0, chunk) };
+            return;
+        }
+        band(height, p, &pairs, &fin, y0, chunk)
+    });
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn has_avx2() -> bool {
+    false
+}
+
+/// [`band`] compiled for AVX2 (8 lanes instead of SSE2's 4). No FMA, so
+/// every operation rounds as in the baseline build.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn band_avx2(height: &Image, p: &NormalParams, pairs: &[Pair], fin: &Finish, y0: usize, out: &mut [f32]) {
+    band(height, p, pairs, fin, y0, out)
 }
 
 #[cfg(test)]

@@ -16,7 +16,7 @@
 pub mod gradient;
 pub mod integrate;
 
-pub use gradient::{normals, normals_reference};
+pub use gradient::{normals, normals_into, normals_reference};
 pub use integrate::{Solver, slopes_from_normals, to_height};
 
 use crate::image::{AlphaMode, ColorSpace, Image, LUMA_709, Semantic};
