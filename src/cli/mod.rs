@@ -4,6 +4,7 @@
 mod bench;
 mod convert;
 mod info;
+mod mip;
 mod normal;
 
 use std::path::PathBuf;
@@ -34,6 +35,8 @@ pub enum Command {
     Convert(convert::ConvertArgs),
     /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
     Bench(bench::BenchArgs),
+    /// Build a gamma-correct mip chain or rip levels (KTX2, OpenEXR, or one PNG/EXR per level).
+    Mip(mip::MipArgs),
     /// Height map -> tangent-space normal map (or back, with --to-height).
     Normal(normal::NormalArgs),
 }
@@ -64,6 +67,7 @@ impl Cli {
             Command::Info(a) => info::run(a),
             Command::Convert(a) => convert::run(a),
             Command::Bench(a) => bench::run(a),
+            Command::Mip(a) => mip::run(a),
             Command::Normal(a) => normal::run(a),
         }
     }
