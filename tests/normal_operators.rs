@@ -95,7 +95,7 @@ fn fast_path_matches_the_scalar_reference() {
         let f = field(w, h, w * 31 + h);
         for op in Operator::ALL {
             for address in ADDRESSES {
-                for (scale, y_down) in [(1.0, false), (40.0, true), (1e6, false), (1e25, true)] {
+                for (scale, y_down) in [(1.0, false), (40.0, true), (-7.0, false), (1e6, false), (1e25, true), (-1e25, false)] {
                     let p = params(op, address, scale, y_down);
                     let fast = normal::normals(&f, &p);
                     let reference = normals_reference(&f, &p);
@@ -175,16 +175,17 @@ fn wrap_borders_equal_the_interior_of_the_shifted_input() {
 
 #[test]
 fn encodings_store_half_offsets_and_float_vectors() {
-    let n = Image::from_vec(2, 1, 3, vec![-0.6, 0.0, 0.8, 0.0, 0.6, 0.8]);
+    let z = 0.75f32.sqrt();
+    let n = Image::from_vec(2, 1, 3, vec![-0.5, 0.0, z, 0.0, 0.5, z]);
     let rg = normal::encode(&n, NormalEncoding::Rg16);
-    assert_eq!(rg.data(), &[0.2, 0.5, 0.5, 0.8]);
+    assert_eq!(rg.data(), &[0.25, 0.5, 0.5, 0.75]);
     let f = normal::encode(&n, NormalEncoding::Rgba32f);
-    assert_eq!(f.data(), &[-0.6, 0.0, 0.8, 1.0, 0.0, 0.6, 0.8, 1.0]);
+    assert_eq!(f.data(), &[-0.5, 0.0, z, 1.0, 0.0, 0.5, z, 1.0]);
     // decoding rebuilds z from x, y and undoes --y-down
     let back = normal::decode(&rg, false, false).unwrap();
     for (a, b) in back.data().iter().zip(n.data()) {
         assert!((a - b).abs() < 1e-6, "{a} {b}");
     }
     let flipped = normal::decode(&normal::encode(&n, NormalEncoding::Rgba8), false, true).unwrap();
-    assert!((flipped.data()[4] + 0.6).abs() < 1e-6);
+    assert!((flipped.data()[4] + 0.5).abs() < 1e-6);
 }

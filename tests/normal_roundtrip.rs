@@ -7,23 +7,29 @@ use std::f32::consts::TAU;
 use texforge::image::Image;
 use texforge::normal::{self, Address, NormalParams, Operator, Solver, angle_deg};
 
-/// The largest and mean angle (degrees) between two normal images.
-fn max_mean_angle(a: &Image, b: &Image) -> (f64, f64) {
+/// The largest and mean angle (degrees) between two normal images, over
+/// texels at least `margin` texels from the border.
+fn max_mean_angle(a: &Image, b: &Image, margin: u32) -> (f64, f64) {
     let mut max = 0.0f64;
     let mut sum = 0.0;
-    for (p, q) in a.data().chunks_exact(3).zip(b.data().chunks_exact(3)) {
-        let e = angle_deg([p[0] as f64, p[1] as f64, p[2] as f64], [q[0] as f64, q[1] as f64, q[2] as f64]);
-        max = max.max(e);
-        sum += e;
+    let mut count = 0;
+    for y in margin..a.height() - margin {
+        for x in margin..a.width() - margin {
+            let (p, q) = (a.texel(x, y), b.texel(x, y));
+            let e = angle_deg([p[0] as f64, p[1] as f64, p[2] as f64], [q[0] as f64, q[1] as f64, q[2] as f64]);
+            max = max.max(e);
+            sum += e;
+            count += 1;
+        }
     }
-    (max, sum / a.texel_count() as f64)
+    (max, sum / count as f64)
 }
 
 /// A periodic field with slopes up to about 30 degrees at scale 1.
 fn periodic(w: u32, h: u32) -> Image {
     Image::from_fn(w, h, 1, |x, y, _| {
         let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
-        3.0 * (TAU * u).sin() * (TAU * v).cos() + 1.0 * (TAU * (2.0 * u + 3.0 * v)).sin()
+        6.0 * (TAU * u).sin() * (TAU * v).cos() + 2.0 * (TAU * (2.0 * u + v)).sin()
     })
 }
 
@@ -36,11 +42,11 @@ fn open_field(w: u32, h: u32) -> Image {
 }
 
 #[test]
-fn normal_height_normal_returns_the_input_within_half_a_degree() {
+fn normal_height_normal_returns_the_input_within_half_a_degree_on_smooth_fields() {
     let cases = [
-        (Address::Wrap, Solver::FftWrap, periodic(96, 64)),
-        (Address::Mirror, Solver::FftMirror, open_field(80, 50)),
-        (Address::Clamp, Solver::MultigridCg, open_field(80, 50)),
+        (Address::Wrap, Solver::FftWrap, periodic(128, 96)),
+        (Address::Mirror, Solver::FftMirror, open_field(128, 96)),
+        (Address::Clamp, Solver::MultigridCg, open_field(128, 96)),
     ];
     for (address, solver, height) in cases {
         for op in [Operator::Central, Operator::Sobel, Operator::Scharr] {
@@ -51,9 +57,19 @@ fn normal_height_normal_returns_the_input_within_half_a_degree() {
                 assert!(r.relative_residual <= 1e-9, "{r:?}");
             }
             let n2 = normal::normals(&h2, &p);
-            let (max, mean) = max_mean_angle(&n, &n2);
-            // 0.5 degrees at worst, 0.1 on average, on slopes of up to ~35 degrees
-            assert!(max < 0.5 && mean < 0.1, "{op:?} {address:?}: max {max}, mean {mean}");
+            let (max, mean) = max_mean_angle(&n, &n2, if address == Address::Wrap { 0 } else { 2 });
+            // clamp and mirror see a kink at the border (the mirrored or
+            // clamped neighbour), which the least-squares heights smooth over
+            let (border_max, _) = max_mean_angle(&n, &n2, 0);
+            assert!(border_max < 1.5, "{op:?} {address:?}: border {border_max}");
+            // The Poisson integrator scales a slope of angular frequency w
+            // (radians per texel) by cos^2(w / 2) on the way back (1 % for
+            // wavelengths of 32 texels): on these smooth fields (wavelengths
+            // of 48 texels and more, slopes up to ~20 degrees) the round trip
+            // stays within 0.2 degrees at worst and 0.1 on average (away from a
+            // non-tiling border: 1.5 degrees on it).
+            eprintln!("{op:?} {address:?}: max {max:.4}, mean {mean:.4}");
+            assert!(max < 0.2 && mean < 0.1, "{op:?} {address:?}: max {max}, mean {mean}");
         }
     }
 }
@@ -66,7 +82,7 @@ fn the_integrated_height_is_the_input_up_to_a_constant() {
     let (h2, _) = normal::to_height(&n, 2.5, Solver::FftWrap);
     let offset: f64 =
         height.data().iter().zip(h2.data()).map(|(a, b)| (*a - *b) as f64).sum::<f64>() / height.texel_count() as f64;
-    let range = 8.0; // the field spans about -4..4
+    let range = 16.0; // the field spans about -8..8
     for (a, b) in height.data().iter().zip(h2.data()) {
         let e = ((*a - *b) as f64 - offset).abs();
         assert!(e < 0.01 * range, "height error {e}");

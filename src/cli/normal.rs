@@ -8,7 +8,7 @@ use super::{CliError, ColorArg, InputArgs, OutputArg};
 use crate::Error;
 use crate::image::{ColorSpace, Image, Texture};
 use crate::io::{self, Encoding, FileFormat, PixelFormat};
-use crate::normal::{self, Address, HeightChannel, NormalEncoding, NormalParams, Operator, Solver};
+use crate::normal::{self, Address, HeightChannel, MipMode, NormalEncoding, NormalParams, Operator, Solver};
 
 #[derive(Debug, Args)]
 pub struct NormalArgs {
@@ -51,6 +51,19 @@ pub struct NormalArgs {
     /// options mean what they mean forwards.
     #[arg(long)]
     pub to_height: bool,
+    /// Write the full mip chain (KTX2 or OpenEXR output).
+    #[arg(long)]
+    pub mips: bool,
+    /// average: filter the normals and renormalize; height: filter the height
+    /// map to each level and take its normals (the smoothed surface).
+    #[arg(long, value_enum, default_value_t = MipModeArg::Average, requires = "mips")]
+    pub mip_mode: MipModeArg,
+    /// With --mips: each level's Toksvig roughness in the 4th channel (rgba encodings).
+    #[arg(long, requires = "mips")]
+    pub toksvig: bool,
+    /// Level-0 roughness (GGX alpha) for --toksvig.
+    #[arg(long, value_name = "R", default_value_t = 0.0, requires = "toksvig")]
+    pub roughness: f32,
     #[command(flatten)]
     pub input_args: InputArgs,
 }
@@ -63,6 +76,12 @@ pub enum OperatorArg {
     Prewitt,
     Sobel5,
     Multiscale,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MipModeArg {
+    Average,
+    Height,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -121,6 +140,20 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
         return Err(usage(input, "--encoding is for normal maps; --to-height writes one height channel"));
     }
     let encoding = if args.to_height { None } else { Some(pick_encoding(out, out_format, args.encoding)?) };
+    if args.mips {
+        if args.to_height {
+            return Err(usage(input, "--mips makes normal-map chains; --to-height writes one height level"));
+        }
+        if out_format == FileFormat::Png {
+            return Err(usage(out, "a PNG holds one image: write the mip chain to .ktx2 or .exr"));
+        }
+        if args.toksvig && encoding.is_some_and(|e| e.channels() != 4) {
+            return Err(usage(out, "--toksvig writes roughness into the 4th channel: use --encoding rgba8, rgba16f or rgba32f"));
+        }
+        if !(0.0..=1.0).contains(&args.roughness) {
+            return Err(usage(input, format!("--roughness must be in [0, 1], got {}", args.roughness)));
+        }
+    }
 
     io::atomic::check_parent(out)?;
     let mut opts = args.input_args.read_options();
@@ -169,8 +202,20 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
         return Err(Error::invalid(input, format!("height values span {lo:e} to {hi:e}: too wide for f32 slopes")).into());
     }
     let params = NormalParams { operator: operator(args.operator), address, scale, y_down: args.y_down };
-    let normals = normal::normals(&height, &params);
     let encoding = encoding.expect("forward pass has an encoding");
+    if args.mips {
+        let mode = match args.mip_mode {
+            MipModeArg::Average => MipMode::Average,
+            MipModeArg::Height => MipMode::Height,
+        };
+        let levels = normal::normal_mips(&height, &params, mode, args.toksvig.then_some(args.roughness))
+            .map_err(|e| e.at(input))?;
+        let images =
+            levels.iter().map(|l| normal::encode_with_alpha(&l.normals, encoding, l.roughness.as_deref())).collect();
+        io::write(out, &Texture::mip(images), io_encoding(encoding, out_format))?;
+        return Ok(());
+    }
+    let normals = normal::normals(&height, &params);
     let stored = normal::encode(&normals, encoding);
     io::write(out, &Texture::single(stored), io_encoding(encoding, out_format))?;
     Ok(())

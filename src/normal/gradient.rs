@@ -108,7 +108,7 @@ pub fn normals_reference(height: &Image, p: &NormalParams) -> Image {
 }
 
 /// What the per-texel finish needs: the factors from the sums to the
-/// tangent-space components, and whether slopes can be squared in f32.
+/// tangent-space components.
 #[derive(Debug, Clone, Copy)]
 struct Finish {
     kx: f32,
@@ -117,22 +117,20 @@ struct Finish {
     kz: f32,
     sx_sign: f32,
     sy_sign: f32,
-    steep: bool,
 }
 
 impl Finish {
-    fn new(p: &NormalParams, norm: f64, max_sum: f64) -> Self {
+    fn new(p: &NormalParams, norm: f64) -> Self {
         let k = p.scale * norm;
         let ky_sign = if p.y_down { -1.0 } else { 1.0 };
-        // squares of slopes up to 1e18 stay far from f32::MAX (3.4e38)
-        let steep = k * max_sum > 1e18 || !(k * max_sum).is_finite();
+        // the steep path divides the vector by |k|: the signs carry k's
+        let sign = if k < 0.0 { -1.0 } else { 1.0 };
         Finish {
             kx: (-k) as f32,
             ky: (k * ky_sign) as f32,
-            kz: (1.0 / k) as f32,
-            sx_sign: -1.0,
-            sy_sign: ky_sign as f32,
-            steep,
+            kz: (1.0 / k.abs()) as f32,
+            sx_sign: -sign as f32,
+            sy_sign: (ky_sign * sign) as f32,
         }
     }
 
@@ -142,21 +140,24 @@ impl Finish {
         const N: usize = BLOCK;
         let out: &mut [f32; 3 * N] = (&mut out[..3 * N]).try_into().expect("block");
         let (mut nx, mut ny, mut nz) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
-        if !self.steep {
-            for i in 0..N {
-                let a = self.kx * sx[i];
-                let b = self.ky * sy[i];
-                let inv = 1.0 / (a * a + b * b + 1.0).sqrt();
-                nx[i] = a * inv;
-                ny[i] = b * inv;
-                nz[i] = inv;
-            }
-        } else {
-            // (sign sx, sign sy, 1 / k) is parallel to the normal and never
-            // overflows; scale by its largest component before squaring
+        let mut l2max = 0.0f32;
+        for i in 0..N {
+            let a = self.kx * sx[i];
+            let b = self.ky * sy[i];
+            let l2 = a * a + b * b + 1.0;
+            let inv = 1.0 / l2.sqrt();
+            nx[i] = a * inv;
+            ny[i] = b * inv;
+            nz[i] = inv;
+            l2max = if l2 > l2max { l2 } else { l2max };
+        }
+        if !(l2max <= f32::MAX) {
+            // a slope beyond ~1e19 (or k * sum overflowed): (sign sx, sign sy,
+            // 1 / k) is parallel to the normal and never overflows; scale by
+            // its largest component before squaring. Divisions, not a
+            // reciprocal: the largest component becomes exactly 1.
             for i in 0..N {
                 let (a, b, c) = (self.sx_sign * sx[i], self.sy_sign * sy[i], self.kz);
-                // divisions, not a reciprocal: the largest component becomes exactly 1
                 let m = a.abs().max(b.abs()).max(c);
                 let (a, b, c) = (a / m, b / m, c / m);
                 let inv = 1.0 / (a * a + b * b + c * c).sqrt();
@@ -311,9 +312,7 @@ pub fn normals_impl(height: &Image, p: &NormalParams, out: &mut Image, wide: boo
     assert_eq!((out.width(), out.height(), out.channels()), (height.width(), height.height(), 3), "output size");
     let (w, h) = (height.width() as usize, height.height() as usize);
     let (pairs, norm) = stencil(p.operator);
-    let (lo, hi) = height.channel_ranges()[0].unwrap_or((0.0, 0.0));
-    let gain: f64 = pairs.iter().map(|q| q.w.abs() as f64).sum();
-    let fin = Finish::new(p, norm, (hi as f64 - lo as f64) * gain);
+    let fin = Finish::new(p, norm);
     let avx2 = wide && has_avx2();
     // bands of rows: enough for load balance, few enough that refilling the
     // ring at each band start costs nothing

@@ -11,7 +11,7 @@
 //!   scalar f64 reference and a fast row-based f32 path
 //! - [`integrate`]: normal map -> height field by least squares (Poisson),
 //!   FFT for wrap and mirror, multigrid-preconditioned conjugate gradients for clamp
-//! - here: the parameters, the height channel, the stored encodings
+//! - here: the parameters, the height channel, the stored encodings, mip chains
 
 pub mod gradient;
 pub mod integrate;
@@ -88,6 +88,17 @@ impl Address {
                 if m >= n { 2 * n - 1 - m } else { m }
             }
         }) as usize
+    }
+}
+
+impl Address {
+    /// The same mode for the [`crate::filter`] resamplers (which also have a border mode).
+    pub fn filter_address(self) -> crate::filter::Address {
+        match self {
+            Address::Wrap => crate::filter::Address::Wrap,
+            Address::Clamp => crate::filter::Address::Clamp,
+            Address::Mirror => crate::filter::Address::Mirror,
+        }
     }
 }
 
@@ -274,6 +285,99 @@ pub fn decode(stored: &Image, signed: bool, y_down: bool) -> Result<Image, Strin
     let mut out = Image::from_vec(stored.width(), stored.height(), 3, data);
     out.semantic = Semantic::Data;
     Ok(out)
+}
+
+/// How the levels of a normal-map mip chain are made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MipMode {
+    /// Filter the level-0 normals and renormalize (the mip library's normal-map chain).
+    Average,
+    /// Filter the height field to each level and take that level's normals:
+    /// the normals of the smoothed surface (texel size grows with the level).
+    Height,
+}
+
+/// One level of a normal-map chain: unit normals (3 channels, signed) and,
+/// with Toksvig, the roughness that accounts for the normals it averages.
+#[derive(Debug, Clone)]
+pub struct NormalLevel {
+    pub normals: Image,
+    pub roughness: Option<Vec<f32>>,
+}
+
+/// The mip chain of the normal map of `height` (full chain, level 0 first).
+/// `toksvig` is the level-0 roughness: each level then carries the Toksvig
+/// roughness of the level-0 normals under it (from the averaged chain, in
+/// both modes: the spread is that of the finest normals).
+pub fn normal_mips(
+    height: &Image,
+    p: &NormalParams,
+    mode: MipMode,
+    toksvig: Option<f32>,
+) -> Result<Vec<NormalLevel>, crate::mip::MipError> {
+    use crate::mip::{MipOptions, Toksvig, build_mip_chain};
+    let base = normals(height, p);
+    let address = p.address.filter_address();
+    let averaged = if mode == MipMode::Average || toksvig.is_some() {
+        // unquantized n * 0.5 + 0.5, the mip library's normal-map representation
+        let stored = encode(&base, NormalEncoding::Rgb8);
+        let opts = MipOptions {
+            normal_map: true,
+            toksvig: toksvig.map(|r| Toksvig { base_roughness: r }),
+            address_u: address,
+            address_v: address,
+            ..MipOptions::for_image(&stored)
+        };
+        Some(build_mip_chain(&stored, &opts)?)
+    } else {
+        None
+    };
+    let roughness = |l: usize| -> Option<Vec<f32>> {
+        toksvig?;
+        let level = &averaged.as_ref().expect("averaged chain")[l];
+        Some(level.data().chunks_exact(level.channels()).map(|px| px[3]).collect())
+    };
+    match mode {
+        MipMode::Average => {
+            let chain = averaged.as_ref().expect("averaged chain");
+            Ok(chain
+                .iter()
+                .enumerate()
+                .map(|(l, level)| {
+                    let c = level.channels();
+                    let data = level.data().chunks_exact(c).flat_map(|px| [px[0], px[1], px[2]]).collect();
+                    let three = Image::from_vec(level.width(), level.height(), 3, data);
+                    let normals = decode(&three, false, false).expect("3 channels");
+                    NormalLevel { normals, roughness: roughness(l) }
+                })
+                .collect())
+        }
+        MipMode::Height => {
+            let opts = MipOptions { address_u: address, address_v: address, ..MipOptions::for_image(height) };
+            let chain = build_mip_chain(height, &opts)?;
+            Ok(chain
+                .iter()
+                .enumerate()
+                .map(|(l, level)| {
+                    // the same world width over fewer texels: slopes per texel grow
+                    let scale = p.scale * level.width() as f64 / height.width() as f64;
+                    let normals = normals(level, &NormalParams { scale, ..*p });
+                    NormalLevel { normals, roughness: roughness(l) }
+                })
+                .collect())
+        }
+    }
+}
+
+/// [`encode`] with the 4th channel (of 4-channel encodings) taken from `alpha`.
+pub fn encode_with_alpha(normals: &Image, encoding: NormalEncoding, alpha: Option<&[f32]>) -> Image {
+    let mut out = encode(normals, encoding);
+    if let (Some(a), 4) = (alpha, out.channels()) {
+        for (px, &v) in out.data_mut().chunks_exact_mut(4).zip(a) {
+            px[3] = v;
+        }
+    }
+    out
 }
 
 /// The angle between two vectors, in degrees, accurate for tiny angles too.
