@@ -51,7 +51,18 @@ fn flat_height_encodes_to_exactly_128_128_255_for_every_operator() {
         gray_png(&input, w, h, 8, |_, _| 77);
         for op in ["central", "sobel", "scharr", "prewitt", "sobel5", "multiscale"] {
             let out = dir.path().join(format!("n_{op}_{w}.png"));
-            let o = run(&["normal", s(&input), "-o", s(&out), "--operator", op, "--height-range", "50", "--address", "clamp"]);
+            let o = run(&[
+                "normal",
+                s(&input),
+                "-o",
+                s(&out),
+                "--operator",
+                op,
+                "--height-range",
+                "50",
+                "--address",
+                "clamp",
+            ]);
             assert!(o.status.success(), "{}", stderr(&o));
             let (_, _, bytes, c) = read_raw8(&out);
             assert_eq!(c, 3);
@@ -111,7 +122,8 @@ fn sixteen_bit_input_keeps_its_precision() {
     gray_png(&in8, 256, 16, 8, |x, _| (h(x) * 255.0).round() as u16);
     let (o16, o8) = (dir.path().join("n16.png"), dir.path().join("n8.png"));
     for (i, o) in [(&in16, &o16), (&in8, &o8)] {
-        let r = run(&["normal", s(i), "-o", s(o), "--operator", "central", "--height-range", "40", "--encoding", "rg16"]);
+        let r =
+            run(&["normal", s(i), "-o", s(o), "--operator", "central", "--height-range", "40", "--encoding", "rg16"]);
         assert!(r.status.success(), "{}", stderr(&r));
     }
     let (e16, e8) = (worst_error_rg16(&o16), worst_error_rg16(&o8));
@@ -257,4 +269,17 @@ fn float_exr_heights_give_float_normals() {
     assert_eq!(t[0], -t[2]);
     assert_eq!(t[1], 0.0);
     assert!((t[2] - std::f32::consts::FRAC_1_SQRT_2).abs() <= f32::EPSILON);
+}
+
+#[test]
+fn bench_normal_quick_runs_every_operator() {
+    let o = run(&["bench", "--quick", "normal"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = String::from_utf8_lossy(&o.stdout);
+    for title in ["Height -> normal map: speed", "angular error against analytic normals", "Resolution independence"] {
+        assert!(md.contains(title), "missing table '{title}'");
+    }
+    for op in ["central", "sobel", "scharr", "prewitt", "sobel5", "multiscale"] {
+        assert!(md.contains(&format!("| {op} |")), "missing {op}");
+    }
 }

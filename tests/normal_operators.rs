@@ -95,7 +95,9 @@ fn fast_path_matches_the_scalar_reference() {
         let f = field(w, h, w * 31 + h);
         for op in Operator::ALL {
             for address in ADDRESSES {
-                for (scale, y_down) in [(1.0, false), (40.0, true), (-7.0, false), (1e6, false), (1e25, true), (-1e25, false)] {
+                for (scale, y_down) in
+                    [(1.0, false), (40.0, true), (-7.0, false), (1e6, false), (1e25, true), (-1e25, false)]
+                {
                     let p = params(op, address, scale, y_down);
                     let fast = normal::normals(&f, &p);
                     let reference = normals_reference(&f, &p);

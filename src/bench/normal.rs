@@ -189,7 +189,15 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
 
     for &n in sizes {
         let stride = (n / 512).max(1);
-        let reps = if cfg.quick { 1 } else if n <= 512 { 20 } else if n <= 2048 { 4 } else { 2 };
+        let reps = if cfg.quick {
+            1
+        } else if n <= 512 {
+            20
+        } else if n <= 2048 {
+            4
+        } else {
+            2
+        };
         for field in FIELDS {
             let height = field.sample(n);
             let mut row = vec![field.name().to_string(), format!("{n}^2")];
@@ -198,9 +206,11 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                 let normals = if field == Field::Sines {
                     // into a reused buffer: the kernel, not the page faults of a fresh 12n^2-byte allocation
                     let mut out = normal::normals(&height, &params);
-                    let (t1, _) = on_threads(1, || time_best(reps, || normal::normals_into(&height, &params, &mut out)));
-                    let (tn, _) =
-                        on_threads(cfg.threads, || time_best(reps, || normal::normals_into(&height, &params, &mut out)));
+                    let (t1, _) =
+                        on_threads(1, || time_best(reps, || normal::normals_into(&height, &params, &mut out)));
+                    let (tn, _) = on_threads(cfg.threads, || {
+                        time_best(reps, || normal::normals_into(&height, &params, &mut out))
+                    });
                     let mp = (n * n) as f64 / 1e6;
                     let check = if n == sizes[0] {
                         let reference = normal::normals_reference(&height, &params);

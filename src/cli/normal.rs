@@ -21,14 +21,14 @@ pub struct NormalArgs {
     pub operator: OperatorArg,
     /// World units spanned by the full input range (height value 0 to 1; for
     /// float input, a value of 1).
-    #[arg(long, value_name = "H", default_value_t = 1.0)]
+    #[arg(long, value_name = "H", default_value_t = 1.0, allow_negative_numbers = true)]
     pub height_range: f64,
     /// World units per texel (default 1, unless --size is given).
-    #[arg(long, value_name = "T", conflicts_with = "size")]
+    #[arg(long, value_name = "T", conflicts_with = "size", allow_negative_numbers = true)]
     pub texel_size: Option<f64>,
     /// World width of the whole texture: texel size = W / width. Gives the
     /// same normals for the same surface at any resolution.
-    #[arg(long, value_name = "W")]
+    #[arg(long, value_name = "W", allow_negative_numbers = true)]
     pub size: Option<f64>,
     /// Plain multiplier of the slopes (1 = physical).
     #[arg(long, value_name = "S", default_value_t = 1.0, allow_negative_numbers = true)]
@@ -62,7 +62,7 @@ pub struct NormalArgs {
     #[arg(long, requires = "mips")]
     pub toksvig: bool,
     /// Level-0 roughness (GGX alpha) for --toksvig.
-    #[arg(long, value_name = "R", default_value_t = 0.0, requires = "toksvig")]
+    #[arg(long, value_name = "R", default_value_t = 0.0, requires = "toksvig", allow_negative_numbers = true)]
     pub roughness: f32,
     #[command(flatten)]
     pub input_args: InputArgs,
@@ -116,7 +116,11 @@ fn usage(path: &Path, msg: impl std::fmt::Display) -> CliError {
 
 /// A positive finite number, or a usage error naming the option.
 fn positive(input: &Path, name: &str, v: f64) -> Result<f64, CliError> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(usage(input, format!("{name} must be a positive number, not {v}"))) }
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(usage(input, format!("{name} must be a positive number, not {v}")))
+    }
 }
 
 pub fn run(args: NormalArgs) -> Result<(), CliError> {
@@ -148,7 +152,10 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
             return Err(usage(out, "a PNG holds one image: write the mip chain to .ktx2 or .exr"));
         }
         if args.toksvig && encoding.is_some_and(|e| e.channels() != 4) {
-            return Err(usage(out, "--toksvig writes roughness into the 4th channel: use --encoding rgba8, rgba16f or rgba32f"));
+            return Err(usage(
+                out,
+                "--toksvig writes roughness into the 4th channel: use --encoding rgba8, rgba16f or rgba32f",
+            ));
         }
         if !(0.0..=1.0).contains(&args.roughness) {
             return Err(usage(input, format!("--roughness must be in [0, 1], got {}", args.roughness)));
@@ -164,7 +171,11 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
     let loaded = io::read(input, &opts)?;
     let count = loaded.texture.images().count();
     if count != 1 {
-        return Err(Error::invalid(input, format!("expected one 2D image, the file holds {count} (levels, faces or layers)")).into());
+        return Err(Error::invalid(
+            input,
+            format!("expected one 2D image, the file holds {count} (levels, faces or layers)"),
+        )
+        .into());
     }
     let image = loaded.texture.base();
     let texel_size = match (args.texel_size, args.size) {
@@ -173,7 +184,7 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
         (None, None) => 1.0,
     };
     let scale = normal::gradient_scale(args.strength, height_range, texel_size);
-    if !(scale.abs() <= 1e30) {
+    if scale.abs() > 1e30 {
         return Err(usage(input, format!("strength x height range / texel size = {scale:e} is beyond 1e30")));
     }
 
@@ -188,7 +199,10 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
         {
             return Err(Error::invalid(
                 input,
-                format!("the height solve did not converge ({} iterations, residual {:e})", r.iterations, r.relative_residual),
+                format!(
+                    "the height solve did not converge ({} iterations, residual {:e})",
+                    r.iterations, r.relative_residual
+                ),
             )
             .into());
         }
@@ -197,9 +211,11 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
 
     let height = normal::height_channel(image, channel(args.channel)).map_err(|m| Error::invalid(input, m))?;
     if let Some((lo, hi)) = height.channel_ranges()[0]
-        && !((hi as f64 - lo as f64) * 256.0 < f32::MAX as f64)
+        && (hi as f64 - lo as f64) * 256.0 >= f32::MAX as f64
     {
-        return Err(Error::invalid(input, format!("height values span {lo:e} to {hi:e}: too wide for f32 slopes")).into());
+        return Err(
+            Error::invalid(input, format!("height values span {lo:e} to {hi:e}: too wide for f32 slopes")).into()
+        );
     }
     let params = NormalParams { operator: operator(args.operator), address, scale, y_down: args.y_down };
     let encoding = encoding.expect("forward pass has an encoding");
@@ -258,9 +274,10 @@ fn pick_encoding(out: &Path, format: FileFormat, arg: Option<EncodingArg>) -> Re
         },
     };
     match (format, enc.is_float()) {
-        (FileFormat::Png, true) => {
-            Err(usage(out, format!("PNG holds unorm encodings (rgb8 rgba8 rg8 rg16), not {}: write .exr or .ktx2", enc.name())))
-        }
+        (FileFormat::Png, true) => Err(usage(
+            out,
+            format!("PNG holds unorm encodings (rgb8 rgba8 rg8 rg16), not {}: write .exr or .ktx2", enc.name()),
+        )),
         (FileFormat::Exr, false) => {
             Err(usage(out, format!("OpenEXR holds float encodings (rgba16f rgba32f), not {}", enc.name())))
         }

@@ -151,7 +151,7 @@ impl Finish {
             nz[i] = inv;
             l2max = if l2 > l2max { l2 } else { l2max };
         }
-        if !(l2max <= f32::MAX) {
+        if l2max > f32::MAX {
             // a slope beyond ~1e19 (or k * sum overflowed): (sign sx, sign sy,
             // 1 / k) is parallel to the normal and never overflows; scale by
             // its largest component before squaring. Divisions, not a
@@ -359,7 +359,11 @@ mod tests {
             assert_eq!(ramp * norm, 1.0, "{op:?}");
             let transverse: f64 = pairs.iter().map(|q| q.across as f64 * q.w as f64).sum();
             assert_eq!(transverse, 0.0, "{op:?} is symmetric across");
-            assert!(pairs.iter().all(|q| q.along >= 1 && q.along <= op.radius() && q.across.unsigned_abs() as usize <= op.radius()));
+            assert!(
+                pairs
+                    .iter()
+                    .all(|q| q.along >= 1 && q.along <= op.radius() && q.across.unsigned_abs() as usize <= op.radius())
+            );
         }
     }
 }

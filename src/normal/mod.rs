@@ -40,8 +40,14 @@ pub enum Operator {
 }
 
 impl Operator {
-    pub const ALL: [Operator; 6] =
-        [Operator::Central, Operator::Sobel, Operator::Scharr, Operator::Prewitt, Operator::Sobel5, Operator::Multiscale];
+    pub const ALL: [Operator; 6] = [
+        Operator::Central,
+        Operator::Sobel,
+        Operator::Scharr,
+        Operator::Prewitt,
+        Operator::Sobel5,
+        Operator::Multiscale,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
