@@ -6,6 +6,7 @@
 //! Each section is a function returning tables; [`SECTIONS`] lists them in
 //! the order BENCHMARKS.md shows them.
 
+pub mod mip;
 pub mod normal;
 pub mod srgb;
 
@@ -69,6 +70,7 @@ pub struct Section {
 /// All sections, in BENCHMARKS.md order.
 pub const SECTIONS: &[Section] = &[
     Section { name: "srgb", title: "sRGB codec", run: srgb::run },
+    Section { name: "mip", title: "Mip chains", run: mip::run },
     Section { name: "normal", title: "Height maps to normal maps", run: normal::run },
 ];
 
