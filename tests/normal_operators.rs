@@ -191,3 +191,42 @@ fn encodings_store_half_offsets_and_float_vectors() {
     let flipped = normal::decode(&normal::encode(&n, NormalEncoding::Rgba8), false, true).unwrap();
     assert!((flipped.data()[4] + 0.5).abs() < 1e-6);
 }
+
+#[test]
+fn the_same_surface_gives_the_same_normals_at_any_resolution() {
+    // h(u, v) on a 1-unit-wide texture; --size 1 means scale = n (height units per texel x n)
+    let surface = |u: f64, v: f64| 0.05 * (std::f64::consts::TAU * u).sin() * (std::f64::consts::TAU * 2.0 * v).cos();
+    let sample = |n: u32| {
+        Image::from_fn(n, n, 1, |x, y, _| surface((x as f64 + 0.5) / n as f64, (y as f64 + 0.5) / n as f64) as f32)
+    };
+    let (coarse, fine) = (sample(64), sample(256));
+    let scale = |n: u32| normal::gradient_scale(1.0, 1.0, 1.0 / n as f64);
+    // coarse texel (x, y) has its centre between fine texels 4x+1 and 4x+2: average those four
+    let worst_against = |nf: &Image, nc: &Image| {
+        let mut worst = 0.0f64;
+        for y in 0..64 {
+            for x in 0..64 {
+                let mut m = [0.0f64; 3];
+                for (fx, fy) in [(1, 1), (2, 1), (1, 2), (2, 2)] {
+                    let t = nf.texel(4 * x + fx, 4 * y + fy);
+                    for c in 0..3 {
+                        m[c] += t[c] as f64;
+                    }
+                }
+                worst = worst.max(angle_deg(m, v64(nc.texel(x, y))));
+            }
+        }
+        worst
+    };
+    for op in [Operator::Central, Operator::Sobel, Operator::Sobel5] {
+        let nc = normal::normals(&coarse, &params(op, Address::Wrap, scale(64), false));
+        let nf = normal::normals(&fine, &params(op, Address::Wrap, scale(256), false));
+        let worst = worst_against(&nf, &nc);
+        // slopes up to 0.35 (19 degrees); the coarse grid's own error is the bound
+        assert!(worst < 0.5, "{op:?}: 64^2 and 256^2 differ by {worst} deg");
+        // without units (the same texel size at both resolutions) they differ by degrees
+        let unitless = normal::normals(&fine, &params(op, Address::Wrap, scale(64), false));
+        let apart = worst_against(&unitless, &nc);
+        assert!(apart > 10.0 * worst && apart > 5.0, "{op:?}: {apart} vs {worst}");
+    }
+}
