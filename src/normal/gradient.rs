@@ -175,7 +175,7 @@ impl Finish {
 }
 
 /// Texels per block in the fast path.
-const BLOCK: usize = 16;
+const BLOCK: usize = 32;
 
 /// One output row from padded rows (each `w + 2r` long, texel x at x + r),
 /// `rows[r + d]` being image row y + d.
