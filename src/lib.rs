@@ -9,6 +9,7 @@
 //! - [`io`]: PNG, JPEG, TGA, HDR, OpenEXR and KTX2 readers and writers, limits, atomic writes
 //! - [`filter`], [`mip`]: resampling kernels, polyphase weights and address modes; gamma-correct mip and rip chains
 //! - [`env`]: environment maps: cube faces, nets, lat-long, Blinn-Newell, sphere maps, conversions, cube mips, SH
+//! - [`normal`]: height maps to tangent-space normal maps (operators, units, encodings) and back (Poisson)
 //! - [`bench`]: the speed-against-error tables of `texforge bench` (and BENCHMARKS.md)
 //! - [`cli`]: the command-line definitions (no algorithms)
 
@@ -20,5 +21,6 @@ pub mod filter;
 pub mod image;
 pub mod io;
 pub mod mip;
+pub mod normal;
 
 pub use error::{Error, Result};

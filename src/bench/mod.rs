@@ -8,6 +8,7 @@
 
 pub mod env;
 pub mod mip;
+pub mod normal;
 pub mod srgb;
 
 use std::time::Instant;
@@ -71,6 +72,7 @@ pub struct Section {
 pub const SECTIONS: &[Section] = &[
     Section { name: "srgb", title: "sRGB codec", run: srgb::run },
     Section { name: "mip", title: "Mip chains", run: mip::run },
+    Section { name: "normal", title: "Height maps to normal maps", run: normal::run },
     Section { name: "env", title: "Environment maps", run: env::run },
 ];
 

@@ -6,6 +6,7 @@ mod convert;
 mod env;
 mod info;
 mod mip;
+mod normal;
 
 use std::path::PathBuf;
 
@@ -39,6 +40,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Build a gamma-correct mip chain or rip levels (KTX2, OpenEXR, or one PNG/EXR per level).
     Mip(mip::MipArgs),
+    /// Height map -> tangent-space normal map (or back, with --to-height).
+    Normal(normal::NormalArgs),
 }
 
 /// Why the binary stops: bad arguments (exit 2) or a failed job (exit 1).
@@ -69,6 +72,7 @@ impl Cli {
             Command::Env(a) => env::run(a),
             Command::Bench(a) => bench::run(a),
             Command::Mip(a) => mip::run(a),
+            Command::Normal(a) => normal::run(a),
         }
     }
 }
