@@ -7,6 +7,7 @@
 //! - [`error`]: the crate-wide [`Error`], sorted by cause, always naming the file
 //! - [`image`]: the pivot image type, colour spaces, sRGB transfer functions, textures of levels / faces / layers
 //! - [`io`]: PNG, JPEG, TGA, HDR, OpenEXR and KTX2 readers and writers, limits, atomic writes
+//! - [`mesh`]: static meshes from OBJ and glTF, light-map UV sets; [`lightmap`]: light-map baking (scene file, BVH ray tracing, integrators, dilation)
 //! - [`bench`]: the speed-against-error tables of `texforge bench` (and BENCHMARKS.md)
 //! - [`cli`]: the command-line definitions (no algorithms)
 
@@ -15,5 +16,7 @@ pub mod cli;
 pub mod error;
 pub mod image;
 pub mod io;
+pub mod lightmap;
+pub mod mesh;
 
 pub use error::{Error, Result};

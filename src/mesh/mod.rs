@@ -1,0 +1,321 @@
+//! Static triangle meshes from OBJ (tobj) and glTF 2.0 (gltf), with a
+//! transform applied at load time and one UV set chosen as the light-map set.
+//!
+//! Conventions: UVs are stored in image convention (origin at the top-left
+//! texel, v grows downwards), which is glTF's; OBJ's v (origin bottom-left)
+//! is flipped on load. Triangles wind counter-clockwise seen from their front
+//! side (both formats' convention); a transform with a negative determinant
+//! swaps the winding back so fronts stay fronts.
+
+use std::path::Path;
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
+
+use crate::error::{Error, Result};
+
+/// Which UV set of the file is the light-map set.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum UvSet {
+    /// glTF: TEXCOORD_1 (the usual light-map set); OBJ: its only set.
+    #[default]
+    Default,
+    /// glTF TEXCOORD_n; for OBJ only 0 exists.
+    Index(u32),
+}
+
+impl UvSet {
+    /// Parse "TEXCOORD_1" (any case) or a bare index.
+    pub fn parse(s: &str) -> Option<UvSet> {
+        let upper = s.trim().to_ascii_uppercase();
+        let digits = upper.strip_prefix("TEXCOORD_").unwrap_or(&upper);
+        digits.parse().ok().map(UvSet::Index)
+    }
+}
+
+/// How to load a mesh file.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LoadOptions {
+    pub uv_set: UvSet,
+    /// Applied to positions (and its inverse transpose to normals).
+    pub transform: Mat4,
+}
+
+/// One static mesh: indexed triangles with per-vertex attributes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mesh {
+    /// The name errors and output patterns use.
+    pub name: String,
+    pub positions: Vec<Vec3>,
+    /// Unit vertex normals, when the file has them (else shading uses face normals).
+    pub normals: Option<Vec<Vec3>>,
+    /// Light-map UVs, image convention (see the module doc).
+    pub uvs: Vec<Vec2>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl Mesh {
+    /// Check the indices and that every position, normal and UV is finite;
+    /// `path` names the file in errors, the message names the mesh and index.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        let n = self.positions.len();
+        if self.uvs.len() != n || self.normals.as_ref().is_some_and(|v| v.len() != n) {
+            return Err(Error::invalid(path, format!("mesh '{}': attribute counts differ", self.name)));
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            let p = self.positions[i];
+            return Err(Error::invalid(
+                path,
+                format!("mesh '{}': vertex {i} has a non-finite position ({}, {}, {})", self.name, p.x, p.y, p.z),
+            ));
+        }
+        if let Some(i) = self.uvs.iter().position(|p| !p.is_finite()) {
+            return Err(Error::invalid(path, format!("mesh '{}': vertex {i} has a non-finite UV", self.name)));
+        }
+        if let Some(i) = self.normals.iter().flatten().position(|p| !p.is_finite()) {
+            return Err(Error::invalid(path, format!("mesh '{}': vertex {i} has a non-finite normal", self.name)));
+        }
+        if let Some((t, _)) = self.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&i| i as usize >= n)) {
+            return Err(Error::invalid(
+                path,
+                format!("mesh '{}': triangle {t} indexes past the {n} vertices", self.name),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Apply `m` to positions and normals, keeping front faces in front.
+    pub fn transform(&mut self, m: Mat4) {
+        if m == Mat4::IDENTITY {
+            return;
+        }
+        for p in &mut self.positions {
+            *p = m.transform_point3(*p);
+        }
+        let linear = Mat3::from_mat4(m);
+        let normal_m = linear.inverse().transpose();
+        if let Some(ns) = &mut self.normals {
+            for n in ns {
+                *n = (normal_m * *n).normalize_or_zero();
+            }
+        }
+        if linear.determinant() < 0.0 {
+            for t in &mut self.triangles {
+                t.swap(1, 2);
+            }
+        }
+    }
+
+    /// Total 3D surface area.
+    pub fn area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.positions[i as usize].as_dvec3());
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+
+    /// Total light-map UV area: the plain sum of |UV triangle areas| (overlaps
+    /// and parts outside [0, 1]^2 count too).
+    pub fn uv_area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.uvs[i as usize].as_dvec2());
+                0.5 * (b - a).perp_dot(c - a).abs()
+            })
+            .sum()
+    }
+}
+
+/// Load the mesh file at `path` (.obj, .gltf, .glb) as one mesh named `name`
+/// (all objects / primitives of the file merged), transformed and validated.
+pub fn load(path: &Path, name: &str, opts: &LoadOptions) -> Result<Mesh> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let mut mesh = match ext.as_deref() {
+        Some("obj") => load_obj(path, name, &opts.uv_set)?,
+        Some("gltf" | "glb") => load_gltf(path, name, &opts.uv_set)?,
+        _ => return Err(Error::unsupported(path, "mesh files must be .obj, .gltf or .glb")),
+    };
+    // refuse bad input before the transform can hide it (or create it: overflow)
+    mesh.validate(path)?;
+    mesh.transform(opts.transform);
+    mesh.validate(path)?;
+    Ok(mesh)
+}
+
+fn load_obj(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
+    if let UvSet::Index(i) = uv_set
+        && *i != 0
+    {
+        return Err(Error::invalid(path, format!("mesh '{name}': OBJ files hold one UV set (0), not {i}")));
+    }
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut reader = std::io::BufReader::new(file);
+    let opts = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
+    // materials come from the scene file, so .mtl files are never opened
+    let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
+        .map_err(|e| Error::decode(path, format!("OBJ: {e}")))?;
+    let mut mesh = Mesh { name: name.into(), positions: vec![], normals: Some(vec![]), uvs: vec![], triangles: vec![] };
+    for model in &models {
+        let m = &model.mesh;
+        let count = m.positions.len() / 3;
+        if count == 0 {
+            continue;
+        }
+        if m.texcoords.len() != count * 2 {
+            return Err(no_uvs(path, name, &format!("OBJ object '{}' has no texture coordinates (vt)", model.name)));
+        }
+        let base = mesh.positions.len() as u32;
+        mesh.positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        mesh.uvs.extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])));
+        if m.normals.len() == count * 3 {
+            if let Some(ns) = &mut mesh.normals {
+                ns.extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or_zero()));
+            }
+        } else {
+            mesh.normals = None;
+        }
+        mesh.triangles.extend(m.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+    }
+    if mesh.triangles.is_empty() {
+        return Err(Error::invalid(path, format!("mesh '{name}': the OBJ file holds no triangles")));
+    }
+    Ok(mesh)
+}
+
+fn no_uvs(path: &Path, name: &str, what: &str) -> Error {
+    Error::invalid(path, format!("mesh '{name}' has no light-map UVs: {what}"))
+}
+
+fn load_gltf(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::decode(path, format!("glTF: {e}")))?;
+    let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+        .map_err(|e| Error::decode(path, format!("glTF buffers: {e}")))?;
+    let set = match uv_set {
+        UvSet::Default => 1,
+        UvSet::Index(i) => *i,
+    };
+    let mut mesh = Mesh { name: name.into(), positions: vec![], normals: Some(vec![]), uvs: vec![], triangles: vec![] };
+    // instances: the nodes of the default (or first) scene, with their world transforms;
+    // a file without scenes contributes each mesh once, untransformed
+    let mut instances: Vec<(gltf::Mesh, Mat4)> = vec![];
+    if let Some(scene) = gltf.document.default_scene().or_else(|| gltf.document.scenes().next()) {
+        let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
+        while let Some((node, parent)) = stack.pop() {
+            let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+            if let Some(m) = node.mesh() {
+                instances.push((m, world));
+            }
+            stack.extend(node.children().map(|c| (c, world)));
+        }
+        // a fixed order, whatever the traversal did
+        instances.sort_by_key(|(m, _)| m.index());
+    } else {
+        instances.extend(gltf.document.meshes().map(|m| (m, Mat4::IDENTITY)));
+    }
+    for (gmesh, world) in &instances {
+        for (pi, prim) in gmesh.primitives().enumerate() {
+            let what = format!("glTF mesh {} primitive {pi}", gmesh.name().unwrap_or(&gmesh.index().to_string()));
+            if prim.mode() != gltf::mesh::Mode::Triangles {
+                return Err(Error::unsupported(path, format!("mesh '{name}': {what} is not a triangle list")));
+            }
+            let reader = prim.reader(|b| Some(&buffers[b.index()]));
+            let positions: Vec<Vec3> = reader
+                .read_positions()
+                .ok_or_else(|| Error::invalid(path, format!("mesh '{name}': {what} has no POSITION")))?
+                .map(Vec3::from)
+                .collect();
+            let uvs: Vec<Vec2> = match reader.read_tex_coords(set) {
+                Some(t) => t.into_f32().map(Vec2::from).collect(),
+                None => {
+                    let hint = if set != 0 && reader.read_tex_coords(0).is_some() {
+                        " (it has TEXCOORD_0: set uv_set = 0 in the scene to bake with it)"
+                    } else {
+                        ""
+                    };
+                    return Err(no_uvs(path, name, &format!("{what} has no TEXCOORD_{set}{hint}")));
+                }
+            };
+            if uvs.len() != positions.len() {
+                return Err(Error::invalid(path, format!("mesh '{name}': {what}: TEXCOORD count differs")));
+            }
+            let normals: Option<Vec<Vec3>> = reader.read_normals().map(|n| n.map(Vec3::from).collect());
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..positions.len() as u32).collect(),
+            };
+            let mut part = Mesh {
+                name: name.into(),
+                triangles: indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+                normals: normals.filter(|n| n.len() == positions.len()),
+                positions,
+                uvs,
+            };
+            // validate before the node transform (bad indices, NaN in the file)
+            part.validate(path).map_err(|e| match e {
+                Error::InvalidInput { path, reason } => {
+                    Error::InvalidInput { path, reason: format!("{reason} (in {what}, before merging)") }
+                }
+                other => other,
+            })?;
+            part.transform(*world);
+            let base = mesh.positions.len() as u32;
+            mesh.positions.extend(&part.positions);
+            mesh.uvs.extend(&part.uvs);
+            match (&mut mesh.normals, &part.normals) {
+                (Some(ns), Some(pn)) => ns.extend(pn),
+                _ => mesh.normals = None,
+            }
+            mesh.triangles.extend(part.triangles.iter().map(|t| t.map(|i| i + base)));
+        }
+    }
+    if mesh.triangles.is_empty() {
+        return Err(Error::invalid(path, format!("mesh '{name}': the glTF file holds no triangles")));
+    }
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad() -> Mesh {
+        Mesh {
+            name: "q".into(),
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+            normals: Some(vec![Vec3::Z; 4]),
+            uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        }
+    }
+
+    #[test]
+    fn mirror_transform_keeps_fronts() {
+        let mut m = quad();
+        m.transform(Mat4::from_scale(Vec3::new(1.0, 1.0, -1.0)));
+        let [a, b, c] = m.triangles[0].map(|i| m.positions[i as usize]);
+        let ng = (b - a).cross(c - a).normalize();
+        assert!((ng - m.normals.as_ref().unwrap()[0]).length() < 1e-6, "{ng} vs normal");
+        assert!((m.area() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn non_finite_vertex_is_named() {
+        let mut m = quad();
+        m.positions[3].y = f32::NAN;
+        let e = m.validate(Path::new("x.obj")).unwrap_err().to_string();
+        assert!(e.contains("mesh 'q': vertex 3 has a non-finite position"), "{e}");
+    }
+
+    #[test]
+    fn uv_set_names() {
+        assert_eq!(UvSet::parse("TEXCOORD_1"), Some(UvSet::Index(1)));
+        assert_eq!(UvSet::parse("texcoord_0"), Some(UvSet::Index(0)));
+        assert_eq!(UvSet::parse("2"), Some(UvSet::Index(2)));
+        assert_eq!(UvSet::parse("uv"), None);
+    }
+}
