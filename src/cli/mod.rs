@@ -4,6 +4,7 @@
 mod bench;
 mod convert;
 mod info;
+mod lightmap;
 
 use std::path::PathBuf;
 
@@ -33,6 +34,8 @@ pub enum Command {
     Convert(convert::ConvertArgs),
     /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
     Bench(bench::BenchArgs),
+    /// Bake light maps (irradiance / pi) for the static meshes of a TOML scene.
+    Lightmap(lightmap::LightmapArgs),
 }
 
 /// Why the binary stops: bad arguments (exit 2) or a failed job (exit 1).
@@ -61,6 +64,7 @@ impl Cli {
             Command::Info(a) => info::run(a),
             Command::Convert(a) => convert::run(a),
             Command::Bench(a) => bench::run(a),
+            Command::Lightmap(a) => lightmap::run(a),
         }
     }
 }

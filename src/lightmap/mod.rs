@@ -4,6 +4,7 @@
 //! - `raster`: UV-space coverage and sample points per texel
 //! - `trace`: BVH ray casting with error-bounded ray origins
 //! - `integrate`: direct light, sky, emitters, diffuse bounces
+//! - `output`: writing maps (EXR with a metadata attribute)
 //! - `sample`: deterministic hashing, strata, hemisphere sampling
 //!
 //! The stored value is irradiance / pi (W/(m^2 sr)): the outgoing radiance of
@@ -12,6 +13,7 @@
 //! texel, sample), so output is byte-identical on any thread count.
 
 pub mod integrate;
+pub mod output;
 pub mod raster;
 pub mod sample;
 pub mod scene;

@@ -76,7 +76,7 @@ pub enum Resolution {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { resolution: Resolution::Fixed(128, 128), samples: 64, bounces: 2, ao_distance: None, seed: 0 }
+        Settings { resolution: Resolution::Fixed(128, 128), samples: 256, bounces: 2, ao_distance: None, seed: 0 }
     }
 }
 

@@ -129,19 +129,32 @@ impl Prepared {
 }
 
 /// A BVH over a fixed triangle list.
+///
+/// obvhs' node test clamps the entry distance to an absolute 1e-4
+/// (`max(EPSILON)`), which drops hits closer than that: at scale 1e-3 that is
+/// most hits, and even at scale 1 rays leaving a corner escape through it.
+/// So the BVH lives in a copy of the scene scaled by a power of two that
+/// brings its largest coordinate near 2^22; scaling by 2^k is exact in
+/// floating point, so every test gives the same answer as in world space,
+/// while 1e-4 there is ~1e-11 of the scene's size.
 pub struct Tracer {
     bvh: CwBvh,
-    /// Triangles in BVH primitive order, for locality.
+    /// Triangles (scaled) in BVH primitive order, for locality.
     tris: Vec<[Vec3A; 3]>,
+    scale: f32,
 }
 
 impl Tracer {
     /// Build over `tris` (any order; degenerate triangles are kept and never hit).
     pub fn new(tris: &[[Vec3; 3]]) -> Self {
+        let largest = tris.iter().flatten().map(|p| p.abs().max_element()).fold(0.0f32, f32::max);
+        let exp = if largest > 0.0 { 22 - largest.log2().ceil() as i32 } else { 0 };
+        let scale = 2f32.powi(exp.clamp(-100, 100));
+        let tris: Vec<[Vec3; 3]> = tris.iter().map(|t| t.map(|p| p * scale)).collect();
         let obvhs_tris: Vec<Triangle> =
             tris.iter().map(|t| Triangle { v0: t[0].into(), v1: t[1].into(), v2: t[2].into() }).collect();
         if obvhs_tris.is_empty() {
-            return Tracer { bvh: CwBvh::default(), tris: vec![] };
+            return Tracer { bvh: CwBvh::default(), tris: vec![], scale };
         }
         let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
             &obvhs_tris,
@@ -149,7 +162,7 @@ impl Tracer {
             &mut Duration::default(),
         );
         let tris = bvh.primitive_indices.iter().map(|&i| tris[i as usize].map(Vec3A::from)).collect();
-        Tracer { bvh, tris }
+        Tracer { bvh, tris, scale }
     }
 
     /// The closest hit along `dir` (unit) from `origin` within (0, tmax).
@@ -157,6 +170,7 @@ impl Tracer {
         if self.tris.is_empty() {
             return None;
         }
+        let (origin, tmax) = (origin * self.scale, tmax * self.scale);
         let prep = Prepared::new(origin, dir);
         let mut best: Option<(u32, f32, [f32; 3])> = None;
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
@@ -168,7 +182,21 @@ impl Tracer {
             }
             None => f32::INFINITY,
         });
-        best.map(|(id, t, bary)| Hit { triangle: self.bvh.primitive_indices[id as usize], t, bary })
+        best.map(|(id, t, bary)| Hit { triangle: self.bvh.primitive_indices[id as usize], t: t / self.scale, bary })
+    }
+
+    /// The closest hit by testing every triangle (a reference for the BVH).
+    pub fn closest_brute(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
+        let (origin, mut tmax) = (origin * self.scale, tmax * self.scale);
+        let prep = Prepared::new(origin, dir);
+        let mut best: Option<Hit> = None;
+        for (id, t) in self.tris.iter().enumerate() {
+            if let Some((t, bary)) = prep.intersect(t, tmax) {
+                tmax = t;
+                best = Some(Hit { triangle: self.bvh.primitive_indices[id], t: t / self.scale, bary });
+            }
+        }
+        best
     }
 
     /// Whether anything lies along `dir` (unit) from `origin` within (0, tmax).
@@ -176,6 +204,7 @@ impl Tracer {
         if self.tris.is_empty() {
             return false;
         }
+        let (origin, tmax) = (origin * self.scale, tmax * self.scale);
         let prep = Prepared::new(origin, dir);
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
         !self.bvh.ray_traverse_miss(ray, |r, id| match prep.intersect(&self.tris[id], r.tmax) {
@@ -227,6 +256,53 @@ mod tests {
                     let w = ((tri[1] - tri[0]).normalize() + ng * side * 1e-3).normalize();
                     let o = offset_origin(p, err, ng, w);
                     assert!(tracer.closest(o, w, f32::INFINITY).is_none(), "scale {scale} sample {k}");
+                }
+            }
+        }
+    }
+
+    /// Rays from points near the edges of a closed box (hits at tiny t)
+    /// always hit, and the BVH agrees with testing every triangle, at any scale.
+    #[test]
+    fn bvh_matches_brute_force_inside_a_box() {
+        use crate::lightmap::sample::{Rng, cosine_hemisphere};
+        for scale in [1e-3f32, 1.0, 1e4] {
+            let mut tris = vec![];
+            for axis in 0..3 {
+                for sign in [-1.0f32, 1.0] {
+                    let (a1, a2) = ((axis + 1) % 3, (axis + 2) % 3);
+                    let corner = |s: f32, t: f32| {
+                        let mut p = Vec3::ZERO;
+                        p[axis] = sign;
+                        p[a1] = s;
+                        p[a2] = t;
+                        p * scale
+                    };
+                    let (a, b, c, d) = (corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0));
+                    tris.push([a, b, c]);
+                    tris.push([a, c, d]);
+                }
+            }
+            let tracer = Tracer::new(&tris);
+            let mut rng = Rng::new(&[7]);
+            for (ti, tri) in tris.iter().enumerate() {
+                let ng0 = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+                for _ in 0..3000 {
+                    // points crowded towards the edges, but not on them (an
+                    // edge point is on the neighbour face too, and may see out)
+                    let mut crowd = || if rng.f32() < 0.5 { rng.f32().powi(8) } else { 1.0 - rng.f32().powi(8) };
+                    let b1 = 1e-4 + (1.0 - 3e-4) * crowd();
+                    let b2 = 1e-4 + (1.0 - 2e-4 - b1) * crowd();
+                    let (p, err) = interpolate_point(tri, [1.0 - b1 - b2, b1, b2]);
+                    // inwards: towards the centre
+                    let ng = if ng0.dot(-p) > 0.0 { ng0 } else { -ng0 };
+                    let w = cosine_hemisphere(ng, rng.vec2());
+                    let o = offset_origin(p, err, ng, w);
+                    let hit = tracer.closest(o, w, f32::INFINITY);
+                    let brute = tracer.closest_brute(o, w, f32::INFINITY);
+                    assert!(hit.is_some(), "scale {scale} triangle {ti}: ray from {p} along {w} escaped");
+                    assert_eq!(hit.map(|h| h.t), brute.map(|h| h.t), "scale {scale}");
+                    assert_ne!(hit.unwrap().triangle as usize, ti);
                 }
             }
         }

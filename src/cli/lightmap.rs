@@ -1,0 +1,121 @@
+//! `texforge lightmap SCENE.toml -o OUT [--padding N] [--quiet] [--ao FILE] [--mask FILE]`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use super::CliError;
+use crate::io::{FileFormat, atomic};
+use crate::lightmap::{self, BakeOptions, Scene, output};
+
+#[derive(Debug, Args)]
+pub struct LightmapArgs {
+    /// The scene file (TOML: [[mesh]], [[light]], [sky], [settings]).
+    pub scene: PathBuf,
+    /// Light-map file (.exr, or .ktx2 / .png through the common writers); with
+    /// several baked meshes it must contain `{mesh}`, replaced by each mesh's name.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+    /// Dilation passes that fill empty and invalid texels from valid neighbours.
+    #[arg(long, value_name = "N", default_value_t = BakeOptions::default().padding)]
+    pub padding: u32,
+    /// Also write an ambient-occlusion map (one channel; `{mesh}` as for -o).
+    #[arg(long, value_name = "FILE")]
+    pub ao: Option<PathBuf>,
+    /// Also write the texel validity mask: 1 valid, 0.5 invalid (sees back faces), 0 empty.
+    #[arg(long, value_name = "FILE")]
+    pub mask: Option<PathBuf>,
+    /// OpenEXR sample type: half or float.
+    #[arg(long, value_name = "T", default_value = "half")]
+    pub format: String,
+    /// No progress bar or warnings on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `pattern` with `{mesh}` replaced; several meshes need the placeholder.
+fn output_for(pattern: &Path, mesh: &str, several: bool) -> Result<PathBuf, CliError> {
+    let s = pattern.to_string_lossy();
+    if several && !s.contains("{mesh}") {
+        return Err(CliError::Usage(format!(
+            "{}: the scene bakes several meshes: put {{mesh}} in the output name",
+            pattern.display()
+        )));
+    }
+    Ok(PathBuf::from(s.replace("{mesh}", mesh)))
+}
+
+pub fn run(args: LightmapArgs) -> Result<(), CliError> {
+    let half = match args.format.to_ascii_lowercase().as_str() {
+        "half" | "f16" => true,
+        "float" | "f32" => false,
+        other => return Err(CliError::Usage(format!("--format takes half or float, not '{other}'"))),
+    };
+    let scene = Scene::load(&args.scene)?;
+    let names: Vec<&str> = scene.meshes.iter().filter(|m| m.bake).map(|m| m.mesh.name.as_str()).collect();
+    if names.is_empty() {
+        return Err(CliError::Job(crate::Error::invalid(&args.scene, "no mesh has bake = true")));
+    }
+    let several = names.len() > 1;
+    // every output path is checked before the (long) bake
+    let mut targets = vec![];
+    for name in &names {
+        let mut t = vec![];
+        for pattern in [Some(&args.output), args.ao.as_ref(), args.mask.as_ref()] {
+            let path = pattern.map(|p| output_for(p, name, several)).transpose()?;
+            if let Some(p) = &path {
+                let f = FileFormat::from_path(p)?;
+                if !matches!(f, FileFormat::Exr | FileFormat::Ktx2 | FileFormat::Png) {
+                    return Err(CliError::Usage(format!(
+                        "{}: light maps are written as .exr, .ktx2 or .png",
+                        p.display()
+                    )));
+                }
+                atomic::check_parent(p)?;
+            }
+            t.push(path);
+        }
+        targets.push(t);
+    }
+    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(lightmap::total_rows(&scene));
+        b.set_style(
+            indicatif::ProgressStyle::with_template("baking {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
+                .expect("valid template"),
+        );
+        b
+    };
+    let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some() };
+    let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n));
+    bar.finish_and_clear();
+    for (map, t) in maps.iter().zip(&targets) {
+        if !args.quiet {
+            if map.stats.overlapping > 0 {
+                eprintln!(
+                    "texforge: warning: {}: mesh '{}': {} texels have overlapping light-map UVs",
+                    args.scene.display(),
+                    map.name,
+                    map.stats.overlapping
+                );
+            }
+            if map.stats.valid == 0 {
+                eprintln!(
+                    "texforge: warning: {}: mesh '{}': no valid texel (UVs outside [0, 1], or all see back faces)",
+                    args.scene.display(),
+                    map.name
+                );
+            }
+        }
+        output::write_map(t[0].as_ref().expect("-o is required"), &map.light, lightmap::VALUE_MEANING, half)?;
+        if let (Some(p), Some(ao)) = (&t[1], &map.ao) {
+            output::write_map(p, ao, "ambient occlusion: cosine-weighted unoccluded fraction", half)?;
+        }
+        if let Some(p) = &t[2] {
+            output::write_map(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", half)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,142 @@
+//! Light maps against closed forms, through the binary, at the default sample
+//! count: a point light over a plane, a constant sky over an open plane, a
+//! rectangle light over a parallel plane, and a closed emissive furnace box.
+
+mod lightmap_util;
+
+use std::f64::consts::PI;
+
+use lightmap_util::*;
+
+const RES: usize = 16;
+
+/// Bake `scene` (TOML, with `plane.obj` / `box.obj` beside it) and return the
+/// map and its mask.
+fn run(dir: &std::path::Path, scene: &str) -> (Map, Map) {
+    let sp = p(dir, "scene.toml");
+    std::fs::write(&sp, scene).unwrap();
+    let (out, mask) = (p(dir, "out.exr"), p(dir, "mask.exr"));
+    bake(&["lightmap", s(&sp), "-o", s(&out), "--mask", s(&mask), "--format", "float", "--quiet"]);
+    (Map::read(&out), Map::read(&mask))
+}
+
+/// Compare every valid texel of a map of the plane [-1, 1]^2 to `f(x, z)`
+/// averaged over the texel; returns (relative RMS, max relative error).
+fn against_plane(map: &Map, mask: &Map, f: impl Fn(f64, f64) -> f64) -> (f64, f64) {
+    let mut pairs = vec![];
+    for y in 0..map.height {
+        for x in 0..map.width {
+            if mask.channel("Y")[y * map.width + x] != 1.0 {
+                continue;
+            }
+            let (x0, z0) = (-1.0 + 2.0 * x as f64 / RES as f64, -1.0 + 2.0 * y as f64 / RES as f64);
+            let d = 2.0 / RES as f64;
+            let reference = texel_mean(&f, x0, x0 + d, z0, z0 + d, 12);
+            for c in map.rgb(x, y) {
+                pairs.push((c as f64, reference));
+            }
+        }
+    }
+    assert_eq!(pairs.len(), RES * RES * 3, "every texel of the plane is valid");
+    rel_errors(&pairs)
+}
+
+#[test]
+fn point_light_over_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    let (lx, ly, lz, i) = (0.3, 0.8, -0.2, 2.5);
+    let scene = format!(
+        "[settings]\nresolution = {RES}\n[[mesh]]\nfile = \"plane.obj\"\n[[light]]\ntype = \"point\"\nposition = [{lx}, {ly}, {lz}]\nintensity = {i}\n"
+    );
+    let (map, mask) = run(dir.path(), &scene);
+    // E = I cos(theta) / r^2 = I h / r^3; the map holds E / pi
+    let (rms, max) = against_plane(&map, &mask, |x, z| {
+        let r2 = (x - lx) * (x - lx) + ly * ly + (z - lz) * (z - lz);
+        i * ly / (r2 * r2.sqrt()) / PI
+    });
+    assert!(rms < 0.01 && max < 0.03, "rms {rms} max {max}");
+    let meaning = map.attributes.iter().find(|(k, _)| k == "texforgeLightmap").map(|(_, v)| v.as_str());
+    assert!(meaning.is_some_and(|m| m.contains("irradiance / pi")), "{:?}", map.attributes);
+}
+
+#[test]
+fn constant_sky_over_open_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    let scene =
+        format!("[settings]\nresolution = {RES}\n[[mesh]]\nfile = \"plane.obj\"\n[sky]\nradiance = [0.25, 0.5, 1.5]\n");
+    let (map, mask) = run(dir.path(), &scene);
+    // E = pi L over the open hemisphere: the map holds L itself
+    for (k, l) in [0.25, 0.5, 1.5].into_iter().enumerate() {
+        let mut pairs = vec![];
+        for y in 0..RES {
+            for x in 0..RES {
+                assert_eq!(mask.channel("Y")[y * RES + x], 1.0);
+                pairs.push((map.rgb(x, y)[k] as f64, l));
+            }
+        }
+        let (rms, max) = rel_errors(&pairs);
+        assert!(rms < 0.01 && max < 0.02, "channel {k}: rms {rms} max {max}");
+    }
+}
+
+/// Irradiance / (pi L) at height h below the corner of an a x b rectangle
+/// parallel to the surface: the differential-area-to-rectangle form factor.
+fn corner_factor(a: f64, b: f64, h: f64) -> f64 {
+    let (x, y) = (a / h, b / h);
+    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+    (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * PI)
+}
+
+/// Signed: the factor of [0, a] x [0, b] for any signs of a and b.
+fn signed_factor(a: f64, b: f64, h: f64) -> f64 {
+    a.signum() * b.signum() * corner_factor(a.abs(), b.abs(), h)
+}
+
+#[test]
+fn rectangle_light_over_parallel_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    let (x0, x1, z0, z1, h, l) = (-0.6, 0.4, -0.3, 0.5, 0.7, 2.0);
+    // corner + s edge_u + t edge_v; edge_u x edge_v = x x z = -y: faces the plane
+    let scene = format!(
+        "[settings]\nresolution = {RES}\n[[mesh]]\nfile = \"plane.obj\"\n[[light]]\ntype = \"rect\"\ncorner = [{x0}, {h}, {z0}]\nedge_u = [{}, 0, 0]\nedge_v = [0, 0, {}]\nradiance = {l}\n",
+        x1 - x0,
+        z1 - z0
+    );
+    let (map, mask) = run(dir.path(), &scene);
+    // E = pi L F, map = L F
+    let (rms, max) = against_plane(&map, &mask, |x, z| {
+        let f = signed_factor(x1 - x, z1 - z, h) - signed_factor(x0 - x, z1 - z, h) - signed_factor(x1 - x, z0 - z, h)
+            + signed_factor(x0 - x, z0 - z, h);
+        l * f
+    });
+    assert!(rms < 0.01 && max < 0.05, "rms {rms} max {max}");
+}
+
+#[test]
+fn closed_furnace_box_after_n_bounces() {
+    let dir = tempfile::tempdir().unwrap();
+    inward_cube(1.0, 0.02).write(&p(dir.path(), "box.obj"));
+    let (le, rho) = (0.8f64, 0.6f64);
+    for bounces in [0u32, 1, 3] {
+        let scene = format!(
+            "[settings]\nresolution = 24\nbounces = {bounces}\n[[mesh]]\nfile = \"box.obj\"\nalbedo = {rho}\nemission = {le}\n"
+        );
+        let (map, mask) = run(dir.path(), &scene);
+        // incoming radiance everywhere: Le (1 + rho + ... + rho^N)
+        let expect = le * (1.0 - rho.powi(bounces as i32 + 1)) / (1.0 - rho);
+        let mut pairs = vec![];
+        for y in 0..map.height {
+            for x in 0..map.width {
+                if mask.channel("Y")[y * map.width + x] == 1.0 {
+                    pairs.push((map.rgb(x, y)[0] as f64, expect));
+                }
+            }
+        }
+        assert!(pairs.len() > 24 * 24 / 2, "{} valid texels", pairs.len());
+        let (rms, max) = rel_errors(&pairs);
+        assert!(rms < 0.01 && max < 0.02, "bounces {bounces}: rms {rms} max {max}");
+    }
+}
