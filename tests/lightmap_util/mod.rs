@@ -174,3 +174,66 @@ pub fn texel_mean(f: impl Fn(f64, f64) -> f64, x0: f64, x1: f64, z0: f64, z1: f6
     }
     s / (n * n) as f64
 }
+
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in bytes.chunks(3) {
+        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
+        for k in 0..4 {
+            if k <= c.len() {
+                s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// A glTF 2.0 file (embedded buffer) holding one triangle-list primitive with
+/// the given positions, indices and UV sets (TEXCOORD_0, TEXCOORD_1, ...).
+pub fn gltf(positions: &[[f32; 3]], indices: &[u32], uv_sets: &[Vec<[f32; 2]>]) -> String {
+    let mut bin: Vec<u8> = vec![];
+    let mut views = vec![];
+    let mut accessors = vec![];
+    let (lo, hi) = positions.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+        ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))
+    });
+    let mut push = |data: Vec<u8>, acc: String| {
+        views.push(format!("{{\"buffer\":0,\"byteOffset\":{},\"byteLength\":{}}}", bin.len(), data.len()));
+        accessors.push(acc.replace("VIEW", &(views.len() - 1).to_string()));
+        bin.extend(data);
+    };
+    push(
+        positions.iter().flatten().flat_map(|v| v.to_le_bytes()).collect(),
+        format!(
+            "{{\"bufferView\":VIEW,\"componentType\":5126,\"count\":{},\"type\":\"VEC3\",\"min\":{lo:?},\"max\":{hi:?}}}",
+            positions.len()
+        ),
+    );
+    push(
+        indices.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        format!("{{\"bufferView\":VIEW,\"componentType\":5125,\"count\":{},\"type\":\"SCALAR\"}}", indices.len()),
+    );
+    for set in uv_sets {
+        push(
+            set.iter().flatten().flat_map(|v| v.to_le_bytes()).collect(),
+            format!("{{\"bufferView\":VIEW,\"componentType\":5126,\"count\":{},\"type\":\"VEC2\"}}", set.len()),
+        );
+    }
+    let attrs: Vec<String> = std::iter::once("\"POSITION\":0".to_string())
+        .chain((0..uv_sets.len()).map(|i| format!("\"TEXCOORD_{i}\":{}", i + 2)))
+        .collect();
+    format!(
+        "{{\"asset\":{{\"version\":\"2.0\"}},\"scene\":0,\"scenes\":[{{\"nodes\":[0]}}],\"nodes\":[{{\"mesh\":0}}],\
+         \"meshes\":[{{\"primitives\":[{{\"attributes\":{{{}}},\"indices\":1}}]}}],\
+         \"buffers\":[{{\"byteLength\":{},\"uri\":\"data:application/octet-stream;base64,{}\"}}],\
+         \"bufferViews\":[{}],\"accessors\":[{}]}}",
+        attrs.join(","),
+        bin.len(),
+        base64(&bin),
+        views.join(","),
+        accessors.join(",")
+    )
+}

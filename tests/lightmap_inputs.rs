@@ -1,0 +1,161 @@
+//! Scene and mesh input handling through the binary: degenerate triangles,
+//! non-finite vertices, UVs outside [0, 1], meshes without light-map UVs,
+//! glTF UV sets, unknown scene keys, output naming.
+
+mod lightmap_util;
+
+use lightmap_util::*;
+
+const SKY: &str = "[sky]\nradiance = 0.75\n";
+
+fn scene(dir: &std::path::Path, text: &str) -> std::path::PathBuf {
+    let sp = p(dir, "scene.toml");
+    std::fs::write(&sp, text).unwrap();
+    sp
+}
+
+/// Run expecting failure with exit code `code`; returns stderr, checks no output file.
+fn fails(dir: &std::path::Path, sp: &std::path::Path, code: i32) -> String {
+    let out = p(dir, "out.exr");
+    let r = texforge(&["lightmap", s(sp), "-o", s(&out), "--quiet"]);
+    let err = String::from_utf8_lossy(&r.stderr).into_owned();
+    assert_eq!(r.status.code(), Some(code), "{err}");
+    assert!(!out.exists(), "no output on failure");
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    err
+}
+
+#[test]
+fn degenerate_triangles_are_tolerated() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut obj = plane(1.0);
+    let n = obj.v.len();
+    // zero 3D area (collinear) with UV area inside the map, and a triangle with
+    // repeated vertex indices
+    obj.v.extend([[2.0, 0.0, 2.0], [3.0, 0.0, 2.0], [4.0, 0.0, 2.0]]);
+    obj.vt.extend([[0.1, 0.1], [0.3, 0.1], [0.2, 0.3]]);
+    obj.f.push([n + 1, n + 2, n + 3]);
+    obj.f.push([1, 1, 2]);
+    obj.write(&p(dir.path(), "plane.obj"));
+    let sp =
+        scene(dir.path(), &format!("[settings]\nresolution = 8\nsamples = 16\n[[mesh]]\nfile = \"plane.obj\"\n{SKY}"));
+    let out = p(dir.path(), "out.exr");
+    bake(&["lightmap", s(&sp), "-o", s(&out), "--format", "float", "--quiet"]);
+    let map = Map::read(&out);
+    // the real plane still sees the open sky: the map holds L everywhere
+    for v in map.channel("R") {
+        assert!((v - 0.75).abs() < 1e-3, "{v}");
+    }
+}
+
+#[test]
+fn non_finite_vertices_are_refused_with_mesh_and_index() {
+    let dir = tempfile::tempdir().unwrap();
+    for bad in ["nan", "inf", "-inf"] {
+        let mut text = plane(1.0).text();
+        text = text.replacen("v 1e0 0e0 1e0", &format!("v 1e0 {bad} 1e0"), 1);
+        assert!(text.contains(bad), "{text}");
+        std::fs::write(p(dir.path(), "plane.obj"), text).unwrap();
+        let sp = scene(dir.path(), &format!("[[mesh]]\nname = \"floor\"\nfile = \"plane.obj\"\n{SKY}"));
+        let err = fails(dir.path(), &sp, 1);
+        assert!(err.contains("plane.obj") && err.contains("mesh 'floor': vertex 2 has a non-finite position"), "{err}");
+    }
+}
+
+#[test]
+fn uvs_outside_the_unit_square_are_clipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut obj = plane(1.0);
+    for t in &mut obj.vt {
+        // [0, 1] -> [-0.5, 1.5]: only the middle half of the plane lands on the map
+        *t = t.map(|c| c * 2.0 - 0.5);
+    }
+    obj.write(&p(dir.path(), "plane.obj"));
+    let sp =
+        scene(dir.path(), &format!("[settings]\nresolution = 8\nsamples = 16\n[[mesh]]\nfile = \"plane.obj\"\n{SKY}"));
+    let (out, mask) = (p(dir.path(), "out.exr"), p(dir.path(), "mask.exr"));
+    bake(&["lightmap", s(&sp), "-o", s(&out), "--mask", s(&mask), "--format", "float", "--quiet"]);
+    let (map, mask) = (Map::read(&out), Map::read(&mask));
+    assert!(mask.channel("Y").iter().all(|&m| m == 1.0));
+    assert!(map.channel("G").iter().all(|v| (v - 0.75).abs() < 1e-3));
+}
+
+#[test]
+fn mesh_without_light_map_uvs_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(p(dir.path(), "bare.obj"), "v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 3 2\n").unwrap();
+    let sp = scene(dir.path(), &format!("[[mesh]]\nfile = \"bare.obj\"\n{SKY}"));
+    let err = fails(dir.path(), &sp, 1);
+    assert!(err.contains("bare.obj") && err.contains("mesh 'bare' has no light-map UVs"), "{err}");
+
+    // glTF with only TEXCOORD_0: the default light-map set is TEXCOORD_1
+    let pos = [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]];
+    let uv0 = vec![[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]];
+    std::fs::write(p(dir.path(), "tri.gltf"), gltf(&pos, &[0, 1, 2], std::slice::from_ref(&uv0))).unwrap();
+    let sp = scene(dir.path(), &format!("[[mesh]]\nfile = \"tri.gltf\"\n{SKY}"));
+    let err = fails(dir.path(), &sp, 1);
+    assert!(err.contains("has no TEXCOORD_1") && err.contains("uv_set = 0"), "{err}");
+
+    // choosing TEXCOORD_0 by name bakes it
+    let sp = scene(
+        dir.path(),
+        &format!(
+            "[settings]\nresolution = 4\nsamples = 16\n[[mesh]]\nfile = \"tri.gltf\"\nuv_set = \"TEXCOORD_0\"\n{SKY}"
+        ),
+    );
+    let out = p(dir.path(), "out.exr");
+    bake(&["lightmap", s(&sp), "-o", s(&out), "--format", "float", "--quiet"]);
+    assert!((Map::read(&out).channel("B")[0] - 0.75).abs() < 1e-3);
+}
+
+#[test]
+fn gltf_light_map_set_is_texcoord_1_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    // TEXCOORD_0 maps the triangle onto the top-left half, TEXCOORD_1 onto the bottom-right
+    let pos = [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 1.0]];
+    let uv0 = vec![[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]];
+    let uv1 = vec![[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
+    std::fs::write(p(dir.path(), "tri.gltf"), gltf(&pos, &[0, 1, 2], &[uv0, uv1])).unwrap();
+    let sp =
+        scene(dir.path(), &format!("[settings]\nresolution = 8\nsamples = 16\n[[mesh]]\nfile = \"tri.gltf\"\n{SKY}"));
+    let (out, mask) = (p(dir.path(), "out.exr"), p(dir.path(), "mask.exr"));
+    bake(&["lightmap", s(&sp), "-o", s(&out), "--mask", s(&mask), "--padding", "0", "--quiet"]);
+    let m = Map::read(&mask);
+    let y = m.channel("Y");
+    // bottom-right corner texel (x + y > 7) covered, top-left (x + y < 7) empty
+    assert_eq!(y[7 * 8 + 7], 1.0);
+    assert_eq!(y[0], 0.0);
+}
+
+#[test]
+fn unknown_scene_key_names_key_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    let sp = scene(dir.path(), "[settings]\nsamples = 8\n\n[[mesh]]\nfile = \"plane.obj\"\nalbedoo = 0.5\n");
+    let err = fails(dir.path(), &sp, 1);
+    assert!(err.contains("scene.toml") && err.contains("line 6") && err.contains("albedoo"), "{err}");
+    let sp = scene(
+        dir.path(),
+        "[[mesh]]\nfile = \"plane.obj\"\n[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 1\nradius = 2\n",
+    );
+    let err = fails(dir.path(), &sp, 1);
+    assert!(err.contains("line 7") && err.contains("radius"), "{err}");
+    let sp = scene(dir.path(), "[[mesh]]\nfile = \"plane.obj\"\n[[light]]\ntype = \"point\"\nirradiance = 1\n");
+    let err = fails(dir.path(), &sp, 1);
+    assert!(err.contains("line 4") && err.contains("light 0 (point): missing key 'position'"), "{err}");
+}
+
+#[test]
+fn several_meshes_need_a_mesh_pattern() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    let two = format!(
+        "[settings]\nresolution = 4\nsamples = 4\n[[mesh]]\nname = \"a\"\nfile = \"plane.obj\"\n[[mesh]]\nname = \"b\"\nfile = \"plane.obj\"\ntransform = {{ translate = [0, 1, 0] }}\n{SKY}"
+    );
+    let sp = scene(dir.path(), &two);
+    let err = fails(dir.path(), &sp, 2);
+    assert!(err.contains("{mesh}"), "{err}");
+    let pattern = p(dir.path(), "lm_{mesh}.exr");
+    bake(&["lightmap", s(&sp), "-o", s(&pattern), "--quiet"]);
+    assert!(p(dir.path(), "lm_a.exr").exists() && p(dir.path(), "lm_b.exr").exists());
+}

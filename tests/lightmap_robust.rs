@@ -1,0 +1,176 @@
+//! Hard cases through the binary: lights touching the surface, the same
+//! scene at scale 1e-3 and 1e4, a thin wall between a lit and a dark room,
+//! a texel split between two triangles of different normals, and
+//! byte-identical output on 1 and 2 threads.
+
+mod lightmap_util;
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use lightmap_util::*;
+
+fn write_scene(dir: &Path, text: &str) -> std::path::PathBuf {
+    let sp = p(dir, "scene.toml");
+    std::fs::write(&sp, text).unwrap();
+    sp
+}
+
+fn bake_map(dir: &Path, text: &str, extra: &[&str]) -> Map {
+    let sp = write_scene(dir, text);
+    let out = p(dir, "out.exr");
+    let mut args = vec!["lightmap", s(&sp), "-o", s(&out), "--format", "float", "--quiet"];
+    args.extend(extra);
+    bake(&args);
+    Map::read(&out)
+}
+
+#[test]
+fn lights_touching_the_surface_stay_finite() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    // a point light on the plane at a texel corner, one a hair above a texel
+    // centre, and a rectangle light lying in the plane
+    let scene = "[settings]\nresolution = 8\nsamples = 16\n[[mesh]]\nfile = \"plane.obj\"\n\
+        [[light]]\ntype = \"point\"\nposition = [0, 0, 0]\nintensity = 1\n\
+        [[light]]\ntype = \"point\"\nposition = [0.375, 1e-30, 0.375]\nintensity = 1\n\
+        [[light]]\ntype = \"spot\"\nposition = [-0.5, 0, 0.5]\ndirection = [0, -1, 0]\nintensity = 1\ninner_angle_deg = 10\nouter_angle_deg = 90\n\
+        [[light]]\ntype = \"rect\"\ncorner = [-1, 0, -1]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\nradiance = 1\ntwo_sided = true\n";
+    let map = bake_map(dir.path(), scene, &[]);
+    for c in ["R", "G", "B"] {
+        assert!(map.channel(c).iter().all(|v| v.is_finite() && *v >= 0.0), "{:?}", map.channel(c));
+    }
+    // the lifted light does light its neighbourhood
+    assert!(map.rgb(5, 5)[0] > 0.0);
+}
+
+/// A plane, a floating occluder box and a point light, all scaled by `k`
+/// (the intensity by k^2 so that irradiance stays the same).
+fn scaled_scene(dir: &Path, k: f64) -> Map {
+    let mut occluder = inward_cube(0.25, 0.02);
+    // turn the inward cube outward: swap winding
+    for f in &mut occluder.f {
+        f.swap(1, 2);
+    }
+    for v in &mut occluder.v {
+        *v = [v[0] * k, (v[1] + 0.5) * k, v[2] * k];
+    }
+    occluder.write(&p(dir, "box.obj"));
+    let mut floor = plane(1.0);
+    for v in &mut floor.v {
+        *v = v.map(|c| c * k);
+    }
+    floor.write(&p(dir, "plane.obj"));
+    let scene = format!(
+        "[settings]\nresolution = 12\nsamples = 64\nbounces = 2\n[[mesh]]\nfile = \"plane.obj\"\nalbedo = 0.7\n\
+         [[mesh]]\nfile = \"box.obj\"\nbake = false\nalbedo = 0.9\n\
+         [[light]]\ntype = \"point\"\nposition = [{}, {}, {}]\nintensity = {}\n[sky]\nradiance = 0.2\n",
+        0.2 * k,
+        1.5 * k,
+        0.1 * k,
+        3.0 * k * k
+    );
+    bake_map(dir, &scene, &[])
+}
+
+#[test]
+fn scale_1e_minus_3_and_1e4_give_the_same_map() {
+    let a = scaled_scene(tempfile::tempdir().unwrap().path(), 1e-3);
+    let b = scaled_scene(tempfile::tempdir().unwrap().path(), 1e4);
+    let one = scaled_scene(tempfile::tempdir().unwrap().path(), 1.0);
+    let pairs: Vec<(f64, f64)> =
+        a.channel("R").iter().zip(b.channel("R")).map(|(&x, &y)| (x as f64, y as f64)).collect();
+    let (rms, max) = rel_errors(&pairs);
+    assert!(rms < 0.002 && max < 0.02, "1e-3 vs 1e4: rms {rms} max {max}");
+    let pairs: Vec<(f64, f64)> =
+        one.channel("R").iter().zip(b.channel("R")).map(|(&x, &y)| (x as f64, y as f64)).collect();
+    let (rms, _) = rel_errors(&pairs);
+    assert!(rms < 0.002, "1 vs 1e4: rms {rms}");
+    // the occluder's shadow is there (the centre is darker than the corners)
+    let centre = one.rgb(6, 6)[0];
+    let corner = one.rgb(0, 0)[0];
+    assert!(centre < corner, "shadow: centre {centre} corner {corner}");
+}
+
+#[test]
+fn thin_wall_between_lit_and_dark_room_does_not_leak() {
+    let dir = tempfile::tempdir().unwrap();
+    // floor [-2, 2] x [-1, 1] (u along x, v along z), one light-map texel = 0.25 wide
+    let mut floor = Obj::new();
+    floor.quad([-2.0, 0.0, -1.0], [0.0, 0.0, 2.0], [4.0, 0.0, 0.0], [0.0, 0.0], [1.0, 1.0]);
+    // quad maps s (along eu = +z) to u and t (along ev = +x) to v: swap to u along x
+    for (vt, v) in floor.vt.iter_mut().zip(&floor.v) {
+        *vt = [(v[0] + 2.0) / 4.0, 1.0 - (v[2] + 1.0) / 2.0];
+    }
+    floor.write(&p(dir.path(), "floor.obj"));
+    // the shell: ceiling and four outer walls meeting the floor at y = 0 (two-sided, so winding is free)
+    let mut shell = Obj::new();
+    let uv = ([0.0, 0.0], [1.0, 1.0]);
+    shell.quad([-2.0, 1.0, -1.0], [4.0, 0.0, 0.0], [0.0, 0.0, 2.0], uv.0, uv.1);
+    shell.quad([-2.0, 0.0, -1.0], [0.0, 1.0, 0.0], [4.0, 0.0, 0.0], uv.0, uv.1);
+    shell.quad([-2.0, 0.0, 1.0], [4.0, 0.0, 0.0], [0.0, 1.0, 0.0], uv.0, uv.1);
+    shell.quad([-2.0, 0.0, -1.0], [0.0, 0.0, 2.0], [0.0, 1.0, 0.0], uv.0, uv.1);
+    shell.quad([2.0, 0.0, -1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.0], uv.0, uv.1);
+    shell.write(&p(dir.path(), "shell.obj"));
+    // the wall between the rooms: zero thickness, two-sided, floor to ceiling at x = 0
+    let mut wall = Obj::new();
+    wall.quad([0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.0], uv.0, uv.1);
+    wall.write(&p(dir.path(), "wall.obj"));
+    let scene = "[settings]\nresolution = [16, 8]\nsamples = 64\nbounces = 3\n\
+        [[mesh]]\nfile = \"floor.obj\"\nalbedo = 0.8\n\
+        [[mesh]]\nfile = \"shell.obj\"\nbake = false\nalbedo = 0.8\ntwo_sided = true\n\
+        [[mesh]]\nfile = \"wall.obj\"\nbake = false\nalbedo = 0.8\ntwo_sided = true\n\
+        [[light]]\ntype = \"point\"\nposition = [-1, 0.5, 0]\nintensity = 5\n\
+        [sky]\nradiance = 3\n";
+    let map = bake_map(dir.path(), scene, &["--padding", "0"]);
+    for y in 0..8 {
+        for x in 0..16 {
+            let v = map.rgb(x, y)[0];
+            if x < 8 {
+                assert!(v > 0.01, "lit room texel {x},{y}: {v}");
+            } else {
+                // texels entirely in the dark room (x >= 0) get nothing: no light
+                // through the wall, under it, or in from the sky outside the shell
+                assert_eq!(v, 0.0, "dark room texel {x},{y}");
+            }
+        }
+    }
+}
+
+#[test]
+fn texel_split_between_two_normals() {
+    let dir = tempfile::tempdir().unwrap();
+    // one texel; the UV square split along its diagonal into a flat triangle
+    // and one folded up to normal (-1, 1, -1) / sqrt 3
+    let obj = "v 0 0 0\nv 1 0 0\nv 1 1 1\nv 0 0 1\n\
+               vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\n\
+               f 1/1 4/4 2/2\nf 2/2 4/4 3/3\n";
+    std::fs::write(p(dir.path(), "fold.obj"), obj).unwrap();
+    let scene = "[settings]\nresolution = 1\n[[mesh]]\nfile = \"fold.obj\"\nalbedo = 0\n\
+        [[light]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nirradiance = 2\n";
+    let map = bake_map(dir.path(), scene, &[]);
+    // half the texel gets E cos 0, half E cos(alpha) = E / sqrt 3; the map holds E / pi
+    let expect = 2.0 * (1.0 + 1.0 / 3f64.sqrt()) / 2.0 / PI;
+    let v = map.rgb(0, 0)[1] as f64;
+    assert!((v - expect).abs() < 0.01 * expect, "{v} vs {expect}");
+}
+
+#[test]
+fn byte_identical_on_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    inward_cube(1.0, 0.03).write(&p(dir.path(), "box.obj"));
+    let sp = write_scene(
+        dir.path(),
+        "[settings]\nresolution = 24\nsamples = 32\nbounces = 3\nseed = 9\n[[mesh]]\nfile = \"box.obj\"\nalbedo = 0.7\n\
+         [[light]]\ntype = \"point\"\nposition = [0.2, 0.5, -0.3]\nintensity = 2\n\
+         [[light]]\ntype = \"rect\"\ncorner = [-0.3, 0.99, -0.3]\nedge_u = [0.6, 0, 0]\nedge_v = [0, 0, 0.6]\nradiance = 4\n",
+    );
+    let mut files = vec![];
+    for threads in ["1", "2"] {
+        let (out, ao) = (p(dir.path(), &format!("t{threads}.exr")), p(dir.path(), &format!("ao{threads}.exr")));
+        bake(&["--threads", threads, "lightmap", s(&sp), "-o", s(&out), "--ao", s(&ao), "--quiet"]);
+        files.push((std::fs::read(&out).unwrap(), std::fs::read(&ao).unwrap()));
+    }
+    assert!(files[0].0 == files[1].0, "light maps differ between 1 and 2 threads");
+    assert!(files[0].1 == files[1].1, "AO maps differ between 1 and 2 threads");
+}
