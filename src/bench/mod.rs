@@ -6,6 +6,7 @@
 //! Each section is a function returning tables; [`SECTIONS`] lists them in
 //! the order BENCHMARKS.md shows them.
 
+pub mod lightmap;
 pub mod srgb;
 
 use std::time::Instant;
@@ -66,7 +67,10 @@ pub struct Section {
 }
 
 /// All sections, in BENCHMARKS.md order.
-pub const SECTIONS: &[Section] = &[Section { name: "srgb", title: "sRGB codec", run: srgb::run }];
+pub const SECTIONS: &[Section] = &[
+    Section { name: "srgb", title: "sRGB codec", run: srgb::run },
+    Section { name: "lightmap", title: "Light-map baking", run: lightmap::run },
+];
 
 /// Run `f` on a pool of `threads` threads.
 pub fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
