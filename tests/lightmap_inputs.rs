@@ -159,3 +159,26 @@ fn several_meshes_need_a_mesh_pattern() {
     bake(&["lightmap", s(&sp), "-o", s(&pattern), "--quiet"]);
     assert!(p(dir.path(), "lm_a.exr").exists() && p(dir.path(), "lm_b.exr").exists());
 }
+
+#[test]
+fn overlapping_light_map_uvs_are_reported_with_a_count() {
+    let dir = tempfile::tempdir().unwrap();
+    // two planes, one above the other, both mapped onto the whole map
+    let mut obj = plane(1.0);
+    let other = plane(1.0);
+    let n = obj.v.len();
+    obj.v.extend(other.v.iter().map(|v| [v[0], v[1] - 1.0, v[2]]));
+    obj.vt.extend(other.vt.iter().copied());
+    obj.f.extend(other.f.iter().map(|f| f.map(|i| i + n)));
+    obj.write(&p(dir.path(), "plane.obj"));
+    let sp =
+        scene(dir.path(), &format!("[settings]\nresolution = 4\nsamples = 16\n[[mesh]]\nfile = \"plane.obj\"\n{SKY}"));
+    let out = p(dir.path(), "out.exr");
+    let r = texforge(&["lightmap", s(&sp), "-o", s(&out)]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(err.contains("mesh 'plane': 16 texels have overlapping light-map UVs"), "{err}");
+    // --quiet silences it
+    let r = texforge(&["lightmap", s(&sp), "-o", s(&out), "--quiet"]);
+    assert!(r.stderr.is_empty());
+}

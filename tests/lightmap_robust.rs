@@ -174,3 +174,33 @@ fn byte_identical_on_one_and_two_threads() {
     assert!(files[0].0 == files[1].0, "light maps differ between 1 and 2 threads");
     assert!(files[0].1 == files[1].1, "AO maps differ between 1 and 2 threads");
 }
+
+#[test]
+fn maps_read_back_through_texforge_readers() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    let sp = write_scene(
+        dir.path(),
+        "[settings]\nresolution = 8\nsamples = 16\n[[mesh]]\nfile = \"plane.obj\"\n\
+         [[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 3\n",
+    );
+    let (exr, ktx) = (p(dir.path(), "lm.exr"), p(dir.path(), "lm.ktx2"));
+    bake(&["lightmap", s(&sp), "-o", s(&exr), "--format", "float", "--quiet"]);
+    bake(&["lightmap", s(&sp), "-o", s(&ktx), "--format", "rgb9e5", "--quiet"]);
+    let ours = Map::read(&exr);
+    let opts = texforge::io::ReadOptions::default();
+    let a = texforge::io::read(&exr, &opts).unwrap().texture;
+    let b = texforge::io::read(&ktx, &opts).unwrap().texture;
+    let (a, b) = (a.base(), b.base());
+    assert_eq!((a.width(), a.height(), a.channels()), (8, 8, 3));
+    for y in 0..8 {
+        for x in 0..8 {
+            let v = ours.rgb(x, y);
+            assert_eq!(&a.texel(x as u32, y as u32)[..3], &v[..]);
+            // shared-exponent 9-bit mantissas: within 2^-8 of the channel's scale
+            for (&k, &e) in b.texel(x as u32, y as u32).iter().zip(&v) {
+                assert!((k - e).abs() <= e / 256.0 + 1e-6, "{k} vs {e}");
+            }
+        }
+    }
+}

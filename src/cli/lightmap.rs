@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::CliError;
-use crate::io::{FileFormat, atomic};
+use crate::io::atomic;
 use crate::lightmap::{self, BakeOptions, Scene, output};
 
 #[derive(Debug, Args)]
@@ -26,9 +26,10 @@ pub struct LightmapArgs {
     /// Also write the texel validity mask: 1 valid, 0.5 invalid (sees back faces), 0 empty.
     #[arg(long, value_name = "FILE")]
     pub mask: Option<PathBuf>,
-    /// OpenEXR sample type: half or float.
-    #[arg(long, value_name = "T", default_value = "half")]
-    pub format: String,
+    /// Output encoding, as for `convert`: EXR half | float (default half); KTX2
+    /// rgba16f (default) | rgb9e5 | rgba32f ...; PNG 16 | 8 (clamped to [0, 1]).
+    #[arg(long, value_name = "F")]
+    pub format: Option<String>,
     /// No progress bar or warnings on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -47,11 +48,6 @@ fn output_for(pattern: &Path, mesh: &str, several: bool) -> Result<PathBuf, CliE
 }
 
 pub fn run(args: LightmapArgs) -> Result<(), CliError> {
-    let half = match args.format.to_ascii_lowercase().as_str() {
-        "half" | "f16" => true,
-        "float" | "f32" => false,
-        other => return Err(CliError::Usage(format!("--format takes half or float, not '{other}'"))),
-    };
     let scene = Scene::load(&args.scene)?;
     let names: Vec<&str> = scene.meshes.iter().filter(|m| m.bake).map(|m| m.mesh.name.as_str()).collect();
     if names.is_empty() {
@@ -63,18 +59,13 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
     for name in &names {
         let mut t = vec![];
         for pattern in [Some(&args.output), args.ao.as_ref(), args.mask.as_ref()] {
-            let path = pattern.map(|p| output_for(p, name, several)).transpose()?;
-            if let Some(p) = &path {
-                let f = FileFormat::from_path(p)?;
-                if !matches!(f, FileFormat::Exr | FileFormat::Ktx2 | FileFormat::Png) {
-                    return Err(CliError::Usage(format!(
-                        "{}: light maps are written as .exr, .ktx2 or .png",
-                        p.display()
-                    )));
-                }
-                atomic::check_parent(p)?;
-            }
-            t.push(path);
+            let Some(path) = pattern.map(|p| output_for(p, name, several)).transpose()? else {
+                t.push(None);
+                continue;
+            };
+            let encoding = output::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
+            atomic::check_parent(&path)?;
+            t.push(Some((path, encoding)));
         }
         targets.push(t);
     }
@@ -109,12 +100,14 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 );
             }
         }
-        output::write_map(t[0].as_ref().expect("-o is required"), &map.light, lightmap::VALUE_MEANING, half)?;
-        if let (Some(p), Some(ao)) = (&t[1], &map.ao) {
-            output::write_map(p, ao, "ambient occlusion: cosine-weighted unoccluded fraction", half)?;
+        if let Some((p, e)) = &t[0] {
+            output::write_map(p, &map.light, lightmap::VALUE_MEANING, *e)?;
         }
-        if let Some(p) = &t[2] {
-            output::write_map(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", half)?;
+        if let (Some((p, e)), Some(ao)) = (&t[1], &map.ao) {
+            output::write_map(p, ao, "ambient occlusion: cosine-weighted unoccluded fraction", *e)?;
+        }
+        if let Some((p, e)) = &t[2] {
+            output::write_map(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", *e)?;
         }
     }
     Ok(())

@@ -15,16 +15,31 @@ use crate::io::{self, Encoding, FileFormat};
 /// The EXR attribute that says what a light map stores.
 pub const EXR_ATTRIBUTE: &str = "texforgeLightmap";
 
-/// Write `image` to `path` (format from the extension); `meaning` goes into
-/// the EXR attribute [`EXR_ATTRIBUTE`]; `half` picks 16-bit EXR samples.
-pub fn write_map(path: &Path, image: &Image, meaning: &str, half: bool) -> Result<()> {
-    match FileFormat::from_path(path)? {
-        FileFormat::Exr => io::atomic::write_with(path, |tmp| write_exr(path, tmp, image, meaning, half)),
-        format => {
-            let encoding = Encoding::default_for(format, image, true)
-                .ok_or_else(|| Error::unsupported(path, format!("texforge cannot write {} files", format.name())))?;
-            io::write(path, &Texture::single(image.clone()), encoding)
+/// The encoding for a map written to `path`: `name` parsed as for `convert
+/// --format`, else EXR half, KTX2 RGBA16F, PNG 16-bit. Err: a usage message.
+pub fn encoding_for(path: &Path, name: Option<&str>) -> std::result::Result<Encoding, String> {
+    let format = FileFormat::from_path(path).map_err(|e| e.to_string())?;
+    if !matches!(format, FileFormat::Exr | FileFormat::Ktx2 | FileFormat::Png) {
+        return Err(format!("{}: light maps are written as .exr, .ktx2 or .png", path.display()));
+    }
+    match name {
+        Some(n) => Encoding::parse(n, format),
+        None => Ok(match format {
+            FileFormat::Exr => Encoding::Exr { half: true },
+            FileFormat::Ktx2 => Encoding::Ktx2(io::PixelFormat::R16G16B16A16_SFLOAT),
+            _ => Encoding::Png { bits: 16 },
+        }),
+    }
+}
+
+/// Write `image` to `path` in `encoding`; for OpenEXR, `meaning` goes into
+/// the text attribute [`EXR_ATTRIBUTE`].
+pub fn write_map(path: &Path, image: &Image, meaning: &str, encoding: Encoding) -> Result<()> {
+    match encoding {
+        Encoding::Exr { half } if FileFormat::from_path(path)? == FileFormat::Exr => {
+            io::atomic::write_with(path, |tmp| write_exr(path, tmp, image, meaning, half))
         }
+        e => io::write(path, &Texture::single(image.clone()), e),
     }
 }
 
