@@ -204,3 +204,45 @@ fn maps_read_back_through_texforge_readers() {
         }
     }
 }
+
+#[test]
+fn ambient_occlusion_next_to_a_wall() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    // a wall x = 1.5 facing -x, larger than the AO distance in every direction,
+    // so within that distance it is an infinite half-space blocker
+    let mut wall = Obj::new();
+    wall.quad([1.5, 0.0, -10.0], [0.0, 0.0, 20.0], [0.0, 10.0, 0.0], [0.0, 0.0], [1.0, 1.0]);
+    wall.write(&p(dir.path(), "wall.obj"));
+    let d_ao = 2.0;
+    let scene = format!(
+        "[settings]\nresolution = 8\nao_distance = {d_ao}\n[[mesh]]\nfile = \"plane.obj\"\n\
+         [[mesh]]\nfile = \"wall.obj\"\nbake = false\n[sky]\nradiance = 1\n"
+    );
+    let sp = write_scene(dir.path(), &scene);
+    let (out, ao) = (p(dir.path(), "out.exr"), p(dir.path(), "ao.exr"));
+    bake(&["lightmap", s(&sp), "-o", s(&out), "--ao", s(&ao), "--format", "float", "--quiet"]);
+    let ao = Map::read(&ao);
+    // cosine-weighted directions project uniformly onto the unit disk; a ray
+    // towards +x hits the wall within D when its x component exceeds a = d / D:
+    // blocked fraction = (acos a - a sqrt(1 - a^2)) / pi of the disk
+    let mut pairs = vec![];
+    for y in 0..8 {
+        for x in 0..8 {
+            let reference = texel_mean(
+                |px, _| {
+                    let a: f64 = ((1.5 - px) / d_ao).min(1.0);
+                    1.0 - (a.acos() - a * (1.0 - a * a).sqrt()) / PI
+                },
+                -1.0 + 0.25 * x as f64,
+                -0.75 + 0.25 * x as f64,
+                0.0,
+                1.0,
+                16,
+            );
+            pairs.push((ao.channel("Y")[y * 8 + x] as f64, reference));
+        }
+    }
+    let (rms, max) = rel_errors(&pairs);
+    assert!(rms < 0.02 && max < 0.05, "rms {rms} max {max}");
+}
