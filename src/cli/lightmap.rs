@@ -7,6 +7,7 @@ use clap::Args;
 
 use super::CliError;
 use crate::io::atomic;
+use crate::lightmap::scene::SceneOptions;
 use crate::lightmap::{self, BakeOptions, Scene, output};
 
 #[derive(Debug, Args)]
@@ -30,6 +31,10 @@ pub struct LightmapArgs {
     /// rgba16f (default) | rgb9e5 | rgba32f ...; PNG 16 | 8 (clamped to [0, 1]).
     #[arg(long, value_name = "F")]
     pub format: Option<String>,
+    /// Generate light-map UVs for meshes without them (charts of similar normal,
+    /// projected and packed with `max(2, --padding)` texels between charts).
+    #[arg(long)]
+    pub unwrap: bool,
     /// No progress bar or warnings on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -48,7 +53,8 @@ fn output_for(pattern: &Path, mesh: &str, several: bool) -> Result<PathBuf, CliE
 }
 
 pub fn run(args: LightmapArgs) -> Result<(), CliError> {
-    let scene = Scene::load(&args.scene)?;
+    let scene_opts = SceneOptions { unwrap: args.unwrap.then_some(args.padding.max(2)) };
+    let scene = Scene::load_with(&args.scene, &scene_opts)?;
     let names: Vec<&str> = scene.meshes.iter().filter(|m| m.bake).map(|m| m.mesh.name.as_str()).collect();
     if names.is_empty() {
         return Err(CliError::Job(crate::Error::invalid(&args.scene, "no mesh has bake = true")));
@@ -84,6 +90,12 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
     bar.finish_and_clear();
     for (map, t) in maps.iter().zip(&targets) {
         if !args.quiet {
+            if let Some(u) = scene.meshes.iter().find(|m| m.mesh.name == map.name).and_then(|m| m.unwrapped) {
+                eprintln!(
+                    "texforge: mesh '{}': unwrapped into {} charts, {:.3} texels per unit",
+                    map.name, u.charts, u.texels_per_unit
+                );
+            }
             if map.stats.overlapping > 0 {
                 eprintln!(
                     "texforge: warning: {}: mesh '{}': {} texels have overlapping light-map UVs",

@@ -14,6 +14,7 @@ use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
+use crate::mesh::unwrap::{UnwrapOptions, UnwrapReport, unwrap};
 use crate::mesh::{self, Mesh, UvSet};
 
 /// A light source that is not geometry (rectangle lights do not cast
@@ -49,6 +50,16 @@ pub struct SceneMesh {
     pub bake: bool,
     /// Light-map width x height; None: from the settings.
     pub resolution: Option<(u32, u32)>,
+    /// Set when the light-map UVs were generated ([`SceneOptions::unwrap`]).
+    pub unwrapped: Option<UnwrapReport>,
+}
+
+/// Choices made when loading a scene file.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SceneOptions {
+    /// Generate light-map UVs for meshes without them, with this many texels
+    /// between charts (None: such meshes are an error).
+    pub unwrap: Option<u32>,
 }
 
 /// How to bake.
@@ -100,6 +111,7 @@ impl SceneMesh {
             two_sided: false,
             bake: true,
             resolution: None,
+            unwrapped: None,
         }
     }
 }
@@ -107,18 +119,28 @@ impl SceneMesh {
 impl Scene {
     /// Read and resolve a scene file; mesh paths are relative to its folder.
     pub fn load(path: &Path) -> Result<Scene> {
+        Scene::load_with(path, &SceneOptions::default())
+    }
+
+    /// [`Scene::load`] with options.
+    pub fn load_with(path: &Path, opts: &SceneOptions) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Scene::parse(&text, path)
+        Scene::parse_with(&text, path, opts)
     }
 
     /// Parse scene TOML `text`; `path` names it in errors and anchors relative mesh paths.
     pub fn parse(text: &str, path: &Path) -> Result<Scene> {
+        Scene::parse_with(text, path, &SceneOptions::default())
+    }
+
+    /// [`Scene::parse`] with options.
+    pub fn parse_with(text: &str, path: &Path, opts: &SceneOptions) -> Result<Scene> {
         let file: SceneFile = toml::from_str(text).map_err(|e| {
             let at = e.span().map(|s| format!("line {}: ", line_of(text, s))).unwrap_or_default();
             Error::invalid(path, format!("{at}{}", e.message().trim()))
         })?;
         let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
-        file.resolve(path, text, &base)
+        file.resolve(path, text, &base, opts)
     }
 }
 
@@ -400,7 +422,7 @@ fn check_size(path: &Path, what: &str, (w, h): (u32, u32)) -> Result<(u32, u32)>
 }
 
 impl SceneFile {
-    fn resolve(self, path: &Path, text: &str, base: &Path) -> Result<Scene> {
+    fn resolve(self, path: &Path, text: &str, base: &Path, opts: &SceneOptions) -> Result<Scene> {
         let s = &self.settings;
         let resolution = match (&s.resolution, s.texels_per_unit) {
             (Some(_), Some(_)) => {
@@ -457,14 +479,32 @@ impl SceneFile {
                 return Err(Error::invalid(path, format!("mesh '{name}': the transform is singular or not finite")));
             }
             let file = base.join(&m.file);
-            let mesh = mesh::load(&file, &name, &mesh::LoadOptions { uv_set, transform })?;
+            let load = mesh::LoadOptions { uv_set, transform, allow_missing_uvs: opts.unwrap.is_some() };
+            let mut mesh = mesh::load(&file, &name, &load)?;
             let what = |k: &str| format!("mesh '{name}': {k}");
+            let mut resolution = m.resolution.map(|r| check_size(path, &what("resolution"), r.get())).transpose()?;
+            let mut unwrapped = None;
+            if let (true, Some(gap)) = (mesh.uvs.is_empty(), opts.unwrap) {
+                let (w, h) = resolution.unwrap_or(match settings.resolution {
+                    Resolution::Fixed(w, h) => (w, h),
+                    // charts fill about half the atlas
+                    Resolution::TexelsPerUnit(t) => {
+                        let side = (t as f64 * (mesh.area() / 0.5).sqrt()).ceil() + 4.0 * gap as f64;
+                        let side = side.clamp(8.0, 8192.0) as u32;
+                        (side, side)
+                    }
+                });
+                let o = UnwrapOptions { width: w, height: h, gap, max_angle_deg: 45.0 };
+                unwrapped = Some(unwrap(&mut mesh, &o));
+                resolution = Some((w, h));
+            }
             meshes.push(SceneMesh {
                 albedo: finite_colour(path, &what("albedo"), m.albedo.unwrap_or(Rgb(Vec3::splat(0.5))), Some(1.0))?,
                 emission: finite_colour(path, &what("emission"), m.emission.unwrap_or(Rgb(Vec3::ZERO)), None)?,
                 two_sided: m.two_sided,
                 bake: m.bake.unwrap_or(true),
-                resolution: m.resolution.map(|r| check_size(path, &what("resolution"), r.get())).transpose()?,
+                resolution,
+                unwrapped,
                 mesh,
             });
         }

@@ -7,6 +7,8 @@
 //! side (both formats' convention); a transform with a negative determinant
 //! swaps the winding back so fronts stay fronts.
 
+pub mod unwrap;
+
 use std::path::Path;
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
@@ -38,6 +40,8 @@ pub struct LoadOptions {
     pub uv_set: UvSet,
     /// Applied to positions (and its inverse transpose to normals).
     pub transform: Mat4,
+    /// Load a mesh without the UV set (empty `uvs`, for unwrapping) instead of refusing it.
+    pub allow_missing_uvs: bool,
 }
 
 /// One static mesh: indexed triangles with per-vertex attributes.
@@ -48,7 +52,8 @@ pub struct Mesh {
     pub positions: Vec<Vec3>,
     /// Unit vertex normals, when the file has them (else shading uses face normals).
     pub normals: Option<Vec<Vec3>>,
-    /// Light-map UVs, image convention (see the module doc).
+    /// Light-map UVs, image convention (see the module doc); empty only when
+    /// loaded with `allow_missing_uvs` from a file without them.
     pub uvs: Vec<Vec2>,
     pub triangles: Vec<[u32; 3]>,
 }
@@ -58,7 +63,7 @@ impl Mesh {
     /// `path` names the file in errors, the message names the mesh and index.
     pub fn validate(&self, path: &Path) -> Result<()> {
         let n = self.positions.len();
-        if self.uvs.len() != n || self.normals.as_ref().is_some_and(|v| v.len() != n) {
+        if (self.uvs.len() != n && !self.uvs.is_empty()) || self.normals.as_ref().is_some_and(|v| v.len() != n) {
             return Err(Error::invalid(path, format!("mesh '{}': attribute counts differ", self.name)));
         }
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
@@ -134,8 +139,8 @@ impl Mesh {
 pub fn load(path: &Path, name: &str, opts: &LoadOptions) -> Result<Mesh> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let mut mesh = match ext.as_deref() {
-        Some("obj") => load_obj(path, name, &opts.uv_set)?,
-        Some("gltf" | "glb") => load_gltf(path, name, &opts.uv_set)?,
+        Some("obj") => load_obj(path, name, &opts.uv_set, opts.allow_missing_uvs)?,
+        Some("gltf" | "glb") => load_gltf(path, name, &opts.uv_set, opts.allow_missing_uvs)?,
         _ => return Err(Error::unsupported(path, "mesh files must be .obj, .gltf or .glb")),
     };
     // refuse bad input before the transform can hide it (or create it: overflow)
@@ -145,7 +150,7 @@ pub fn load(path: &Path, name: &str, opts: &LoadOptions) -> Result<Mesh> {
     Ok(mesh)
 }
 
-fn load_obj(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
+fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Result<Mesh> {
     if let UvSet::Index(i) = uv_set
         && *i != 0
     {
@@ -158,6 +163,7 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
     let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
         .map_err(|e| Error::decode(path, format!("OBJ: {e}")))?;
     let mut mesh = Mesh { name: name.into(), positions: vec![], normals: Some(vec![]), uvs: vec![], triangles: vec![] };
+    let mut missing = false;
     for model in &models {
         let m = &model.mesh;
         let count = m.positions.len() / 3;
@@ -165,11 +171,20 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
             continue;
         }
         if m.texcoords.len() != count * 2 {
-            return Err(no_uvs(path, name, &format!("OBJ object '{}' has no texture coordinates (vt)", model.name)));
+            if !allow_missing {
+                return Err(no_uvs(
+                    path,
+                    name,
+                    &format!("OBJ object '{}' has no texture coordinates (vt)", model.name),
+                ));
+            }
+            missing = true;
         }
         let base = mesh.positions.len() as u32;
         mesh.positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
-        mesh.uvs.extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])));
+        if !missing {
+            mesh.uvs.extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])));
+        }
         if m.normals.len() == count * 3 {
             if let Some(ns) = &mut mesh.normals {
                 ns.extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or_zero()));
@@ -182,14 +197,17 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
     if mesh.triangles.is_empty() {
         return Err(Error::invalid(path, format!("mesh '{name}': the OBJ file holds no triangles")));
     }
+    if missing {
+        mesh.uvs.clear(); // some object lacked UVs: the whole mesh gets unwrapped
+    }
     Ok(mesh)
 }
 
 fn no_uvs(path: &Path, name: &str, what: &str) -> Error {
-    Error::invalid(path, format!("mesh '{name}' has no light-map UVs: {what}"))
+    Error::invalid(path, format!("mesh '{name}' has no light-map UVs: {what} (bake with --unwrap to generate them)"))
 }
 
-fn load_gltf(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
+fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Result<Mesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::decode(path, format!("glTF: {e}")))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -200,6 +218,7 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
         UvSet::Index(i) => *i,
     };
     let mut mesh = Mesh { name: name.into(), positions: vec![], normals: Some(vec![]), uvs: vec![], triangles: vec![] };
+    let mut missing = false;
     // instances: the nodes of the default (or first) scene, with their world transforms;
     // a file without scenes contributes each mesh once, untransformed
     let mut instances: Vec<(gltf::Mesh, Mat4)> = vec![];
@@ -231,6 +250,10 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
                 .collect();
             let uvs: Vec<Vec2> = match reader.read_tex_coords(set) {
                 Some(t) => t.into_f32().map(Vec2::from).collect(),
+                None if allow_missing => {
+                    missing = true;
+                    vec![Vec2::ZERO; positions.len()]
+                }
                 None => {
                     let hint = if set != 0 && reader.read_tex_coords(0).is_some() {
                         " (it has TEXCOORD_0: set uv_set = 0 in the scene to bake with it)"
@@ -275,6 +298,9 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet) -> Result<Mesh> {
     }
     if mesh.triangles.is_empty() {
         return Err(Error::invalid(path, format!("mesh '{name}': the glTF file holds no triangles")));
+    }
+    if missing {
+        mesh.uvs.clear();
     }
     Ok(mesh)
 }
