@@ -12,7 +12,7 @@
 
 use glam::{Vec2, Vec3};
 
-use super::sample::{Rng, cosine_hemisphere};
+use super::sample::{Rng, SphericalRect, cosine_hemisphere};
 use super::scene::{Light, Scene};
 use super::trace::{Tracer, interpolate_point, offset_origin};
 
@@ -127,10 +127,15 @@ impl World {
                 }
                 Light::Rect { corner, edge_u, edge_v, radiance, two_sided } => {
                     let u = rect_u(k);
-                    let q = corner + edge_u * u.x + edge_v * u.y;
                     let cross = edge_u.cross(edge_v);
                     let area = cross.length();
                     let nl = cross / area;
+                    // uniform in solid angle when the rectangle allows it, else by area
+                    let sr = SphericalRect::new(corner, edge_u, edge_v, s.p);
+                    let q = match &sr {
+                        Some(sr) => sr.sample(u),
+                        None => corner + edge_u * u.x + edge_v * u.y,
+                    };
                     let d = q - s.p;
                     let r2 = d.length_squared();
                     let dist = r2.sqrt();
@@ -144,7 +149,12 @@ impl World {
                         *rays += 1;
                         let o = offset_origin(s.p, s.err, s.ng, l);
                         let tmax = (q - o).length() * (1.0 - SHADOW_SHORTEN);
-                        (!self.tracer.occluded(o, l, tmax)).then(|| radiance * (cos * cos_l / r2 * area))
+                        // pdf 1 / solid angle, or 1 / area with the area-to-solid-angle term
+                        let g = match &sr {
+                            Some(sr) => cos * sr.solid_angle as f32,
+                            None => cos * cos_l / r2 * area,
+                        };
+                        (!self.tracer.occluded(o, l, tmax)).then(|| radiance * g)
                     } else {
                         None
                     }

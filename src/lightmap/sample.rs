@@ -98,6 +98,88 @@ pub fn cosine_hemisphere(n: Vec3, u: Vec2) -> Vec3 {
     (t * d.x + b * d.y + n * z).normalize()
 }
 
+/// Uniform sampling of the solid angle a rectangle subtends from a point
+/// (Urena, Fajardo, King 2013, "An Area-Preserving Parametrization for
+/// Spherical Rectangles"), in f64: the estimate of a constant-radiance light
+/// then only varies with the receiver's cosine.
+#[derive(Debug, Clone, Copy)]
+pub struct SphericalRect {
+    o: glam::DVec3,
+    x: glam::DVec3,
+    y: glam::DVec3,
+    z: glam::DVec3,
+    z0: f64,
+    x0: f64,
+    y0: f64,
+    x1: f64,
+    y1: f64,
+    b0: f64,
+    b1: f64,
+    k: f64,
+    /// The solid angle (sr).
+    pub solid_angle: f64,
+}
+
+impl SphericalRect {
+    /// The rectangle `corner + s eu + t ev` (eu, ev orthogonal) seen from `o`;
+    /// None when it is degenerate from there (edges not orthogonal, or `o`
+    /// (nearly) in its plane, where the solid angle vanishes).
+    pub fn new(corner: Vec3, eu: Vec3, ev: Vec3, o: Vec3) -> Option<Self> {
+        let (eu, ev, c, o) = (eu.as_dvec3(), ev.as_dvec3(), corner.as_dvec3(), o.as_dvec3());
+        let (lu, lv) = (eu.length(), ev.length());
+        if lu == 0.0 || lv == 0.0 || eu.dot(ev).abs() > 1e-5 * lu * lv {
+            return None;
+        }
+        let (x, y) = (eu / lu, ev / lv);
+        let mut z = x.cross(y);
+        let d = c - o;
+        let mut z0 = d.dot(z);
+        if z0 > 0.0 {
+            z = -z;
+            z0 = -z0;
+        }
+        if z0.abs() < 1e-7 * (lu + lv) {
+            return None;
+        }
+        let (x0, y0) = (d.dot(x), d.dot(y));
+        let (x1, y1) = (x0 + lu, y0 + lv);
+        let v00 = glam::DVec3::new(x0, y0, z0);
+        let v01 = glam::DVec3::new(x0, y1, z0);
+        let v10 = glam::DVec3::new(x1, y0, z0);
+        let v11 = glam::DVec3::new(x1, y1, z0);
+        let n0 = v00.cross(v10).normalize();
+        let n1 = v10.cross(v11).normalize();
+        let n2 = v11.cross(v01).normalize();
+        let n3 = v01.cross(v00).normalize();
+        let g0 = (-n0.dot(n1)).clamp(-1.0, 1.0).acos();
+        let g1 = (-n1.dot(n2)).clamp(-1.0, 1.0).acos();
+        let g2 = (-n2.dot(n3)).clamp(-1.0, 1.0).acos();
+        let g3 = (-n3.dot(n0)).clamp(-1.0, 1.0).acos();
+        let k = std::f64::consts::TAU - g2 - g3;
+        let solid_angle = g0 + g1 - k;
+        if solid_angle.is_nan() || solid_angle <= 1e-12 || !solid_angle.is_finite() {
+            return None;
+        }
+        Some(SphericalRect { o, x, y, z, z0, x0, y0, x1, y1, b0: n0.z, b1: n2.z, k, solid_angle })
+    }
+
+    /// The point on the rectangle for `u` in [0, 1)^2 (uniform in solid angle).
+    pub fn sample(&self, u: Vec2) -> Vec3 {
+        let (u, v) = (u.x as f64, u.y as f64);
+        let au = u * self.solid_angle + self.k;
+        let fu = (au.cos() * self.b0 - self.b1) / au.sin();
+        let cu = (1.0 / (fu * fu + self.b0 * self.b0).sqrt()).copysign(fu).clamp(-1.0, 1.0);
+        let xu = (-(cu * self.z0) / (1.0 - cu * cu).max(1e-300).sqrt()).clamp(self.x0, self.x1);
+        let d = (xu * xu + self.z0 * self.z0).sqrt();
+        let h0 = self.y0 / (d * d + self.y0 * self.y0).sqrt();
+        let h1 = self.y1 / (d * d + self.y1 * self.y1).sqrt();
+        let hv = h0 + v * (h1 - h0);
+        let hv2 = hv * hv;
+        let yv = if hv2 < 1.0 - 1e-12 { (hv * d / (1.0 - hv2).sqrt()).clamp(self.y0, self.y1) } else { self.y1 };
+        (self.o + self.x * xu + self.y * yv + self.z * self.z0).as_vec3()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,5 +223,34 @@ mod tests {
         }
         // E[cos] under pdf cos/pi is 2/3
         assert!((mean_cos - 2.0 / 3.0).abs() < 0.01, "{mean_cos}");
+    }
+
+    /// The solid angle matches the closed form of a rectangle seen from above
+    /// its corner, and samples land on the rectangle with uniform solid angle
+    /// (checked by estimating the projected solid angle, i.e. the form factor).
+    #[test]
+    fn spherical_rectangle_sampling() {
+        let (a, b, h) = (1.3f64, 0.7f64, 0.9f64);
+        let sr = SphericalRect::new(Vec3::new(0.0, 0.0, h as f32), Vec3::X * a as f32, Vec3::Y * b as f32, Vec3::ZERO)
+            .unwrap();
+        // solid angle of a rectangle at the corner: atan(a b / (h sqrt(h^2 + a^2 + b^2)))
+        let omega = (a * b / (h * (h * h + a * a + b * b).sqrt())).atan();
+        assert!((sr.solid_angle - omega).abs() < 1e-6 * omega, "{} vs {omega}", sr.solid_angle);
+        let x = a / h;
+        let y = b / h;
+        let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+        let form_factor = (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * std::f64::consts::PI);
+        let n = 256u32;
+        let mut est = 0.0;
+        let mut rng = Rng::new(&[11]);
+        for j in 0..n {
+            let q = sr.sample(stratum(j, n, rng.vec2()));
+            assert!(q.x >= -1e-5 && q.x as f64 <= a + 1e-5 && q.y >= -1e-5 && q.y as f64 <= b + 1e-5, "{q}");
+            assert!((q.z as f64 - h).abs() < 1e-5);
+            let w = q.normalize();
+            est += w.z as f64 * sr.solid_angle / n as f64;
+        }
+        let est = est / std::f64::consts::PI;
+        assert!((est - form_factor).abs() < 1e-3 * form_factor, "{est} vs {form_factor}");
     }
 }
