@@ -137,6 +137,8 @@ fn closed_furnace_box_after_n_bounces() {
         }
         assert!(pairs.len() > 24 * 24 / 2, "{} valid texels", pairs.len());
         let (rms, max) = rel_errors(&pairs);
-        assert!(rms < 0.01 && max < 0.02, "bounces {bounces}: rms {rms} max {max}");
+        // every path stays inside and carries exactly Le rho^k: no noise, so
+        // any ray leaking out through a crease would show
+        assert!(rms < 1e-4 && max < 1e-3, "bounces {bounces}: rms {rms} max {max}");
     }
 }

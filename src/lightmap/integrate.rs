@@ -14,7 +14,7 @@ use glam::{Vec2, Vec3};
 
 use super::sample::{Rng, SphericalRect, cosine_hemisphere};
 use super::scene::{Light, Scene};
-use super::trace::{Tracer, interpolate_point, offset_origin};
+use super::trace::{Tracer, inset, interpolate_point, offset_origin};
 
 /// Shadow rays stop this fraction short of the light, so geometry that
 /// touches a light does not shadow it (relative, so scale-free).
@@ -237,7 +237,7 @@ impl World {
             if throughput == Vec3::ZERO {
                 break;
             }
-            let Some(next) = self.surface(hit.triangle, hit.bary, Some(-w)) else { break };
+            let Some(next) = self.surface(hit.triangle, inset(hit.bary), Some(-w)) else { break };
             s = next;
             depth += 1;
         }

@@ -8,6 +8,7 @@
 use glam::{Vec2, Vec3};
 
 use super::sample::{Rng, stratum};
+use super::trace::inset;
 
 /// A convex polygon of at most 9 vertices (a triangle clipped by a square).
 #[derive(Debug, Clone, Copy)]
@@ -151,7 +152,7 @@ pub fn texel_samples(
                     overlap = true;
                     break;
                 }
-                found = Some(SamplePoint { index: j, triangle: t, bary: b });
+                found = Some(SamplePoint { index: j, triangle: t, bary: inset(b) });
             }
         }
         points.extend(found);
@@ -195,7 +196,7 @@ pub fn texel_samples(
             // clamp rounding just outside the triangle back onto it
             let b = b.map(|w| w.max(0.0));
             let s = b[0] + b[1] + b[2];
-            points.push(SamplePoint { index: j, triangle: t, bary: b.map(|w| w / s) });
+            points.push(SamplePoint { index: j, triangle: t, bary: inset(b.map(|w| w / s)) });
         }
     }
     (points, overlap)
