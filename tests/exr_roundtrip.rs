@@ -80,6 +80,15 @@ fn float_round_trips_bit_exact_for_every_channel_layout() {
         assert_eq!(loaded.source.encoding, "float");
         assert_eq!(loaded.source.bits_per_channel, 32);
         assert!(loaded.source.float);
+        // OpenEXR is linear by definition: --color srgb does not re-decode it
+        let path = dir.path().join(format!("f{c}.exr"));
+        let srgb = ReadOptions { assume: Some(ColorSpace::Srgb), ..allow() };
+        let again = io::read(&path, &srgb).unwrap();
+        assert_eq!(bits(again.texture.base()), bits(&img));
+        assert_eq!(
+            (again.source.color_space, again.texture.base().color_space),
+            (ColorSpace::Linear, ColorSpace::Linear)
+        );
     }
 }
 
@@ -317,8 +326,13 @@ fn output_is_deterministic() {
     );
     let (a, b) = (dir.path().join("a.exr"), dir.path().join("b.exr"));
     io::write(&a, &texture, Encoding::Exr { half: false }).unwrap();
-    io::write(&b, &texture, Encoding::Exr { half: false }).unwrap();
-    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+    // one thread takes the exr crate's sequential path: the same bytes
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    one.install(|| io::write(&b, &texture, Encoding::Exr { half: false })).unwrap();
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let read_one = one.install(|| io::read(&a, &allow())).unwrap();
+    assert!(read_one.texture == io::read(&a, &allow()).unwrap().texture);
+    assert!(read_one.texture == texture);
 }
 
 // ---------------------------------------------------------------------------
@@ -456,6 +470,15 @@ fn other_channel_sets_map_to_data() {
     assert_eq!(loaded.source.encoding, "mixed (R,G,B half; A float)");
     assert_eq!(loaded.source.bits_per_channel, 32);
 
+    // luminance/chroma: Y alone would lose the colour, so refused
+    let path = dir.path().join("yc.exr");
+    write_layers(
+        &path,
+        vec![layer(None, (5, 2), vec![("Y", f32s(n, 0.0)), ("RY", f32s(n, 0.0)), ("BY", f32s(n, 0.0))])],
+    );
+    let msg = io::read(&path, &allow()).unwrap_err().to_string();
+    assert!(msg.contains("luminance/chroma"), "{msg}");
+
     // two channels with no meaning texforge knows: refused, named
     let path = dir.path().join("uv.exr");
     write_layers(&path, vec![layer(None, (5, 2), vec![("U", f32s(n, 0.0)), ("V", f32s(n, 0.0))])]);
@@ -513,6 +536,38 @@ fn round_up_levels_are_read_when_they_match_and_refused_otherwise() {
 }
 
 #[test]
+fn round_up_rip_files_follow_the_same_rule() {
+    use x::WritableImage;
+    let dir = tempfile::tempdir().unwrap();
+    let round = exr::math::RoundingMode::Up;
+    for ((w, h), fits) in [((16usize, 4usize), true), ((5, 3), false)] {
+        let levels: Vec<_> = exr::meta::rip_map_levels(round, x::Vec2(w, h)).collect();
+        let count = x::Vec2(exr::meta::compute_level_count(round, w), exr::meta::compute_level_count(round, h));
+        let maps = levels.iter().enumerate().map(|(k, (_, s))| f32s(s.area(), k as f32 * 100.0)).collect();
+        let data =
+            x::Levels::Rip { rounding_mode: round, level_data: x::RipMaps { map_data: maps, level_count: count } };
+        let channels = x::AnyChannels::sort(smallvec(x::AnyChannel::new("Y", data)));
+        let encoding = x::Encoding { blocks: x::Blocks::Tiles(x::Vec2(4, 4)), ..x::Encoding::SMALL_LOSSLESS };
+        let path = dir.path().join(format!("rip{w}.exr"));
+        let layer = x::Layer::new((w, h), x::LayerAttributes::default(), encoding, channels);
+        x::Image::from_layer(layer).write().to_file(&path).unwrap();
+        let read = io::read(&path, &allow());
+        if fits {
+            let loaded = read.unwrap();
+            let Levels::Rip { x_count, y_count, levels: back } = &loaded.texture.levels else { panic!("rip") };
+            assert_eq!((*x_count, *y_count), (5, 3));
+            assert_eq!(loaded.source.encoding, "float, ROUND_UP levels");
+            let (i, j) = (3, 1); // 2 x 2, the ninth level in storage order
+            assert_eq!((back[j * 5 + i][0].width(), back[j * 5 + i][0].height()), (2, 2));
+            assert_eq!(back[j * 5 + i][0].data(), [800.0, 801.0, 802.0, 803.0]);
+        } else {
+            let msg = read.unwrap_err().to_string();
+            assert!(msg.contains("ROUND_UP levels (5x3, 3x3, 2x3, 1x3, 5x2, 3x2, ...)"), "{msg}");
+        }
+    }
+}
+
+#[test]
 fn limits_are_checked_on_all_levels_before_decoding() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("mip.exr");
@@ -532,34 +587,34 @@ fn limits_are_checked_on_all_levels_before_decoding() {
 
 fn sample_file(dir: &Path) -> (PathBuf, Vec<u8>) {
     let path = dir.join("good.exr");
-    let img = Image::from_fn(19, 13, 4, |x, y, c| level_value(0, x, y, c));
+    let img = Image::from_fn(9, 5, 4, |x, y, c| level_value(0, x, y, c));
     io::write(&path, &Texture::single(img), Encoding::Exr { half: true }).unwrap();
     let bytes = std::fs::read(&path).unwrap();
     (path, bytes)
 }
 
 #[test]
-fn every_truncation_and_many_bit_flips_fail_cleanly() {
+fn every_truncation_and_every_bit_flip_fail_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let (_, bytes) = sample_file(dir.path());
+    // the reader on the bytes in memory (io::read adds only the file read): fast enough for every case
     let bad = dir.path().join("bad.exr");
     for len in 0..bytes.len() {
-        std::fs::write(&bad, &bytes[..len]).unwrap();
-        let err = io::read(&bad, &allow()).expect_err("a truncated file must not decode");
+        let err = io::exr::read(&bad, &bytes[..len], &allow()).expect_err("a truncated file must not decode");
+        assert!(matches!(err, Error::Decode { .. }), "truncated to {len}: {err}");
         assert!(err.to_string().starts_with(&bad.display().to_string()), "{err}");
     }
-    // flip one bit in each byte (in turn): decoding may succeed with other values, but never panics
+    // every single-bit flip: decoding may succeed with other values, but never panics
     let mut ok = 0;
-    for i in 0..bytes.len() {
+    for i in 0..bytes.len() * 8 {
         let mut b = bytes.clone();
-        b[i] ^= 1 << (i % 8);
-        std::fs::write(&bad, &b).unwrap();
-        match io::read(&bad, &allow()) {
+        b[i / 8] ^= 1 << (i % 8);
+        match io::exr::read(&bad, &b, &allow()) {
             Ok(_) => ok += 1,
             Err(e) => assert!(e.to_string().starts_with(&bad.display().to_string()), "{e}"),
         }
     }
-    assert!(ok < bytes.len(), "some flips must be caught");
+    assert!(ok < bytes.len() * 4, "most flips must be caught ({ok} decoded)");
 }
 
 fn texforge(args: &[&str]) -> std::process::Output {
@@ -704,4 +759,59 @@ fn a_data_window_away_from_the_origin_is_the_image() {
     let img = loaded.texture.base();
     assert_eq!((img.width(), img.height()), (6, 4));
     assert_eq!(img.data(), (0..n).map(|i| i as f32).collect::<Vec<_>>());
+}
+
+#[test]
+fn random_damage_to_every_compression_never_panics() {
+    use x::WritableImage;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("damaged.exr");
+    let mut state = 0x9E37_79B9_7F4A_7C15u64; // xorshift: the same damage every run
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let compressions = [
+        x::Compression::Uncompressed,
+        x::Compression::RLE,
+        x::Compression::ZIP1,
+        x::Compression::ZIP16,
+        x::Compression::PIZ,
+        x::Compression::PXR24,
+        x::Compression::B44,
+        x::Compression::B44A,
+    ];
+    let (w, h) = (23, 17);
+    let halfs =
+        |v: f32| x::FlatSamples::F16((0..w * h).map(|i| half::f16::from_f32(v + (i % 7) as f32 * 0.3)).collect());
+    for compression in compressions {
+        for blocks in [x::Blocks::ScanLines, x::Blocks::Tiles(x::Vec2(8, 8))] {
+            let channels = vec![
+                x::AnyChannel::new("R", halfs(1.0)),
+                x::AnyChannel::new("G", halfs(2.0)),
+                x::AnyChannel::new("B", x::FlatSamples::F32(vec![0.5; w * h])),
+                x::AnyChannel::new("A", halfs(0.5)),
+            ];
+            let encoding = x::Encoding { compression, blocks, line_order: x::LineOrder::Increasing };
+            let layer =
+                x::Layer::new((w, h), x::LayerAttributes::default(), encoding, x::AnyChannels::sort(channels.into()));
+            let mut bytes = Vec::new();
+            x::Image::from_layer(layer).write().to_buffered(std::io::Cursor::new(&mut bytes)).unwrap();
+            assert!(io::exr::read(&path, &bytes, &allow()).is_ok(), "{compression:?} {blocks:?} reads");
+            for _ in 0..400 {
+                let mut b = bytes.clone();
+                for _ in 0..1 + next() % 6 {
+                    let i = next() as usize % b.len();
+                    b[i] = next() as u8;
+                }
+                if let Err(e) = io::exr::read(&path, &b, &allow()) {
+                    let msg = e.to_string();
+                    assert!(msg.starts_with(&path.display().to_string()) && !msg.contains('\n'), "{msg}");
+                }
+            }
+        }
+    }
+    // (with exr 1.74.3 this damage includes one case where the crate panics: caught, a decode error)
 }

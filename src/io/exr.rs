@@ -14,8 +14,8 @@
 //!   B = 0 when A is present; a layer of exactly one channel (any name: `Z`,
 //!   `R`, `mask`) -> one channel of `Data`. Other channels in the chosen layer
 //!   (e.g. a `Z` beside R,G,B,A) are ignored; any other set is refused, naming
-//!   the channels. Subsampled channels (luminance/chroma files) and deep data
-//!   are refused.
+//!   the channels. Luminance/chroma images (RY, BY), subsampled channels and
+//!   deep data are refused.
 //! - **Samples.** half and float convert to f32 exactly; uint samples convert
 //!   exactly up to 2^24 and the read is refused above (an ID that f32 cannot
 //!   hold would silently change). `SourceInfo::encoding` is "half", "float",
@@ -67,8 +67,11 @@
 //!   products are exact (alpha 1, or a power of two without underflow).
 //! - half: finite values beyond +-65504 saturate to +-65504 instead of
 //!   overflowing to infinity; others round to nearest even; NaN / Inf stay.
+//!   A 4-channel image whose alpha mode is `None` is stored as it is.
 //! - Line order INCREASING: the exr crate then writes blocks in file order
-//!   whatever its threads do, so the bytes are the same on every run.
+//!   whatever its threads do, so the bytes are the same on every run and
+//!   thread count. Compression runs on the exr crate's own thread pool (all
+//!   cores), or sequentially when texforge runs on one thread (`--threads 1`).
 
 use std::cell::Cell;
 use std::io::Cursor;
@@ -95,7 +98,7 @@ use crate::image::{AlphaMode, ColorSpace, Image, Levels, Semantic, Texture, full
 /// Largest half value; finite values beyond it saturate here when written as half.
 const HALF_MAX: f32 = 65504.0;
 
-/// Largest integer below which every u32 converts to f32 exactly.
+/// Every integer up to 2^24 converts to f32 exactly; larger u32 samples are refused.
 const F32_EXACT_INT: u32 = 1 << 24;
 
 /// Compressed blocks decompressed per parallel batch, per worker thread (bounds
@@ -311,6 +314,13 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         return Err(Error::decode(path, "OpenEXR file has no channels"));
     }
     let chosen = &layers[choose_layer(&layers).map_err(|m| Error::unsupported(path, m))?];
+    if chosen.find("RY").is_some() || chosen.find("BY").is_some() {
+        // taking Y alone would silently drop the colour
+        return Err(Error::unsupported(
+            path,
+            format!("layer {}: luminance/chroma (Y, RY, BY) images", chosen.describe()),
+        ));
+    }
     let map = map_channels(chosen).ok_or_else(|| {
         Error::unsupported(
             path,
@@ -391,9 +401,12 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let mut images = Vec::with_capacity(geo.sizes.len());
     for (level, &(lw, lh)) in geo.sizes.iter().enumerate() {
         let n = lw * lh;
-        let mut data = vec![0.0f32; n * c];
+        let mut planes: Vec<Option<&FlatSamples>> = Vec::with_capacity(c);
         for (ch, levels) in sample_levels.iter().enumerate() {
-            let Some(levels) = levels else { continue };
+            let Some(levels) = levels else {
+                planes.push(None);
+                continue;
+            };
             let samples = levels.get(level).ok_or_else(|| Error::decode(path, format!("level {level} is missing")))?;
             if samples.len() != n {
                 return Err(Error::decode(
@@ -401,9 +414,18 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                     format!("level {level} holds {} samples, its size {lw}x{lh} needs {n}", samples.len()),
                 ));
             }
-            let name = &header.channels.list[map.sources[ch].expect("source")].name;
-            write_channel(path, samples, &mut data, ch, c, name)?;
+            if let FlatSamples::U32(v) = samples
+                && let Some(&big) = v.iter().find(|&&s| s > F32_EXACT_INT)
+            {
+                let name = &header.channels.list[map.sources[ch].expect("source")].name;
+                return Err(Error::unsupported(
+                    path,
+                    format!("uint channel '{name}' holds {big}, above 2^24: f32 cannot hold it exactly"),
+                ));
+            }
+            planes.push(Some(samples));
         }
+        let data = interleave(&planes, lw, lh);
         let mut image = Image::from_vec(lw as u32, lh as u32, c as u8, data);
         image.color_space = ColorSpace::Linear;
         image.alpha = map.alpha;
@@ -455,30 +477,28 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     Ok(Loaded { texture, source })
 }
 
-/// Store one channel's planar samples into interleaved `data` at channel `ch` of `c`.
-fn write_channel(
-    path: &Path,
-    samples: &FlatSamples,
-    data: &mut [f32],
-    ch: usize,
-    c: usize,
-    name: &exr::meta::attribute::Text,
-) -> Result<()> {
-    let dst = data.chunks_exact_mut(c).map(|px| &mut px[ch]);
-    match samples {
-        FlatSamples::F16(v) => dst.zip(v).for_each(|(d, s)| *d = s.to_f32()),
-        FlatSamples::F32(v) => dst.zip(v).for_each(|(d, s)| *d = *s),
-        FlatSamples::U32(v) => {
-            if let Some(&big) = v.iter().find(|&&s| s > F32_EXACT_INT) {
-                return Err(Error::unsupported(
-                    path,
-                    format!("uint channel '{name}' holds {big}, above 2^24: f32 cannot hold it exactly"),
-                ));
+/// Interleave planar channels (None: a constant 0) into `lw * lh` texels,
+/// row by row in parallel (each output value depends on one input only).
+fn interleave(planes: &[Option<&FlatSamples>], lw: usize, lh: usize) -> Vec<f32> {
+    use half::slice::HalfFloatSliceExt;
+    let c = planes.len();
+    let mut data = vec![0.0f32; lw * lh * c];
+    data.par_chunks_mut(lw * c).enumerate().for_each(|(y, row)| {
+        let mut line = vec![0.0f32; lw];
+        for (ch, plane) in planes.iter().enumerate() {
+            let Some(plane) = plane else { continue };
+            let span = y * lw..(y + 1) * lw;
+            match plane {
+                FlatSamples::F16(v) => v[span].convert_to_f32_slice(&mut line),
+                FlatSamples::F32(v) => line.copy_from_slice(&v[span]),
+                FlatSamples::U32(v) => line.iter_mut().zip(&v[span]).for_each(|(d, s)| *d = *s as f32),
             }
-            dst.zip(v).for_each(|(d, s)| *d = *s as f32);
+            for (px, v) in row.chunks_exact_mut(c).zip(&line) {
+                px[ch] = *v;
+            }
         }
-    }
-    Ok(())
+    });
+    data
 }
 
 // ---------------------------------------------------------------------------
