@@ -286,7 +286,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let quick = cfg.quick;
     let res = if quick { 8 } else { 32 };
     let counts: &[u32] = if quick { &[16] } else { &[16, 64, 256, 1024] };
-    let opts = BakeOptions { padding: 0, ao: false };
+    let opts = BakeOptions { padding: 0, ao: false, stitch: false };
     let mut t = Table::new(
         "Light maps against closed forms",
         format!(

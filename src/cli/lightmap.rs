@@ -35,6 +35,10 @@ pub struct LightmapArgs {
     /// projected and packed with `max(2, --padding)` texels between charts).
     #[arg(long)]
     pub unwrap: bool,
+    /// Stitch seams: make bilinear lookups agree on both sides of chart
+    /// borders that meet in 3D (least squares, after dilation).
+    #[arg(long)]
+    pub stitch: bool,
     /// No progress bar or warnings on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -85,7 +89,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
         );
         b
     };
-    let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some() };
+    let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch };
     let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n));
     bar.finish_and_clear();
     for (map, t) in maps.iter().zip(&targets) {
@@ -94,6 +98,12 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 eprintln!(
                     "texforge: mesh '{}': unwrapped into {} charts, {:.3} texels per unit",
                     map.name, u.charts, u.texels_per_unit
+                );
+            }
+            if let Some(s) = map.seams {
+                eprintln!(
+                    "texforge: mesh '{}': stitched {} seam edges, mean mismatch {:.4} -> {:.4}",
+                    map.name, s.edges, s.before, s.after
                 );
             }
             if map.stats.overlapping > 0 {

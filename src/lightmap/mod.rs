@@ -2,6 +2,7 @@
 //!
 //! - `scene`: the scene file (meshes, materials, lights, sky, settings)
 //! - `raster`: UV-space coverage and sample points per texel
+//! - `seams`: least-squares seam stitching between charts that meet in 3D
 //! - `trace`: BVH ray casting with error-bounded ray origins
 //! - `integrate`: direct light, sky, emitters, diffuse bounces
 //! - `output`: writing maps (EXR with a metadata attribute)
@@ -17,6 +18,7 @@ pub mod output;
 pub mod raster;
 pub mod sample;
 pub mod scene;
+pub mod seams;
 pub mod trace;
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -42,12 +44,24 @@ pub struct BakeOptions {
     pub padding: u32,
     /// Also produce an ambient-occlusion map.
     pub ao: bool,
+    /// Stitch seams between charts that share an edge in 3D (after dilation).
+    pub stitch: bool,
 }
 
 impl Default for BakeOptions {
     fn default() -> Self {
-        BakeOptions { padding: 4, ao: false }
+        BakeOptions { padding: 4, ao: false, stitch: false }
     }
+}
+
+/// What seam stitching did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeamReport {
+    /// Seam edges found.
+    pub edges: usize,
+    /// Mean |bilinear A - bilinear B| along the seams (red channel) before and after.
+    pub before: f64,
+    pub after: f64,
 }
 
 /// The state of a texel before dilation.
@@ -96,6 +110,8 @@ pub struct MeshLightmap {
     /// One channel, [`TexelState::mask_value`] before dilation.
     pub mask: Image,
     pub stats: BakeStats,
+    /// Set when stitching was asked for.
+    pub seams: Option<SeamReport>,
 }
 
 /// Light-map size of scene mesh `m`.
@@ -253,11 +269,20 @@ fn bake_mesh(
     }
     let mut valid: Vec<bool> = state.iter().map(|s| *s == TexelState::Valid).collect();
     stats.filled = dilate(&mut [&mut light, &mut ao], &mut valid, opts.padding);
+    let seams = opts.stitch.then(|| {
+        let list = seams::find_seams(&m.mesh, size);
+        let (before, after) = seams::stitch(&mut [&mut light, &mut ao], &list, 10.0, 200);
+        // least squares may undershoot a hair below zero next to black texels
+        for v in light.data_mut().iter_mut().chain(ao.data_mut().iter_mut()) {
+            *v = v.max(0.0);
+        }
+        SeamReport { edges: list.len(), before, after }
+    });
     for img in [&mut light, &mut ao, &mut mask] {
         img.semantic = Semantic::Data;
     }
     light.semantic = Semantic::Color;
-    MeshLightmap { name: m.mesh.name.clone(), light, ao: opts.ao.then_some(ao), mask, stats }
+    MeshLightmap { name: m.mesh.name.clone(), light, ao: opts.ao.then_some(ao), mask, stats, seams }
 }
 
 /// `passes` rounds of dilation: each texel not yet valid that has a valid
