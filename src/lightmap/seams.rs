@@ -107,15 +107,22 @@ pub fn stitch(images: &mut [&mut Image], seams: &[Seam], lambda: f32, iterations
     if rows.is_empty() {
         return (0.0, 0.0);
     }
+    // only texels that some constraint touches can move (the system is the
+    // identity elsewhere): solve on those, renumbered compactly
+    let mut touched: Vec<usize> = rows.iter().flatten().map(|&(i, _)| i).collect();
+    touched.sort_unstable();
+    touched.dedup();
+    let local: HashMap<usize, usize> = touched.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+    let rows: Vec<[(usize, f32); 8]> = rows.iter().map(|r| r.map(|(i, c)| (local[&i], c))).collect();
     let mismatch = |x: &[f32]| {
         rows.iter().map(|r| r.iter().map(|&(i, c)| c * x[i]).sum::<f32>().abs() as f64).sum::<f64>() / rows.len() as f64
     };
-    let n = (w * h) as usize;
+    let n = touched.len();
     let (mut before, mut after) = (0.0, 0.0);
     for (k, img) in images.iter_mut().enumerate() {
         let c = img.channels();
         for ch in 0..c {
-            let x0: Vec<f32> = (0..n).map(|i| img.data()[i * c + ch]).collect();
+            let x0: Vec<f32> = touched.iter().map(|&i| img.data()[i * c + ch]).collect();
             // A x = x + lambda D^T (D x)
             let apply = |x: &[f32], out: &mut [f32]| {
                 out.copy_from_slice(x);
@@ -159,7 +166,7 @@ pub fn stitch(images: &mut [&mut Image], seams: &[Seam], lambda: f32, iterations
                 before = mismatch(&x0);
                 after = mismatch(&x);
             }
-            for (i, v) in x.into_iter().enumerate() {
+            for (&i, v) in touched.iter().zip(x) {
                 img.data_mut()[i * c + ch] = v;
             }
         }
