@@ -142,3 +142,28 @@ fn closed_furnace_box_after_n_bounces() {
         assert!(rms < 1e-4 && max < 1e-3, "bounces {bounces}: rms {rms} max {max}");
     }
 }
+
+#[test]
+fn furnace_box_with_an_albedo_texture() {
+    let dir = tempfile::tempdir().unwrap();
+    inward_cube(1.0, 0.02).write(&p(dir.path(), "box.obj"));
+    let le = 0.8f64;
+    for rho in [0.6f32, 0.0] {
+        let tex = texforge::image::Image::from_fn(4, 4, 3, |_, _, _| rho);
+        let tp = p(dir.path(), "albedo.exr");
+        texforge::io::write(&tp, &texforge::image::Texture::single(tex), texforge::io::Encoding::Exr { half: false })
+            .unwrap();
+        let scene = format!(
+            "[settings]\nresolution = 16\nbounces = 2\n[[mesh]]\nfile = \"box.obj\"\nalbedo_texture = \"albedo.exr\"\nemission = {le}\n"
+        );
+        let (map, mask) = run(dir.path(), &scene);
+        let r = rho as f64;
+        let expect = le * (1.0 + r + r * r);
+        for i in 0..16 * 16 {
+            if mask.channel("Y")[i] == 1.0 {
+                let v = map.channel("R")[i] as f64;
+                assert!((v - expect).abs() < 1e-3 * expect, "rho {rho}: {v} vs {expect}");
+            }
+        }
+    }
+}

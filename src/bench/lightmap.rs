@@ -53,7 +53,7 @@ fn quad(m: &mut Mesh, o: Vec3, eu: Vec3, ev: Vec3, uv0: Vec2, uv1: Vec2) {
 }
 
 fn empty(name: &str) -> Mesh {
-    Mesh { name: name.into(), positions: vec![], normals: None, uvs: vec![], triangles: vec![] }
+    Mesh { name: name.into(), positions: vec![], normals: None, uvs: vec![], material_uvs: None, triangles: vec![] }
 }
 
 /// The plane y = 0 over [-1, 1]^2 facing +y; u along +x, v along +z.

@@ -14,6 +14,7 @@ use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
+use crate::image::Image;
 use crate::mesh::unwrap::{UnwrapOptions, UnwrapReport, unwrap};
 use crate::mesh::{self, Mesh, UvSet};
 
@@ -41,6 +42,9 @@ pub struct SceneMesh {
     pub mesh: Mesh,
     /// Diffuse reflectance, each channel in [0, 1].
     pub albedo: Vec3,
+    /// Diffuse reflectance from a colour texture at the material UVs (linear,
+    /// repeat, bilinear), instead of `albedo`.
+    pub albedo_texture: Option<Image>,
     /// Emitted radiance from the front side (both sides when `two_sided`).
     pub emission: Vec3,
     /// Both sides are fronts (thin walls, leaves); otherwise back faces are
@@ -107,6 +111,7 @@ impl SceneMesh {
         SceneMesh {
             mesh,
             albedo: Vec3::splat(0.5),
+            albedo_texture: None,
             emission: Vec3::ZERO,
             two_sided: false,
             bake: true,
@@ -235,6 +240,7 @@ struct MeshFile {
     file: PathBuf,
     uv_set: Option<UvSetFile>,
     albedo: Option<Rgb>,
+    albedo_texture: Option<PathBuf>,
     emission: Option<Rgb>,
     #[serde(default)]
     two_sided: bool,
@@ -498,7 +504,35 @@ impl SceneFile {
                 unwrapped = Some(unwrap(&mut mesh, &o));
                 resolution = Some((w, h));
             }
+            let albedo_texture = match &m.albedo_texture {
+                None => None,
+                Some(_) if m.albedo.is_some() => {
+                    return Err(Error::invalid(path, what("give albedo or albedo_texture, not both")));
+                }
+                Some(_) if mesh.material_uvs.is_none() => {
+                    return Err(Error::invalid(
+                        path,
+                        what("albedo_texture needs material UVs (OBJ vt, glTF TEXCOORD_0)"),
+                    ));
+                }
+                Some(t) => {
+                    let loaded = crate::io::read(&base.join(t), &crate::io::ReadOptions::default())?;
+                    let img = loaded.texture.base();
+                    let rgb = Image::from_fn(img.width(), img.height(), 3, |x, y, c| {
+                        let px = img.texel(x, y);
+                        if img.channels() < 3 { px[0] } else { px[c] }
+                    });
+                    if let Some((_, v)) = rgb.data().iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v)) {
+                        return Err(Error::invalid(
+                            base.join(t),
+                            format!("albedo texels must be in [0, 1], found {v}"),
+                        ));
+                    }
+                    Some(rgb)
+                }
+            };
             meshes.push(SceneMesh {
+                albedo_texture,
                 albedo: finite_colour(path, &what("albedo"), m.albedo.unwrap_or(Rgb(Vec3::splat(0.5))), Some(1.0))?,
                 emission: finite_colour(path, &what("emission"), m.emission.unwrap_or(Rgb(Vec3::ZERO)), None)?,
                 two_sided: m.two_sided,

@@ -55,6 +55,9 @@ pub struct Mesh {
     /// Light-map UVs, image convention (see the module doc); empty only when
     /// loaded with `allow_missing_uvs` from a file without them.
     pub uvs: Vec<Vec2>,
+    /// Material (colour-texture) UVs, image convention: OBJ's one set, glTF
+    /// TEXCOORD_0; None when the file has none.
+    pub material_uvs: Option<Vec<Vec2>>,
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -63,7 +66,10 @@ impl Mesh {
     /// `path` names the file in errors, the message names the mesh and index.
     pub fn validate(&self, path: &Path) -> Result<()> {
         let n = self.positions.len();
-        if (self.uvs.len() != n && !self.uvs.is_empty()) || self.normals.as_ref().is_some_and(|v| v.len() != n) {
+        if (self.uvs.len() != n && !self.uvs.is_empty())
+            || self.normals.as_ref().is_some_and(|v| v.len() != n)
+            || self.material_uvs.as_ref().is_some_and(|v| v.len() != n)
+        {
             return Err(Error::invalid(path, format!("mesh '{}': attribute counts differ", self.name)));
         }
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
@@ -162,7 +168,14 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
     // materials come from the scene file, so .mtl files are never opened
     let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
         .map_err(|e| Error::decode(path, format!("OBJ: {e}")))?;
-    let mut mesh = Mesh { name: name.into(), positions: vec![], normals: Some(vec![]), uvs: vec![], triangles: vec![] };
+    let mut mesh = Mesh {
+        name: name.into(),
+        positions: vec![],
+        normals: Some(vec![]),
+        uvs: vec![],
+        material_uvs: None,
+        triangles: vec![],
+    };
     let mut missing = false;
     for model in &models {
         let m = &model.mesh;
@@ -199,6 +212,8 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
     }
     if missing {
         mesh.uvs.clear(); // some object lacked UVs: the whole mesh gets unwrapped
+    } else {
+        mesh.material_uvs = Some(mesh.uvs.clone());
     }
     Ok(mesh)
 }
@@ -217,7 +232,14 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
         UvSet::Default => 1,
         UvSet::Index(i) => *i,
     };
-    let mut mesh = Mesh { name: name.into(), positions: vec![], normals: Some(vec![]), uvs: vec![], triangles: vec![] };
+    let mut mesh = Mesh {
+        name: name.into(),
+        positions: vec![],
+        normals: Some(vec![]),
+        uvs: vec![],
+        material_uvs: None,
+        triangles: vec![],
+    };
     let mut missing = false;
     // instances: the nodes of the default (or first) scene, with their world transforms;
     // a file without scenes contributes each mesh once, untransformed
@@ -271,8 +293,14 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
             };
+            let material_uvs: Option<Vec<Vec2>> = if set == 0 {
+                (!missing).then(|| uvs.clone())
+            } else {
+                reader.read_tex_coords(0).map(|t| t.into_f32().map(Vec2::from).collect())
+            };
             let mut part = Mesh {
                 name: name.into(),
+                material_uvs: material_uvs.filter(|m| m.len() == positions.len()),
                 triangles: indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
                 normals: normals.filter(|n| n.len() == positions.len()),
                 positions,
@@ -289,6 +317,13 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
             let base = mesh.positions.len() as u32;
             mesh.positions.extend(&part.positions);
             mesh.uvs.extend(&part.uvs);
+            if base == 0 {
+                mesh.material_uvs = part.material_uvs.clone();
+            } else if let (Some(mu), Some(pu)) = (&mut mesh.material_uvs, &part.material_uvs) {
+                mu.extend(pu);
+            } else {
+                mesh.material_uvs = None;
+            }
             match (&mut mesh.normals, &part.normals) {
                 (Some(ns), Some(pn)) => ns.extend(pn),
                 _ => mesh.normals = None,
@@ -315,6 +350,7 @@ mod tests {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
             normals: Some(vec![Vec3::Z; 4]),
             uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
+            material_uvs: None,
             triangles: vec![[0, 1, 2], [0, 2, 3]],
         }
     }

@@ -146,14 +146,25 @@ pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> UnwrapReport {
     // even the last scale may fail for absurd inputs (thousands of charts in a
     // tiny map): the overlap count of the bake then says so
 
-    let mut m = Mesh { name: mesh.name.clone(), positions: vec![], normals: None, uvs: vec![], triangles: vec![] };
+    let mut m = Mesh {
+        name: mesh.name.clone(),
+        positions: vec![],
+        normals: None,
+        uvs: vec![],
+        material_uvs: None,
+        triangles: vec![],
+    };
     let mut normals = mesh.normals.as_ref().map(|_| vec![]);
+    let mut material = mesh.material_uvs.as_ref().map(|_| vec![]);
     for (ci, chart) in list.iter_mut().enumerate() {
         for (k, &ti) in chart.tris.iter().enumerate() {
             let base = m.positions.len() as u32;
             for (corner, &vi) in mesh.triangles[ti].iter().enumerate() {
                 m.positions.push(mesh.positions[vi as usize]);
                 if let (Some(out), Some(src)) = (&mut normals, &mesh.normals) {
+                    out.push(src[vi as usize]);
+                }
+                if let (Some(out), Some(src)) = (&mut material, &mesh.material_uvs) {
                     out.push(src[vi as usize]);
                 }
                 let texel = offsets[ci] + (chart.uv[k][corner] - chart.lo) * scale;
@@ -163,6 +174,7 @@ pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> UnwrapReport {
         }
     }
     m.normals = normals;
+    m.material_uvs = material;
     *mesh = m;
     UnwrapReport { charts: list.len(), texels_per_unit: scale }
 }
@@ -194,7 +206,14 @@ mod tests {
     use super::*;
 
     fn cube() -> Mesh {
-        let mut m = Mesh { name: "cube".into(), positions: vec![], normals: None, uvs: vec![], triangles: vec![] };
+        let mut m = Mesh {
+            name: "cube".into(),
+            positions: vec![],
+            normals: None,
+            uvs: vec![],
+            material_uvs: None,
+            triangles: vec![],
+        };
         for axis in 0..3 {
             for sign in [-1.0f32, 1.0] {
                 let (a1, a2) = ((axis + 1) % 3, (axis + 2) % 3);
