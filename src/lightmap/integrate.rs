@@ -272,7 +272,7 @@ impl World {
             if throughput == Vec3::ZERO {
                 break;
             }
-            let Some(next) = self.surface(hit.triangle, inset(hit.bary), Some(-w)) else { break };
+            let Some(next) = self.surface(hit.triangle, inset(hit.bary, 1e-4), Some(-w)) else { break };
             s = next;
             depth += 1;
         }

@@ -152,7 +152,7 @@ pub fn texel_samples(
                     overlap = true;
                     break;
                 }
-                found = Some(SamplePoint { index: j, triangle: t, bary: inset(b) });
+                found = Some(SamplePoint { index: j, triangle: t, bary: inset(b, 1e-5) });
             }
         }
         points.extend(found);
@@ -196,7 +196,7 @@ pub fn texel_samples(
             // clamp rounding just outside the triangle back onto it
             let b = b.map(|w| w.max(0.0));
             let s = b[0] + b[1] + b[2];
-            points.push(SamplePoint { index: j, triangle: t, bary: inset(b.map(|w| w / s)) });
+            points.push(SamplePoint { index: j, triangle: t, bary: inset(b.map(|w| w / s), 1e-5) });
         }
     }
     (points, overlap)

@@ -26,14 +26,14 @@ pub fn interpolate_point(p: &[Vec3; 3], b: [f32; 3]) -> (Vec3, Vec3) {
     (point, err)
 }
 
-/// Barycentrics moved a hair (1e-4) towards the centroid. A point exactly on
-/// a triangle's edge can sit on the crease of a closed mesh: its origin is
-/// offset off its own face but still lies in the neighbour's plane, and rays
-/// leak out through the crease. Sample points and path vertices go through
-/// this; the shift is 1e-4 of the triangle, whatever its size.
-pub fn inset(b: [f32; 3]) -> [f32; 3] {
-    const E: f32 = 1e-4;
-    b.map(|w| w.max(0.0) * (1.0 - 3.0 * E) + E)
+/// Barycentrics moved towards the centroid by `e` of the triangle. A point
+/// exactly on a triangle's edge can sit on the crease of a closed mesh: its
+/// origin is offset off its own face but still lies in the neighbour's
+/// plane, and rays leak out through the crease. Texel sample points use 1e-5
+/// (a position bias far below the noise), path vertices 1e-4 (they are
+/// random anyway, and hits crowd towards creases).
+pub fn inset(b: [f32; 3], e: f32) -> [f32; 3] {
+    b.map(|w| w.max(0.0) * (1.0 - 3.0 * e) + e)
 }
 
 fn next_up(v: f32) -> f32 {
