@@ -167,3 +167,38 @@ fn furnace_box_with_an_albedo_texture() {
         }
     }
 }
+
+#[test]
+fn spot_light_cone_over_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    // straight down from height 1: the cone of half-angle 30 degrees meets the
+    // plane in a disk of radius tan 30 = 0.577; inside it E = I cos / r^2
+    let (h, i) = (1.0f64, 2.0f64);
+    let scene = format!(
+        "[settings]\nresolution = {RES}\n[[mesh]]\nfile = \"plane.obj\"\n[[light]]\ntype = \"spot\"\nposition = [0, {h}, 0]\ndirection = [0, -1, 0]\nintensity = {i}\ninner_angle_deg = 30\nouter_angle_deg = 30\n"
+    );
+    let (map, _) = run(dir.path(), &scene);
+    let radius = 30f64.to_radians().tan();
+    let d = 2.0 / RES as f64;
+    let (mut inside, mut outside) = (vec![], 0);
+    for y in 0..RES {
+        for x in 0..RES {
+            let (x0, z0) = (-1.0 + d * x as f64, -1.0 + d * y as f64);
+            let corners = [(x0, z0), (x0 + d, z0), (x0, z0 + d), (x0 + d, z0 + d)];
+            let dist: Vec<f64> = corners.iter().map(|(a, b)| (a * a + b * b).sqrt()).collect();
+            let v = map.rgb(x, y)[0] as f64;
+            if dist.iter().all(|&r| r < radius) {
+                let reference =
+                    texel_mean(|a, b| i * h / (a * a + h * h + b * b).powf(1.5) / PI, x0, x0 + d, z0, z0 + d, 12);
+                inside.push((v, reference));
+            } else if dist.iter().all(|&r| r > radius) {
+                assert_eq!(v, 0.0, "texel {x},{y} outside the cone");
+                outside += 1;
+            }
+        }
+    }
+    assert!(inside.len() > 20 && outside > 100, "{} inside, {outside} outside", inside.len());
+    let (rms, max) = rel_errors(&inside);
+    assert!(rms < 0.01 && max < 0.02, "rms {rms} max {max}");
+}
