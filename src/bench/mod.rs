@@ -6,6 +6,7 @@
 //! Each section is a function returning tables; [`SECTIONS`] lists them in
 //! the order BENCHMARKS.md shows them.
 
+pub mod env;
 pub mod lightmap;
 pub mod srgb;
 
@@ -69,6 +70,7 @@ pub struct Section {
 /// All sections, in BENCHMARKS.md order.
 pub const SECTIONS: &[Section] = &[
     Section { name: "srgb", title: "sRGB codec", run: srgb::run },
+    Section { name: "env", title: "Environment maps", run: env::run },
     Section { name: "lightmap", title: "Light-map baking", run: lightmap::run },
 ];
 

@@ -3,6 +3,7 @@
 
 mod bench;
 mod convert;
+mod env;
 mod info;
 mod lightmap;
 
@@ -32,6 +33,8 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Re-encode a texture in another format (PNG, OpenEXR, KTX2).
     Convert(convert::ConvertArgs),
+    /// Convert environment maps between cube, faces, crosses, strips, lat-long, Blinn-Newell and sphere layouts.
+    Env(env::EnvArgs),
     /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
     Bench(bench::BenchArgs),
     /// Bake light maps (irradiance / pi) for the static meshes of a TOML scene.
@@ -63,6 +66,7 @@ impl Cli {
         match self.command {
             Command::Info(a) => info::run(a),
             Command::Convert(a) => convert::run(a),
+            Command::Env(a) => env::run(a),
             Command::Bench(a) => bench::run(a),
             Command::Lightmap(a) => lightmap::run(a),
         }
