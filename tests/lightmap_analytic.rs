@@ -202,3 +202,32 @@ fn spot_light_cone_over_plane() {
     let (rms, max) = rel_errors(&inside);
     assert!(rms < 0.01 && max < 0.02, "rms {rms} max {max}");
 }
+
+#[test]
+fn environment_map_sky_over_open_planes() {
+    let dir = tempfile::tempdir().unwrap();
+    // lat-long, row 0 straight up: the upper hemisphere holds 0.8, the lower 0.1
+    let (w, h) = (64u32, 32u32);
+    let sky = texforge::image::Image::from_fn(w, h, 3, |_, y, _| if y < h / 2 { 0.8 } else { 0.1 });
+    texforge::io::write(
+        &p(dir.path(), "sky.exr"),
+        &texforge::image::Texture::single(sky),
+        texforge::io::Encoding::Exr { half: false },
+    )
+    .unwrap();
+    let mut down = plane(1.0);
+    for f in &mut down.f {
+        f.swap(1, 2); // facing -y
+    }
+    for (name, obj, expect) in [("up", plane(1.0), 0.8), ("down", down, 0.1)] {
+        obj.write(&p(dir.path(), "plane.obj"));
+        let scene = "[settings]\nresolution = 8\n[[mesh]]\nfile = \"plane.obj\"\n[sky]\nenvironment = \"sky.exr\"\nradiance = 2\n";
+        let (map, _) = run(dir.path(), scene);
+        // near the horizon the env lookup blends the two halves; bilinear
+        // alone would move the result by 2 (0.8 - 0.1) sin^2(2.8 deg) = 0.0034,
+        // measured up to 0.0045: allow 0.5% of the bright value
+        for v in map.channel("G") {
+            assert!((*v as f64 - 2.0 * expect).abs() < 0.008, "{name}: {v} vs {}", 2.0 * expect);
+        }
+    }
+}

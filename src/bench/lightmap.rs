@@ -100,6 +100,7 @@ fn scene_of(meshes: Vec<SceneMesh>, lights: Vec<Light>, sky: f32, res: u32, samp
         meshes,
         lights,
         sky: Vec3::splat(sky),
+        sky_map: None,
         settings: Settings { resolution: Resolution::Fixed(res, res), samples, bounces, ao_distance: None, seed: 1 },
     }
 }

@@ -23,7 +23,7 @@ use super::trace::{Tracer, inset, interpolate_point, offset_origin};
 const SHADOW_SHORTEN: f32 = 1e-4;
 
 /// All scene triangles in world space with their materials.
-pub struct World {
+pub struct World<'a> {
     pub tracer: Tracer,
     pub pos: Vec<[Vec3; 3]>,
     /// Unit geometric normal (zero for a degenerate triangle).
@@ -43,11 +43,13 @@ pub struct World {
     pub two_sided: Vec<bool>,
     pub lights: Vec<Light>,
     pub sky: Vec3,
+    /// The sky's environment map, scaled by `sky`.
+    pub sky_map: Option<crate::env::resample::Source<'a>>,
     pub bounces: u32,
 }
 
-impl World {
-    pub fn new(scene: &Scene) -> World {
+impl<'a> World<'a> {
+    pub fn new(scene: &'a Scene) -> World<'a> {
         let (mut pos, mut ng, mut ns, mut mesh, mut first) = (vec![], vec![], vec![], vec![], vec![]);
         let mut material_uv = vec![];
         for (mi, m) in scene.meshes.iter().enumerate() {
@@ -83,8 +85,19 @@ impl World {
             two_sided: scene.meshes.iter().map(|m| m.two_sided).collect(),
             lights: scene.lights.clone(),
             sky: scene.sky,
+            sky_map: scene.sky_map.as_ref().map(|m| m.source()),
             bounces: scene.settings.bounces,
         }
+    }
+
+    /// Sky radiance arriving from direction `w` (travelling along -w).
+    pub fn sky_radiance(&self, w: Vec3) -> Vec3 {
+        let Some(src) = &self.sky_map else { return self.sky };
+        let mut px = [0f32; 4];
+        let c = src.channels().min(4);
+        src.sample(w, &mut px[..c]);
+        let rgb = if c < 3 { Vec3::splat(px[0]) } else { Vec3::new(px[0], px[1], px[2]) };
+        if rgb.is_finite() { rgb * self.sky } else { Vec3::ZERO }
     }
 
     /// Diffuse albedo of scene mesh `m` at barycentrics `b` of world triangle `t`.
@@ -249,7 +262,7 @@ impl World {
             *rays += 1;
             let o = offset_origin(s.p, s.err, s.ng, w);
             let Some(hit) = self.tracer.closest(o, w, f32::INFINITY) else {
-                e += throughput * std::f32::consts::PI * self.sky;
+                e += throughput * std::f32::consts::PI * self.sky_radiance(w);
                 break;
             };
             let ti = hit.triangle as usize;

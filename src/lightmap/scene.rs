@@ -100,8 +100,10 @@ impl Default for Settings {
 pub struct Scene {
     pub meshes: Vec<SceneMesh>,
     pub lights: Vec<Light>,
-    /// Constant sky radiance for rays that leave the scene.
+    /// Sky radiance for rays that leave the scene: constant, or the scale of `sky_map`.
     pub sky: Vec3,
+    /// An environment map (any single-image layout of `env`) for the sky, times `sky`.
+    pub sky_map: Option<crate::env::EnvMap>,
     pub settings: Settings,
 }
 
@@ -392,7 +394,10 @@ impl LightFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SkyFile {
-    radiance: Rgb,
+    radiance: Option<Rgb>,
+    environment: Option<PathBuf>,
+    /// An `env` layout name (latlong, blinn-newell, sphere, hcross, ...); default: from the shape.
+    layout: Option<String>,
 }
 
 fn finite_colour(path: &Path, what: &str, c: Rgb, max: Option<f32>) -> Result<Vec3> {
@@ -547,11 +552,44 @@ impl SceneFile {
         }
         let lights =
             self.light.iter().enumerate().map(|(i, l)| l.resolve(path, text, i)).collect::<Result<Vec<_>>>()?;
-        let sky = match self.sky {
-            Some(s) => finite_colour(path, "sky.radiance", s.radiance, None)?,
-            None => Vec3::ZERO,
+        let (sky, sky_map) = match self.sky {
+            None => (Vec3::ZERO, None),
+            Some(sf) => {
+                let default = if sf.environment.is_some() { Vec3::ONE } else { Vec3::ZERO };
+                let scale = match sf.radiance {
+                    Some(r) => finite_colour(path, "sky.radiance", r, None)?,
+                    None => default,
+                };
+                let map = match &sf.environment {
+                    None if sf.layout.is_some() => {
+                        return Err(Error::invalid(path, "sky.layout needs sky.environment"));
+                    }
+                    None => None,
+                    Some(file) => {
+                        let file = base.join(file);
+                        let loaded = crate::io::read(&file, &crate::io::ReadOptions::default())?;
+                        let img = loaded.texture.base().clone();
+                        let layout = match &sf.layout {
+                            Some(name) => crate::env::Layout::parse(name)
+                                .ok_or_else(|| Error::invalid(path, format!("sky.layout: unknown layout '{name}'")))?,
+                            None => crate::env::Layout::detect(img.width(), img.height()).ok_or_else(|| {
+                                Error::invalid(
+                                    &file,
+                                    format!(
+                                        "{}x{}: no environment layout has this shape (set sky.layout)",
+                                        img.width(),
+                                        img.height()
+                                    ),
+                                )
+                            })?,
+                        };
+                        Some(crate::env::EnvMap::from_image(img, layout, false, &file)?)
+                    }
+                };
+                (scale, map)
+            }
         };
-        Ok(Scene { meshes, lights, sky, settings })
+        Ok(Scene { meshes, lights, sky, sky_map, settings })
     }
 }
 
