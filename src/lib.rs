@@ -10,6 +10,7 @@
 //! - [`filter`], [`mip`]: resampling kernels, polyphase weights and address modes; gamma-correct mip and rip chains
 //! - [`env`]: environment maps: cube faces, nets, lat-long, Blinn-Newell, sphere maps, conversions, cube mips, SH
 //! - [`normal`]: height maps to tangent-space normal maps (operators, units, encodings) and back (Poisson)
+//! - [`mesh`]: static meshes from OBJ and glTF, light-map UV sets; [`lightmap`]: light-map baking (scene file, BVH ray tracing, integrators, dilation)
 //! - [`bench`]: the speed-against-error tables of `texforge bench` (and BENCHMARKS.md)
 //! - [`cli`]: the command-line definitions (no algorithms)
 
@@ -20,6 +21,8 @@ pub mod error;
 pub mod filter;
 pub mod image;
 pub mod io;
+pub mod lightmap;
+pub mod mesh;
 pub mod mip;
 pub mod normal;
 

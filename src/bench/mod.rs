@@ -7,6 +7,7 @@
 //! the order BENCHMARKS.md shows them.
 
 pub mod env;
+pub mod lightmap;
 pub mod mip;
 pub mod normal;
 pub mod srgb;
@@ -74,6 +75,7 @@ pub const SECTIONS: &[Section] = &[
     Section { name: "mip", title: "Mip chains", run: mip::run },
     Section { name: "normal", title: "Height maps to normal maps", run: normal::run },
     Section { name: "env", title: "Environment maps", run: env::run },
+    Section { name: "lightmap", title: "Light-map baking", run: lightmap::run },
 ];
 
 /// Run `f` on a pool of `threads` threads.

@@ -5,6 +5,7 @@ mod bench;
 mod convert;
 mod env;
 mod info;
+mod lightmap;
 mod mip;
 mod normal;
 
@@ -34,14 +35,16 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Re-encode a texture in another format (PNG, OpenEXR, KTX2).
     Convert(convert::ConvertArgs),
-    /// Convert environment maps between cube, faces, crosses, strips, lat-long, Blinn-Newell and sphere layouts.
-    Env(env::EnvArgs),
-    /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
-    Bench(bench::BenchArgs),
     /// Build a gamma-correct mip chain or rip levels (KTX2, OpenEXR, or one PNG/EXR per level).
     Mip(mip::MipArgs),
     /// Height map -> tangent-space normal map (or back, with --to-height).
     Normal(normal::NormalArgs),
+    /// Convert environment maps between cube, faces, crosses, strips, lat-long, Blinn-Newell and sphere layouts.
+    Env(env::EnvArgs),
+    /// Bake light maps (irradiance / pi) for the static meshes of a TOML scene.
+    Lightmap(lightmap::LightmapArgs),
+    /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
+    Bench(bench::BenchArgs),
 }
 
 /// Why the binary stops: bad arguments (exit 2) or a failed job (exit 1).
@@ -73,6 +76,7 @@ impl Cli {
             Command::Bench(a) => bench::run(a),
             Command::Mip(a) => mip::run(a),
             Command::Normal(a) => normal::run(a),
+            Command::Lightmap(a) => lightmap::run(a),
         }
     }
 }

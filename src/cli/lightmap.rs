@@ -1,0 +1,136 @@
+//! `texforge lightmap SCENE.toml -o OUT [--padding N] [--quiet] [--ao FILE] [--mask FILE]`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use super::CliError;
+use crate::io::atomic;
+use crate::lightmap::scene::SceneOptions;
+use crate::lightmap::{self, BakeOptions, Scene, output};
+
+#[derive(Debug, Args)]
+pub struct LightmapArgs {
+    /// The scene file (TOML: [[mesh]], [[light]], [sky], [settings]).
+    pub scene: PathBuf,
+    /// Light-map file (.exr, or .ktx2 / .png through the common writers); with
+    /// several baked meshes it must contain `{mesh}`, replaced by each mesh's name.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+    /// Dilation passes that fill empty and invalid texels from valid neighbours.
+    #[arg(long, value_name = "N", default_value_t = BakeOptions::default().padding)]
+    pub padding: u32,
+    /// Also write an ambient-occlusion map (one channel; `{mesh}` as for -o).
+    #[arg(long, value_name = "FILE")]
+    pub ao: Option<PathBuf>,
+    /// Also write the texel validity mask: 1 valid, 0.5 invalid (sees back faces), 0 empty.
+    #[arg(long, value_name = "FILE")]
+    pub mask: Option<PathBuf>,
+    /// Output encoding, as for `convert`: EXR half | float (default half); KTX2
+    /// rgba16f (default) | rgb9e5 | rgba32f ...; PNG 16 | 8 (clamped to [0, 1]).
+    #[arg(long, value_name = "F")]
+    pub format: Option<String>,
+    /// Generate light-map UVs for meshes without them (charts of similar normal,
+    /// projected and packed with `max(2, --padding)` texels between charts).
+    #[arg(long)]
+    pub unwrap: bool,
+    /// Stitch seams: make bilinear lookups agree on both sides of chart
+    /// borders that meet in 3D (least squares, after dilation).
+    #[arg(long)]
+    pub stitch: bool,
+    /// No progress bar or warnings on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `pattern` with `{mesh}` replaced; several meshes need the placeholder.
+fn output_for(pattern: &Path, mesh: &str, several: bool) -> Result<PathBuf, CliError> {
+    let s = pattern.to_string_lossy();
+    if several && !s.contains("{mesh}") {
+        return Err(CliError::Usage(format!(
+            "{}: the scene bakes several meshes: put {{mesh}} in the output name",
+            pattern.display()
+        )));
+    }
+    Ok(PathBuf::from(s.replace("{mesh}", mesh)))
+}
+
+pub fn run(args: LightmapArgs) -> Result<(), CliError> {
+    let scene_opts = SceneOptions { unwrap: args.unwrap.then_some(args.padding.max(2)) };
+    let scene = Scene::load_with(&args.scene, &scene_opts)?;
+    let names: Vec<&str> = scene.meshes.iter().filter(|m| m.bake).map(|m| m.mesh.name.as_str()).collect();
+    if names.is_empty() {
+        return Err(CliError::Job(crate::Error::invalid(&args.scene, "no mesh has bake = true")));
+    }
+    let several = names.len() > 1;
+    // every output path is checked before the (long) bake
+    let mut targets = vec![];
+    for name in &names {
+        let mut t = vec![];
+        for pattern in [Some(&args.output), args.ao.as_ref(), args.mask.as_ref()] {
+            let Some(path) = pattern.map(|p| output_for(p, name, several)).transpose()? else {
+                t.push(None);
+                continue;
+            };
+            let encoding = output::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
+            atomic::check_parent(&path)?;
+            t.push(Some((path, encoding)));
+        }
+        targets.push(t);
+    }
+    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(lightmap::total_rows(&scene));
+        b.set_style(
+            indicatif::ProgressStyle::with_template("baking {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
+                .expect("valid template"),
+        );
+        b
+    };
+    let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch };
+    let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n));
+    bar.finish_and_clear();
+    for (map, t) in maps.iter().zip(&targets) {
+        if !args.quiet {
+            if let Some(u) = scene.meshes.iter().find(|m| m.mesh.name == map.name).and_then(|m| m.unwrapped) {
+                eprintln!(
+                    "texforge: mesh '{}': unwrapped into {} charts, {:.3} texels per unit",
+                    map.name, u.charts, u.texels_per_unit
+                );
+            }
+            if let Some(s) = map.seams {
+                eprintln!(
+                    "texforge: mesh '{}': stitched {} seam edges, mean mismatch {:.4} -> {:.4}",
+                    map.name, s.edges, s.before, s.after
+                );
+            }
+            if map.stats.overlapping > 0 {
+                eprintln!(
+                    "texforge: warning: {}: mesh '{}': {} texels have overlapping light-map UVs",
+                    args.scene.display(),
+                    map.name,
+                    map.stats.overlapping
+                );
+            }
+            if map.stats.valid == 0 {
+                eprintln!(
+                    "texforge: warning: {}: mesh '{}': no valid texel (UVs outside [0, 1], or all see back faces)",
+                    args.scene.display(),
+                    map.name
+                );
+            }
+        }
+        if let Some((p, e)) = &t[0] {
+            output::write_map(p, &map.light, lightmap::VALUE_MEANING, *e)?;
+        }
+        if let (Some((p, e)), Some(ao)) = (&t[1], &map.ao) {
+            output::write_map(p, ao, "ambient occlusion: cosine-weighted unoccluded fraction", *e)?;
+        }
+        if let Some((p, e)) = &t[2] {
+            output::write_map(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", *e)?;
+        }
+    }
+    Ok(())
+}
