@@ -414,7 +414,7 @@ fn expect_for(f: PixelFormat, t: &Texture) -> Expect {
 }
 
 fn write(t: &Texture, f: PixelFormat) -> Vec<u8> {
-    tfk::write(Path::new("test.ktx2"), t, f).unwrap_or_else(|e| panic!("{f:?}: {e}"))
+    tfk::write(Path::new("test.ktx2"), t, f, &[]).unwrap_or_else(|e| panic!("{f:?}: {e}"))
 }
 
 fn read(bytes: &[u8]) -> texforge::io::Loaded {
@@ -654,7 +654,7 @@ fn premultiplied_alpha_sets_the_dfd_flag() {
 }
 
 fn write_err(t: &Texture, f: PixelFormat) -> Error {
-    tfk::write(Path::new("bad.ktx2"), t, f).expect_err("must be refused")
+    tfk::write(Path::new("bad.ktx2"), t, f, &[]).expect_err("must be refused")
 }
 
 #[test]

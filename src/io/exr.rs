@@ -85,7 +85,7 @@ use exr::block::reader::ChunksReader;
 use exr::image::read::layers::{ChannelsReader, ReadChannels};
 use exr::image::{AnyChannel, AnyChannels, Blocks, FlatSamples, Layer, RipMaps};
 use exr::math::{RoundingMode, Vec2};
-use exr::meta::attribute::{LevelMode, SampleType};
+use exr::meta::attribute::{AttributeValue, LevelMode, SampleType, Text};
 use exr::meta::header::{Header, LayerAttributes};
 use exr::meta::{BlockDescription, compute_level_count, mip_map_levels, rip_map_levels};
 use exr::prelude::{Compression, LineOrder, WritableImage, f16};
@@ -559,8 +559,9 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 
 /// Encode `texture` as OpenEXR into the file `tmp` (`path` names the target in
 /// errors). See the module documentation for the rules.
-pub fn write(path: &Path, tmp: &Path, texture: &Texture, half: bool) -> Result<()> {
-    let image = build(path, texture, half)?;
+/// `metadata` pairs become text attributes of the layer.
+pub fn write(path: &Path, tmp: &Path, texture: &Texture, half: bool, metadata: &[(&str, &str)]) -> Result<()> {
+    let image = build(path, texture, half, metadata)?;
     let writer = image.write();
     let writer = if rayon::current_num_threads() == 1 { writer.non_parallel() } else { writer };
     writer.to_file(tmp).map_err(|e| match e {
@@ -572,7 +573,7 @@ pub fn write(path: &Path, tmp: &Path, texture: &Texture, half: bool) -> Result<(
 type ExrImage = exr::image::Image<Layer<AnyChannels<exr::image::Levels<FlatSamples>>>>;
 
 /// Check the texture's structure and lay it out as exr channels and levels.
-fn build(path: &Path, texture: &Texture, half: bool) -> Result<ExrImage> {
+fn build(path: &Path, texture: &Texture, half: bool, metadata: &[(&str, &str)]) -> Result<ExrImage> {
     if texture.faces != 1 || texture.layers != 1 {
         return Err(Error::unsupported(
             path,
@@ -679,7 +680,10 @@ fn build(path: &Path, texture: &Texture, half: bool) -> Result<ExrImage> {
         }
     };
     let encoding = exr::image::Encoding { compression: Compression::ZIP16, blocks, line_order: LineOrder::Increasing };
-    let attributes = LayerAttributes { software_name: Some("texforge".into()), ..Default::default() };
+    let mut attributes = LayerAttributes { software_name: Some("texforge".into()), ..Default::default() };
+    for (key, value) in metadata {
+        attributes.other.insert(Text::from(*key), AttributeValue::Text(Text::from(*value)));
+    }
     let layer = Layer::new(Vec2(w as usize, h as usize), attributes, encoding, AnyChannels::sort(list));
     Ok(exr::image::Image::from_layer(layer))
 }

@@ -367,8 +367,11 @@ fn check_shape<'a>(path: &Path, texture: &'a Texture) -> Result<Shape<'a>> {
 
 /// The key/value data: entries sorted by key (byte order), each
 /// `u32 length, key NUL value NUL`, padded to a multiple of 4 with zeros.
-fn key_value_data() -> Vec<u8> {
-    let mut entries = [("KTXorientation", ORIENTATION), ("KTXwriter", WRITER)];
+/// `metadata` adds the caller's own pairs (keys starting with "KTX" are
+/// reserved by the specification, so they are refused before this point).
+fn key_value_data(metadata: &[(&str, &str)]) -> Vec<u8> {
+    let mut entries = vec![("KTXorientation", ORIENTATION), ("KTXwriter", WRITER)];
+    entries.extend_from_slice(metadata);
     entries.sort_by(|a, b| a.0.as_bytes().cmp(b.0.as_bytes()));
     let mut out = Vec::new();
     for (key, value) in entries {
@@ -384,7 +387,14 @@ fn key_value_data() -> Vec<u8> {
 }
 
 /// Encode `texture` as KTX2 in `format` (`path` names the target in errors).
-pub fn write(path: &Path, texture: &Texture, format: PixelFormat) -> Result<Vec<u8>> {
+/// `metadata` pairs go into the key/value data (keys must not start with "KTX").
+pub fn write(path: &Path, texture: &Texture, format: PixelFormat, metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
+    if let Some((key, _)) = metadata.iter().find(|(k, _)| k.starts_with("KTX") || k.is_empty() || k.contains('\0')) {
+        return Err(Error::invalid(
+            path,
+            format!("metadata key '{key}' is reserved or malformed (KTX2 reserves keys starting with 'KTX')"),
+        ));
+    }
     let shape = check_shape(path, texture)?;
     let vk = vk_format(format);
     let kind = samples(format);
@@ -398,7 +408,7 @@ pub fn write(path: &Path, texture: &Texture, format: PixelFormat) -> Result<Vec<
         .map_err(|e| Error::encode(path, format!("data format descriptor for {}: {e}", format.vk_name())))?;
     let dfd_block = Block::Basic(basic).to_vec();
     let dfd_len = 4 + dfd_block.len();
-    let kvd = key_value_data();
+    let kvd = key_value_data(metadata);
 
     // Section offsets: header, level index, DFD, KVD (all 4-aligned by size).
     let dfd_offset = Header::LENGTH + level_count * LevelIndex::LENGTH;
@@ -772,17 +782,27 @@ mod tests {
 
     #[test]
     fn key_value_data_is_sorted_padded_and_nul_terminated() {
-        let kvd = key_value_data();
+        let kvd = key_value_data(&[("texforgeLightmap", "irradiance / pi"), ("Author", "x")]);
         assert_eq!(kvd.len() % 4, 0);
         let pairs: Vec<(String, Vec<u8>)> =
             ktx2::KeyValueDataIterator::new(&kvd).map(|(k, v)| (k.to_string(), v.to_vec())).collect();
-        assert_eq!(pairs[0], ("KTXorientation".to_string(), b"rd\0".to_vec()));
-        assert_eq!(pairs[1], ("KTXwriter".to_string(), format!("{WRITER}\0").into_bytes()));
+        // byte order: upper case sorts before lower case
+        assert_eq!(pairs[0], ("Author".to_string(), b"x\0".to_vec()));
+        assert_eq!(pairs[1], ("KTXorientation".to_string(), b"rd\0".to_vec()));
+        assert_eq!(pairs[2], ("KTXwriter".to_string(), format!("{WRITER}\0").into_bytes()));
+        assert_eq!(pairs[3], ("texforgeLightmap".to_string(), b"irradiance / pi\0".to_vec()));
+    }
+
+    #[test]
+    fn reserved_metadata_keys_are_refused() {
+        let t = Texture::single(Image::new(2, 2, 4));
+        let err = write(Path::new("t.ktx2"), &t, PixelFormat::R8G8B8A8_UNORM, &[("KTXmine", "v")]).unwrap_err();
+        assert!(err.to_string().contains("'KTXmine' is reserved"), "{err}");
     }
 
     fn sample_file() -> Vec<u8> {
         let levels = (0..3).map(|l| Image::from_fn(4 >> l, 4 >> l, 4, |x, y, c| (x + y + c as u32) as f32 / 10.0));
-        write(Path::new("t.ktx2"), &Texture::mip(levels.collect()), PixelFormat::R8G8B8A8_UNORM).unwrap()
+        write(Path::new("t.ktx2"), &Texture::mip(levels.collect()), PixelFormat::R8G8B8A8_UNORM, &[]).unwrap()
     }
 
     #[test]

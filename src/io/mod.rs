@@ -303,6 +303,18 @@ impl Encoding {
 
 /// Write a texture to `path` in `encoding`, atomically (temporary file, then rename).
 pub fn write(path: &Path, texture: &Texture, encoding: Encoding) -> Result<()> {
+    write_with_metadata(path, texture, encoding, &[])
+}
+
+/// [`write`], with (key, value) text metadata stored where the format has a
+/// place for it: OpenEXR text attributes, KTX2 key/value pairs (keys must not
+/// start with "KTX"). PNG output does not store it.
+pub fn write_with_metadata(
+    path: &Path,
+    texture: &Texture,
+    encoding: Encoding,
+    metadata: &[(&str, &str)],
+) -> Result<()> {
     let format = FileFormat::from_path(path)?;
     match (format, encoding) {
         (FileFormat::Png, Encoding::Png { bits }) => {
@@ -310,10 +322,10 @@ pub fn write(path: &Path, texture: &Texture, encoding: Encoding) -> Result<()> {
             atomic::write_bytes(path, &bytes)
         }
         (FileFormat::Exr, Encoding::Exr { half }) => {
-            atomic::write_with(path, |tmp| exr::write(path, tmp, texture, half))
+            atomic::write_with(path, |tmp| exr::write(path, tmp, texture, half, metadata))
         }
         (FileFormat::Ktx2, Encoding::Ktx2(pf)) => {
-            let bytes = ktx2::write(path, texture, pf)?;
+            let bytes = ktx2::write(path, texture, pf, metadata)?;
             atomic::write_bytes(path, &bytes)
         }
         (f, e) => Err(Error::unsupported(path, format!("cannot write {e:?} into a {} file", f.name()))),

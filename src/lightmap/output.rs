@@ -1,18 +1,13 @@
-//! Writing baked maps. OpenEXR goes through the `exr` crate here rather than
-//! `io::write`, because the file must carry what the values mean (an EXR
-//! text attribute) and `io::write` has no metadata hook; the layout follows
-//! io's EXR writer (channels Y or R G B, ZIP16 scanlines, linear). Other
-//! formats (.ktx2, .png) go through `io::write` unchanged.
+//! Writing baked maps through `io`, with what the values mean stored beside
+//! them (an OpenEXR text attribute, a KTX2 key/value pair).
 
 use std::path::Path;
 
-use exr::prelude::{AnyChannel, AnyChannels, AttributeValue, FlatSamples, Layer, LayerAttributes, Text};
-
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::image::{Image, Texture};
 use crate::io::{self, Encoding, FileFormat};
 
-/// The EXR attribute that says what a light map stores.
+/// The metadata key that says what a light map stores.
 pub const EXR_ATTRIBUTE: &str = "texforgeLightmap";
 
 /// The encoding for a map written to `path`: `name` parsed as for `convert
@@ -32,42 +27,8 @@ pub fn encoding_for(path: &Path, name: Option<&str>) -> std::result::Result<Enco
     }
 }
 
-/// Write `image` to `path` in `encoding`; for OpenEXR, `meaning` goes into
-/// the text attribute [`EXR_ATTRIBUTE`].
+/// Write `image` to `path` in `encoding`; `meaning` goes into the metadata
+/// key [`EXR_ATTRIBUTE`] (OpenEXR attribute, KTX2 key/value; PNG has none).
 pub fn write_map(path: &Path, image: &Image, meaning: &str, encoding: Encoding) -> Result<()> {
-    match encoding {
-        Encoding::Exr { half } if FileFormat::from_path(path)? == FileFormat::Exr => {
-            io::atomic::write_with(path, |tmp| write_exr(path, tmp, image, meaning, half))
-        }
-        e => io::write(path, &Texture::single(image.clone()), e),
-    }
-}
-
-fn write_exr(path: &Path, tmp: &Path, image: &Image, meaning: &str, half: bool) -> Result<()> {
-    let c = image.channels();
-    let names: &[&str] = if c == 1 { &["Y"] } else { &["R", "G", "B", "A"][..c] };
-    let list = names
-        .iter()
-        .enumerate()
-        .map(|(ch, name)| {
-            let values = image.data().chunks_exact(c).map(|px| px[ch]);
-            let samples = if half {
-                FlatSamples::F16(values.map(|v| half::f16::from_f32(v.min(65504.0))).collect())
-            } else {
-                FlatSamples::F32(values.collect())
-            };
-            AnyChannel::new(*name, samples)
-        })
-        .collect();
-    let mut attributes = LayerAttributes { software_name: Some("texforge".into()), ..Default::default() };
-    attributes.other.insert(Text::from(EXR_ATTRIBUTE), AttributeValue::Text(Text::from(meaning)));
-    let encoding = exr::image::Encoding {
-        compression: exr::compression::Compression::ZIP16,
-        blocks: exr::image::Blocks::ScanLines,
-        line_order: exr::meta::attribute::LineOrder::Increasing,
-    };
-    let size = exr::math::Vec2(image.width() as usize, image.height() as usize);
-    let layer = Layer::new(size, attributes, encoding, AnyChannels::sort(list));
-    use exr::prelude::WritableImage;
-    exr::image::Image::from_layer(layer).write().to_file(tmp).map_err(|e| Error::encode(path, format!("OpenEXR: {e}")))
+    io::write_with_metadata(path, &Texture::single(image.clone()), encoding, &[(EXR_ATTRIBUTE, meaning)])
 }
