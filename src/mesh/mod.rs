@@ -62,6 +62,19 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// A mesh with no vertices yet, that loaders fill (normals start as
+    /// present; a loader drops them when a part of the file has none).
+    fn empty_for_loading(name: &str) -> Self {
+        Mesh {
+            name: name.into(),
+            positions: vec![],
+            normals: Some(vec![]),
+            uvs: vec![],
+            material_uvs: None,
+            triangles: vec![],
+        }
+    }
+
     /// Check the indices and that every position, normal and UV is finite;
     /// `path` names the file in errors, the message names the mesh and index.
     pub fn validate(&self, path: &Path) -> Result<()> {
@@ -168,14 +181,7 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
     // materials come from the scene file, so .mtl files are never opened
     let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
         .map_err(|e| Error::decode(path, format!("OBJ: {e}")))?;
-    let mut mesh = Mesh {
-        name: name.into(),
-        positions: vec![],
-        normals: Some(vec![]),
-        uvs: vec![],
-        material_uvs: None,
-        triangles: vec![],
-    };
+    let mut mesh = Mesh::empty_for_loading(name);
     let mut missing = false;
     for model in &models {
         let m = &model.mesh;
@@ -232,14 +238,7 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
         UvSet::Default => 1,
         UvSet::Index(i) => *i,
     };
-    let mut mesh = Mesh {
-        name: name.into(),
-        positions: vec![],
-        normals: Some(vec![]),
-        uvs: vec![],
-        material_uvs: None,
-        triangles: vec![],
-    };
+    let mut mesh = Mesh::empty_for_loading(name);
     let mut missing = false;
     // instances: the nodes of the default (or first) scene, with their world transforms;
     // a file without scenes contributes each mesh once, untransformed
