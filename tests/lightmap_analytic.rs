@@ -231,3 +231,45 @@ fn environment_map_sky_over_open_planes() {
         }
     }
 }
+
+#[test]
+fn ktx2_cube_map_sky_over_open_planes() {
+    use texforge::image::{Image, Levels, Texture};
+    let dir = tempfile::tempdir().unwrap();
+    // a cube whose upper hemisphere is 1 and lower 0: +Y face all 1, -Y all 0,
+    // side faces 1 in their top half (t < 0.5 looks up: tc = -ry on every side face)
+    let n = 16u32;
+    let face = |f: usize| {
+        Image::from_fn(n, n, 3, move |_, y, _| match f {
+            2 => 1.0,
+            3 => 0.0,
+            _ => {
+                if y < n / 2 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        })
+    };
+    let cube = Texture { faces: 6, layers: 1, is_array: false, levels: Levels::Singular((0..6).map(face).collect()) };
+    texforge::io::write(
+        &p(dir.path(), "sky.ktx2"),
+        &cube,
+        texforge::io::Encoding::Ktx2(texforge::io::PixelFormat::E5B9G9R9_UFLOAT_PACK32),
+    )
+    .unwrap();
+    let mut down = plane(1.0);
+    for f in &mut down.f {
+        f.swap(1, 2); // facing -y
+    }
+    for (name, obj, expect) in [("up", plane(1.0), 1.0), ("down", down, 0.0)] {
+        obj.write(&p(dir.path(), "plane.obj"));
+        let scene = "[settings]\nresolution = 8\n[[mesh]]\nfile = \"plane.obj\"\n[sky]\nenvironment = \"sky.ktx2\"\nradiance = 2\n";
+        let (map, _) = run(dir.path(), scene);
+        // bilinear lookups blend the two halves within half a texel of the horizon
+        for v in map.channel("G") {
+            assert!((*v as f64 - 2.0 * expect).abs() < 0.03, "{name}: {v} vs {}", 2.0 * expect);
+        }
+    }
+}

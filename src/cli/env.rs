@@ -185,32 +185,7 @@ fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, bool), Cl
         1 => {
             let path = &inputs[0];
             let Loaded { texture, source } = io::read(path, opts)?;
-            if texture.is_cube() {
-                if let Some(from) = args.from
-                    && from != Layout::Cube
-                {
-                    return Err(Error::invalid(path, format!("is a cube map, not a {}", from.name())).into());
-                }
-                let faces = texture.levels.base()[..6].to_vec();
-                return Ok((EnvMap::Cube(CubeMap::new(faces, &[path.as_path()])?), source.float));
-            }
-            let image = texture.base().clone();
-            let (w, h) = (image.width(), image.height());
-            let layout = match args.from {
-                Some(Layout::Cube) => {
-                    return Err(Error::invalid(path, "is not a cube map (KTX2 with faceCount 6)").into());
-                }
-                Some(l) => l,
-                None => Layout::detect(w, h).ok_or_else(|| {
-                    Error::invalid(
-                        path,
-                        format!(
-                            "cannot tell the layout of a {w}x{h} image (2:1 latlong, 4:3 hcross, 3:4 vcross, 6:1 hstrip, 1:6 vstrip, 1:1 sphere): name it with --from"
-                        ),
-                    )
-                })?,
-            };
-            Ok((EnvMap::from_image(image, layout, args.force, path)?, source.float))
+            Ok((EnvMap::from_texture(&texture, args.from, args.force, path)?, source.float))
         }
         n => Err(Error::invalid(
             &inputs[0],

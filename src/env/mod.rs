@@ -128,6 +128,35 @@ impl EnvMap {
         }
     }
 
+    /// The map one file holds: a KTX2 cube map (faceCount 6) as a cube, any
+    /// other image as `layout`, or as the layout its shape implies.
+    pub fn from_texture(texture: &Texture, layout: Option<Layout>, force: bool, path: &Path) -> Result<EnvMap> {
+        if texture.is_cube() {
+            if let Some(from) = layout
+                && from != Layout::Cube
+            {
+                return Err(Error::invalid(path, format!("is a cube map, not a {}", from.name())));
+            }
+            let faces = texture.levels.base()[..6].to_vec();
+            return Ok(EnvMap::Cube(CubeMap::new(faces, &[path])?));
+        }
+        let image = texture.base().clone();
+        let (w, h) = (image.width(), image.height());
+        let layout = match layout {
+            Some(Layout::Cube) => return Err(Error::invalid(path, "is not a cube map (KTX2 with faceCount 6)")),
+            Some(l) => l,
+            None => Layout::detect(w, h).ok_or_else(|| {
+                Error::invalid(
+                    path,
+                    format!(
+                        "cannot tell the layout of a {w}x{h} image (2:1 latlong, 4:3 hcross, 3:4 vcross, 6:1 hstrip, 1:6 vstrip, 1:1 sphere): name it with --from"
+                    ),
+                )
+            })?,
+        };
+        EnvMap::from_image(image, layout, force, path)
+    }
+
     pub fn channels(&self) -> usize {
         match self {
             EnvMap::Cube(c) => c.channels(),

@@ -102,7 +102,7 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Sky radiance for rays that leave the scene: constant, or the scale of `sky_map`.
     pub sky: Vec3,
-    /// An environment map (any single-image layout of `env`) for the sky, times `sky`.
+    /// An environment map (a KTX2 cube map or any single-image layout of `env`) for the sky, times `sky`.
     pub sky_map: Option<crate::env::EnvMap>,
     pub settings: Settings,
 }
@@ -568,22 +568,14 @@ impl SceneFile {
                     Some(file) => {
                         let file = base.join(file);
                         let loaded = crate::io::read(&file, &crate::io::ReadOptions::default())?;
-                        let img = loaded.texture.base().clone();
-                        let layout = match &sf.layout {
-                            Some(name) => crate::env::Layout::parse(name)
-                                .ok_or_else(|| Error::invalid(path, format!("sky.layout: unknown layout '{name}'")))?,
-                            None => crate::env::Layout::detect(img.width(), img.height()).ok_or_else(|| {
-                                Error::invalid(
-                                    &file,
-                                    format!(
-                                        "{}x{}: no environment layout has this shape (set sky.layout)",
-                                        img.width(),
-                                        img.height()
-                                    ),
-                                )
-                            })?,
-                        };
-                        Some(crate::env::EnvMap::from_image(img, layout, false, &file)?)
+                        let layout =
+                            match &sf.layout {
+                                Some(name) => Some(crate::env::Layout::parse(name).ok_or_else(|| {
+                                    Error::invalid(path, format!("sky.layout: unknown layout '{name}'"))
+                                })?),
+                                None => None,
+                            };
+                        Some(crate::env::EnvMap::from_texture(&loaded.texture, layout, false, &file)?)
                     }
                 };
                 (scale, map)
