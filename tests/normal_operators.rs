@@ -122,6 +122,17 @@ fn wide_vector_path_gives_the_same_bits_as_the_baseline() {
             normals_impl(&f, &p, &mut b, false);
             assert!(a.data().iter().zip(b.data()).all(|(x, y)| x.to_bits() == y.to_bits()), "{op:?}");
         }
+        // one spike, steep enough to overflow f32 squares: the block around it
+        // takes the steep path and the rest of the row does not, in both paths
+        let mut spike = Image::new(101, 9, 1);
+        spike.data_mut()[4 * 101 + 40] = 1.0;
+        let p = params(op, Address::Wrap, 1e30, true);
+        let (mut a, mut b) = (Image::new(101, 9, 3), Image::new(101, 9, 3));
+        normals_impl(&spike, &p, &mut a, true);
+        normals_impl(&spike, &p, &mut b, false);
+        assert!(a.data().iter().zip(b.data()).all(|(x, y)| x.to_bits() == y.to_bits()), "{op:?} spike");
+        assert!(a.data().chunks_exact(3).any(|n| n[2] < 1e-10), "{op:?}: the spike is steep");
+        assert!(a.data().chunks_exact(3).filter(|n| n == &[0.0, 0.0, 1.0]).count() > 101 * 9 / 2);
     }
 }
 
