@@ -74,10 +74,22 @@ fn via_f32_and_png(
         .collect()
 }
 
+// Even sizes take the 2x2 box path for level 1 (codes to level 1 in one pass), every channel count.
 #[test]
 fn fast_path_bytes_equal_the_f32_path() {
     let dir = tempfile::tempdir().unwrap();
-    for (w, h, c) in [(64, 64, 4), (67, 45, 4), (1, 9, 4), (33, 2, 3), (20, 31, 2), (5, 7, 1), (300, 3, 4)] {
+    for (w, h, c) in [
+        (64, 64, 4),
+        (67, 45, 4),
+        (1, 9, 4),
+        (33, 2, 3),
+        (20, 31, 2),
+        (5, 7, 1),
+        (300, 3, 4),
+        (24, 16, 2),
+        (18, 10, 3),
+        (16, 12, 1),
+    ] {
         let src = codes(w, h, c, w as u64 * 31 + h as u64);
         for kernel in [Kernel::Box, Kernel::Tent, KAISER_DEFAULT, Kernel::Lanczos3, Kernel::Mitchell] {
             for from in [Source::Previous, Source::Base] {

@@ -98,7 +98,18 @@ fn decode_row(codes: &[u8], out: &mut [f32], channels: usize) {
 /// Encode premultiplied linear f32 texels to codes: divide alpha out, sRGB table, alpha unorm.
 fn encode_row(data: &[f32], out: &mut [u8], channels: usize) {
     let enc = &*ENCODER;
-    if channels == 2 || channels == 4 {
+    if channels == 4 {
+        for (op, px) in out.chunks_exact_mut(4).zip(data.chunks_exact(4)) {
+            let a = px[3];
+            // the three divisions in one SSE division, lane for lane the same IEEE quotients
+            // (computed whatever a is; a quotient by a <= 0 or NaN is discarded just below)
+            let q = quotients(px, a);
+            for k in 0..3 {
+                op[k] = enc.encode(if a > 0.0 { q[k] } else { 0.0 });
+            }
+            op[3] = alpha_code(a);
+        }
+    } else if channels == 2 {
         for (op, px) in out.chunks_exact_mut(channels).zip(data.chunks_exact(channels)) {
             let a = px[channels - 1];
             for k in 0..channels - 1 {
@@ -111,6 +122,24 @@ fn encode_row(data: &[f32], out: &mut [u8], channels: usize) {
         for (op, &v) in out.iter_mut().zip(data) {
             *op = enc.encode(v);
         }
+    }
+}
+
+/// px[k] / a for k = 0..4 (the last lane unused).
+#[inline(always)]
+fn quotients(px: &[f32], a: f32) -> [f32; 4] {
+    let px: &[f32; 4] = px.try_into().expect("one RGBA texel");
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        let mut q = [0f32; 4];
+        // SAFETY: SSE is part of the x86_64 baseline; both pointers address 4 floats.
+        unsafe { _mm_storeu_ps(q.as_mut_ptr(), _mm_div_ps(_mm_loadu_ps(px.as_ptr()), _mm_set1_ps(a))) };
+        q
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        px.map(|v| v / a)
     }
 }
 
@@ -167,6 +196,76 @@ struct Stream<'a> {
     axes: &'a [(Polyphase, Polyphase)],
     caches: Vec<RowCache>,
     acc: Vec<Vec<f32>>,
+    /// Level 1 straight from pairs of code rows, when both axes of its table are pairs.
+    pair: Option<Pair>,
+}
+
+/// A 2:1 table along both axes whose output j reads exactly source texels
+/// 2j and 2j+1 (the latter its centre) with the same weights for every j:
+/// (first tap's weight, second tap's weight, base) per axis.
+#[derive(Clone, Copy)]
+struct Pair {
+    x: (f32, f32, f32),
+    y: (f32, f32, f32),
+}
+
+impl Pair {
+    /// The weights of `p` when it is such a pair table.
+    fn axis(p: &Polyphase) -> Option<(f32, f32, f32)> {
+        if p.taps != 2 || p.src_len != 2 * p.dst_len || p.dst_len == 0 {
+            return None;
+        }
+        let w = (p.weight[0], p.weight[1], p.base[0]);
+        // a zero first weight would be skipped by the vertical pass: not mirrored here
+        let ok = w.0 != 0.0
+            && (0..p.dst_len).all(|j| {
+                p.index[2 * j] as usize == 2 * j
+                    && p.index[2 * j + 1] as usize == 2 * j + 1
+                    && p.centre[j] as usize == 2 * j + 1
+                    && (p.weight[2 * j], p.weight[2 * j + 1], p.base[j]) == w
+            });
+        ok.then_some(w)
+    }
+
+    fn of(axes: &[(Polyphase, Polyphase)]) -> Option<Pair> {
+        let (px, py) = axes.first()?;
+        Some(Pair { x: Pair::axis(px)?, y: Pair::axis(py)? })
+    }
+}
+
+/// One texel of codes, decoded as `decode_row` does.
+#[inline(always)]
+fn decode_texel<const C: usize>(p: &[u8]) -> [f32; C] {
+    let t = srgb::decode_u8_table();
+    match C {
+        2 | 4 => {
+            let a = ALPHA[p[C - 1] as usize];
+            std::array::from_fn(|k| if k == C - 1 { a } else { t[p[k] as usize] * a })
+        }
+        _ => std::array::from_fn(|k| t[p[k] as usize]),
+    }
+}
+
+/// A row of level 1 from code rows `a` (2i) and `b` (2i+1) of the base, for a
+/// [`Pair`] table: per value, the operations of `vertical_blocked` (taps
+/// accumulated from zero, the centre row `b`'s difference skipped, then the
+/// base) and of `horizontal_one` (both taps from zero, then the base), in the
+/// same order, so the bits are those of decoding and running the two passes.
+#[inline(always)]
+fn pair_row<const C: usize>(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
+    let (wy, _, by) = pair.y;
+    let (wx0, wx1, bx) = pair.x;
+    let vertical =
+        |s: [f32; C], c: [f32; C]| -> [f32; C] { std::array::from_fn(|k| (0.0 + wy * (s[k] - c[k])) + by * c[k]) };
+    for ((o, pa), pb) in out.chunks_exact_mut(C).zip(a.chunks_exact(2 * C)).zip(b.chunks_exact(2 * C)) {
+        let v0 = vertical(decode_texel::<C>(&pa[..C]), decode_texel::<C>(&pb[..C]));
+        let v1 = vertical(decode_texel::<C>(&pa[C..]), decode_texel::<C>(&pb[C..]));
+        // the centre is the second texel: its own tap's difference is computed (zero) as the pass does
+        let c = v1;
+        for k in 0..C {
+            o[k] = ((0.0 + wx0 * (v0[k] - c[k])) + wx1 * (v1[k] - c[k])) + bx * c[k];
+        }
+    }
 }
 
 impl Stream<'_> {
@@ -175,7 +274,8 @@ impl Stream<'_> {
         let caches = (0..count)
             .map(|l| RowCache { slots: vec![], cap: axes.get(l).map_or(1, |(_, py)| py.taps) + 4, clock: 0 })
             .collect();
-        Stream { codes, channels, widths, axes, caches, acc: vec![vec![]; count] }
+        let pair = Pair::of(axes);
+        Stream { codes, channels, widths, axes, caches, acc: vec![vec![]; count], pair }
     }
 
     /// Row i of level l, cached; returns its slot in `caches[l]`.
@@ -188,6 +288,18 @@ impl Stream<'_> {
         let (slot, mut buf) = self.caches[l].take(len);
         if l == 0 {
             decode_row(&self.codes[i * len..][..len], &mut buf, c);
+        } else if l == 1
+            && let Some(pair) = self.pair
+        {
+            let src_len = self.widths[0] * c;
+            let rows = &self.codes[2 * i * src_len..][..2 * src_len];
+            let (a, b) = rows.split_at(src_len);
+            match c {
+                1 => pair_row::<1>(&mut buf, a, b, pair),
+                2 => pair_row::<2>(&mut buf, a, b, pair),
+                3 => pair_row::<3>(&mut buf, a, b, pair),
+                _ => pair_row::<4>(&mut buf, a, b, pair),
+            }
         } else {
             let (px, py) = &self.axes[l - 1];
             let src_len = self.widths[l - 1] * c;
