@@ -215,19 +215,28 @@ fn environment_map_sky_over_open_planes() {
         texforge::io::Encoding::Exr { half: false },
     )
     .unwrap();
-    let mut down = plane(1.0);
-    for f in &mut down.f {
+    // near the horizon the env lookup blends the two halves; bilinear
+    // alone would move the result by 2 (0.8 - 0.1) sin^2(2.8 deg) = 0.0034,
+    // measured up to 0.0045: allow 0.5% of the bright value
+    assert_sky_over_open_planes(dir.path(), "sky.exr", 0.8, 0.1, 0.008);
+}
+
+/// A plane facing +y, then one facing -y, under `sky` (an environment file in
+/// `dir`) scaled by 2: every texel sees only its hemisphere, of radiance `up`
+/// or `down`, so the light map holds 2 up / 2 down within `tol`.
+fn assert_sky_over_open_planes(dir: &std::path::Path, sky: &str, up: f64, down: f64, tol: f64) {
+    let mut facing_down = plane(1.0);
+    for f in &mut facing_down.f {
         f.swap(1, 2); // facing -y
     }
-    for (name, obj, expect) in [("up", plane(1.0), 0.8), ("down", down, 0.1)] {
-        obj.write(&p(dir.path(), "plane.obj"));
-        let scene = "[settings]\nresolution = 8\n[[mesh]]\nfile = \"plane.obj\"\n[sky]\nenvironment = \"sky.exr\"\nradiance = 2\n";
-        let (map, _) = run(dir.path(), scene);
-        // near the horizon the env lookup blends the two halves; bilinear
-        // alone would move the result by 2 (0.8 - 0.1) sin^2(2.8 deg) = 0.0034,
-        // measured up to 0.0045: allow 0.5% of the bright value
+    for (name, obj, expect) in [("up", plane(1.0), up), ("down", facing_down, down)] {
+        obj.write(&p(dir, "plane.obj"));
+        let scene = format!(
+            "[settings]\nresolution = 8\n[[mesh]]\nfile = \"plane.obj\"\n[sky]\nenvironment = \"{sky}\"\nradiance = 2\n"
+        );
+        let (map, _) = run(dir, &scene);
         for v in map.channel("G") {
-            assert!((*v as f64 - 2.0 * expect).abs() < 0.008, "{name}: {v} vs {}", 2.0 * expect);
+            assert!((*v as f64 - 2.0 * expect).abs() < tol, "{name}: {v} vs {}", 2.0 * expect);
         }
     }
 }
@@ -259,17 +268,6 @@ fn ktx2_cube_map_sky_over_open_planes() {
         texforge::io::Encoding::Ktx2(texforge::io::PixelFormat::E5B9G9R9_UFLOAT_PACK32),
     )
     .unwrap();
-    let mut down = plane(1.0);
-    for f in &mut down.f {
-        f.swap(1, 2); // facing -y
-    }
-    for (name, obj, expect) in [("up", plane(1.0), 1.0), ("down", down, 0.0)] {
-        obj.write(&p(dir.path(), "plane.obj"));
-        let scene = "[settings]\nresolution = 8\n[[mesh]]\nfile = \"plane.obj\"\n[sky]\nenvironment = \"sky.ktx2\"\nradiance = 2\n";
-        let (map, _) = run(dir.path(), scene);
-        // bilinear lookups blend the two halves within half a texel of the horizon
-        for v in map.channel("G") {
-            assert!((*v as f64 - 2.0 * expect).abs() < 0.03, "{name}: {v} vs {}", 2.0 * expect);
-        }
-    }
+    // bilinear lookups blend the two halves within half a texel of the horizon
+    assert_sky_over_open_planes(dir.path(), "sky.ktx2", 1.0, 0.0, 0.03);
 }

@@ -210,7 +210,7 @@ impl EnvMap {
         }
         if self.straight_alpha() {
             // filter colour premultiplied by alpha, then divide again
-            return self.map_images(premultiply).convert(to, size, sampling).map_images(unpremultiply);
+            return self.map_images(Image::to_premultiplied).convert(to, size, sampling).map_images(Image::to_straight);
         }
         let out = match to {
             Layout::Panorama(p) => EnvMap::Panorama {
@@ -248,8 +248,8 @@ impl EnvMap {
     /// seamless across cube edges, cos(latitude) weighted on lat-long maps.
     pub fn mips(&self, path: &Path) -> Result<Vec<EnvMap>> {
         if self.straight_alpha() {
-            let levels = self.map_images(premultiply).mips(path)?;
-            return Ok(levels.into_iter().map(|l| l.map_images(unpremultiply)).collect());
+            let levels = self.map_images(Image::to_premultiplied).mips(path)?;
+            return Ok(levels.into_iter().map(|l| l.map_images(Image::to_straight)).collect());
         }
         Ok(match self {
             EnvMap::Cube(c) => mips::cube_mips(c).into_iter().map(EnvMap::Cube).collect(),
@@ -300,32 +300,4 @@ pub fn face_texture(levels: &[EnvMap], face: Face) -> Texture {
         })
         .collect();
     if images.len() == 1 { Texture::single(images.into_iter().next().expect("one")) } else { Texture::mip(images) }
-}
-
-/// Colour times alpha (straight -> premultiplied).
-fn premultiply(image: &Image) -> Image {
-    let c = image.channels();
-    let mut out = image.clone();
-    for px in out.data_mut().chunks_exact_mut(c) {
-        let a = px[c - 1];
-        for v in &mut px[..c - 1] {
-            *v *= a;
-        }
-    }
-    out.alpha = AlphaMode::Premultiplied;
-    out
-}
-
-/// Colour divided by alpha again (0 where alpha is 0).
-fn unpremultiply(image: &Image) -> Image {
-    let c = image.channels();
-    let mut out = image.clone();
-    for px in out.data_mut().chunks_exact_mut(c) {
-        let a = px[c - 1];
-        for v in &mut px[..c - 1] {
-            *v = if a > 0.0 { *v / a } else { 0.0 };
-        }
-    }
-    out.alpha = AlphaMode::Straight;
-    out
 }

@@ -245,6 +245,38 @@ impl Image {
     }
 }
 
+impl Image {
+    /// Colour times alpha (the last channel); the result is marked premultiplied.
+    /// Call it on images with alpha only.
+    pub fn to_premultiplied(&self) -> Image {
+        let c = self.channels();
+        let mut out = self.clone();
+        for px in out.data.chunks_exact_mut(c) {
+            let a = px[c - 1];
+            for v in &mut px[..c - 1] {
+                *v *= a;
+            }
+        }
+        out.alpha = AlphaMode::Premultiplied;
+        out
+    }
+
+    /// Colour divided by alpha again (0 where alpha is 0, so transparent
+    /// texels carry no colour); the result is marked straight.
+    pub fn to_straight(&self) -> Image {
+        let c = self.channels();
+        let mut out = self.clone();
+        for px in out.data.chunks_exact_mut(c) {
+            let a = px[c - 1];
+            for v in &mut px[..c - 1] {
+                *v = if a > 0.0 { *v / a } else { 0.0 };
+            }
+        }
+        out.alpha = AlphaMode::Straight;
+        out
+    }
+}
+
 #[cfg(test)]
 mod channel_tests {
     use super::*;
@@ -260,5 +292,16 @@ mod channel_tests {
         normal.semantic = Semantic::NormalMap;
         assert_eq!(normal.to_channels(2).data(), &[0.5, 0.25]);
         assert_eq!(normal.to_channels(2).alpha, AlphaMode::None);
+    }
+
+    #[test]
+    fn premultiply_and_back() {
+        let img = Image::from_vec(2, 1, 4, vec![0.5, 0.25, 1.0, 0.5, 0.7, 0.1, 0.2, 0.0]);
+        let pm = img.to_premultiplied();
+        assert_eq!(pm.data(), &[0.25, 0.125, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(pm.alpha, AlphaMode::Premultiplied);
+        let back = pm.to_straight();
+        assert_eq!(back.data(), &[0.5, 0.25, 1.0, 0.5, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(back.alpha, AlphaMode::Straight);
     }
 }

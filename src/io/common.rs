@@ -112,20 +112,13 @@ fn float_samples(mut raw: Vec<f32>, channels: usize, srgb_colour: bool) -> Vec<f
     raw
 }
 
-/// The straight-alpha samples of `image` (premultiplied colour is divided by alpha).
-fn straight_samples(image: &Image) -> std::borrow::Cow<'_, [f32]> {
-    if image.alpha != AlphaMode::Premultiplied || !image.has_alpha() {
-        return std::borrow::Cow::Borrowed(image.data());
+/// `image` with straight alpha (premultiplied colour is divided by alpha).
+fn straight(image: &Image) -> std::borrow::Cow<'_, Image> {
+    if image.alpha == AlphaMode::Premultiplied && image.has_alpha() {
+        std::borrow::Cow::Owned(image.to_straight())
+    } else {
+        std::borrow::Cow::Borrowed(image)
     }
-    let c = image.channels();
-    let mut data = image.data().to_vec();
-    for px in data.chunks_exact_mut(c) {
-        let a = px[c - 1];
-        for v in &mut px[..c - 1] {
-            *v = if a > 0.0 { *v / a } else { 0.0 };
-        }
-    }
-    std::borrow::Cow::Owned(data)
 }
 
 /// Encode the single image of `texture` as an 8- or 16-bit PNG.
@@ -140,7 +133,8 @@ pub(super) fn encode_png(path: &Path, texture: &Texture, bits: u8) -> Result<Vec
     let image = texture.base();
     let (w, h, c) = (image.width(), image.height(), image.channels());
     let srgb_colour = image.color_space == ColorSpace::Srgb;
-    let samples = straight_samples(image);
+    let straight = straight(image);
+    let samples = straight.data();
     let dynamic = match bits {
         8 => {
             let enc = srgb::encode_u8_table();
