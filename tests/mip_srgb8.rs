@@ -110,8 +110,15 @@ fn fast_path_bytes_equal_the_f32_path() {
 
 #[test]
 fn fast_path_is_identical_on_one_two_and_three_threads() {
-    // tall enough that 2 and 3 threads stream in bands (64 rows per band at the split level)
-    let (w, h) = (61, 1100);
+    // tall enough that 2 and 3 threads stream in bands, down to levels 2 (2 bands),
+    // 1 (3 bands) and 3 (1 thread: 256 rows per band at the deepest streamed level);
+    // the odd width takes the general level-1 pass, the even one the 2x2 box pass
+    for (w, h) in [(61, 2100), (64, 2100)] {
+        thread_counts_agree(w, h);
+    }
+}
+
+fn thread_counts_agree(w: u32, h: u32) {
     let src = codes(w, h, 4, 5);
     let dir = tempfile::tempdir().unwrap();
     let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();

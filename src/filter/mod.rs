@@ -81,6 +81,11 @@ pub struct Polyphase {
     pub centre: Vec<u32>,
     /// Per output: the sum of the weights of taps inside the image.
     pub base: Vec<f32>,
+    /// Per output: its taps read consecutive texels (index[k + 1] = index[k] + 1),
+    /// as everywhere but where an address mode folds an edge.
+    pub run: Vec<bool>,
+    /// Every output has the same weights (one phase: ratio 2, say).
+    pub uniform: bool,
 }
 
 impl Polyphase {
@@ -140,6 +145,8 @@ impl Polyphase {
                 weight: vec![1.0; src_len],
                 centre: (0..src_len as u32).collect(),
                 base: vec![1.0; src_len],
+                run: vec![true; src_len],
+                uniform: true,
             };
         }
         let rows = Self::weights_f64(kernel, src_len, dst_len);
@@ -178,7 +185,9 @@ impl Polyphase {
             }
             base.push(if address == Address::Border { inside } else { 1.0 });
         }
-        Polyphase { src_len, dst_len, taps, index, weight, centre, base }
+        let run = index.chunks_exact(taps).map(|t| t.windows(2).all(|p| p[1] == p[0].wrapping_add(1))).collect();
+        let uniform = weight.chunks_exact(taps).all(|w| w == &weight[..taps]);
+        Polyphase { src_len, dst_len, taps, index, weight, centre, base, run, uniform }
     }
 
     /// True when every output is its own source texel (equal sizes).

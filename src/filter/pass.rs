@@ -1,7 +1,9 @@
 //! The separable f32 passes. Each output row is computed by one task from
 //! its inputs alone, in a fixed order of operations, so the result does not
-//! depend on the number of threads. Inner loops are plain slices the
-//! compiler vectorizes (the vertical pass runs along whole rows).
+//! depend on the number of threads. Rows are filtered horizontally first,
+//! then combined vertically. Inner loops are plain slices the compiler
+//! vectorizes (the vertical pass runs along whole rows), or AVX2 code
+//! chosen at run time that equals its portable twin bit for bit.
 
 use rayon::prelude::*;
 
@@ -23,13 +25,18 @@ pub(crate) fn vertical_row<'a>(out: &mut [f32], row: impl Fn(usize) -> &'a [f32]
     vertical_blocked(out, row(r), taps.iter().copied(), py.base[j]);
 }
 
-/// Values per block of the vertical pass: the accumulator stays in L1 while
-/// every tap row streams through it.
-const BLOCK: usize = 2048;
+/// Values per register block of the vertical pass: four AVX2 accumulators
+/// stay in registers while every tap row streams past them once.
+const LANES: usize = 32;
+
+/// Taps the register-blocked vertical pass takes at once; longer filters
+/// (very strong minification from the base) run tap by tap.
+const MAX_FUSED: usize = 64;
 
 /// out = sum_k w_k (s_k - centre) + b centre, element by element, the taps
-/// in the order given; computed in blocks along the row (the same operations
-/// on each element whatever the blocking).
+/// in the order given: per element, an accumulator starts at zero, adds
+/// each tap's w (s - centre) in turn, then b centre. Blocking (in registers,
+/// or tap by tap for very long filters) never changes these operations.
 #[inline]
 pub(crate) fn vertical_blocked<'a>(
     out: &mut [f32],
@@ -37,6 +44,74 @@ pub(crate) fn vertical_blocked<'a>(
     taps: impl Iterator<Item = (&'a [f32], f32)> + Clone,
     b: f32,
 ) {
+    let mut fused: [(&[f32], f32); MAX_FUSED] = [(&[], 0.0); MAX_FUSED];
+    let mut count = 0;
+    for t in taps.clone() {
+        if count == MAX_FUSED {
+            return vertical_tap_by_tap(out, centre, taps, b);
+        }
+        fused[count] = t;
+        count += 1;
+    }
+    let n = out.len();
+    assert!(centre.len() == n && fused[..count].iter().all(|(s, _)| s.len() == n), "row lengths");
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { vertical_fused_avx2(out, centre, &fused[..count], b) };
+    }
+    vertical_fused_portable(out, centre, &fused[..count], b)
+}
+
+/// The register-blocked vertical pass in portable code: the reference the
+/// AVX2 build of the same loop must equal bit for bit (the same IEEE
+/// operations in the same order, only wider; Rust never fuses a multiply
+/// and an add on its own).
+#[inline(always)]
+pub(crate) fn vertical_fused_portable(out: &mut [f32], centre: &[f32], taps: &[(&[f32], f32)], b: f32) {
+    let n = out.len();
+    let whole = n - n % LANES;
+    let mut i = 0;
+    while i < whole {
+        let c: &[f32; LANES] = centre[i..i + LANES].try_into().expect("block");
+        let mut acc = [0f32; LANES];
+        for &(s, w) in taps {
+            let s: &[f32; LANES] = s[i..i + LANES].try_into().expect("block");
+            for l in 0..LANES {
+                acc[l] += w * (s[l] - c[l]);
+            }
+        }
+        let o: &mut [f32; LANES] = (&mut out[i..i + LANES]).try_into().expect("block");
+        for l in 0..LANES {
+            o[l] = acc[l] + b * c[l];
+        }
+        i += LANES;
+    }
+    for i in whole..n {
+        let c = centre[i];
+        let mut acc = 0f32;
+        for &(s, w) in taps {
+            acc += w * (s[i] - c);
+        }
+        out[i] = acc + b * c;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn vertical_fused_avx2(out: &mut [f32], centre: &[f32], taps: &[(&[f32], f32)], b: f32) {
+    vertical_fused_portable(out, centre, taps, b)
+}
+
+/// The vertical pass one tap at a time over blocks of the row (for filters
+/// longer than [`MAX_FUSED`] taps): the same operations per element.
+fn vertical_tap_by_tap<'a>(
+    out: &mut [f32],
+    centre: &[f32],
+    taps: impl Iterator<Item = (&'a [f32], f32)> + Clone,
+    b: f32,
+) {
+    const BLOCK: usize = 2048;
     let n = out.len();
     let mut start = 0;
     while start < n {
@@ -45,62 +120,15 @@ pub(crate) fn vertical_blocked<'a>(
         let c = &centre[start..end];
         o.fill(0.0);
         for (s, w) in taps.clone() {
-            vertical_tap(o, &s[start..end], c, w);
+            for ((o, &a), &c) in o.iter_mut().zip(&s[start..end]).zip(c) {
+                *o += w * (a - c);
+            }
         }
-        vertical_finish(o, c, b);
+        for (o, &c) in o.iter_mut().zip(c) {
+            *o += b * c;
+        }
         start = end;
     }
-}
-
-/// One tap of the vertical pass: out += w (s - centre).
-#[inline]
-pub(crate) fn vertical_tap(out: &mut [f32], s: &[f32], centre: &[f32], w: f32) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { vertical_tap_avx2(out, s, centre, w) };
-    }
-    vertical_tap_portable(out, s, centre, w)
-}
-
-/// The vertical tap in portable code: the reference the AVX2 build of the
-/// same loop must equal bit for bit (the same IEEE operations in the same
-/// order, only wider; Rust never fuses a multiply and an add on its own).
-#[inline(always)]
-pub(crate) fn vertical_tap_portable(out: &mut [f32], s: &[f32], centre: &[f32], w: f32) {
-    for ((o, &a), &c) in out.iter_mut().zip(s).zip(centre) {
-        *o += w * (a - c);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn vertical_tap_avx2(out: &mut [f32], s: &[f32], centre: &[f32], w: f32) {
-    vertical_tap_portable(out, s, centre, w)
-}
-
-/// The end of the vertical pass: out += b centre.
-#[inline]
-pub(crate) fn vertical_finish(out: &mut [f32], centre: &[f32], b: f32) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { vertical_finish_avx2(out, centre, b) };
-    }
-    vertical_finish_portable(out, centre, b)
-}
-
-#[inline(always)]
-pub(crate) fn vertical_finish_portable(out: &mut [f32], centre: &[f32], b: f32) {
-    for (o, &c) in out.iter_mut().zip(centre) {
-        *o += b * c;
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn vertical_finish_avx2(out: &mut [f32], centre: &[f32], b: f32) {
-    vertical_finish_portable(out, centre, b)
 }
 
 /// Horizontal resampling of one row of `C` channels (portable).
@@ -128,9 +156,13 @@ pub(crate) fn horizontal_dyn(out: &mut [f32], src: &[f32], px: &Polyphase, chann
     }
 }
 
-/// The RGBA horizontal pass two output texels at a time (one per 128-bit
-/// half): lane for lane the operations of `horizontal_row::<4>`, in the same
-/// order, so the results are the same bits (tested).
+/// The RGBA horizontal pass with two taps per instruction (even taps in the
+/// low 128-bit half, odd taps in the high) and four output texels at a time
+/// (four independent sums keep the adders busy): lane for lane the
+/// operations of `horizontal_one::<4>`, in the same order, so the results are
+/// the same bits (tested). Where an output's taps read consecutive texels
+/// (everywhere but at edges an address mode folds) each pair of taps is one
+/// 256-bit load.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn horizontal4_avx2(out: &mut [f32], src: &[f32], px: &Polyphase) {
@@ -138,84 +170,150 @@ fn horizontal4_avx2(out: &mut [f32], src: &[f32], px: &Polyphase) {
     let (taps, n) = (px.taps, px.dst_len);
     assert!(out.len() == n * 4 && src.len() == px.src_len * 4, "row sizes");
     assert!(px.index.len() == n * taps && px.weight.len() == n * taps && px.centre.len() == n && px.base.len() == n);
+    assert!(px.run.len() == n, "run flags");
     // every index and centre is below src_len (Polyphase::new maps them through the address mode)
     debug_assert!(px.index.iter().chain(&px.centre).all(|&i| (i as usize) < px.src_len));
+    let last = px.src_len - 1;
     let sp = src.as_ptr();
     let texel = |i: u32| {
-        let i = (i as usize).min(px.src_len - 1) * 4; // never out of bounds, even for a corrupt table
+        let i = (i as usize).min(last) * 4; // never out of bounds, even for a corrupt table
         // SAFETY: i + 4 <= src.len() by the clamp and the assert above.
         unsafe { _mm_loadu_ps(sp.add(i)) }
     };
-    let mut j = 0;
-    while j + 1 < n {
-        let c = _mm256_set_m128(texel(px.centre[j + 1]), texel(px.centre[j]));
-        let mut acc = _mm256_setzero_ps();
-        let (i0, i1) = (&px.index[j * taps..][..taps], &px.index[(j + 1) * taps..][..taps]);
-        let (w0, w1) = (&px.weight[j * taps..][..taps], &px.weight[(j + 1) * taps..][..taps]);
-        for k in 0..taps {
-            let s = _mm256_set_m128(texel(i1[k]), texel(i0[k]));
-            let w = _mm256_set_m128(_mm_set1_ps(w1[k]), _mm_set1_ps(w0[k]));
-            acc = _mm256_add_ps(acc, _mm256_mul_ps(w, _mm256_sub_ps(s, c)));
+    let pairs = taps / 2;
+    // [0 0 0 0 1 1 1 1]: two adjacent weights to the two halves
+    let spread = _mm256_set_epi32(1, 1, 1, 1, 0, 0, 0, 0);
+    let weights = |j: usize, p: usize| {
+        // SAFETY: taps 2p and 2p + 1 of output j exist (p < taps / 2, j < n); an unaligned 8-byte load.
+        let w2 = _mm_castpd_ps(unsafe { _mm_load_sd(px.weight.as_ptr().add(j * taps + 2 * p).cast()) });
+        _mm256_permutevar8x32_ps(_mm256_castps128_ps256(w2), spread)
+    };
+    // one phase: the weight vectors once per row
+    const HOISTED: usize = 32;
+    let mut hoisted = [_mm256_setzero_ps(); HOISTED];
+    let hoist = px.uniform && pairs <= HOISTED && n > 0;
+    if hoist {
+        for (p, h) in hoisted.iter_mut().enumerate().take(pairs) {
+            *h = weights(0, p);
         }
-        let b = _mm256_set_m128(_mm_set1_ps(px.base[j + 1]), _mm_set1_ps(px.base[j]));
-        let o = _mm256_add_ps(acc, _mm256_mul_ps(b, c));
-        let dst = &mut out[j * 4..j * 4 + 8];
-        // SAFETY: dst holds exactly 8 floats.
-        unsafe { _mm256_storeu_ps(dst.as_mut_ptr(), o) };
-        j += 2;
     }
-    if j < n {
-        horizontal_one::<4>(&mut out[j * 4..j * 4 + 4], src, px, j);
+    // sum of the odd taps, the even ones (tail tap included), centre and base -> texel j
+    let finish = |out: &mut [f32], j: usize, acc: __m256, c4: __m128| {
+        let mut even = _mm256_castps256_ps128(acc);
+        if taps % 2 == 1 {
+            let k = j * taps + taps - 1;
+            let d = _mm_sub_ps(texel(px.index[k]), c4);
+            even = _mm_add_ps(even, _mm_mul_ps(_mm_set1_ps(px.weight[k]), d));
+        }
+        let odd = _mm256_extractf128_ps::<1>(acc);
+        let o = _mm_add_ps(_mm_add_ps(even, odd), _mm_mul_ps(_mm_set1_ps(px.base[j]), c4));
+        let dst: &mut [f32; 4] = (&mut out[j * 4..j * 4 + 4]).try_into().expect("one texel");
+        // SAFETY: dst holds exactly 4 floats.
+        unsafe { _mm_storeu_ps(dst.as_mut_ptr(), o) };
+    };
+    // one output texel, any taps (folded edges included)
+    let one = |out: &mut [f32], j: usize| {
+        let idx = &px.index[j * taps..][..taps];
+        let c4 = texel(px.centre[j]);
+        let c = _mm256_set_m128(c4, c4);
+        let mut acc = _mm256_setzero_ps();
+        for p in 0..pairs {
+            let s = _mm256_set_m128(texel(idx[2 * p + 1]), texel(idx[2 * p]));
+            acc = _mm256_add_ps(acc, _mm256_mul_ps(weights(j, p), _mm256_sub_ps(s, c)));
+        }
+        finish(out, j, acc, c4);
+    };
+    let mut j = 0;
+    // four consecutive-tap outputs at once
+    while j + 4 <= n {
+        let ok = px.run[j..j + 4].iter().all(|&r| r)
+            && (0..4).all(|q| px.index[(j + q) * taps] as usize + taps <= px.src_len);
+        if !ok {
+            one(out, j);
+            j += 1;
+            continue;
+        }
+        let c4: [__m128; 4] = std::array::from_fn(|q| texel(px.centre[j + q]));
+        let c: [__m256; 4] = std::array::from_fn(|q| _mm256_set_m128(c4[q], c4[q]));
+        // SAFETY: first + taps <= src_len (checked above), so every pair load lies in src.
+        let first: [*const f32; 4] = std::array::from_fn(|q| unsafe { sp.add(px.index[(j + q) * taps] as usize * 4) });
+        let mut acc = [_mm256_setzero_ps(); 4];
+        #[allow(clippy::needless_range_loop)] // p also steps through the source and the weight table
+        for p in 0..pairs {
+            for q in 0..4 {
+                // SAFETY: texels first + 2p and first + 2p + 1 are below first + taps <= src_len.
+                let s = unsafe { _mm256_loadu_ps(first[q].add(8 * p)) };
+                let w = if hoist { hoisted[p] } else { weights(j + q, p) };
+                acc[q] = _mm256_add_ps(acc[q], _mm256_mul_ps(w, _mm256_sub_ps(s, c[q])));
+            }
+        }
+        for q in 0..4 {
+            finish(out, j + q, acc[q], c4[q]);
+        }
+        j += 4;
+    }
+    while j < n {
+        one(out, j);
+        j += 1;
     }
 }
 
-/// Output texel j of the horizontal pass, portable.
+/// Output texel j of the horizontal pass, portable: even and odd taps
+/// accumulate apart (as the wide pass holds them, in two halves of one
+/// register), each from zero in tap order, then (even + odd) + base centre.
 #[inline]
 fn horizontal_one<const C: usize>(o: &mut [f32], src: &[f32], px: &Polyphase, j: usize) {
     let taps = px.taps;
     let r = px.centre[j] as usize;
     let centre: [f32; C] = std::array::from_fn(|c| src[r * C + c]);
-    let mut acc = [0f32; C];
+    let mut even = [0f32; C];
+    let mut odd = [0f32; C];
     let idx = &px.index[j * taps..][..taps];
     let wts = &px.weight[j * taps..][..taps];
-    for (&i, &w) in idx.iter().zip(wts) {
+    for (k, (&i, &w)) in idx.iter().zip(wts).enumerate() {
         let s = &src[i as usize * C..][..C];
+        let acc = if k % 2 == 0 { &mut even } else { &mut odd };
         for c in 0..C {
             acc[c] += w * (s[c] - centre[c]);
         }
     }
     let b = px.base[j];
     for c in 0..C {
-        o[c] = acc[c] + b * centre[c];
+        o[c] = (even[c] + odd[c]) + b * centre[c];
     }
 }
 
 /// Resample an image of `px.src_len` x `py.src_len` texels of `channels`
-/// interleaved values to `px.dst_len` x `py.dst_len`: for each output row,
-/// the vertical pass first (whole rows, vectorized), then the horizontal pass.
-/// An identity axis is skipped (copied exactly).
+/// interleaved values to `px.dst_len` x `py.dst_len`: the horizontal pass
+/// over every source row first (rows in parallel), then the vertical pass
+/// (whole rows, vectorized) per output row. Filtering rows first leaves the
+/// vertical pass half as much to read when both axes shrink. An identity
+/// axis is skipped (copied exactly).
 pub fn resample_2d(src: &[f32], channels: usize, px: &Polyphase, py: &Polyphase) -> Vec<f32> {
     let (sw, sh, dw, dh) = (px.src_len, py.src_len, px.dst_len, py.dst_len);
     assert_eq!(src.len(), sw * sh * channels, "source size");
     let src_row = sw * channels;
     let dst_row = dw * channels;
+    let rows: std::borrow::Cow<[f32]> = if px.is_identity() {
+        std::borrow::Cow::Borrowed(src)
+    } else {
+        let mut mid = vec![0f32; dst_row * sh];
+        let per = rows_per_task(src_row);
+        mid.par_chunks_mut(dst_row * per).zip(src.par_chunks(src_row * per)).for_each(|(m, s)| {
+            for (m, s) in m.chunks_exact_mut(dst_row).zip(s.chunks_exact(src_row)) {
+                horizontal_dyn(m, s, px, channels);
+            }
+        });
+        std::borrow::Cow::Owned(mid)
+    };
+    if py.is_identity() {
+        return rows.into_owned();
+    }
     let mut out = vec![0f32; dst_row * dh];
     let per = rows_per_task(dst_row);
     out.par_chunks_mut(dst_row * per).enumerate().for_each(|(t, chunk)| {
-        let mut scratch = if py.is_identity() { Vec::new() } else { vec![0f32; src_row] };
         for (k, out_row) in chunk.chunks_exact_mut(dst_row).enumerate() {
-            let j = t * per + k;
-            let row: &[f32] = if py.is_identity() {
-                &src[j * src_row..][..src_row]
-            } else {
-                vertical_row(&mut scratch, |i| &src[i * src_row..][..src_row], py, j);
-                &scratch
-            };
-            if px.is_identity() {
-                out_row.copy_from_slice(row);
-            } else {
-                horizontal_dyn(out_row, row, px, channels);
-            }
+            vertical_row(out_row, |i| &rows[i * dst_row..][..dst_row], py, t * per + k);
         }
     });
     out
@@ -244,15 +342,28 @@ mod tests {
             let v = (k as u64 + 1).wrapping_mul(m).wrapping_mul(0x9E37_79B9_7F4A_7C15);
             ((v >> 40) as f32 / (1u64 << 24) as f32 - 0.3) * 1e3f32.powf((v & 7) as f32 - 3.0)
         };
-        let s: Vec<f32> = (0..n).map(|k| val(k, 3)).collect();
         let c: Vec<f32> = (0..n).map(|k| val(k, 5)).collect();
-        let mut a: Vec<f32> = (0..n).map(|k| val(k, 7)).collect();
-        let mut b = a.clone();
-        vertical_tap(&mut a, &s, &c, 0.173_913_04);
-        vertical_tap_portable(&mut b, &s, &c, 0.173_913_04);
-        vertical_finish(&mut a, &c, 0.999_999_9);
-        vertical_finish_portable(&mut b, &c, 0.999_999_9);
-        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        // 13 taps (register-blocked) and 70 (beyond MAX_FUSED: tap by tap)
+        for count in [1usize, 13, 70] {
+            let rows: Vec<Vec<f32>> = (0..count).map(|t| (0..n).map(|k| val(k, 7 + 2 * t as u64)).collect()).collect();
+            let taps: Vec<(&[f32], f32)> =
+                rows.iter().enumerate().map(|(t, r)| (&r[..], 0.173_913_04 - t as f32 * 0.01)).collect();
+            let mut a = vec![f32::NAN; n];
+            let mut b = vec![f32::NAN; n];
+            let mut d = vec![f32::NAN; n];
+            vertical_blocked(&mut a, &c, taps.iter().copied(), 0.999_999_9);
+            vertical_fused_portable(&mut b, &c, &taps, 0.999_999_9);
+            vertical_tap_by_tap(&mut d, &c, taps.iter().copied(), 0.999_999_9);
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{count} taps");
+            assert!(a.iter().zip(&d).all(|(x, y)| x.to_bits() == y.to_bits()), "{count} taps");
+            // and against the sum written out in f64: close, not bit-equal
+            for i in [0, 31, 32, 1026] {
+                let want: f64 = taps.iter().map(|&(s, w)| w as f64 * (s[i] as f64 - c[i] as f64)).sum::<f64>()
+                    + 0.999_999_9f64 * c[i] as f64;
+                let scale: f64 = taps.iter().map(|&(s, _)| s[i].abs() as f64).sum::<f64>() + c[i].abs() as f64;
+                assert!((a[i] as f64 - want).abs() <= 1e-5 * scale, "{count} taps at {i}");
+            }
+        }
     }
 
     #[test]

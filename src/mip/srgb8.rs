@@ -16,6 +16,12 @@ use crate::image::{Image, level_size, srgb};
 /// c / 255 for every code: the value io decodes linear alpha to (a table, not a division).
 static ALPHA: LazyLock<[f32; 256]> = LazyLock::new(|| std::array::from_fn(|c| c as f32 / 255.0));
 
+/// The sRGB decode table, then [`ALPHA`]: one gather decodes a texel's colour
+/// codes and its alpha code (offset by 256) together.
+#[cfg(target_arch = "x86_64")]
+static DECODE_RGBA: LazyLock<[f32; 512]> =
+    LazyLock::new(|| std::array::from_fn(|k| if k < 256 { srgb::decode_u8_table()[k] } else { ALPHA[k - 256] }));
+
 /// Linear light -> 8-bit sRGB code without a data-dependent branch: the
 /// bucket of the value (exponent and top 8 mantissa bits) gives the code at
 /// the bucket's start, and one comparison with the next code's exact
@@ -183,7 +189,8 @@ impl RowCache {
 }
 
 /// The chain from the previous level, streamed: row i of level l is computed
-/// on demand from the rows of level l-1 it needs (decoded codes for level 0),
+/// on demand from the rows of level l-1 it needs, filtered along x first
+/// (decoded codes for level 0),
 /// and each level keeps only the rows its successor is still reading. Every
 /// row is a pure function of the base, so bands of rows can be streamed
 /// independently (in parallel) and rows recomputed where bands meet.
@@ -194,8 +201,10 @@ struct Stream<'a> {
     widths: Vec<usize>,
     /// Axis weights from level l-1 to level l, at index l-1.
     axes: &'a [(Polyphase, Polyphase)],
+    /// Rows of each level.
     caches: Vec<RowCache>,
-    acc: Vec<Vec<f32>>,
+    /// At index l: rows of level l-1 filtered along x (level l's width).
+    filtered: Vec<RowCache>,
     /// Level 1 straight from pairs of code rows, when both axes of its table are pairs.
     pair: Option<Pair>,
 }
@@ -247,35 +256,109 @@ fn decode_texel<const C: usize>(p: &[u8]) -> [f32; C] {
 }
 
 /// A row of level 1 from code rows `a` (2i) and `b` (2i+1) of the base, for a
-/// [`Pair`] table: per value, the operations of `vertical_blocked` (taps
-/// accumulated from zero, the centre row `b`'s difference skipped, then the
-/// base) and of `horizontal_one` (both taps from zero, then the base), in the
-/// same order, so the bits are those of decoding and running the two passes.
+/// [`Pair`] table: per value, the operations of `horizontal_one` on each
+/// code row (the even and the odd tap each from zero, their sum, then the
+/// base) and then of `vertical_blocked` (the tap from zero, the centre row
+/// `b`'s difference skipped, then the base), in the same order, so the bits
+/// are those of decoding and running the two passes.
 #[inline(always)]
 fn pair_row<const C: usize>(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
     let (wy, _, by) = pair.y;
     let (wx0, wx1, bx) = pair.x;
-    let vertical =
-        |s: [f32; C], c: [f32; C]| -> [f32; C] { std::array::from_fn(|k| (0.0 + wy * (s[k] - c[k])) + by * c[k]) };
+    // the centre is the second texel: its own tap's difference is computed (zero) as the pass does
+    #[allow(clippy::eq_op)]
+    let horizontal = |s0: [f32; C], s1: [f32; C]| -> [f32; C] {
+        std::array::from_fn(|k| ((0.0 + wx0 * (s0[k] - s1[k])) + (0.0 + wx1 * (s1[k] - s1[k]))) + bx * s1[k])
+    };
     for ((o, pa), pb) in out.chunks_exact_mut(C).zip(a.chunks_exact(2 * C)).zip(b.chunks_exact(2 * C)) {
-        let v0 = vertical(decode_texel::<C>(&pa[..C]), decode_texel::<C>(&pb[..C]));
-        let v1 = vertical(decode_texel::<C>(&pa[C..]), decode_texel::<C>(&pb[C..]));
-        // the centre is the second texel: its own tap's difference is computed (zero) as the pass does
-        let c = v1;
+        let ha = horizontal(decode_texel::<C>(&pa[..C]), decode_texel::<C>(&pa[C..]));
+        let hb = horizontal(decode_texel::<C>(&pb[..C]), decode_texel::<C>(&pb[C..]));
         for k in 0..C {
-            o[k] = ((0.0 + wx0 * (v0[k] - c[k])) + wx1 * (v1[k] - c[k])) + bx * c[k];
+            o[k] = (0.0 + wy * (ha[k] - hb[k])) + by * hb[k];
         }
+    }
+}
+
+/// [`pair_row::<4>`] two output texels per step: one gather decodes two
+/// texels (colour and alpha codes through [`DECODE_RGBA`]), then the same
+/// operations lane for lane. The same bits (tested).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn pair_row4_avx2(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
+    use std::arch::x86_64::*;
+    let (wy, _, by) = pair.y;
+    let (wx0, wx1, bx) = pair.x;
+    let n = out.len() / 4;
+    assert!(a.len() == 8 * n && b.len() == 8 * n, "row sizes");
+    let table = DECODE_RGBA.as_ptr();
+    let offset = _mm256_set_epi32(256, 0, 0, 0, 256, 0, 0, 0);
+    let ones = _mm256_set1_ps(1.0);
+    let (wx0, wx1, bx) = (_mm256_set1_ps(wx0), _mm256_set1_ps(wx1), _mm256_set1_ps(bx));
+    let (wy, by) = (_mm256_set1_ps(wy), _mm256_set1_ps(by));
+    let zero = _mm256_setzero_ps();
+    // two texels of codes at byte k of `row`, decoded and premultiplied as decode_texel does
+    let texels = |row: &[u8], k: usize| {
+        let codes: &[u8; 8] = row[k..k + 8].try_into().expect("two texels");
+        let idx = _mm256_add_epi32(_mm256_cvtepu8_epi32(_mm_set_epi64x(0, i64::from_le_bytes(*codes))), offset);
+        // SAFETY: every index is below 512 = DECODE_RGBA.len() (a code plus 0 or 256).
+        let v = unsafe { _mm256_i32gather_ps::<4>(table, idx) };
+        // colour x alpha, alpha x 1 (exact)
+        let alpha = _mm256_blend_ps::<0x88>(_mm256_permute_ps::<0xFF>(v), ones);
+        _mm256_mul_ps(v, alpha)
+    };
+    let horizontal = |t01: __m256, t23: __m256| {
+        // source texels 2j (s0) and 2j + 1 (s1, the centre) of two outputs
+        let s0 = _mm256_permute2f128_ps::<0x20>(t01, t23);
+        let s1 = _mm256_permute2f128_ps::<0x31>(t01, t23);
+        let even = _mm256_add_ps(zero, _mm256_mul_ps(wx0, _mm256_sub_ps(s0, s1)));
+        let odd = _mm256_add_ps(zero, _mm256_mul_ps(wx1, _mm256_sub_ps(s1, s1)));
+        _mm256_add_ps(_mm256_add_ps(even, odd), _mm256_mul_ps(bx, s1))
+    };
+    let mut j = 0;
+    while j + 2 <= n {
+        let k = 8 * j;
+        let ha = horizontal(texels(a, k), texels(a, k + 8));
+        let hb = horizontal(texels(b, k), texels(b, k + 8));
+        let o = _mm256_add_ps(_mm256_add_ps(zero, _mm256_mul_ps(wy, _mm256_sub_ps(ha, hb))), _mm256_mul_ps(by, hb));
+        let dst: &mut [f32; 8] = (&mut out[4 * j..4 * j + 8]).try_into().expect("two texels");
+        // SAFETY: dst holds exactly 8 floats.
+        unsafe { _mm256_storeu_ps(dst.as_mut_ptr(), o) };
+        j += 2;
+    }
+    if j < n {
+        pair_row::<4>(&mut out[4 * j..], &a[8 * j..], &b[8 * j..], pair);
     }
 }
 
 impl Stream<'_> {
     fn new<'a>(codes: &'a [u8], channels: usize, widths: Vec<usize>, axes: &'a [(Polyphase, Polyphase)]) -> Stream<'a> {
         let count = widths.len();
-        let caches = (0..count)
-            .map(|l| RowCache { slots: vec![], cap: axes.get(l).map_or(1, |(_, py)| py.taps) + 4, clock: 0 })
+        // full rows are filtered along x as soon as they are made, so a few suffice
+        let caches = (0..count).map(|_| RowCache { slots: vec![], cap: 3, clock: 0 }).collect();
+        // rows filtered along x, read by every vertical tap of the level below
+        let filtered = (0..count)
+            .map(|l| RowCache { slots: vec![], cap: l.checked_sub(1).map_or(1, |a| axes[a].1.taps) + 4, clock: 0 })
             .collect();
         let pair = Pair::of(axes);
-        Stream { codes, channels, widths, axes, caches, acc: vec![vec![]; count], pair }
+        Stream { codes, channels, widths, axes, caches, filtered, pair }
+    }
+
+    /// Row r of level l-1 filtered along x to level l's width, cached; its slot in `filtered[l]`.
+    fn ensure_filtered(&mut self, l: usize, r: usize) -> usize {
+        if let Some(k) = self.filtered[l].find(r) {
+            return k;
+        }
+        let c = self.channels;
+        let (slot, mut buf) = self.filtered[l].take(self.widths[l] * c);
+        let k = self.ensure(l - 1, r);
+        let row = &self.caches[l - 1].slots[k].2;
+        let px = &self.axes[l - 1].0;
+        if px.is_identity() {
+            buf.copy_from_slice(row);
+        } else {
+            horizontal_dyn(&mut buf, row, px, c);
+        }
+        self.filtered[l].insert(slot, r, buf)
     }
 
     /// Row i of level l, cached; returns its slot in `caches[l]`.
@@ -298,40 +381,39 @@ impl Stream<'_> {
                 1 => pair_row::<1>(&mut buf, a, b, pair),
                 2 => pair_row::<2>(&mut buf, a, b, pair),
                 3 => pair_row::<3>(&mut buf, a, b, pair),
-                _ => pair_row::<4>(&mut buf, a, b, pair),
+                _ => {
+                    #[cfg(target_arch = "x86_64")]
+                    if std::is_x86_feature_detected!("avx2") {
+                        // SAFETY: the CPU has AVX2 (checked just above).
+                        unsafe { pair_row4_avx2(&mut buf, a, b, pair) };
+                        return self.caches[l].insert(slot, i, buf);
+                    }
+                    pair_row::<4>(&mut buf, a, b, pair)
+                }
             }
         } else {
-            let (px, py) = &self.axes[l - 1];
-            let src_len = self.widths[l - 1] * c;
-            let mut acc = std::mem::take(&mut self.acc[l]);
-            acc.resize(src_len, 0.0);
+            let py = &self.axes[l - 1].1;
             if py.is_identity() {
-                let k = self.ensure(l - 1, i);
-                acc.copy_from_slice(&self.caches[l - 1].slots[k].2);
+                let k = self.ensure_filtered(l, i);
+                buf.copy_from_slice(&self.filtered[l].slots[k].2);
             } else {
-                // every source row resident at once (the cache holds taps + 4 rows, and
+                // every filtered row resident at once (the cache holds taps + 4 rows, and
                 // only this level's cache is touched below), then the same blocked
                 // arithmetic as `vertical_row`
                 let r = py.centre[i] as usize;
-                let centre = self.ensure(l - 1, r);
+                let centre = self.ensure_filtered(l, r);
                 let mut taps: Vec<(usize, f32)> = Vec::with_capacity(py.taps);
                 for t in 0..py.taps {
                     let (si, w) = (py.index[i * py.taps + t] as usize, py.weight[i * py.taps + t]);
                     if w == 0.0 || si == r {
                         continue;
                     }
-                    taps.push((self.ensure(l - 1, si), w));
+                    taps.push((self.ensure_filtered(l, si), w));
                 }
-                debug_assert!(self.caches[l - 1].slots[centre].0 == r, "centre row evicted");
-                let rows = &self.caches[l - 1].slots;
-                vertical_blocked(&mut acc, &rows[centre].2, taps.iter().map(|&(k, w)| (&rows[k].2[..], w)), py.base[i]);
+                debug_assert!(self.filtered[l].slots[centre].0 == r, "centre row evicted");
+                let rows = &self.filtered[l].slots;
+                vertical_blocked(&mut buf, &rows[centre].2, taps.iter().map(|&(k, w)| (&rows[k].2[..], w)), py.base[i]);
             }
-            if px.is_identity() {
-                buf.copy_from_slice(&acc);
-            } else {
-                horizontal_dyn(&mut buf, &acc, px, c);
-            }
-            self.acc[l] = acc;
         }
         self.caches[l].insert(slot, i, buf)
     }
@@ -366,15 +448,20 @@ fn stream_chain(codes: &[u8], channels: usize, w: u32, h: u32, count: u32, opts:
     // Bands of rows run in parallel down to level `split`, whose f32 rows are
     // kept; the small levels below it follow from those (every band would
     // need all of them). Band edges sit at the same place in every level, so
-    // a band recomputes only a filter's reach of rows beyond its edges.
+    // a band recomputes only a filter's reach of rows beyond its edges. Each
+    // streamed level trails the one above by its filter's reach, so a band's
+    // last rows of level 1 are read again by the deepest streamed level after
+    // they have left the caches: stopping the stream at 256 rows per band
+    // keeps that to a few per cent.
     let mut bands = rayon::current_num_threads().max(1);
-    let mut split = n - 1;
-    if bands > 1 {
-        match (1..n).rev().find(|&l| heights[l] >= 64 * bands) {
-            Some(l) => split = l,
-            None => bands = 1,
+    let deepest = |bands: usize| (1..n).rev().find(|&l| heights[l] >= 256 * bands);
+    let split = match deepest(bands) {
+        Some(l) => l,
+        None => {
+            bands = 1;
+            deepest(1).unwrap_or(1)
         }
-    }
+    };
     let bounds = |l: usize, b: usize| {
         if b == bands { heights[l] } else { (b * heights[split] / bands) << (split - l) }
     };
@@ -413,6 +500,9 @@ fn stream_chain(codes: &[u8], channels: usize, w: u32, h: u32, count: u32, opts:
             encode_row(data, &mut slices[l - 1][(j - lo[l]) * row..][..row], channels);
             if l == split {
                 kept_rows[(j - lo[l]) * row..][..row].copy_from_slice(data);
+            } else {
+                // while the row is at hand: the level below reads it filtered along x
+                s.ensure_filtered(l + 1, j);
             }
         };
         while next[1] < hi[1] {
@@ -444,7 +534,8 @@ fn stream_chain(codes: &[u8], channels: usize, w: u32, h: u32, count: u32, opts:
     out
 }
 
-/// One level straight from the codes of the base (decoding rows as needed).
+/// One level straight from the codes of the base (decoding rows as needed,
+/// filtered along x first as [`resample_2d`] does).
 fn level_from_codes(codes: &[u8], channels: usize, px: &Polyphase, py: &Polyphase) -> Vec<f32> {
     let (sw, dw, dh) = (px.src_len, px.dst_len, py.dst_len);
     let src_row = sw * channels;
@@ -459,28 +550,29 @@ fn level_from_codes(codes: &[u8], channels: usize, px: &Polyphase, py: &Polyphas
         needed.extend(&py.centre[j0..j1]);
         needed.sort_unstable();
         needed.dedup();
-        let mut decoded = vec![0f32; needed.len() * src_row];
+        // each decoded (into one scratch row) and filtered along x at once
+        let mut filtered = vec![0f32; needed.len() * dst_row];
+        let mut scratch = vec![0f32; src_row];
         for (k, &i) in needed.iter().enumerate() {
             let i = i as usize;
-            decode_row(&codes[i * src_row..][..src_row], &mut decoded[k * src_row..][..src_row], channels);
+            decode_row(&codes[i * src_row..][..src_row], &mut scratch, channels);
+            let f = &mut filtered[k * dst_row..][..dst_row];
+            if px.is_identity() {
+                f.copy_from_slice(&scratch);
+            } else {
+                horizontal_dyn(f, &scratch, px, channels);
+            }
         }
         let row = |i: usize| {
-            let k = needed.binary_search(&(i as u32)).expect("decoded row");
-            &decoded[k * src_row..][..src_row]
+            let k = needed.binary_search(&(i as u32)).expect("filtered row");
+            &filtered[k * dst_row..][..dst_row]
         };
-        let mut scratch = vec![0f32; src_row];
         for (k, out_row) in chunk.chunks_exact_mut(dst_row).enumerate() {
             let j = j0 + k;
-            let v: &[f32] = if py.is_identity() {
-                row(j)
+            if py.is_identity() {
+                out_row.copy_from_slice(row(j));
             } else {
-                vertical_row(&mut scratch, row, py, j);
-                &scratch
-            };
-            if px.is_identity() {
-                out_row.copy_from_slice(v);
-            } else {
-                horizontal_dyn(out_row, v, px, channels);
+                vertical_row(out_row, row, py, j);
             }
         }
     });
@@ -522,6 +614,27 @@ pub fn build_mip_levels_srgb8(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wide_pair_row_matches_the_portable_one() {
+        let n = 37; // output texels (odd: the portable tail runs too)
+        let code = |k: usize, m: u64| ((k as u64 + 3).wrapping_mul(m).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as u8;
+        let a: Vec<u8> = (0..8 * n).map(|k| code(k, 11)).collect();
+        let b: Vec<u8> = (0..8 * n).map(|k| if k % 13 == 0 { 0 } else { code(k, 17) }).collect();
+        for pair in
+            [Pair { x: (0.5, 0.5, 1.0), y: (0.5, 0.5, 1.0) }, Pair { x: (0.3, 0.7, 1.0), y: (0.25, 0.75, 0.999_999_9) }]
+        {
+            let mut wide = vec![0f32; 4 * n];
+            let mut portable = vec![1f32; 4 * n];
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                unsafe { pair_row4_avx2(&mut wide, &a, &b, pair) };
+                pair_row::<4>(&mut portable, &a, &b, pair);
+                assert!(wide.iter().zip(&portable).all(|(x, y)| x.to_bits() == y.to_bits()));
+            }
+        }
+    }
 
     #[test]
     fn branchless_encoder_matches_the_exact_encoder() {
