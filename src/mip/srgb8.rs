@@ -205,8 +205,9 @@ struct Stream<'a> {
     caches: Vec<RowCache>,
     /// At index l: rows of level l-1 filtered along x (level l's width).
     filtered: Vec<RowCache>,
-    /// Level 1 straight from pairs of code rows, when both axes of its table are pairs.
-    pair: Option<Pair>,
+    /// At index l-1: level l straight from pairs of rows of level l-1 (codes
+    /// for level 1), when both axes of its table are pairs.
+    pairs: Vec<Option<Pair>>,
 }
 
 /// A 2:1 table along both axes whose output j reads exactly source texels
@@ -236,8 +237,7 @@ impl Pair {
         ok.then_some(w)
     }
 
-    fn of(axes: &[(Polyphase, Polyphase)]) -> Option<Pair> {
-        let (px, py) = axes.first()?;
+    fn of((px, py): &(Polyphase, Polyphase)) -> Option<Pair> {
         Some(Pair { x: Pair::axis(px)?, y: Pair::axis(py)? })
     }
 }
@@ -255,14 +255,15 @@ fn decode_texel<const C: usize>(p: &[u8]) -> [f32; C] {
     }
 }
 
-/// A row of level 1 from code rows `a` (2i) and `b` (2i+1) of the base, for a
-/// [`Pair`] table: per value, the operations of `horizontal_one` on each
-/// code row (the even and the odd tap each from zero, their sum, then the
-/// base) and then of `vertical_blocked` (the tap from zero, the centre row
-/// `b`'s difference skipped, then the base), in the same order, so the bits
-/// are those of decoding and running the two passes.
+/// A row of level l from rows 2i (`a`) and 2i+1 (`b`) of level l-1, for a
+/// [`Pair`] table, `texel(row, t)` giving texel t of row a (0) or b (1): per
+/// value, the operations of `horizontal_one` on each row (the even and the
+/// odd tap each from zero, their sum, then the base) and then of
+/// `vertical_blocked` (the tap from zero, the centre row `b`'s difference
+/// skipped, then the base), in the same order, so the bits are those of
+/// running the two passes.
 #[inline(always)]
-fn pair_row<const C: usize>(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
+fn pair_row_with<const C: usize>(out: &mut [f32], pair: Pair, texel: impl Fn(usize, usize) -> [f32; C]) {
     let (wy, _, by) = pair.y;
     let (wx0, wx1, bx) = pair.x;
     // the centre is the second texel: its own tap's difference is computed (zero) as the pass does
@@ -270,42 +271,40 @@ fn pair_row<const C: usize>(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
     let horizontal = |s0: [f32; C], s1: [f32; C]| -> [f32; C] {
         std::array::from_fn(|k| ((0.0 + wx0 * (s0[k] - s1[k])) + (0.0 + wx1 * (s1[k] - s1[k]))) + bx * s1[k])
     };
-    for ((o, pa), pb) in out.chunks_exact_mut(C).zip(a.chunks_exact(2 * C)).zip(b.chunks_exact(2 * C)) {
-        let ha = horizontal(decode_texel::<C>(&pa[..C]), decode_texel::<C>(&pa[C..]));
-        let hb = horizontal(decode_texel::<C>(&pb[..C]), decode_texel::<C>(&pb[C..]));
+    for (j, o) in out.chunks_exact_mut(C).enumerate() {
+        let ha = horizontal(texel(0, 2 * j), texel(0, 2 * j + 1));
+        let hb = horizontal(texel(1, 2 * j), texel(1, 2 * j + 1));
         for k in 0..C {
             o[k] = (0.0 + wy * (ha[k] - hb[k])) + by * hb[k];
         }
     }
 }
 
-/// [`pair_row::<4>`] two output texels per step: one gather decodes two
-/// texels (colour and alpha codes through [`DECODE_RGBA`]), then the same
-/// operations lane for lane. The same bits (tested).
+/// [`pair_row_with`] from two rows of codes (decoded as `decode_row` does).
+fn pair_row<const C: usize>(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
+    assert!(a.len() >= 2 * out.len() && b.len() >= 2 * out.len(), "row sizes");
+    pair_row_with::<C>(out, pair, |r, t| decode_texel::<C>(&[a, b][r][t * C..][..C]))
+}
+
+/// [`pair_row_with`] from two rows of linear premultiplied values.
+fn pair_row_linear<const C: usize>(out: &mut [f32], a: &[f32], b: &[f32], pair: Pair) {
+    assert!(a.len() >= 2 * out.len() && b.len() >= 2 * out.len(), "row sizes");
+    pair_row_with::<C>(out, pair, |r, t| std::array::from_fn(|k| [a, b][r][t * C + k]))
+}
+
+/// The RGBA pair row two output texels per step; `texels(row, k)` gives the
+/// two texels at value k of row a (0) or b (1), as premultiplied f32. The
+/// operations of [`pair_row_with`], lane for lane. Returns the output
+/// texels done (an even count; the caller finishes the last one).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn pair_row4_avx2(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
+#[inline]
+fn pair_rows4_avx2(out: &mut [f32], pair: Pair, texels: impl Fn(usize, usize) -> std::arch::x86_64::__m256) -> usize {
     use std::arch::x86_64::*;
-    let (wy, _, by) = pair.y;
-    let (wx0, wx1, bx) = pair.x;
     let n = out.len() / 4;
-    assert!(a.len() == 8 * n && b.len() == 8 * n, "row sizes");
-    let table = DECODE_RGBA.as_ptr();
-    let offset = _mm256_set_epi32(256, 0, 0, 0, 256, 0, 0, 0);
-    let ones = _mm256_set1_ps(1.0);
-    let (wx0, wx1, bx) = (_mm256_set1_ps(wx0), _mm256_set1_ps(wx1), _mm256_set1_ps(bx));
-    let (wy, by) = (_mm256_set1_ps(wy), _mm256_set1_ps(by));
+    let (wx0, wx1, bx) = (_mm256_set1_ps(pair.x.0), _mm256_set1_ps(pair.x.1), _mm256_set1_ps(pair.x.2));
+    let (wy, by) = (_mm256_set1_ps(pair.y.0), _mm256_set1_ps(pair.y.2));
     let zero = _mm256_setzero_ps();
-    // two texels of codes at byte k of `row`, decoded and premultiplied as decode_texel does
-    let texels = |row: &[u8], k: usize| {
-        let codes: &[u8; 8] = row[k..k + 8].try_into().expect("two texels");
-        let idx = _mm256_add_epi32(_mm256_cvtepu8_epi32(_mm_set_epi64x(0, i64::from_le_bytes(*codes))), offset);
-        // SAFETY: every index is below 512 = DECODE_RGBA.len() (a code plus 0 or 256).
-        let v = unsafe { _mm256_i32gather_ps::<4>(table, idx) };
-        // colour x alpha, alpha x 1 (exact)
-        let alpha = _mm256_blend_ps::<0x88>(_mm256_permute_ps::<0xFF>(v), ones);
-        _mm256_mul_ps(v, alpha)
-    };
     let horizontal = |t01: __m256, t23: __m256| {
         // source texels 2j (s0) and 2j + 1 (s1, the centre) of two outputs
         let s0 = _mm256_permute2f128_ps::<0x20>(t01, t23);
@@ -317,16 +316,60 @@ fn pair_row4_avx2(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
     let mut j = 0;
     while j + 2 <= n {
         let k = 8 * j;
-        let ha = horizontal(texels(a, k), texels(a, k + 8));
-        let hb = horizontal(texels(b, k), texels(b, k + 8));
+        let ha = horizontal(texels(0, k), texels(0, k + 8));
+        let hb = horizontal(texels(1, k), texels(1, k + 8));
         let o = _mm256_add_ps(_mm256_add_ps(zero, _mm256_mul_ps(wy, _mm256_sub_ps(ha, hb))), _mm256_mul_ps(by, hb));
         let dst: &mut [f32; 8] = (&mut out[4 * j..4 * j + 8]).try_into().expect("two texels");
         // SAFETY: dst holds exactly 8 floats.
         unsafe { _mm256_storeu_ps(dst.as_mut_ptr(), o) };
         j += 2;
     }
+    j
+}
+
+/// [`pair_row::<4>`] two output texels per step: one gather decodes two
+/// texels (colour and alpha codes through [`DECODE_RGBA`]). The same bits
+/// (tested).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn pair_row4_avx2(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
+    use std::arch::x86_64::*;
+    let n = out.len() / 4;
+    assert!(a.len() == 8 * n && b.len() == 8 * n, "row sizes");
+    let table = DECODE_RGBA.as_ptr();
+    let offset = _mm256_set_epi32(256, 0, 0, 0, 256, 0, 0, 0);
+    let ones = _mm256_set1_ps(1.0);
+    // two texels of codes at byte k of a row, decoded and premultiplied as decode_texel does
+    let texels = |r: usize, k: usize| {
+        let codes: &[u8; 8] = [a, b][r][k..k + 8].try_into().expect("two texels");
+        let idx = _mm256_add_epi32(_mm256_cvtepu8_epi32(_mm_set_epi64x(0, i64::from_le_bytes(*codes))), offset);
+        // SAFETY: every index is below 512 = DECODE_RGBA.len() (a code plus 0 or 256).
+        let v = unsafe { _mm256_i32gather_ps::<4>(table, idx) };
+        // colour x alpha, alpha x 1 (exact)
+        let alpha = _mm256_blend_ps::<0x88>(_mm256_permute_ps::<0xFF>(v), ones);
+        _mm256_mul_ps(v, alpha)
+    };
+    let j = pair_rows4_avx2(out, pair, texels);
     if j < n {
         pair_row::<4>(&mut out[4 * j..], &a[8 * j..], &b[8 * j..], pair);
+    }
+}
+
+/// [`pair_row_linear::<4>`] two output texels per step. The same bits (tested).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn pair_row_linear4_avx2(out: &mut [f32], a: &[f32], b: &[f32], pair: Pair) {
+    use std::arch::x86_64::*;
+    let n = out.len() / 4;
+    assert!(a.len() == 8 * n && b.len() == 8 * n, "row sizes");
+    let texels = |r: usize, k: usize| {
+        let v: &[f32; 8] = [a, b][r][k..k + 8].try_into().expect("two texels");
+        // SAFETY: v holds 8 floats.
+        unsafe { _mm256_loadu_ps(v.as_ptr()) }
+    };
+    let j = pair_rows4_avx2(out, pair, texels);
+    if j < n {
+        pair_row_linear::<4>(&mut out[4 * j..], &a[8 * j..], &b[8 * j..], pair);
     }
 }
 
@@ -339,8 +382,8 @@ impl Stream<'_> {
         let filtered = (0..count)
             .map(|l| RowCache { slots: vec![], cap: l.checked_sub(1).map_or(1, |a| axes[a].1.taps) + 4, clock: 0 })
             .collect();
-        let pair = Pair::of(axes);
-        Stream { codes, channels, widths, axes, caches, filtered, pair }
+        let pairs = axes.iter().map(Pair::of).collect();
+        Stream { codes, channels, widths, axes, caches, filtered, pairs }
     }
 
     /// Row r of level l-1 filtered along x to level l's width, cached; its slot in `filtered[l]`.
@@ -371,24 +414,45 @@ impl Stream<'_> {
         let (slot, mut buf) = self.caches[l].take(len);
         if l == 0 {
             decode_row(&self.codes[i * len..][..len], &mut buf, c);
-        } else if l == 1
-            && let Some(pair) = self.pair
-        {
-            let src_len = self.widths[0] * c;
-            let rows = &self.codes[2 * i * src_len..][..2 * src_len];
-            let (a, b) = rows.split_at(src_len);
-            match c {
-                1 => pair_row::<1>(&mut buf, a, b, pair),
-                2 => pair_row::<2>(&mut buf, a, b, pair),
-                3 => pair_row::<3>(&mut buf, a, b, pair),
-                _ => {
-                    #[cfg(target_arch = "x86_64")]
-                    if std::is_x86_feature_detected!("avx2") {
-                        // SAFETY: the CPU has AVX2 (checked just above).
-                        unsafe { pair_row4_avx2(&mut buf, a, b, pair) };
-                        return self.caches[l].insert(slot, i, buf);
+        } else if let Some(pair) = self.pairs[l - 1] {
+            if l == 1 {
+                let src_len = self.widths[0] * c;
+                let rows = &self.codes[2 * i * src_len..][..2 * src_len];
+                let (a, b) = rows.split_at(src_len);
+                match c {
+                    1 => pair_row::<1>(&mut buf, a, b, pair),
+                    2 => pair_row::<2>(&mut buf, a, b, pair),
+                    3 => pair_row::<3>(&mut buf, a, b, pair),
+                    _ => {
+                        #[cfg(target_arch = "x86_64")]
+                        if std::is_x86_feature_detected!("avx2") {
+                            // SAFETY: the CPU has AVX2 (checked just above).
+                            unsafe { pair_row4_avx2(&mut buf, a, b, pair) };
+                            return self.caches[l].insert(slot, i, buf);
+                        }
+                        pair_row::<4>(&mut buf, a, b, pair)
                     }
-                    pair_row::<4>(&mut buf, a, b, pair)
+                }
+            } else {
+                // both rows resident at once (the cache holds 3)
+                let ka = self.ensure(l - 1, 2 * i);
+                let kb = self.ensure(l - 1, 2 * i + 1);
+                debug_assert!(self.caches[l - 1].slots[ka].0 == 2 * i, "row evicted");
+                let rows = &self.caches[l - 1].slots;
+                let (a, b) = (&rows[ka].2[..], &rows[kb].2[..]);
+                match c {
+                    1 => pair_row_linear::<1>(&mut buf, a, b, pair),
+                    2 => pair_row_linear::<2>(&mut buf, a, b, pair),
+                    3 => pair_row_linear::<3>(&mut buf, a, b, pair),
+                    _ => {
+                        #[cfg(target_arch = "x86_64")]
+                        if std::is_x86_feature_detected!("avx2") {
+                            // SAFETY: the CPU has AVX2 (checked just above).
+                            unsafe { pair_row_linear4_avx2(&mut buf, a, b, pair) };
+                            return self.caches[l].insert(slot, i, buf);
+                        }
+                        pair_row_linear::<4>(&mut buf, a, b, pair)
+                    }
                 }
             }
         } else {
@@ -500,7 +564,7 @@ fn stream_chain(codes: &[u8], channels: usize, w: u32, h: u32, count: u32, opts:
             encode_row(data, &mut slices[l - 1][(j - lo[l]) * row..][..row], channels);
             if l == split {
                 kept_rows[(j - lo[l]) * row..][..row].copy_from_slice(data);
-            } else {
+            } else if s.pairs[l].is_none() {
                 // while the row is at hand: the level below reads it filtered along x
                 s.ensure_filtered(l + 1, j);
             }
@@ -621,6 +685,9 @@ mod tests {
         let code = |k: usize, m: u64| ((k as u64 + 3).wrapping_mul(m).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as u8;
         let a: Vec<u8> = (0..8 * n).map(|k| code(k, 11)).collect();
         let b: Vec<u8> = (0..8 * n).map(|k| if k % 13 == 0 { 0 } else { code(k, 17) }).collect();
+        let linear = |k: usize, m: u64| code(k, m) as f32 * 0.37 - 20.0;
+        let la: Vec<f32> = (0..8 * n).map(|k| linear(k, 5)).collect();
+        let lb: Vec<f32> = (0..8 * n).map(|k| linear(k, 7)).collect();
         for pair in
             [Pair { x: (0.5, 0.5, 1.0), y: (0.5, 0.5, 1.0) }, Pair { x: (0.3, 0.7, 1.0), y: (0.25, 0.75, 0.999_999_9) }]
         {
@@ -631,6 +698,10 @@ mod tests {
                 // SAFETY: the CPU has AVX2 (checked just above).
                 unsafe { pair_row4_avx2(&mut wide, &a, &b, pair) };
                 pair_row::<4>(&mut portable, &a, &b, pair);
+                assert!(wide.iter().zip(&portable).all(|(x, y)| x.to_bits() == y.to_bits()));
+                // SAFETY: as above.
+                unsafe { pair_row_linear4_avx2(&mut wide, &la, &lb, pair) };
+                pair_row_linear::<4>(&mut portable, &la, &lb, pair);
                 assert!(wide.iter().zip(&portable).all(|(x, y)| x.to_bits() == y.to_bits()));
             }
         }
