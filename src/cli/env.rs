@@ -47,10 +47,12 @@ pub struct EnvArgs {
     /// Accept a lat-long / Blinn-Newell map that is not 2:1, or a sphere map that is not square.
     #[arg(long)]
     pub force: bool,
-    /// footprint: integrate each output texel's footprint (default); sharp: one
-    /// lookup where the footprint is under sqrt(3) source texels, the integral
-    /// beyond (less blur, small sources may gain or lose a few per cent of
-    /// energy); point: one bilinear lookup per texel (aliases when minifying).
+    /// footprint (default): integrate each output texel's footprint over the
+    /// source taken as one limited linear function per texel (no ringing, no
+    /// light from texels the footprint does not overlap, energy kept closely);
+    /// bilinear: integrate the bilinear reconstruction over the footprint
+    /// (blurrier; spreads light one texel beyond it); point: one bilinear
+    /// lookup per texel (aliases when minifying).
     #[arg(long, value_enum, default_value_t = SamplingArg::Footprint)]
     pub sampling: SamplingArg,
     /// Output encoding, as for `convert` (PNG 8 | 16, EXR half | float, KTX2 rgba16f, rgba32f, rgb9e5, ...).
@@ -63,7 +65,7 @@ pub struct EnvArgs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SamplingArg {
     Footprint,
-    Sharp,
+    Bilinear,
     Point,
 }
 
@@ -121,7 +123,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     let size = args.size.unwrap_or_else(|| map.default_size(args.to));
     let sampling = match args.sampling {
         SamplingArg::Footprint => Sampling::default(),
-        SamplingArg::Sharp => Sampling::Sharp { scale: 1.0, max: 32 },
+        SamplingArg::Bilinear => Sampling::Bilinear { scale: 1.0, max: 32 },
         SamplingArg::Point => Sampling::Point,
     };
     let converted = map.convert(args.to, size, sampling);

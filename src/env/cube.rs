@@ -302,6 +302,11 @@ impl BorderedCube {
         self.channels
     }
 
+    /// All texels: 6 faces of (n + 2)^2, border included, rows top to bottom.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
     fn offset(&self, f: Face, x: i32, y: i32) -> usize {
         let stride = (self.n + 2) as usize;
         ((f.index() * stride + (y + 1) as usize) * stride + (x + 1) as usize) * self.channels

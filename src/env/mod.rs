@@ -6,12 +6,14 @@
 //!
 //! - [`dir`]: direction <-> texture coordinates for every projection, ties and poles
 //! - [`cube`]: [`CubeMap`], nets (crosses, strips), the seamless bordered cube
+//! - [`linear`]: the source as a limited piecewise-linear function, integrated exactly over boxes
 //! - [`resample`]: footprint-integrating conversion between any two layouts
 //! - [`mips`]: solid-angle-weighted cube and lat-long mip chains
 //! - [`sh`]: 9 SH radiance / irradiance coefficients
 
 pub mod cube;
 pub mod dir;
+pub mod linear;
 pub mod mips;
 pub mod resample;
 pub mod sh;

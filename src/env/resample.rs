@@ -1,18 +1,21 @@
 //! Resampling between layouts by integrating the source over each output
-//! texel's footprint on the sphere: n_x x n_y midpoint-stratified sub-texel
-//! samples, each weighted by the output map's area element dOmega, each a
-//! bilinear lookup in the source (seamless across cube faces, wrapping in
-//! longitude and continuing over the poles). The counts come from the
-//! footprint's extent in source texels (the Jacobian of the source's texel
-//! coordinates applied to the output texel's edges), so minification
-//! integrates every source texel (no aliasing) and magnification is one
-//! smooth bilinear lookup.
+//! texel's footprint on the sphere. The footprint's extent in source texels
+//! comes from the Jacobian of the source's texel coordinates applied to the
+//! output texel's edges. The default reads the source as one limited linear
+//! function per texel (see [`super::linear`]) and integrates it exactly over
+//! boxes in the source's texel coordinates with the footprint's extent (one
+//! box per output texel up to 2 source texels, else ceil(extent) per axis),
+//! each weighted by the output map's area element dOmega; the alternatives
+//! are stratified bilinear lookups over the footprint and one bilinear
+//! lookup per texel. Lookups are seamless across cube faces, wrap in
+//! longitude and continue over the poles.
 
 use glam::Vec3;
 use rayon::prelude::*;
 
 use super::cube::{BorderedCube, CubeMap};
 use super::dir::{Face, Projection};
+use super::linear::Linear;
 use crate::image::Image;
 
 /// How many samples each output texel takes.
@@ -21,14 +24,17 @@ pub enum Sampling {
     /// One bilinear lookup at the texel centre (aliases when minifying: the
     /// baseline the benchmark compares against).
     Point,
-    /// The footprint integral: ceil(scale x extent in source texels)
-    /// stratified samples per axis (at most `max`) on a uniform grid over the
-    /// whole footprint, so nothing aliases and small bright sources keep
-    /// their energy. The default, with scale 1.
+    /// The default, with scale 1: the footprint integral of the source's
+    /// limited piecewise-linear reconstruction (see [`super::linear`]): one
+    /// box up to an extent of 2 source texels, else ceil(scale x extent)
+    /// boxes per axis (at most `max`), each integrated exactly over the
+    /// source texels it overlaps. Sphere-map
+    /// sources, which have no such reconstruction, take `Bilinear` instead.
     Footprint { scale: f32, max: u32 },
-    /// Less blur at about the same density (see `sharp_axis`): one lookup up
-    /// to a footprint of sqrt(3) source texels, the footprint integral beyond.
-    Sharp { scale: f32, max: u32 },
+    /// The footprint integral of the bilinear reconstruction:
+    /// ceil(scale x extent in source texels) stratified bilinear lookups per
+    /// axis (at most `max`) on a uniform grid over the whole footprint.
+    Bilinear { scale: f32, max: u32 },
 }
 
 impl Default for Sampling {
@@ -70,6 +76,13 @@ impl<'a> Source<'a> {
     /// How many source texels the small displacement `e` at direction `d`
     /// (unit) spans: |J e| with J the Jacobian of the source's texel coordinates.
     pub fn texels_along(&self, d: Vec3, e: Vec3) -> f32 {
+        let (a, b) = self.texel_step(d, e);
+        a.hypot(b)
+    }
+
+    /// J e: the change of the source's texel coordinates (x, y) for the small
+    /// displacement `e` at direction `d` (unit); for a cube, in the face of `d`.
+    pub fn texel_step(&self, d: Vec3, e: Vec3) -> (f32, f32) {
         match self {
             Source::Cube(b) => {
                 let f = Face::of(d);
@@ -79,7 +92,8 @@ impl<'a> Source<'a> {
                 let em = e.dot(m);
                 let da = (e.dot(s) - a * em) / ma;
                 let db = (e.dot(t) - bb * em) / ma;
-                0.5 * b.size() as f32 * (da * da + db * db).sqrt()
+                let k = 0.5 * b.size() as f32;
+                (k * da, k * db)
             }
             Source::Panorama { image, projection } => {
                 let (w, h) = (image.width() as f32, image.height() as f32);
@@ -93,18 +107,18 @@ impl<'a> Source<'a> {
                         };
                         let r2 = p * p + q * q;
                         if r2 <= 1e-12 {
-                            return f32::INFINITY;
+                            return (f32::INFINITY, 0.0);
                         }
                         let r = r2.sqrt();
                         let du = (q * ep - p * eq) / r2 / std::f32::consts::TAU * w;
                         let dr = (p * ep + q * eq) / r;
                         let dv = (z * dr - r * ez) / (r2 + z * z) / std::f32::consts::PI * h;
-                        (du * du + dv * dv).sqrt()
+                        (du, dv)
                     }
                     Projection::Sphere => {
                         let (u0, v0) = projection.uv((d - 0.5 * e).normalize());
                         let (u1, v1) = projection.uv((d + 0.5 * e).normalize());
-                        ((u1 - u0) * w).hypot((v1 - v0) * h)
+                        ((u1 - u0) * w, (v1 - v0) * h)
                     }
                 }
             }
@@ -198,26 +212,81 @@ impl Target {
         }
     }
 
+    /// True where (x, y) is part of the map (everywhere but outside the sphere map's disc).
+    #[inline]
+    fn covers(self, x: f32, y: f32) -> bool {
+        match self {
+            Target::Face { .. } => true,
+            Target::Panorama { projection, w, h } => projection.inside(x / w as f32, y / h as f32),
+        }
+    }
+
     /// The unit direction at the centre of texel (xf, yf) and the changes of
     /// the unit direction across the texel along x and along y.
     #[inline]
     fn axes(self, xf: f32, yf: f32) -> (Vec3, Vec3, Vec3) {
+        let (d, ex, ey, _) = self.frame(xf + 0.5, yf + 0.5);
+        (d, ex, ey)
+    }
+
+    /// The mean of the area element over a part of 1/nx x 1/ny texel around
+    /// (x, y), relative to its value there, to second order (the first-order
+    /// terms cancel; for the panoramas the factor is the same everywhere).
+    #[inline]
+    fn part_mean(self, x: f32, y: f32, nx: u32, ny: u32) -> f32 {
+        match self {
+            Target::Face { n, .. } => {
+                let k = 2.0 / n as f32;
+                let (a, b) = (x * k - 1.0, y * k - 1.0);
+                let q = 1.0 + a * a + b * b;
+                let k2 = k * k / q;
+                let (gx2, gy2) = (k2 * (-1.5 + 7.5 * a * a / q), k2 * (-1.5 + 7.5 * b * b / q));
+                1.0 + (gx2 / (nx * nx) as f32 + gy2 / (ny * ny) as f32) / 12.0
+            }
+            Target::Panorama { .. } => 1.0,
+        }
+    }
+
+    /// At continuous texel coordinates (x, y): the unit direction, its
+    /// changes per texel along x and y (derivatives; chords for the sphere
+    /// map), and the area element as in `dir_weight`.
+    #[inline]
+    fn frame(self, x: f32, y: f32) -> (Vec3, Vec3, Vec3, f32) {
         match self {
             Target::Face { n, m, s, t } => {
                 let k = 2.0 / n as f32;
-                let p = m + ((xf + 0.5) * k - 1.0) * s + ((yf + 0.5) * k - 1.0) * t;
+                let p = m + (x * k - 1.0) * s + (y * k - 1.0) * t;
                 let inv = 1.0 / p.length();
                 let d = p * inv;
                 // d(p / |p|) = (dp - d (d . dp)) / |p|, with dp = k s or k t
                 let ex = (s - d * d.dot(s)) * (inv * k);
                 let ey = (t - d * d.dot(t)) * (inv * k);
-                (d, ex, ey)
+                (d, ex, ey, inv * inv * inv)
+            }
+            Target::Panorama { projection: Projection::LatLong, w, h } => {
+                // the tangents of phi = 2 pi (u - 1/2) and theta = pi (1/2 - v), times the texel's steps
+                let (u, v) = (x / w as f32, y / h as f32);
+                let (sp, cp) = (std::f32::consts::TAU * (u - 0.5)).sin_cos();
+                let (st, ct) = (std::f32::consts::PI * (0.5 - v)).sin_cos();
+                let (kx, ky) = (std::f32::consts::TAU / w as f32, std::f32::consts::PI / h as f32);
+                let d = Vec3::new(ct * sp, st, ct * cp);
+                (d, Vec3::new(ct * cp, 0.0, -ct * sp) * kx, Vec3::new(st * sp, -ct, st * cp) * ky, ct.max(0.0))
+            }
+            Target::Panorama { projection: Projection::BlinnNewell, w, h } => {
+                // phi = 2 pi u, rho = pi v
+                let (u, v) = (x / w as f32, y / h as f32);
+                let (sp, cp) = (std::f32::consts::TAU * u).sin_cos();
+                let (sr, cr) = (std::f32::consts::PI * v).sin_cos();
+                let (kx, ky) = (std::f32::consts::TAU / w as f32, std::f32::consts::PI / h as f32);
+                let d = Vec3::new(sr * cp, sr * sp, -cr);
+                (d, Vec3::new(-sr * sp, sr * cp, 0.0) * kx, Vec3::new(cr * cp, cr * sp, sr) * ky, sr.max(0.0))
             }
             Target::Panorama { projection, w, h } => {
                 let at = |x: f32, y: f32| projection.dir(x / w as f32, y / h as f32);
-                let ex = at(xf + 1.0, yf + 0.5) - at(xf, yf + 0.5);
-                let ey = at(xf + 0.5, yf + 1.0) - at(xf + 0.5, yf);
-                (at(xf + 0.5, yf + 0.5), ex, ey)
+                let ex = at(x + 0.5, y) - at(x - 0.5, y);
+                let ey = at(x, y + 0.5) - at(x, y - 0.5);
+                let (_, wgt) = self.dir_weight(x, y);
+                (at(x, y), ex, ey, wgt)
             }
         }
     }
@@ -231,22 +300,6 @@ struct Axis {
     spread: f32,
 }
 
-/// The samples along one axis of an output texel spanning `extent` source
-/// texels. Up to a footprint of sqrt(3) source texels one bilinear lookup
-/// is the closest positive estimate of the texel's average: the source
-/// texels are box averages (variance 1/12 texel^2) and the bilinear tent adds
-/// 1/6, together already the variance e^2 / 12 of the footprint box at e =
-/// sqrt(3), so any spread of samples would only blur. Beyond it, the
-/// footprint integral. The price: between 1 and sqrt(3) the lookups are up to
-/// 1.7 source texels apart, so a source feature of a texel or two can gain or
-/// lose a few per cent of its energy.
-fn sharp_axis(extent: f32, scale: f32, max: u32) -> Axis {
-    if extent.is_nan() || extent * extent <= 3.0 {
-        return Axis { n: 1, spread: 0.0 };
-    }
-    footprint_axis(extent, scale, max)
-}
-
 /// Samples over the whole texel: ceil(extent x scale) per axis.
 fn footprint_axis(extent: f32, scale: f32, max: u32) -> Axis {
     let e = extent * scale;
@@ -254,22 +307,79 @@ fn footprint_axis(extent: f32, scale: f32, max: u32) -> Axis {
     Axis { n, spread: 1.0 }
 }
 
-/// The sampling of the output texel whose corner is (xf, yf), along x and y.
+/// The sampling of the output texel whose corner is (xf, yf), along x and y
+/// (for the bilinear samplings).
 #[inline]
 fn sample_axes(src: &Source, target: Target, xf: f32, yf: f32, sampling: Sampling) -> (Axis, Axis) {
-    let axis = match sampling {
+    let (scale, max) = match sampling {
         Sampling::Point => return (Axis { n: 1, spread: 0.0 }, Axis { n: 1, spread: 0.0 }),
-        Sampling::Footprint { .. } => footprint_axis,
-        Sampling::Sharp { .. } => sharp_axis,
+        Sampling::Bilinear { scale, max } => (scale, max),
+        Sampling::Footprint { .. } => unreachable!("box sampling has its own counts"),
     };
-    let (Sampling::Footprint { scale, max } | Sampling::Sharp { scale, max }) = sampling else { unreachable!() };
     let (centre, ex, ey) = target.axes(xf, yf);
-    (axis(src.texels_along(centre, ex), scale, max), axis(src.texels_along(centre, ey), scale, max))
+    (footprint_axis(src.texels_along(centre, ex), scale, max), footprint_axis(src.texels_along(centre, ey), scale, max))
+}
+
+/// Boxes per axis for an output texel spanning `extent` source texels: one
+/// up to 2, beyond that ceil(scale x extent) (boxes of at most a texel at
+/// scale 1). The boxes are axis-aligned in the source, so where a footprint
+/// is turned against the source's axes they cover it only approximately:
+/// energy errors that grow with the box's size against the output texel (a
+/// 5-degree sun into 16x8 Blinn-Newell texels: -4.9% with one box per texel,
+/// +2.5% with boxes of 2 texels, -1.0% with boxes of 1, -0.24% of half a
+/// texel). Near equal density one box is enough and keeps the lookups few.
+#[inline]
+fn box_count(extent: f32, scale: f32, max: u32) -> u32 {
+    if extent <= 2.0 {
+        return 1;
+    }
+    let e = extent * scale;
+    if e.is_nan() || e >= max as f32 { max } else { ((-floor_i32(-e)) as u32).max(1) }
+}
+
+/// The output texel at corner (xf, yf) for the box sampling: its centre, the
+/// steps of its two edges in the source's texel coordinates (J ex, J ey) and
+/// the box counts along x and y.
+#[inline]
+fn box_axes(src: &Source, target: Target, xf: f32, yf: f32, scale: f32, max: u32) -> BoxAxes {
+    let (centre, ex, ey) = target.axes(xf, yf);
+    let (sx, sy) = (src.texel_step(centre, ex), src.texel_step(centre, ey));
+    let len = |(a, b): (f32, f32)| (a * a + b * b).sqrt();
+    let (nx, ny) = (box_count(len(sx), scale, max), box_count(len(sy), scale, max));
+    BoxAxes { centre, sx, sy, nx, ny }
+}
+
+struct BoxAxes {
+    centre: Vec3,
+    sx: (f32, f32),
+    sy: (f32, f32),
+    nx: u32,
+    ny: u32,
+}
+
+/// The half-widths along the source's axes of the box standing for a part
+/// with source steps `a` and `b`: the root of the summed squares (the box
+/// with the part's second moments along each axis).
+#[inline]
+fn half_widths(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
+    (0.5 * (a.0 * a.0 + b.0 * b.0).sqrt(), 0.5 * (a.1 * a.1 + b.1 * b.1).sqrt())
+}
+
+/// The sampling a source can take: the box sampling needs a reconstruction
+/// (every layout but the sphere map has one).
+fn effective(src: &Source, sampling: Sampling) -> Sampling {
+    match (sampling, src) {
+        (Sampling::Footprint { scale, max }, Source::Panorama { projection: Projection::Sphere, .. }) => {
+            Sampling::Bilinear { scale, max }
+        }
+        _ => sampling,
+    }
 }
 
 /// The mean number of samples per output texel that converting `src` to a
 /// cube of `size` (or, with `panorama`, to that projection of height `size`) takes.
 pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampling: Sampling) -> f64 {
+    let sampling = effective(src, sampling);
     let targets: Vec<Target> = match panorama {
         None => Face::ALL.iter().map(|&face| Target::face(face, size)).collect(),
         Some(projection) => {
@@ -286,7 +396,12 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
             .map(|y| {
                 (0..w)
                     .map(|x| {
-                        let (ax, ay) = sample_axes(src, t, x as f32, y as f32, sampling);
+                        let (xf, yf) = (x as f32, y as f32);
+                        if let Sampling::Footprint { scale, max } = sampling {
+                            let b = box_axes(src, t, xf, yf, scale, max);
+                            return (b.nx * b.ny) as u64;
+                        }
+                        let (ax, ay) = sample_axes(src, t, xf, yf, sampling);
                         (ax.n * ay.n) as u64
                     })
                     .sum()
@@ -298,8 +413,86 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
     total as f64 / texels as f64
 }
 
-/// Render `target` from `src` into w x h x channels texels, rows in parallel.
-fn render(src: &Source, target: Target, sampling: Sampling) -> Vec<f32> {
+/// The reconstruction the box sampling reads, when `sampling` needs one.
+fn reconstruction(src: &Source, sampling: Sampling) -> Option<Linear> {
+    match (effective(src, sampling), src) {
+        (Sampling::Footprint { .. }, Source::Cube(b)) => Some(Linear::cube(b)),
+        (Sampling::Footprint { .. }, Source::Panorama { image, projection }) => Linear::panorama(image, *projection),
+        _ => None,
+    }
+}
+
+/// Render `target` from `src` (with its reconstruction `lin` for the box
+/// sampling) into w x h x channels texels, rows in parallel.
+fn render(src: &Source, lin: Option<&Linear>, target: Target, sampling: Sampling) -> Vec<f32> {
+    match (effective(src, sampling), lin) {
+        (Sampling::Footprint { scale, max }, Some(lin)) => render_boxes(src, lin, target, scale, max),
+        (Sampling::Footprint { scale, max }, None) => render_lookups(src, target, Sampling::Bilinear { scale, max }),
+        (s, _) => render_lookups(src, target, s),
+    }
+}
+
+/// The box sampling: each output texel split into nx x ny parts, each part
+/// the exact integral of the reconstruction over a box in the source of the
+/// part's size (its extent along each source axis, J e), weighted by the
+/// output's area element.
+fn render_boxes(src: &Source, lin: &Linear, target: Target, scale: f32, max: u32) -> Vec<f32> {
+    let (w, h) = target.size();
+    let c = src.channels();
+    let mut data = vec![0.0f32; w as usize * h as usize * c];
+    data.par_chunks_mut(w as usize * c).enumerate().for_each(|(y, row)| {
+        let yf = y as f32;
+        let mut val = [0.0f32; 4];
+        for x in 0..w as usize {
+            let xf = x as f32;
+            let out = &mut row[x * c..(x + 1) * c];
+            let BoxAxes { centre, sx: stx, sy: sty, nx, ny } = box_axes(src, target, xf, yf, scale, max);
+            let mut reference = [0.0f32; 4];
+            let mut acc = [0.0f32; 4];
+            let mut wsum = 0.0f32;
+            if nx == 1 && ny == 1 {
+                if target.covers(xf + 0.5, yf + 0.5) {
+                    let (hx, hy) = half_widths(stx, sty);
+                    lin.sample_box(centre, hx, hy, &mut val[..c]);
+                    out.copy_from_slice(&val[..c]);
+                }
+                continue;
+            }
+            for j in 0..ny {
+                let sy = yf + (j as f32 + 0.5) / ny as f32;
+                for i in 0..nx {
+                    let sx = xf + (i as f32 + 0.5) / nx as f32;
+                    // the part's own frame: the scale changes across a texel near the poles
+                    let (d, ex, ey, wgt) = target.frame(sx, sy);
+                    if wgt <= 0.0 {
+                        continue;
+                    }
+                    let wgt = wgt * target.part_mean(sx, sy, nx, ny);
+                    let (ex, ey) = (ex / nx as f32, ey / ny as f32);
+                    let (hx, hy) = half_widths(src.texel_step(d, ex), src.texel_step(d, ey));
+                    lin.sample_box(d, hx, hy, &mut val[..c]);
+                    if wsum == 0.0 {
+                        reference = val;
+                    }
+                    for k in 0..c {
+                        acc[k] += wgt * (val[k] - reference[k]);
+                    }
+                    wsum += wgt;
+                }
+            }
+            if wsum > 0.0 {
+                // relative to the first part's value, so that a constant stays exact
+                for k in 0..c {
+                    out[k] = reference[k] + acc[k] / wsum;
+                }
+            }
+        }
+    });
+    data
+}
+
+/// The bilinear samplings: stratified bilinear lookups per output texel.
+fn render_lookups(src: &Source, target: Target, sampling: Sampling) -> Vec<f32> {
     let (w, h) = target.size();
     let c = src.channels();
     let mut data = vec![0.0f32; w as usize * h as usize * c];
@@ -340,16 +533,18 @@ fn render(src: &Source, target: Target, sampling: Sampling) -> Vec<f32> {
 /// A cube of `size`^2 faces resampled from `src`.
 pub fn to_cube(src: &Source, size: u32, sampling: Sampling) -> CubeMap {
     let c = src.channels() as u8;
+    let lin = reconstruction(src, sampling);
     let faces = Face::ALL
         .iter()
-        .map(|&face| Image::from_vec(size, size, c, render(src, Target::face(face, size), sampling)))
+        .map(|&face| Image::from_vec(size, size, c, render(src, lin.as_ref(), Target::face(face, size), sampling)))
         .collect();
     CubeMap::from_faces(faces)
 }
 
 /// A `width` x `height` panorama in `projection` resampled from `src`.
 pub fn to_panorama(src: &Source, projection: Projection, width: u32, height: u32, sampling: Sampling) -> Image {
-    let data = render(src, Target::Panorama { projection, w: width, h: height }, sampling);
+    let lin = reconstruction(src, sampling);
+    let data = render(src, lin.as_ref(), Target::Panorama { projection, w: width, h: height }, sampling);
     Image::from_vec(width, height, src.channels() as u8, data)
 }
 
@@ -366,7 +561,8 @@ mod tests {
         for (e, n) in [(0.3f32, 1u32), (1.0, 1), (1.0001, 2), (2.5, 3), (40.0, 32), (f32::INFINITY, 32)] {
             assert_eq!(footprint_axis(e, 1.0, 32).n, n, "{e}");
         }
-        assert_eq!(sharp_axis(1.7, 1.0, 32).n, 1);
-        assert_eq!(sharp_axis(1.8, 1.0, 32).n, 2);
+        for (e, n) in [(0.3f32, 1u32), (2.0, 1), (2.01, 3), (7.5, 8), (40.0, 32), (f32::INFINITY, 32)] {
+            assert_eq!(box_count(e, 1.0, 32), n, "{e}");
+        }
     }
 }

@@ -1,0 +1,126 @@
+//! The default resampling (the limited piecewise-linear reconstruction,
+//! integrated over each output texel's footprint) against answers computed
+//! here independently: constants, whole-texel area-weighted means with exact
+//! solid angles, and no light beyond the texels a footprint overlaps.
+
+use texforge::env::dir::*;
+use texforge::env::resample::{self, Sampling, Source};
+use texforge::env::{CubeMap, EnvMap, Layout};
+use texforge::image::Image;
+
+/// A fixed pseudo-random value in [0.5, 4.5) for texel index `i`.
+fn value(i: u64) -> f32 {
+    let mut z = i.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    0.5 + 4.0 * ((z >> 40) as f32 / (1u64 << 24) as f32)
+}
+
+fn values(map: &EnvMap) -> Vec<f32> {
+    match map {
+        EnvMap::Cube(c) => c.faces().iter().flat_map(|f| f.data().to_vec()).collect(),
+        EnvMap::Panorama { image, .. } => image.data().to_vec(),
+    }
+}
+
+#[test]
+fn a_constant_map_stays_exactly_constant() {
+    let v = 0.7f32;
+    let cube = CubeMap::from_fn(12, 3, |_, _, _, _| v);
+    let ll = Image::from_fn(48, 24, 3, |_, _, _| v);
+    let bn = Image::from_fn(48, 24, 3, |_, _, _| v);
+    let sources = [
+        EnvMap::Cube(cube),
+        EnvMap::Panorama { projection: Projection::LatLong, image: ll },
+        EnvMap::Panorama { projection: Projection::BlinnNewell, image: bn },
+    ];
+    // magnifying, about the same density and minifying, to cubes and panoramas
+    for src in &sources {
+        for to in [Layout::Cube, Layout::Panorama(Projection::LatLong), Layout::Panorama(Projection::BlinnNewell)] {
+            for size in [3u32, 7, 12, 25, 40] {
+                let out = src.convert(to, size, Sampling::default());
+                let bad: Vec<f32> = values(&out).into_iter().filter(|&x| x != v).collect();
+                assert!(bad.is_empty(), "{} {size}: {} texels not {v}, e.g. {:?}", to.name(), bad.len(), &bad[..1]);
+            }
+        }
+    }
+}
+
+#[test]
+fn whole_source_texels_give_the_area_weighted_mean() {
+    // values constant per source texel; every output texel covers k x k whole
+    // source texels, so its exact average is sum(v Omega) / sum(Omega) of them
+    let (w, h, k) = (256u32, 128u32, 4u32);
+    let ll = Image::from_fn(w, h, 1, |x, y, _| value((y * w + x) as u64));
+    let src = Source::panorama(&ll, Projection::LatLong);
+    let out = resample::to_panorama(&src, Projection::LatLong, w / k, h / k, Sampling::default());
+    let mut worst = 0.0f64;
+    for oy in 0..h / k {
+        for ox in 0..w / k {
+            let (mut num, mut den) = (0.0f64, 0.0f64);
+            for y in oy * k..(oy + 1) * k {
+                let omega = equirect_texel_solid_angle(w, h, y);
+                for x in ox * k..(ox + 1) * k {
+                    num += ll.texel(x, y)[0] as f64 * omega;
+                    den += omega;
+                }
+            }
+            let want = num / den;
+            worst = worst.max((out.texel(ox, oy)[0] as f64 - want).abs() / want);
+        }
+    }
+    assert!(worst < 2e-5, "lat-long: worst relative error {worst}");
+
+    // the cube's area element enters separably, to second order along each
+    // axis; its cross term is left out, an error of about (2 / n)^2 a b / 10
+    let n = 64u32;
+    let cube = CubeMap::from_fn(n, 1, |f, x, y, _| value(((f.index() as u32 * n + y) * n + x) as u64));
+    let out = resample::to_cube(&Source::cube(&cube), n / k, Sampling::default());
+    let mut worst = 0.0f64;
+    for f in Face::ALL {
+        for oy in 0..n / k {
+            for ox in 0..n / k {
+                let (mut num, mut den) = (0.0f64, 0.0f64);
+                for y in oy * k..(oy + 1) * k {
+                    for x in ox * k..(ox + 1) * k {
+                        let omega = cube_texel_solid_angle(n, x, y);
+                        num += cube.face(f).texel(x, y)[0] as f64 * omega;
+                        den += omega;
+                    }
+                }
+                let want = num / den;
+                worst = worst.max((out.face(f).texel(ox, oy)[0] as f64 - want).abs() / want);
+            }
+        }
+    }
+    assert!(worst < 1e-4, "cube: worst relative error {worst}");
+}
+
+#[test]
+fn no_light_reaches_texels_that_do_not_overlap_it() {
+    // a bright block of source texels on a sky of 1: an output texel whose
+    // footprint stays half a source texel away from the block is exactly 1
+    let (w, h) = (120u32, 60u32);
+    let (bx, by) = (40..52u32, 20..29u32);
+    let ll = Image::from_fn(w, h, 1, |x, y, _| if bx.contains(&x) && by.contains(&y) { 1e3 } else { 1.0 });
+    let src = Source::panorama(&ll, Projection::LatLong);
+    for (ow, oh) in [(48u32, 24u32), (160, 80), (120, 60)] {
+        let (sx, sy) = (w as f32 / ow as f32, h as f32 / oh as f32);
+        let near = |o: u32, s: f32, r: &std::ops::Range<u32>| {
+            let (a, b) = (o as f32 * s, (o + 1) as f32 * s);
+            b > r.start as f32 - 0.5 && a < r.end as f32 + 0.5
+        };
+        {
+            let out = resample::to_panorama(&src, Projection::LatLong, ow, oh, Sampling::default());
+            let mut leaks = 0;
+            for y in 0..oh {
+                for x in 0..ow {
+                    if !(near(x, sx, &bx) && near(y, sy, &by)) && out.texel(x, y)[0] != 1.0 {
+                        leaks += 1;
+                    }
+                }
+            }
+            assert_eq!(leaks, 0, "{ow}x{oh}: {leaks} texels away from the block are not the sky");
+        }
+    }
+}
