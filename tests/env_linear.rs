@@ -1,4 +1,4 @@
-//! The default resampling (the limited piecewise-linear reconstruction,
+//! `--sampling linear` (the limited piecewise-linear reconstruction,
 //! integrated over each output texel's footprint) against answers computed
 //! here independently: constants, whole-texel area-weighted means with exact
 //! solid angles, and no light beyond the texels a footprint overlaps.
@@ -7,6 +7,8 @@ use texforge::env::dir::*;
 use texforge::env::resample::{self, Sampling, Source};
 use texforge::env::{CubeMap, EnvMap, Layout};
 use texforge::image::Image;
+
+const LINEAR: Sampling = Sampling::Linear { scale: 1.0, max: 32 };
 
 /// A fixed pseudo-random value in [0.5, 4.5) for texel index `i`.
 fn value(i: u64) -> f32 {
@@ -38,7 +40,7 @@ fn a_constant_map_stays_exactly_constant() {
     for src in &sources {
         for to in [Layout::Cube, Layout::Panorama(Projection::LatLong), Layout::Panorama(Projection::BlinnNewell)] {
             for size in [3u32, 7, 12, 25, 40] {
-                let out = src.convert(to, size, Sampling::default());
+                let out = src.convert(to, size, LINEAR);
                 let bad: Vec<f32> = values(&out).into_iter().filter(|&x| x != v).collect();
                 assert!(bad.is_empty(), "{} {size}: {} texels not {v}, e.g. {:?}", to.name(), bad.len(), &bad[..1]);
             }
@@ -53,7 +55,7 @@ fn whole_source_texels_give_the_area_weighted_mean() {
     let (w, h, k) = (256u32, 128u32, 4u32);
     let ll = Image::from_fn(w, h, 1, |x, y, _| value((y * w + x) as u64));
     let src = Source::panorama(&ll, Projection::LatLong);
-    let out = resample::to_panorama(&src, Projection::LatLong, w / k, h / k, Sampling::default());
+    let out = resample::to_panorama(&src, Projection::LatLong, w / k, h / k, LINEAR);
     let mut worst = 0.0f64;
     for oy in 0..h / k {
         for ox in 0..w / k {
@@ -75,7 +77,7 @@ fn whole_source_texels_give_the_area_weighted_mean() {
     // axis; its cross term is left out, an error of about (2 / n)^2 a b / 10
     let n = 64u32;
     let cube = CubeMap::from_fn(n, 1, |f, x, y, _| value(((f.index() as u32 * n + y) * n + x) as u64));
-    let out = resample::to_cube(&Source::cube(&cube), n / k, Sampling::default());
+    let out = resample::to_cube(&Source::cube(&cube), n / k, LINEAR);
     let mut worst = 0.0f64;
     for f in Face::ALL {
         for oy in 0..n / k {
@@ -111,7 +113,7 @@ fn no_light_reaches_texels_that_do_not_overlap_it() {
             b > r.start as f32 - 0.5 && a < r.end as f32 + 0.5
         };
         {
-            let out = resample::to_panorama(&src, Projection::LatLong, ow, oh, Sampling::default());
+            let out = resample::to_panorama(&src, Projection::LatLong, ow, oh, LINEAR);
             let mut leaks = 0;
             for y in 0..oh {
                 for x in 0..ow {

@@ -377,8 +377,8 @@ fn sampling_name(s: Sampling) -> String {
         Sampling::Point => "bilinear point".into(),
         Sampling::Footprint { scale: 1.0, .. } => "footprint".into(),
         Sampling::Footprint { scale, .. } => format!("footprint x{scale}"),
-        Sampling::Bilinear { scale: 1.0, .. } => "bilinear footprint".into(),
-        Sampling::Bilinear { scale, .. } => format!("bilinear footprint x{scale}"),
+        Sampling::Linear { scale: 1.0, .. } => "linear".into(),
+        Sampling::Linear { scale, .. } => format!("linear x{scale}"),
     }
 }
 
@@ -399,7 +399,7 @@ fn score_ll(l: &Image, reference: &[f64], sky: &Sky) -> Vec<String> {
     v
 }
 
-const BILINEAR: Sampling = Sampling::Bilinear { scale: 1.0, max: 32 };
+const LINEAR: Sampling = Sampling::Linear { scale: 1.0, max: 32 };
 const POINT: Sampling = Sampling::Point;
 
 /// One measured conversion, as a table row.
@@ -452,7 +452,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         "max jump error: cube edges / inside faces",
     ];
     let note = format!(
-        "Analytic sky: real SH to band 4 plus a 2-degree disc of radiance 200 over a sky of about 0.85 (RGB f32). Inputs are the exact per-texel averages; errors are per texel against the exact averages of the output texels (channel 0): RMS and max of |out - ref| / ref (over all texels, where the disc's rim dominates: any positive filter spreads its light into the dim texels beside it, while a point sample mostly misses it; and over the sky away from the disc), the total energy sum(L Omega) with exact solid angles, and the largest error of the jump between neighbouring texels (relative to their value) across the 12 cube edges vs inside faces, away from the disc. Times: best of {reps}; the default's include building its reconstruction. \"footprint\" (the default) takes each source texel as one linear function over the texel, c + s . (x - centroid), its slopes the central differences scaled down (Barth-Jespersen) to stay within the 3x3 neighbours' range, and integrates it exactly over axis-aligned boxes in the source's texel coordinates with the footprint's second moments: one box while the footprint spans at most 2 source texels, else ceil(extent) boxes per axis (of at most one texel); it keeps energy closely (the boxes are axis-aligned, so a footprint turned against the source's axes is covered only approximately), rings nowhere, and reads no source texel beyond those the boxes overlap, but a partly covered texel on the disc's rim still gives light to a neighbouring output texel that overlaps it (the all-texel figure when minifying: a point sample misses that light, and keeps no energy). \"bilinear footprint\" (the default before) integrates the bilinear reconstruction with ceil(extent) stratified lookups per axis, so light spreads a source texel beyond the footprint; \"bilinear point\" is one lookup at the texel centre."
+        "Analytic sky: real SH to band 4 plus a 2-degree disc of radiance 200 over a sky of about 0.85 (RGB f32). Inputs are the exact per-texel averages; errors are per texel against the exact averages of the output texels (channel 0): RMS and max of |out - ref| / ref (over all texels, where the disc's rim dominates: any positive filter spreads its light into the dim texels beside it, while a point sample mostly misses it; and over the sky away from the disc), the total energy sum(L Omega) with exact solid angles, and the largest error of the jump between neighbouring texels (relative to their value) across the 12 cube edges vs inside faces, away from the disc. Times: best of {reps}; linear's include building its reconstruction. \"footprint\" (the default) integrates the bilinear reconstruction over each output texel's whole footprint, ceil(extent in source texels) stratified samples per axis, so light spreads a source texel beyond the footprint; \"linear\" (`--sampling linear`) takes each source texel as one linear function over the texel, c + s . (x - centroid), its slopes the central differences scaled down (Barth-Jespersen) to stay within the 3x3 neighbours' range, and integrates it exactly over axis-aligned boxes in the source's texel coordinates with the footprint's second moments: one box while the footprint spans at most 2 source texels, else ceil(extent) boxes per axis (of at most one texel); it keeps energy closely (the boxes are axis-aligned, so a footprint turned against the source's axes is covered only approximately), rings nowhere, and reads no source texel beyond those the boxes overlap, but a partly covered texel on the disc's rim still gives light to a neighbouring output texel that overlaps it (the all-texel figure when minifying: a point sample misses that light, and keeps no energy); \"bilinear point\" is one lookup at the texel centre."
     );
     let mut t = Table::new("Environment maps: lat-long <-> cube at the same texel density", note.clone(), &headers);
     let mut minify = Table::new(
@@ -471,10 +471,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         let cube_source = Source::cube(&src_cube);
         let last = n == *sizes.last().expect("sizes");
         let mut row = Row { table: &mut t, threads: cfg.threads, reps };
-        for s in [Sampling::default(), BILINEAR, POINT] {
-            if last && s == BILINEAR {
-                continue; // keep the full run short: the largest size compares the default and point
-            }
+        for s in [Sampling::default(), LINEAR, POINT] {
             let spt = resample::mean_samples(&ll_source, None, n, s);
             row.add(
                 format!("latlong {}x{h} -> cube {n}^2", 2 * h),
@@ -532,7 +529,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     for div in [4u32, 16] {
         let (n, h) = (big_n / div, big_h / div);
         let (ref_cube, ref_ll) = (sky.cube(n), sky.latlong(2 * h, h));
-        for s in [Sampling::default(), POINT] {
+        for s in [Sampling::default(), LINEAR, POINT] {
             let spt = resample::mean_samples(&ll_source, None, n, s);
             row.add(
                 format!("latlong {}x{big_h} -> cube {n}^2", 2 * big_h),

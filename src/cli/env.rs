@@ -47,12 +47,12 @@ pub struct EnvArgs {
     /// Accept a lat-long / Blinn-Newell map that is not 2:1, or a sphere map that is not square.
     #[arg(long)]
     pub force: bool,
-    /// footprint (default): integrate each output texel's footprint over the
-    /// source taken as one limited linear function per texel (no ringing, no
-    /// light from texels the footprint does not overlap, energy kept closely);
-    /// bilinear: integrate the bilinear reconstruction over the footprint
-    /// (blurrier; spreads light one texel beyond it); point: one bilinear
-    /// lookup per texel (aliases when minifying).
+    /// footprint (default): integrate each output texel's footprint with
+    /// stratified bilinear lookups (no aliasing, no ringing, energy kept,
+    /// seamless); linear: integrate the source taken as one limited linear
+    /// function per texel exactly over the footprint (sharper, no light from
+    /// texels the footprint does not overlap, 1.2-2.5x slower, energy kept
+    /// closely); point: one bilinear lookup per texel (aliases when minifying).
     #[arg(long, value_enum, default_value_t = SamplingArg::Footprint)]
     pub sampling: SamplingArg,
     /// Output encoding, as for `convert` (PNG 8 | 16, EXR half | float, KTX2 rgba16f, rgba32f, rgb9e5, ...).
@@ -65,7 +65,7 @@ pub struct EnvArgs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SamplingArg {
     Footprint,
-    Bilinear,
+    Linear,
     Point,
 }
 
@@ -123,7 +123,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     let size = args.size.unwrap_or_else(|| map.default_size(args.to));
     let sampling = match args.sampling {
         SamplingArg::Footprint => Sampling::default(),
-        SamplingArg::Bilinear => Sampling::Bilinear { scale: 1.0, max: 32 },
+        SamplingArg::Linear => Sampling::Linear { scale: 1.0, max: 32 },
         SamplingArg::Point => Sampling::Point,
     };
     let converted = map.convert(args.to, size, sampling);

@@ -1,5 +1,5 @@
 //! The source as a limited piecewise-linear function, integrated exactly
-//! over small boxes: what the default resampling reads.
+//! over small boxes: what `Sampling::Linear` reads.
 //!
 //! Each source texel holds its own average over its own region, so the
 //! source is treated as one linear function per texel, c + sx (x - xc) +

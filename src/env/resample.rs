@@ -1,14 +1,14 @@
 //! Resampling between layouts by integrating the source over each output
 //! texel's footprint on the sphere. The footprint's extent in source texels
 //! comes from the Jacobian of the source's texel coordinates applied to the
-//! output texel's edges. The default reads the source as one limited linear
-//! function per texel (see [`super::linear`]) and integrates it exactly over
-//! boxes in the source's texel coordinates with the footprint's extent (one
-//! box per output texel up to 2 source texels, else ceil(extent) per axis),
-//! each weighted by the output map's area element dOmega; the alternatives
-//! are stratified bilinear lookups over the footprint and one bilinear
-//! lookup per texel. Lookups are seamless across cube faces, wrap in
-//! longitude and continue over the poles.
+//! output texel's edges. The default takes n_x x n_y midpoint-stratified
+//! bilinear lookups over the footprint (counts from the extent, so
+//! minification integrates every source texel and magnification is one
+//! smooth lookup), each weighted by the output map's area element dOmega.
+//! `Linear` reads the source as one limited linear function per texel (see
+//! [`super::linear`]) and integrates it exactly over boxes with the
+//! footprint's extent; `Point` is one bilinear lookup per texel. Lookups are
+//! seamless across cube faces, wrap in longitude and continue over the poles.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -24,17 +24,21 @@ pub enum Sampling {
     /// One bilinear lookup at the texel centre (aliases when minifying: the
     /// baseline the benchmark compares against).
     Point,
-    /// The default, with scale 1: the footprint integral of the source's
-    /// limited piecewise-linear reconstruction (see [`super::linear`]): one
-    /// box up to an extent of 2 source texels, else ceil(scale x extent)
-    /// boxes per axis (at most `max`), each integrated exactly over the
-    /// source texels it overlaps. Sphere-map
-    /// sources, which have no such reconstruction, take `Bilinear` instead.
-    Footprint { scale: f32, max: u32 },
     /// The footprint integral of the bilinear reconstruction:
     /// ceil(scale x extent in source texels) stratified bilinear lookups per
-    /// axis (at most `max`) on a uniform grid over the whole footprint.
-    Bilinear { scale: f32, max: u32 },
+    /// axis (at most `max`) on a uniform grid over the whole footprint, so
+    /// nothing aliases and small bright sources keep their energy. The
+    /// default, with scale 1.
+    Footprint { scale: f32, max: u32 },
+    /// The footprint integral of the source's limited piecewise-linear
+    /// reconstruction (see [`super::linear`]): one box up to an extent of 2
+    /// source texels, else ceil(scale x extent) boxes per axis (at most
+    /// `max`), each integrated exactly over the source texels it overlaps.
+    /// Sharper than `Footprint` (below bilinear point sampling's RMS error
+    /// on most conversions of the benchmark) but slower, and energy is kept
+    /// only closely where footprints turn against the source's axes. Sphere
+    /// map sources, which have no such reconstruction, take `Footprint`.
+    Linear { scale: f32, max: u32 },
 }
 
 impl Default for Sampling {
@@ -225,8 +229,25 @@ impl Target {
     /// the unit direction across the texel along x and along y.
     #[inline]
     fn axes(self, xf: f32, yf: f32) -> (Vec3, Vec3, Vec3) {
-        let (d, ex, ey, _) = self.frame(xf + 0.5, yf + 0.5);
-        (d, ex, ey)
+        match self {
+            Target::Face { n, m, s, t } => {
+                let k = 2.0 / n as f32;
+                let p = m + ((xf + 0.5) * k - 1.0) * s + ((yf + 0.5) * k - 1.0) * t;
+                let inv = 1.0 / p.length();
+                let d = p * inv;
+                // d(p / |p|) = (dp - d (d . dp)) / |p|, with dp = k s or k t
+                let ex = (s - d * d.dot(s)) * (inv * k);
+                let ey = (t - d * d.dot(t)) * (inv * k);
+                (d, ex, ey)
+            }
+            Target::Panorama { projection, w, h } => {
+                // chords across the texel (the bilinear footprint's counts)
+                let at = |x: f32, y: f32| projection.dir(x / w as f32, y / h as f32);
+                let ex = at(xf + 1.0, yf + 0.5) - at(xf, yf + 0.5);
+                let ey = at(xf + 0.5, yf + 1.0) - at(xf + 0.5, yf);
+                (at(xf + 0.5, yf + 0.5), ex, ey)
+            }
+        }
     }
 
     /// The mean of the area element over a part of 1/nx x 1/ny texel around
@@ -313,8 +334,8 @@ fn footprint_axis(extent: f32, scale: f32, max: u32) -> Axis {
 fn sample_axes(src: &Source, target: Target, xf: f32, yf: f32, sampling: Sampling) -> (Axis, Axis) {
     let (scale, max) = match sampling {
         Sampling::Point => return (Axis { n: 1, spread: 0.0 }, Axis { n: 1, spread: 0.0 }),
-        Sampling::Bilinear { scale, max } => (scale, max),
-        Sampling::Footprint { .. } => unreachable!("box sampling has its own counts"),
+        Sampling::Footprint { scale, max } => (scale, max),
+        Sampling::Linear { .. } => unreachable!("box sampling has its own counts"),
     };
     let (centre, ex, ey) = target.axes(xf, yf);
     (footprint_axis(src.texels_along(centre, ex), scale, max), footprint_axis(src.texels_along(centre, ey), scale, max))
@@ -342,7 +363,7 @@ fn box_count(extent: f32, scale: f32, max: u32) -> u32 {
 /// the box counts along x and y.
 #[inline]
 fn box_axes(src: &Source, target: Target, xf: f32, yf: f32, scale: f32, max: u32) -> BoxAxes {
-    let (centre, ex, ey) = target.axes(xf, yf);
+    let (centre, ex, ey, _) = target.frame(xf + 0.5, yf + 0.5);
     let (sx, sy) = (src.texel_step(centre, ex), src.texel_step(centre, ey));
     let len = |(a, b): (f32, f32)| (a * a + b * b).sqrt();
     let (nx, ny) = (box_count(len(sx), scale, max), box_count(len(sy), scale, max));
@@ -369,8 +390,8 @@ fn half_widths(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
 /// (every layout but the sphere map has one).
 fn effective(src: &Source, sampling: Sampling) -> Sampling {
     match (sampling, src) {
-        (Sampling::Footprint { scale, max }, Source::Panorama { projection: Projection::Sphere, .. }) => {
-            Sampling::Bilinear { scale, max }
+        (Sampling::Linear { scale, max }, Source::Panorama { projection: Projection::Sphere, .. }) => {
+            Sampling::Footprint { scale, max }
         }
         _ => sampling,
     }
@@ -397,7 +418,7 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
                 (0..w)
                     .map(|x| {
                         let (xf, yf) = (x as f32, y as f32);
-                        if let Sampling::Footprint { scale, max } = sampling {
+                        if let Sampling::Linear { scale, max } = sampling {
                             let b = box_axes(src, t, xf, yf, scale, max);
                             return (b.nx * b.ny) as u64;
                         }
@@ -416,8 +437,8 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
 /// The reconstruction the box sampling reads, when `sampling` needs one.
 fn reconstruction(src: &Source, sampling: Sampling) -> Option<Linear> {
     match (effective(src, sampling), src) {
-        (Sampling::Footprint { .. }, Source::Cube(b)) => Some(Linear::cube(b)),
-        (Sampling::Footprint { .. }, Source::Panorama { image, projection }) => Linear::panorama(image, *projection),
+        (Sampling::Linear { .. }, Source::Cube(b)) => Some(Linear::cube(b)),
+        (Sampling::Linear { .. }, Source::Panorama { image, projection }) => Linear::panorama(image, *projection),
         _ => None,
     }
 }
@@ -426,8 +447,8 @@ fn reconstruction(src: &Source, sampling: Sampling) -> Option<Linear> {
 /// sampling) into w x h x channels texels, rows in parallel.
 fn render(src: &Source, lin: Option<&Linear>, target: Target, sampling: Sampling) -> Vec<f32> {
     match (effective(src, sampling), lin) {
-        (Sampling::Footprint { scale, max }, Some(lin)) => render_boxes(src, lin, target, scale, max),
-        (Sampling::Footprint { scale, max }, None) => render_lookups(src, target, Sampling::Bilinear { scale, max }),
+        (Sampling::Linear { scale, max }, Some(lin)) => render_boxes(src, lin, target, scale, max),
+        (Sampling::Linear { scale, max }, None) => render_lookups(src, target, Sampling::Footprint { scale, max }),
         (s, _) => render_lookups(src, target, s),
     }
 }
