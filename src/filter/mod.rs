@@ -14,7 +14,7 @@ mod kernel;
 mod pass;
 
 pub use kernel::{KAISER_DEFAULT, Kernel, bessel_i0};
-pub(crate) use pass::{horizontal_dyn, rows_per_task, vertical_blocked, vertical_row};
+pub(crate) use pass::{horizontal_dyn, rows_first, rows_per_task, vertical_blocked, vertical_row};
 pub use pass::{resample_2d, resample_cols, resample_rows};
 
 /// What an index outside [0, n) reads (notes §2, per axis).

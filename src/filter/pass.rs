@@ -283,37 +283,81 @@ fn horizontal_one<const C: usize>(o: &mut [f32], src: &[f32], px: &Polyphase, j:
     }
 }
 
+/// Whether a 2D resampling filters rows first (then columns), or columns
+/// first: rows first where both axes shrink at most about 2:1 (a mip level
+/// from the one above: the vertical pass then reads rows of half the width),
+/// columns first for stronger reductions (a level from the base), where the
+/// pass over the source's full size is better done by the vertical pass,
+/// the cheaper per value. Every 2D path follows this rule, so they agree to
+/// the bit.
+pub(crate) fn rows_first(px: &Polyphase, py: &Polyphase) -> bool {
+    px.src_len <= 2 * px.dst_len + 1 && py.src_len <= 2 * py.dst_len + 1
+}
+
 /// Resample an image of `px.src_len` x `py.src_len` texels of `channels`
-/// interleaved values to `px.dst_len` x `py.dst_len`: the horizontal pass
-/// over every source row first (rows in parallel), then the vertical pass
-/// (whole rows, vectorized) per output row. Filtering rows first leaves the
-/// vertical pass half as much to read when both axes shrink. An identity
-/// axis is skipped (copied exactly).
+/// interleaved values to `px.dst_len` x `py.dst_len`. Rows first (see
+/// [`rows_first`]): for each band of output rows (in parallel), the
+/// horizontal pass over the source rows the band reads, then the vertical
+/// pass (whole rows, vectorized) per output row; a band's edge rows are
+/// filtered again by the next band (the same bits: every row's operations
+/// are fixed). Columns first: per output row, the vertical pass over whole
+/// source rows, then the horizontal pass. An identity axis is skipped
+/// (copied exactly).
 pub fn resample_2d(src: &[f32], channels: usize, px: &Polyphase, py: &Polyphase) -> Vec<f32> {
     let (sw, sh, dw, dh) = (px.src_len, py.src_len, px.dst_len, py.dst_len);
     assert_eq!(src.len(), sw * sh * channels, "source size");
     let src_row = sw * channels;
     let dst_row = dw * channels;
-    let rows: std::borrow::Cow<[f32]> = if px.is_identity() {
-        std::borrow::Cow::Borrowed(src)
-    } else {
-        let mut mid = vec![0f32; dst_row * sh];
-        let per = rows_per_task(src_row);
-        mid.par_chunks_mut(dst_row * per).zip(src.par_chunks(src_row * per)).for_each(|(m, s)| {
-            for (m, s) in m.chunks_exact_mut(dst_row).zip(s.chunks_exact(src_row)) {
-                horizontal_dyn(m, s, px, channels);
+    let src_rows = |i: usize| &src[i * src_row..][..src_row];
+    let mut out = vec![0f32; dst_row * dh];
+    if px.is_identity() || py.is_identity() {
+        let per = rows_per_task(dst_row);
+        out.par_chunks_mut(dst_row * per).enumerate().for_each(|(t, chunk)| {
+            for (k, out_row) in chunk.chunks_exact_mut(dst_row).enumerate() {
+                let j = t * per + k;
+                if !py.is_identity() {
+                    vertical_row(out_row, src_rows, py, j); // (x is the identity)
+                } else if px.is_identity() {
+                    out_row.copy_from_slice(src_rows(j));
+                } else {
+                    horizontal_dyn(out_row, src_rows(j), px, channels);
+                }
             }
         });
-        std::borrow::Cow::Owned(mid)
-    };
-    if py.is_identity() {
-        return rows.into_owned();
+        return out;
     }
-    let mut out = vec![0f32; dst_row * dh];
-    let per = rows_per_task(dst_row);
+    if !rows_first(px, py) {
+        // strong reductions: the vertical pass (the cheaper per value) over whole source rows first
+        let per = rows_per_task(dst_row);
+        out.par_chunks_mut(dst_row * per).enumerate().for_each(|(t, chunk)| {
+            let mut scratch = vec![0f32; src_row];
+            for (k, out_row) in chunk.chunks_exact_mut(dst_row).enumerate() {
+                vertical_row(&mut scratch, src_rows, py, t * per + k);
+                horizontal_dyn(out_row, &scratch, px, channels);
+            }
+        });
+        return out;
+    }
+    // bands of output rows long enough that re-filtering their edge rows costs little
+    let per = rows_per_task(dst_row).max(32);
     out.par_chunks_mut(dst_row * per).enumerate().for_each(|(t, chunk)| {
+        let j0 = t * per;
+        let j1 = j0 + chunk.len() / dst_row;
+        // the distinct source rows the band reads, each filtered along x once
+        let mut needed: Vec<u32> = (j0..j1).flat_map(|j| py.index[j * py.taps..][..py.taps].iter().copied()).collect();
+        needed.extend(&py.centre[j0..j1]);
+        needed.sort_unstable();
+        needed.dedup();
+        let mut filtered = vec![0f32; needed.len() * dst_row];
+        for (f, &i) in filtered.chunks_exact_mut(dst_row).zip(&needed) {
+            horizontal_dyn(f, src_rows(i as usize), px, channels);
+        }
+        let row = |i: usize| {
+            let k = needed.binary_search(&(i as u32)).expect("filtered row");
+            &filtered[k * dst_row..][..dst_row]
+        };
         for (k, out_row) in chunk.chunks_exact_mut(dst_row).enumerate() {
-            vertical_row(out_row, |i| &rows[i * dst_row..][..dst_row], py, t * per + k);
+            vertical_row(out_row, row, py, j0 + k);
         }
     });
     out

@@ -10,7 +10,9 @@ use std::sync::LazyLock;
 use rayon::prelude::*;
 
 use super::{MipError, MipOptions, Source, mip_level_count};
-use crate::filter::{Polyphase, horizontal_dyn, resample_2d, rows_per_task, vertical_blocked, vertical_row};
+use crate::filter::{
+    Polyphase, horizontal_dyn, resample_2d, rows_first, rows_per_task, vertical_blocked, vertical_row,
+};
 use crate::image::{Image, level_size, srgb};
 
 /// c / 255 for every code: the value io decodes linear alpha to (a table, not a division).
@@ -32,6 +34,9 @@ struct Encoder {
     /// thresholds[k] = smallest f32 of code >= k, k = 1..=255; [256] = +inf.
     next: [f32; 257],
     bucket: Vec<u8>,
+    /// `bucket` widened, for the wide encoder's gathers.
+    #[cfg(target_arch = "x86_64")]
+    bucket32: Vec<i32>,
 }
 
 const SHIFT: u32 = 15;
@@ -43,8 +48,13 @@ static ENCODER: LazyLock<Encoder> = LazyLock::new(|| {
     next[..256].copy_from_slice(t);
     let code_of = |v: f32| t[1..].iter().take_while(|&&x| x <= v).count() as u8;
     let buckets = ((1f32.to_bits() - LOW) >> SHIFT) as usize;
-    let bucket = (0..buckets).map(|b| code_of(f32::from_bits(LOW + ((b as u32) << SHIFT)))).collect();
-    Encoder { next, bucket }
+    let bucket: Vec<u8> = (0..buckets).map(|b| code_of(f32::from_bits(LOW + ((b as u32) << SHIFT)))).collect();
+    Encoder {
+        next,
+        #[cfg(target_arch = "x86_64")]
+        bucket32: bucket.iter().map(|&c| c as i32).collect(),
+        bucket,
+    }
 });
 
 impl Encoder {
@@ -103,6 +113,16 @@ fn decode_row(codes: &[u8], out: &mut [f32], channels: usize) {
 
 /// Encode premultiplied linear f32 texels to codes: divide alpha out, sRGB table, alpha unorm.
 fn encode_row(data: &[f32], out: &mut [u8], channels: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if channels == 4 && std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { encode_rgba_avx2(data, out) };
+    }
+    encode_row_portable(data, out, channels)
+}
+
+/// [`encode_row`] in portable code (the reference of the AVX2 encoder).
+fn encode_row_portable(data: &[f32], out: &mut [u8], channels: usize) {
     let enc = &*ENCODER;
     if channels == 4 {
         for (op, px) in out.chunks_exact_mut(4).zip(data.chunks_exact(4)) {
@@ -129,6 +149,78 @@ fn encode_row(data: &[f32], out: &mut [u8], channels: usize) {
             *op = enc.encode(v);
         }
     }
+}
+
+/// RGBA premultiplied f32 -> codes, two texels per step, without a branch on
+/// the values (real images mix dark, bright, translucent and transparent
+/// texels, and the portable encoder's branches mispredict there): the same
+/// IEEE quotients, the bucket encoder with both table reads as gathers, and
+/// the alpha codes in f64 as the portable encoder makes them. The same
+/// bytes (tested).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn encode_rgba_avx2(data: &[f32], out: &mut [u8]) {
+    use std::arch::x86_64::*;
+    let enc = &*ENCODER;
+    assert!(data.len() == out.len() && data.len().is_multiple_of(4), "row sizes");
+    let whole = data.len() / 8 * 8;
+    let low = _mm256_set1_epi32(LOW as i32);
+    let one = _mm256_set1_epi32(1f32.to_bits() as i32);
+    let below_one = _mm256_set1_epi32(1f32.to_bits() as i32 - 1);
+    let ones = _mm256_set1_ps(1.0);
+    let zero = _mm256_setzero_ps();
+    let c255 = _mm256_set1_epi32(255);
+    let (bucket, next) = (enc.bucket32.as_ptr(), enc.next.as_ptr());
+    // alpha: round half up of a * 255 in f64, clamped to [0, 255] (NaN -> 0)
+    let alpha4 = |a: __m128| {
+        let x = _mm256_add_pd(_mm256_mul_pd(_mm256_cvtps_pd(a), _mm256_set1_pd(255.0)), _mm256_set1_pd(0.5));
+        let x = _mm256_min_pd(_mm256_max_pd(x, _mm256_setzero_pd()), _mm256_set1_pd(255.0));
+        _mm256_cvttpd_epi32(x)
+    };
+    let mut i = 0;
+    while i < whole {
+        // SAFETY: i + 8 <= data.len().
+        let v = unsafe { _mm256_loadu_ps(data.as_ptr().add(i)) };
+        let a = _mm256_permute_ps::<0xFF>(v);
+        let covered = _mm256_cmp_ps::<_CMP_GT_OQ>(a, zero);
+        if _mm256_movemask_ps(covered) == 0 {
+            // both texels transparent (alpha 0, or below or NaN): every code is 0
+            out[i..i + 8].fill(0);
+            i += 8;
+            continue;
+        }
+        // a quotient by a <= 0 or NaN is discarded (0), as the portable encoder does
+        let x = _mm256_and_ps(_mm256_div_ps(v, a), covered);
+        let bits = _mm256_castps_si256(x);
+        // below 2^-13 (negative values included: their bits are negative) -> 0; 1 and above -> 255; NaN -> 0
+        let inside = _mm256_and_si256(
+            _mm256_cmpgt_epi32(bits, _mm256_sub_epi32(low, _mm256_set1_epi32(1))),
+            _mm256_cmpgt_epi32(one, bits),
+        );
+        let idx = _mm256_srli_epi32::<{ SHIFT as i32 }>(_mm256_sub_epi32(
+            _mm256_min_epi32(_mm256_max_epi32(bits, low), below_one),
+            low,
+        ));
+        // SAFETY: idx < bucket32.len() (clamped to [LOW, 1.0) above), and code + 1 <= 256 < next.len().
+        let code0 = unsafe { _mm256_i32gather_epi32::<4>(bucket, idx) };
+        let thr = unsafe { _mm256_i32gather_ps::<4>(next, _mm256_add_epi32(code0, _mm256_set1_epi32(1))) };
+        let code = _mm256_sub_epi32(code0, _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(x, thr)));
+        let high = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(x, ones)), c255);
+        let code = _mm256_blendv_epi8(high, code, inside);
+        // the two alpha codes into lanes 3 and 7
+        let alphas = alpha4(_mm_set_ps(0.0, 0.0, data[i + 7], data[i + 3]));
+        let alpha =
+            _mm256_permutevar8x32_epi32(_mm256_castsi128_si256(alphas), _mm256_set_epi32(1, 0, 0, 0, 0, 0, 0, 0));
+        let code = _mm256_blend_epi32::<0x88>(code, alpha);
+        let words = _mm256_packus_epi32(code, code);
+        let bytes = _mm256_packus_epi16(words, words);
+        let lo = _mm_cvtsi128_si32(_mm256_castsi256_si128(bytes)) as u32 as u64;
+        let hi = _mm_cvtsi128_si32(_mm256_extracti128_si256::<1>(bytes)) as u32 as u64;
+        let o: &mut [u8; 8] = (&mut out[i..i + 8]).try_into().expect("two texels");
+        *o = (lo | hi << 32).to_le_bytes();
+        i += 8;
+    }
+    encode_row_portable(&data[whole..], &mut out[whole..], 4);
 }
 
 /// px[k] / a for k = 0..4 (the last lane unused).
@@ -293,13 +385,20 @@ fn pair_row_linear<const C: usize>(out: &mut [f32], a: &[f32], b: &[f32], pair: 
 }
 
 /// The RGBA pair row two output texels per step; `texels(row, k)` gives the
-/// two texels at value k of row a (0) or b (1), as premultiplied f32. The
-/// operations of [`pair_row_with`], lane for lane. Returns the output
+/// two texels at value k of row a (0) or b (1), as premultiplied f32, and
+/// `transparent(k)` says that all four texels at value k of both rows have
+/// alpha 0 (so all their premultiplied values are +0, and so is the result).
+/// The operations of [`pair_row_with`], lane for lane. Returns the output
 /// texels done (an even count; the caller finishes the last one).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn pair_rows4_avx2(out: &mut [f32], pair: Pair, texels: impl Fn(usize, usize) -> std::arch::x86_64::__m256) -> usize {
+fn pair_rows4_avx2(
+    out: &mut [f32],
+    pair: Pair,
+    texels: impl Fn(usize, usize) -> std::arch::x86_64::__m256,
+    transparent: impl Fn(usize) -> bool,
+) -> usize {
     use std::arch::x86_64::*;
     let n = out.len() / 4;
     let (wx0, wx1, bx) = (_mm256_set1_ps(pair.x.0), _mm256_set1_ps(pair.x.1), _mm256_set1_ps(pair.x.2));
@@ -316,6 +415,12 @@ fn pair_rows4_avx2(out: &mut [f32], pair: Pair, texels: impl Fn(usize, usize) ->
     let mut j = 0;
     while j + 2 <= n {
         let k = 8 * j;
+        if transparent(k) {
+            // every source texel transparent: every value is +0 (as the operations give)
+            out[4 * j..4 * j + 8].fill(0.0);
+            j += 2;
+            continue;
+        }
         let ha = horizontal(texels(0, k), texels(0, k + 8));
         let hb = horizontal(texels(1, k), texels(1, k + 8));
         let o = _mm256_add_ps(_mm256_add_ps(zero, _mm256_mul_ps(wy, _mm256_sub_ps(ha, hb))), _mm256_mul_ps(by, hb));
@@ -349,7 +454,13 @@ fn pair_row4_avx2(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
         let alpha = _mm256_blend_ps::<0x88>(_mm256_permute_ps::<0xFF>(v), ones);
         _mm256_mul_ps(v, alpha)
     };
-    let j = pair_rows4_avx2(out, pair, texels);
+    // alpha codes of 0: their premultiplied colour is t[c] x 0 = +0 (t >= 0)
+    const ALPHA_BYTES: u128 = 0xFF00_0000_FF00_0000_FF00_0000_FF00_0000;
+    let transparent = |k: usize| {
+        let codes = |r: &[u8]| u128::from_le_bytes(r[k..k + 16].try_into().expect("four texels"));
+        (codes(a) | codes(b)) & ALPHA_BYTES == 0
+    };
+    let j = pair_rows4_avx2(out, pair, texels, transparent);
     if j < n {
         pair_row::<4>(&mut out[4 * j..], &a[8 * j..], &b[8 * j..], pair);
     }
@@ -367,7 +478,8 @@ fn pair_row_linear4_avx2(out: &mut [f32], a: &[f32], b: &[f32], pair: Pair) {
         // SAFETY: v holds 8 floats.
         unsafe { _mm256_loadu_ps(v.as_ptr()) }
     };
-    let j = pair_rows4_avx2(out, pair, texels);
+    // (premultiplied values with alpha 0 need not be 0 after filtering: no shortcut)
+    let j = pair_rows4_avx2(out, pair, texels, |_| false);
     if j < n {
         pair_row_linear::<4>(&mut out[4 * j..], &a[8 * j..], &b[8 * j..], pair);
     }
@@ -614,9 +726,34 @@ fn level_from_codes(codes: &[u8], channels: usize, px: &Polyphase, py: &Polyphas
         needed.extend(&py.centre[j0..j1]);
         needed.sort_unstable();
         needed.dedup();
+        let mut scratch = vec![0f32; src_row];
+        if !rows_first(px, py) {
+            // columns first (as resample_2d does for strong reductions): the needed rows decoded
+            let mut decoded = vec![0f32; needed.len() * src_row];
+            for (d, &i) in decoded.chunks_exact_mut(src_row).zip(&needed) {
+                decode_row(&codes[i as usize * src_row..][..src_row], d, channels);
+            }
+            let row = |i: usize| {
+                let k = needed.binary_search(&(i as u32)).expect("decoded row");
+                &decoded[k * src_row..][..src_row]
+            };
+            for (k, out_row) in chunk.chunks_exact_mut(dst_row).enumerate() {
+                let v: &[f32] = if py.is_identity() {
+                    row(j0 + k)
+                } else {
+                    vertical_row(&mut scratch, row, py, j0 + k);
+                    &scratch
+                };
+                if px.is_identity() {
+                    out_row.copy_from_slice(v);
+                } else {
+                    horizontal_dyn(out_row, v, px, channels);
+                }
+            }
+            return;
+        }
         // each decoded (into one scratch row) and filtered along x at once
         let mut filtered = vec![0f32; needed.len() * dst_row];
-        let mut scratch = vec![0f32; src_row];
         for (k, &i) in needed.iter().enumerate() {
             let i = i as usize;
             decode_row(&codes[i * src_row..][..src_row], &mut scratch, channels);
@@ -680,11 +817,44 @@ mod tests {
     use super::*;
 
     #[test]
+    fn wide_encoder_matches_the_portable_encoder() {
+        // premultiplied texels: colour = value x alpha, alpha anywhere (0, negative, NaN, > 1 included)
+        let t = srgb::encode_u8_table().thresholds();
+        let value = |k: usize| {
+            let v = (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
+            let th = t[1 + (v >> 8) as usize % 255];
+            match v % 6 {
+                0 => th,
+                1 => f32::from_bits(th.to_bits() - 1),
+                2 => f32::from_bits(th.to_bits() + 1),
+                3 => [0.0, -0.0, 1.0, -1.0, f32::NAN, 2.0, 1e-30, f32::INFINITY][(v >> 8) as usize % 8],
+                _ => (v >> 20) as f32 / (1u64 << 33) as f32 * 1.2 - 0.05,
+            }
+        };
+        let data: Vec<f32> = (0..200_003)
+            .flat_map(|k| {
+                let a = if k % 7 == 0 { value(k + 1) } else { [1.0, 0.5, 0.25, 1.0 / 255.0][k % 4] };
+                // alpha 1: the colour is the value itself (thresholds hit exactly)
+                [value(4 * k), value(4 * k + 2), value(4 * k + 3)].map(|c| c * a).into_iter().chain([a])
+            })
+            .collect();
+        let mut wide = vec![0u8; data.len()];
+        let mut portable = vec![1u8; data.len()];
+        encode_row(&data, &mut wide, 4);
+        encode_row_portable(&data, &mut portable, 4);
+        assert!(wide == portable);
+    }
+
+    #[test]
     fn wide_pair_row_matches_the_portable_one() {
         let n = 37; // output texels (odd: the portable tail runs too)
         let code = |k: usize, m: u64| ((k as u64 + 3).wrapping_mul(m).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as u8;
-        let a: Vec<u8> = (0..8 * n).map(|k| code(k, 11)).collect();
-        let b: Vec<u8> = (0..8 * n).map(|k| if k % 13 == 0 { 0 } else { code(k, 17) }).collect();
+        // alpha 0 in texels 4-11 of both rows (a transparent run), anywhere else by chance
+        let a: Vec<u8> =
+            (0..8 * n).map(|k| if (16..48).contains(&k) && k % 4 == 3 { 0 } else { code(k, 11) }).collect();
+        let b: Vec<u8> = (0..8 * n)
+            .map(|k| if k % 13 == 0 || ((16..48).contains(&k) && k % 4 == 3) { 0 } else { code(k, 17) })
+            .collect();
         let linear = |k: usize, m: u64| code(k, m) as f32 * 0.37 - 20.0;
         let la: Vec<f32> = (0..8 * n).map(|k| linear(k, 5)).collect();
         let lb: Vec<f32> = (0..8 * n).map(|k| linear(k, 7)).collect();
