@@ -195,6 +195,16 @@ impl Polyphase {
         self.src_len == self.dst_len && self.taps == 1
     }
 
+    /// The distinct source indices that outputs j0..j1 read (their taps and
+    /// centres), ascending: the rows a band of output rows needs.
+    pub fn reads(&self, j0: usize, j1: usize) -> Vec<u32> {
+        let mut needed: Vec<u32> = self.index[j0 * self.taps..j1 * self.taps].to_vec();
+        needed.extend(&self.centre[j0..j1]);
+        needed.sort_unstable();
+        needed.dedup();
+        needed
+    }
+
     /// (index, weight) of output j.
     pub fn taps_of(&self, j: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
         let r = j * self.taps..(j + 1) * self.taps;

@@ -344,10 +344,7 @@ pub fn resample_2d(src: &[f32], channels: usize, px: &Polyphase, py: &Polyphase)
         let j0 = t * per;
         let j1 = j0 + chunk.len() / dst_row;
         // the distinct source rows the band reads, each filtered along x once
-        let mut needed: Vec<u32> = (j0..j1).flat_map(|j| py.index[j * py.taps..][..py.taps].iter().copied()).collect();
-        needed.extend(&py.centre[j0..j1]);
-        needed.sort_unstable();
-        needed.dedup();
+        let needed = py.reads(j0, j1);
         let mut filtered = vec![0f32; needed.len() * dst_row];
         for (f, &i) in filtered.chunks_exact_mut(dst_row).zip(&needed) {
             horizontal_dyn(f, src_rows(i as usize), px, channels);

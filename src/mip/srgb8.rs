@@ -722,10 +722,7 @@ fn level_from_codes(codes: &[u8], channels: usize, px: &Polyphase, py: &Polyphas
         let j0 = t * per;
         let j1 = j0 + chunk.len() / dst_row;
         // the distinct source rows this task reads, decoded once each
-        let mut needed: Vec<u32> = (j0..j1).flat_map(|j| py.index[j * py.taps..][..py.taps].iter().copied()).collect();
-        needed.extend(&py.centre[j0..j1]);
-        needed.sort_unstable();
-        needed.dedup();
+        let needed = py.reads(j0, j1);
         let mut scratch = vec![0f32; src_row];
         if !rows_first(px, py) {
             // columns first (as resample_2d does for strong reductions): the needed rows decoded
