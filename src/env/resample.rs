@@ -458,55 +458,60 @@ fn render(src: &Source, lin: Option<&Linear>, target: Target, sampling: Sampling
 /// part's size (its extent along each source axis, J e), weighted by the
 /// output's area element.
 fn render_boxes(src: &Source, lin: &Linear, target: Target, scale: f32, max: u32) -> Vec<f32> {
-    let (w, h) = target.size();
     let c = src.channels();
+    render_texels(target, c, |xf, yf, out| {
+        let mut val = [0.0f32; 4];
+        let BoxAxes { centre, sx: stx, sy: sty, nx, ny } = box_axes(src, target, xf, yf, scale, max);
+        let mut reference = [0.0f32; 4];
+        let mut acc = [0.0f32; 4];
+        let mut wsum = 0.0f32;
+        if nx == 1 && ny == 1 {
+            if target.covers(xf + 0.5, yf + 0.5) {
+                let (hx, hy) = half_widths(stx, sty);
+                lin.sample_box(centre, hx, hy, &mut val[..c]);
+                out.copy_from_slice(&val[..c]);
+            }
+            return;
+        }
+        for j in 0..ny {
+            let sy = yf + (j as f32 + 0.5) / ny as f32;
+            for i in 0..nx {
+                let sx = xf + (i as f32 + 0.5) / nx as f32;
+                // the part's own frame: the scale changes across a texel near the poles
+                let (d, ex, ey, wgt) = target.frame(sx, sy);
+                if wgt <= 0.0 {
+                    continue;
+                }
+                let wgt = wgt * target.part_mean(sx, sy, nx, ny);
+                let (ex, ey) = (ex / nx as f32, ey / ny as f32);
+                let (hx, hy) = half_widths(src.texel_step(d, ex), src.texel_step(d, ey));
+                lin.sample_box(d, hx, hy, &mut val[..c]);
+                if wsum == 0.0 {
+                    reference = val;
+                }
+                for k in 0..c {
+                    acc[k] += wgt * (val[k] - reference[k]);
+                }
+                wsum += wgt;
+            }
+        }
+        if wsum > 0.0 {
+            // relative to the first part's value, so that a constant stays exact
+            for k in 0..c {
+                out[k] = reference[k] + acc[k] / wsum;
+            }
+        }
+    })
+}
+
+/// Every texel of `target` (`c` values each) from `texel(x, y, out)` at its
+/// corner (x, y), rows in parallel; `out` starts at zero.
+fn render_texels(target: Target, c: usize, texel: impl Fn(f32, f32, &mut [f32]) + Sync) -> Vec<f32> {
+    let (w, h) = target.size();
     let mut data = vec![0.0f32; w as usize * h as usize * c];
     data.par_chunks_mut(w as usize * c).enumerate().for_each(|(y, row)| {
-        let yf = y as f32;
-        let mut val = [0.0f32; 4];
-        for x in 0..w as usize {
-            let xf = x as f32;
-            let out = &mut row[x * c..(x + 1) * c];
-            let BoxAxes { centre, sx: stx, sy: sty, nx, ny } = box_axes(src, target, xf, yf, scale, max);
-            let mut reference = [0.0f32; 4];
-            let mut acc = [0.0f32; 4];
-            let mut wsum = 0.0f32;
-            if nx == 1 && ny == 1 {
-                if target.covers(xf + 0.5, yf + 0.5) {
-                    let (hx, hy) = half_widths(stx, sty);
-                    lin.sample_box(centre, hx, hy, &mut val[..c]);
-                    out.copy_from_slice(&val[..c]);
-                }
-                continue;
-            }
-            for j in 0..ny {
-                let sy = yf + (j as f32 + 0.5) / ny as f32;
-                for i in 0..nx {
-                    let sx = xf + (i as f32 + 0.5) / nx as f32;
-                    // the part's own frame: the scale changes across a texel near the poles
-                    let (d, ex, ey, wgt) = target.frame(sx, sy);
-                    if wgt <= 0.0 {
-                        continue;
-                    }
-                    let wgt = wgt * target.part_mean(sx, sy, nx, ny);
-                    let (ex, ey) = (ex / nx as f32, ey / ny as f32);
-                    let (hx, hy) = half_widths(src.texel_step(d, ex), src.texel_step(d, ey));
-                    lin.sample_box(d, hx, hy, &mut val[..c]);
-                    if wsum == 0.0 {
-                        reference = val;
-                    }
-                    for k in 0..c {
-                        acc[k] += wgt * (val[k] - reference[k]);
-                    }
-                    wsum += wgt;
-                }
-            }
-            if wsum > 0.0 {
-                // relative to the first part's value, so that a constant stays exact
-                for k in 0..c {
-                    out[k] = reference[k] + acc[k] / wsum;
-                }
-            }
+        for (x, out) in row.chunks_exact_mut(c).enumerate() {
+            texel(x as f32, y as f32, out);
         }
     });
     data
@@ -514,41 +519,33 @@ fn render_boxes(src: &Source, lin: &Linear, target: Target, scale: f32, max: u32
 
 /// The bilinear samplings: stratified bilinear lookups per output texel.
 fn render_lookups(src: &Source, target: Target, sampling: Sampling) -> Vec<f32> {
-    let (w, h) = target.size();
     let c = src.channels();
-    let mut data = vec![0.0f32; w as usize * h as usize * c];
-    data.par_chunks_mut(w as usize * c).enumerate().for_each(|(y, row)| {
-        let yf = y as f32;
+    render_texels(target, c, |xf, yf, out| {
         let mut val = [0.0f32; 4];
-        for x in 0..w as usize {
-            let xf = x as f32;
-            let out = &mut row[x * c..(x + 1) * c];
-            let (ax, ay) = sample_axes(src, target, xf, yf, sampling);
-            let mut acc = [0.0f32; 4];
-            let mut wsum = 0.0f32;
-            for j in 0..ay.n {
-                let sy = yf + 0.5 + ((j as f32 + 0.5) / ay.n as f32 - 0.5) * ay.spread;
-                for i in 0..ax.n {
-                    let sx = xf + 0.5 + ((i as f32 + 0.5) / ax.n as f32 - 0.5) * ax.spread;
-                    let (d, wgt) = target.dir_weight(sx, sy);
-                    if wgt <= 0.0 {
-                        continue;
-                    }
-                    src.sample(d, &mut val[..c]);
-                    for k in 0..c {
-                        acc[k] += wgt * val[k];
-                    }
-                    wsum += wgt;
+        let (ax, ay) = sample_axes(src, target, xf, yf, sampling);
+        let mut acc = [0.0f32; 4];
+        let mut wsum = 0.0f32;
+        for j in 0..ay.n {
+            let sy = yf + 0.5 + ((j as f32 + 0.5) / ay.n as f32 - 0.5) * ay.spread;
+            for i in 0..ax.n {
+                let sx = xf + 0.5 + ((i as f32 + 0.5) / ax.n as f32 - 0.5) * ax.spread;
+                let (d, wgt) = target.dir_weight(sx, sy);
+                if wgt <= 0.0 {
+                    continue;
                 }
-            }
-            if wsum > 0.0 {
+                src.sample(d, &mut val[..c]);
                 for k in 0..c {
-                    out[k] = acc[k] / wsum;
+                    acc[k] += wgt * val[k];
                 }
+                wsum += wgt;
             }
         }
-    });
-    data
+        if wsum > 0.0 {
+            for k in 0..c {
+                out[k] = acc[k] / wsum;
+            }
+        }
+    })
 }
 
 /// A cube of `size`^2 faces resampled from `src`.

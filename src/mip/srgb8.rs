@@ -372,6 +372,32 @@ fn pair_row_with<const C: usize>(out: &mut [f32], pair: Pair, texel: impl Fn(usi
     }
 }
 
+/// [`pair_row`] for `c` channels (AVX2 for RGBA where the CPU has it).
+fn pair_row_dyn(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair, c: usize) {
+    match c {
+        1 => pair_row::<1>(out, a, b, pair),
+        2 => pair_row::<2>(out, a, b, pair),
+        3 => pair_row::<3>(out, a, b, pair),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX2 (checked in the guard).
+        _ if std::is_x86_feature_detected!("avx2") => unsafe { pair_row4_avx2(out, a, b, pair) },
+        _ => pair_row::<4>(out, a, b, pair),
+    }
+}
+
+/// [`pair_row_linear`] for `c` channels (AVX2 for RGBA where the CPU has it).
+fn pair_row_linear_dyn(out: &mut [f32], a: &[f32], b: &[f32], pair: Pair, c: usize) {
+    match c {
+        1 => pair_row_linear::<1>(out, a, b, pair),
+        2 => pair_row_linear::<2>(out, a, b, pair),
+        3 => pair_row_linear::<3>(out, a, b, pair),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX2 (checked in the guard).
+        _ if std::is_x86_feature_detected!("avx2") => unsafe { pair_row_linear4_avx2(out, a, b, pair) },
+        _ => pair_row_linear::<4>(out, a, b, pair),
+    }
+}
+
 /// [`pair_row_with`] from two rows of codes (decoded as `decode_row` does).
 fn pair_row<const C: usize>(out: &mut [f32], a: &[u8], b: &[u8], pair: Pair) {
     assert!(a.len() >= 2 * out.len() && b.len() >= 2 * out.len(), "row sizes");
@@ -529,43 +555,15 @@ impl Stream<'_> {
         } else if let Some(pair) = self.pairs[l - 1] {
             if l == 1 {
                 let src_len = self.widths[0] * c;
-                let rows = &self.codes[2 * i * src_len..][..2 * src_len];
-                let (a, b) = rows.split_at(src_len);
-                match c {
-                    1 => pair_row::<1>(&mut buf, a, b, pair),
-                    2 => pair_row::<2>(&mut buf, a, b, pair),
-                    3 => pair_row::<3>(&mut buf, a, b, pair),
-                    _ => {
-                        #[cfg(target_arch = "x86_64")]
-                        if std::is_x86_feature_detected!("avx2") {
-                            // SAFETY: the CPU has AVX2 (checked just above).
-                            unsafe { pair_row4_avx2(&mut buf, a, b, pair) };
-                            return self.caches[l].insert(slot, i, buf);
-                        }
-                        pair_row::<4>(&mut buf, a, b, pair)
-                    }
-                }
+                let (a, b) = self.codes[2 * i * src_len..][..2 * src_len].split_at(src_len);
+                pair_row_dyn(&mut buf, a, b, pair, c);
             } else {
                 // both rows resident at once (the cache holds 3)
                 let ka = self.ensure(l - 1, 2 * i);
                 let kb = self.ensure(l - 1, 2 * i + 1);
                 debug_assert!(self.caches[l - 1].slots[ka].0 == 2 * i, "row evicted");
                 let rows = &self.caches[l - 1].slots;
-                let (a, b) = (&rows[ka].2[..], &rows[kb].2[..]);
-                match c {
-                    1 => pair_row_linear::<1>(&mut buf, a, b, pair),
-                    2 => pair_row_linear::<2>(&mut buf, a, b, pair),
-                    3 => pair_row_linear::<3>(&mut buf, a, b, pair),
-                    _ => {
-                        #[cfg(target_arch = "x86_64")]
-                        if std::is_x86_feature_detected!("avx2") {
-                            // SAFETY: the CPU has AVX2 (checked just above).
-                            unsafe { pair_row_linear4_avx2(&mut buf, a, b, pair) };
-                            return self.caches[l].insert(slot, i, buf);
-                        }
-                        pair_row_linear::<4>(&mut buf, a, b, pair)
-                    }
-                }
+                pair_row_linear_dyn(&mut buf, &rows[ka].2, &rows[kb].2, pair, c);
             }
         } else {
             let py = &self.axes[l - 1].1;
