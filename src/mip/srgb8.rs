@@ -34,9 +34,13 @@ struct Encoder {
     /// thresholds[k] = smallest f32 of code >= k, k = 1..=255; [256] = +inf.
     next: [f32; 257],
     bucket: Vec<u8>,
-    /// `bucket` widened, for the wide encoder's gathers.
+    /// Per bucket, for the wide encoder's one gather: its code | (where the
+    /// next code's threshold lies in the bucket, as an offset of bit
+    /// patterns from the bucket's start, or 2^SHIFT when not in it) << 8.
+    /// For positive floats the order of bit patterns is the order of values,
+    /// so `offset(x) >= that` is `x >= next[code + 1]`.
     #[cfg(target_arch = "x86_64")]
-    bucket32: Vec<i32>,
+    packed: Vec<i32>,
 }
 
 const SHIFT: u32 = 15;
@@ -52,7 +56,16 @@ static ENCODER: LazyLock<Encoder> = LazyLock::new(|| {
     Encoder {
         next,
         #[cfg(target_arch = "x86_64")]
-        bucket32: bucket.iter().map(|&c| c as i32).collect(),
+        packed: bucket
+            .iter()
+            .enumerate()
+            .map(|(b, &c)| {
+                let start = LOW + ((b as u32) << SHIFT);
+                let offset = next[c as usize + 1].to_bits().wrapping_sub(start).min(1 << SHIFT);
+                debug_assert!(offset > 0, "the bucket's code is that of its start");
+                c as i32 | (offset as i32) << 8
+            })
+            .collect(),
         bucket,
     }
 });
@@ -151,26 +164,50 @@ fn encode_row_portable(data: &[f32], out: &mut [u8], channels: usize) {
     }
 }
 
-/// RGBA premultiplied f32 -> codes, two texels per step, without a branch on
-/// the values (real images mix dark, bright, translucent and transparent
+/// RGBA premultiplied f32 -> codes, eight texels per step, without a branch
+/// on the values (real images mix dark, bright, translucent and transparent
 /// texels, and the portable encoder's branches mispredict there): the same
-/// IEEE quotients, the bucket encoder with both table reads as gathers, and
-/// the alpha codes in f64 as the portable encoder makes them. The same
-/// bytes (tested).
+/// IEEE quotients, the bucket encoder with its two table reads as one gather
+/// (`packed`) on colour values only (the texels transposed to one vector per
+/// channel), and the alpha codes in f64 as the portable encoder makes them.
+/// The same bytes (tested).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn encode_rgba_avx2(data: &[f32], out: &mut [u8]) {
     use std::arch::x86_64::*;
     let enc = &*ENCODER;
     assert!(data.len() == out.len() && data.len().is_multiple_of(4), "row sizes");
-    let whole = data.len() / 8 * 8;
+    let whole = data.len() / 32 * 32;
     let low = _mm256_set1_epi32(LOW as i32);
     let one = _mm256_set1_epi32(1f32.to_bits() as i32);
     let below_one = _mm256_set1_epi32(1f32.to_bits() as i32 - 1);
     let ones = _mm256_set1_ps(1.0);
     let zero = _mm256_setzero_ps();
     let c255 = _mm256_set1_epi32(255);
-    let (bucket, next) = (enc.bucket32.as_ptr(), enc.next.as_ptr());
+    let packed = enc.packed.as_ptr();
+    let low_bits = _mm256_set1_epi32((1 << SHIFT) - 1);
+    let code_bits = _mm256_set1_epi32(0xFF);
+    // one channel's quotients (x) -> codes, 8 lanes
+    let encode8 = |x: __m256| {
+        let bits = _mm256_castps_si256(x);
+        // below 2^-13 (negative values included: their bits are negative) -> 0; 1 and above -> 255; NaN -> 0
+        let inside = _mm256_and_si256(
+            _mm256_cmpgt_epi32(bits, _mm256_sub_epi32(low, _mm256_set1_epi32(1))),
+            _mm256_cmpgt_epi32(one, bits),
+        );
+        let from_low = _mm256_sub_epi32(_mm256_min_epi32(_mm256_max_epi32(bits, low), below_one), low);
+        let idx = _mm256_srli_epi32::<{ SHIFT as i32 }>(from_low);
+        // SAFETY: idx < packed.len() (clamped to [LOW, 1.0) above).
+        let entry = unsafe { _mm256_i32gather_epi32::<4>(packed, idx) };
+        // past the next code's threshold: the offset in the bucket >= the threshold's
+        let past = _mm256_cmpgt_epi32(
+            _mm256_add_epi32(_mm256_and_si256(from_low, low_bits), _mm256_set1_epi32(1)),
+            _mm256_srli_epi32::<8>(entry),
+        );
+        let code = _mm256_sub_epi32(_mm256_and_si256(entry, code_bits), past);
+        let high = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(x, ones)), c255);
+        _mm256_blendv_epi8(high, code, inside)
+    };
     // alpha: round half up of a * 255 in f64, clamped to [0, 255] (NaN -> 0)
     let alpha4 = |a: __m128| {
         let x = _mm256_add_pd(_mm256_mul_pd(_mm256_cvtps_pd(a), _mm256_set1_pd(255.0)), _mm256_set1_pd(0.5));
@@ -179,46 +216,43 @@ fn encode_rgba_avx2(data: &[f32], out: &mut [u8]) {
     };
     let mut i = 0;
     while i < whole {
-        // SAFETY: i + 8 <= data.len().
-        let v = unsafe { _mm256_loadu_ps(data.as_ptr().add(i)) };
-        let a = _mm256_permute_ps::<0xFF>(v);
-        let covered = _mm256_cmp_ps::<_CMP_GT_OQ>(a, zero);
-        if _mm256_movemask_ps(covered) == 0 {
-            // both texels transparent (alpha 0, or below or NaN): every code is 0
-            out[i..i + 8].fill(0);
-            i += 8;
+        // texels 2k and 2k + 1 in q[k]; SAFETY: i + 32 <= data.len().
+        let v: [__m256; 4] = std::array::from_fn(|k| unsafe { _mm256_loadu_ps(data.as_ptr().add(i + 8 * k)) });
+        let covered: [__m256; 4] =
+            std::array::from_fn(|k| _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_permute_ps::<0xFF>(v[k]), zero));
+        let any = _mm256_or_ps(_mm256_or_ps(covered[0], covered[1]), _mm256_or_ps(covered[2], covered[3]));
+        if _mm256_movemask_ps(any) == 0 {
+            // every texel transparent (alpha 0, or below or NaN): every code is 0
+            out[i..i + 32].fill(0);
+            i += 32;
             continue;
         }
         // a quotient by a <= 0 or NaN is discarded (0), as the portable encoder does
-        let x = _mm256_and_ps(_mm256_div_ps(v, a), covered);
-        let bits = _mm256_castps_si256(x);
-        // below 2^-13 (negative values included: their bits are negative) -> 0; 1 and above -> 255; NaN -> 0
-        let inside = _mm256_and_si256(
-            _mm256_cmpgt_epi32(bits, _mm256_sub_epi32(low, _mm256_set1_epi32(1))),
-            _mm256_cmpgt_epi32(one, bits),
+        let q: [__m256; 4] =
+            std::array::from_fn(|k| _mm256_and_ps(_mm256_div_ps(v[k], _mm256_permute_ps::<0xFF>(v[k])), covered[k]));
+        // transpose: lane m of each channel vector is texel [0, 2, 4, 6, 1, 3, 5, 7][m]
+        let t0 = _mm256_unpacklo_ps(q[0], q[1]); // r0 r2 g0 g2 | r1 r3 g1 g3
+        let t1 = _mm256_unpacklo_ps(q[2], q[3]); // r4 r6 g4 g6 | ...
+        let t2 = _mm256_unpackhi_ps(q[0], q[1]); // b0 b2 a0 a2 | ...
+        let t3 = _mm256_unpackhi_ps(q[2], q[3]);
+        let r = _mm256_shuffle_ps::<0x44>(t0, t1);
+        let g = _mm256_shuffle_ps::<0xEE>(t0, t1);
+        let b = _mm256_shuffle_ps::<0x44>(t2, t3);
+        // the alphas (not quotients) in the same lane order
+        let u2 = _mm256_unpackhi_ps(v[0], v[1]);
+        let u3 = _mm256_unpackhi_ps(v[2], v[3]);
+        let a = _mm256_shuffle_ps::<0xEE>(u2, u3);
+        let alpha = _mm256_set_m128i(alpha4(_mm256_extractf128_ps::<1>(a)), alpha4(_mm256_castps256_ps128(a)));
+        let codes = _mm256_or_si256(
+            _mm256_or_si256(encode8(r), _mm256_slli_epi32::<8>(encode8(g))),
+            _mm256_or_si256(_mm256_slli_epi32::<16>(encode8(b)), _mm256_slli_epi32::<24>(alpha)),
         );
-        let idx = _mm256_srli_epi32::<{ SHIFT as i32 }>(_mm256_sub_epi32(
-            _mm256_min_epi32(_mm256_max_epi32(bits, low), below_one),
-            low,
-        ));
-        // SAFETY: idx < bucket32.len() (clamped to [LOW, 1.0) above), and code + 1 <= 256 < next.len().
-        let code0 = unsafe { _mm256_i32gather_epi32::<4>(bucket, idx) };
-        let thr = unsafe { _mm256_i32gather_ps::<4>(next, _mm256_add_epi32(code0, _mm256_set1_epi32(1))) };
-        let code = _mm256_sub_epi32(code0, _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(x, thr)));
-        let high = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(x, ones)), c255);
-        let code = _mm256_blendv_epi8(high, code, inside);
-        // the two alpha codes into lanes 3 and 7
-        let alphas = alpha4(_mm_set_ps(0.0, 0.0, data[i + 7], data[i + 3]));
-        let alpha =
-            _mm256_permutevar8x32_epi32(_mm256_castsi128_si256(alphas), _mm256_set_epi32(1, 0, 0, 0, 0, 0, 0, 0));
-        let code = _mm256_blend_epi32::<0x88>(code, alpha);
-        let words = _mm256_packus_epi32(code, code);
-        let bytes = _mm256_packus_epi16(words, words);
-        let lo = _mm_cvtsi128_si32(_mm256_castsi256_si128(bytes)) as u32 as u64;
-        let hi = _mm_cvtsi128_si32(_mm256_extracti128_si256::<1>(bytes)) as u32 as u64;
-        let o: &mut [u8; 8] = (&mut out[i..i + 8]).try_into().expect("two texels");
-        *o = (lo | hi << 32).to_le_bytes();
-        i += 8;
+        // back to texel order
+        let codes = _mm256_permutevar8x32_epi32(codes, _mm256_set_epi32(7, 3, 6, 2, 5, 1, 4, 0));
+        let o: &mut [u8; 32] = (&mut out[i..i + 32]).try_into().expect("eight texels");
+        // SAFETY: o holds exactly 32 bytes.
+        unsafe { _mm256_storeu_si256(o.as_mut_ptr().cast(), codes) };
+        i += 32;
     }
     encode_row_portable(&data[whole..], &mut out[whole..], 4);
 }
@@ -828,7 +862,14 @@ mod tests {
         };
         let data: Vec<f32> = (0..200_003)
             .flat_map(|k| {
-                let a = if k % 7 == 0 { value(k + 1) } else { [1.0, 0.5, 0.25, 1.0 / 255.0][k % 4] };
+                // (a run of transparent texels: whole steps of the wide encoder skipped)
+                let a = if (64..200).contains(&k) {
+                    [0.0, -0.0][k % 2]
+                } else if k % 7 == 0 {
+                    value(k + 1)
+                } else {
+                    [1.0, 0.5, 0.25, 1.0 / 255.0][k % 4]
+                };
                 // alpha 1: the colour is the value itself (thresholds hit exactly)
                 [value(4 * k), value(4 * k + 2), value(4 * k + 3)].map(|c| c * a).into_iter().chain([a])
             })
@@ -838,17 +879,29 @@ mod tests {
         encode_row(&data, &mut wide, 4);
         encode_row_portable(&data, &mut portable, 4);
         assert!(wide == portable);
+        // opaque texels whose colours sweep the bit patterns up to 1.5 and hit every
+        // threshold and its neighbours (the packed table's offsets at each edge)
+        let mut colours: Vec<f32> =
+            t[1..].iter().flat_map(|x| [x.to_bits() - 1, x.to_bits(), x.to_bits() + 1]).map(f32::from_bits).collect();
+        colours.extend((0..=1.5f32.to_bits()).step_by(37).map(f32::from_bits));
+        colours.resize(colours.len().next_multiple_of(3), 0.5);
+        let data: Vec<f32> = colours.chunks_exact(3).flat_map(|c| [c[0], c[1], c[2], 1.0]).collect();
+        let mut wide = vec![0u8; data.len()];
+        encode_row(&data, &mut wide, 4);
+        for (k, (&v, &code)) in data.iter().zip(&wide).enumerate().filter(|(k, _)| k % 4 != 3) {
+            assert_eq!(code, srgb::encode_u8_exact(v), "value {k}: {v:e}");
+        }
     }
 
     #[test]
     fn wide_pair_row_matches_the_portable_one() {
         let n = 37; // output texels (odd: the portable tail runs too)
         let code = |k: usize, m: u64| ((k as u64 + 3).wrapping_mul(m).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as u8;
-        // alpha 0 in texels 4-11 of both rows (a transparent run), anywhere else by chance
+        // alpha 0 in texels 4-19 of both rows (a transparent run), anywhere else by chance
         let a: Vec<u8> =
-            (0..8 * n).map(|k| if (16..48).contains(&k) && k % 4 == 3 { 0 } else { code(k, 11) }).collect();
+            (0..8 * n).map(|k| if (16..80).contains(&k) && k % 4 == 3 { 0 } else { code(k, 11) }).collect();
         let b: Vec<u8> = (0..8 * n)
-            .map(|k| if k % 13 == 0 || ((16..48).contains(&k) && k % 4 == 3) { 0 } else { code(k, 17) })
+            .map(|k| if k % 13 == 0 || ((16..80).contains(&k) && k % 4 == 3) { 0 } else { code(k, 17) })
             .collect();
         let linear = |k: usize, m: u64| code(k, m) as f32 * 0.37 - 20.0;
         let la: Vec<f32> = (0..8 * n).map(|k| linear(k, 5)).collect();
