@@ -5,6 +5,10 @@
 //! bilinear lookups over the footprint (counts from the extent, so
 //! minification integrates every source texel and magnification is one
 //! smooth lookup), each weighted by the output map's area element dOmega.
+//! From a lat-long or Blinn-Newell source to a cube face, a small footprint
+//! away from the poles places its samples by its affine map in the source
+//! (within 1/50 texel of projecting each, tested) rather than by two
+//! arctangents per sample.
 //! `Linear` reads the source as one limited linear function per texel (see
 //! [`super::linear`]) and integrates it exactly over boxes with the
 //! footprint's extent; `Point` is one bilinear lookup per texel. Lookups are
@@ -77,13 +81,6 @@ impl<'a> Source<'a> {
         }
     }
 
-    /// How many source texels the small displacement `e` at direction `d`
-    /// (unit) spans: |J e| with J the Jacobian of the source's texel coordinates.
-    pub fn texels_along(&self, d: Vec3, e: Vec3) -> f32 {
-        let (a, b) = self.texel_step(d, e);
-        a.hypot(b)
-    }
-
     /// J e: the change of the source's texel coordinates (x, y) for the small
     /// displacement `e` at direction `d` (unit); for a cube, in the face of `d`.
     pub fn texel_step(&self, d: Vec3, e: Vec3) -> (f32, f32) {
@@ -144,9 +141,23 @@ pub(crate) fn floor_i32(x: f32) -> i32 {
 #[inline]
 fn sample_panorama(image: &Image, projection: Projection, d: Vec3, out: &mut [f32]) {
     let (u, v) = projection.uv_fast(d);
+    bilinear_panorama(image, projection, u * image.width() as f32 - 0.5, v * image.height() as f32 - 0.5, out)
+}
+
+/// [`sample_panorama`] at continuous coordinates (x, y) in texels, texel
+/// centres at integers; x may lie up to a texel beyond either side (it wraps).
+#[inline]
+fn bilinear_panorama(image: &Image, projection: Projection, x: f32, y: f32, out: &mut [f32]) {
     let (w, h) = (image.width() as i32, image.height() as i32);
-    let x = u * w as f32 - 0.5;
-    let y = v * h as f32 - 0.5;
+    let x = if projection == Projection::Sphere {
+        x
+    } else if x < -0.5 {
+        x + w as f32
+    } else if x >= w as f32 - 0.5 {
+        x - w as f32
+    } else {
+        x
+    };
     let (xi, yi) = (floor_i32(x), floor_i32(y));
     let (fx, fy) = (x - xi as f32, y - yi as f32);
     let (xi, yi) = (xi.clamp(-1, w - 1), yi.clamp(-1, h - 1));
@@ -332,13 +343,75 @@ fn footprint_axis(extent: f32, scale: f32, max: u32) -> Axis {
 /// (for the bilinear samplings).
 #[inline]
 fn sample_axes(src: &Source, target: Target, xf: f32, yf: f32, sampling: Sampling) -> (Axis, Axis) {
+    let p = sample_plan(src, target, xf, yf, sampling);
+    (p.x, p.y)
+}
+
+/// How the bilinear samplings sample one output texel: the counts along x
+/// and y, and the affine map that places the samples where it is accurate.
+struct Plan {
+    x: Axis,
+    y: Axis,
+    affine: Option<Affine>,
+}
+
+/// A footprint in a panorama source's texel coordinates (as
+/// `bilinear_panorama` takes them): its centre and the changes per output
+/// texel along x and y (J ex, J ey).
+#[derive(Clone, Copy)]
+struct Affine {
+    at: (f32, f32),
+    jx: (f32, f32),
+    jy: (f32, f32),
+}
+
+#[inline]
+fn sample_plan(src: &Source, target: Target, xf: f32, yf: f32, sampling: Sampling) -> Plan {
     let (scale, max) = match sampling {
-        Sampling::Point => return (Axis { n: 1, spread: 0.0 }, Axis { n: 1, spread: 0.0 }),
+        Sampling::Point => return Plan { x: Axis { n: 1, spread: 0.0 }, y: Axis { n: 1, spread: 0.0 }, affine: None },
         Sampling::Footprint { scale, max } => (scale, max),
         Sampling::Linear { .. } => unreachable!("box sampling has its own counts"),
     };
     let (centre, ex, ey) = target.axes(xf, yf);
-    (footprint_axis(src.texels_along(centre, ex), scale, max), footprint_axis(src.texels_along(centre, ey), scale, max))
+    let (jx, jy) = (src.texel_step(centre, ex), src.texel_step(centre, ey));
+    // (not hypot: a libm call per texel, and these steps neither overflow nor underflow)
+    let (ex2, ey2) = (jx.0 * jx.0 + jx.1 * jx.1, jy.0 * jy.0 + jy.1 * jy.1);
+    let (x, y) = (footprint_axis(ex2.sqrt(), scale, max), footprint_axis(ey2.sqrt(), scale, max));
+    let affine = if x.n * y.n > 1 { affine_footprint(src, target, centre, jx, jy, ex2.max(ey2)) } else { None };
+    Plan { x, y, affine }
+}
+
+/// For a lat-long or Blinn-Newell source and a cube face target: the
+/// footprint centred on `centre` (steps `jx`, `jy`, the larger squared
+/// `extent2`) as an affine map, where it is small and away from the poles,
+/// so that its stratified samples are placed by the map instead of a
+/// projection (two arctangents) each. The map's second-order error, about
+/// (extent / 2)^2 2 pi / (w r) texels (r the distance from the pole axis),
+/// is kept below 1/50 of a texel.
+#[inline]
+fn affine_footprint(
+    src: &Source,
+    target: Target,
+    centre: Vec3,
+    jx: (f32, f32),
+    jy: (f32, f32),
+    extent2: f32,
+) -> Option<Affine> {
+    let Source::Panorama { image, projection } = src else { return None };
+    let Target::Face { .. } = target else { return None };
+    let r2 = match projection {
+        Projection::LatLong => centre.x * centre.x + centre.z * centre.z,
+        Projection::BlinnNewell => centre.x * centre.x + centre.y * centre.y,
+        Projection::Sphere => return None,
+    };
+    let w = image.width() as f32;
+    // (false near the poles, r2 -> 0, and for steps of inf or NaN)
+    let accurate = extent2 * 0.25 * std::f32::consts::TAU < 0.02 * w * r2.sqrt();
+    if !accurate {
+        return None;
+    }
+    let (u, v) = projection.uv_fast(centre);
+    Some(Affine { at: (u * w - 0.5, v * image.height() as f32 - 0.5), jx, jy })
 }
 
 /// Boxes per axis for an output texel spanning `extent` source texels: one
@@ -522,9 +595,40 @@ fn render_lookups(src: &Source, target: Target, sampling: Sampling) -> Vec<f32> 
     let c = src.channels();
     render_texels(target, c, |xf, yf, out| {
         let mut val = [0.0f32; 4];
-        let (ax, ay) = sample_axes(src, target, xf, yf, sampling);
+        let Plan { x: ax, y: ay, affine } = sample_plan(src, target, xf, yf, sampling);
         let mut acc = [0.0f32; 4];
         let mut wsum = 0.0f32;
+        if let (Some(Affine { at: (x0, y0), jx, jy }), Target::Face { n, .. }, Source::Panorama { image, projection }) =
+            (affine, target, src)
+        {
+            // the face's area element from the plane coordinates alone
+            let k = 2.0 / n as f32;
+            for j in 0..ay.n {
+                let fy = ((j as f32 + 0.5) / ay.n as f32 - 0.5) * ay.spread;
+                let b = (yf + 0.5 + fy) * k - 1.0;
+                for i in 0..ax.n {
+                    let fx = ((i as f32 + 0.5) / ax.n as f32 - 0.5) * ax.spread;
+                    let a = (xf + 0.5 + fx) * k - 1.0;
+                    let q = 1.0 + a * a + b * b;
+                    let wgt = 1.0 / (q * q.sqrt());
+                    bilinear_panorama(
+                        image,
+                        *projection,
+                        x0 + fx * jx.0 + fy * jy.0,
+                        y0 + fx * jx.1 + fy * jy.1,
+                        &mut val[..c],
+                    );
+                    for k in 0..c {
+                        acc[k] += wgt * val[k];
+                    }
+                    wsum += wgt;
+                }
+            }
+            for k in 0..c {
+                out[k] = acc[k] / wsum;
+            }
+            return;
+        }
         for j in 0..ay.n {
             let sy = yf + 0.5 + ((j as f32 + 0.5) / ay.n as f32 - 0.5) * ay.spread;
             for i in 0..ax.n {
@@ -569,6 +673,51 @@ pub fn to_panorama(src: &Source, projection: Projection, width: u32, height: u32
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn affine_sample_positions_match_the_projection() {
+        // every sample the affine map places lies within 1/50 texel (plus
+        // rounding) of where projecting its direction puts it
+        for (w, h) in [(64u32, 32u32), (512, 256), (4096, 2048)] {
+            for projection in [Projection::LatLong, Projection::BlinnNewell] {
+                let image = Image::new(w, h, 1);
+                let src = Source::panorama(&image, projection);
+                for n in [8u32, 64, 256, 1024] {
+                    let (mut used, mut worst) = (0usize, 0.0f32);
+                    for face in Face::ALL {
+                        let target = Target::face(face, n);
+                        let step = (n / 64).max(1);
+                        for y in (0..n).step_by(step as usize) {
+                            for x in (0..n).step_by(step as usize) {
+                                let (xf, yf) = (x as f32, y as f32);
+                                let p = sample_plan(&src, target, xf, yf, Sampling::default());
+                                let Some(a) = p.affine else { continue };
+                                used += 1;
+                                for j in 0..p.y.n {
+                                    let fy = (j as f32 + 0.5) / p.y.n as f32 - 0.5;
+                                    for i in 0..p.x.n {
+                                        let fx = (i as f32 + 0.5) / p.x.n as f32 - 0.5;
+                                        let (d, _) = target.dir_weight(xf + 0.5 + fx, yf + 0.5 + fy);
+                                        let (u, v) = projection.uv_fast(d);
+                                        let ax = a.at.0 + fx * a.jx.0 + fy * a.jy.0;
+                                        let ay = a.at.1 + fx * a.jx.1 + fy * a.jy.1;
+                                        let dx = (ax - (u * w as f32 - 0.5)).rem_euclid(w as f32);
+                                        let dx = dx.min(w as f32 - dx);
+                                        worst = worst.max(dx.max((ay - (v * h as f32 - 0.5)).abs()));
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    assert!(worst < 0.02 + 2e-6 * w as f32, "{w}x{h} {projection:?} -> {n}: {worst}");
+                    // the map serves large sources at about equal density (4 lat-long texels per face texel) to 4:1
+                    if w >= 512 && (4 * n..=16 * n).contains(&w) {
+                        assert!(used > 0, "{w}x{h} {projection:?} -> {n}: unused");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn integer_floor_and_counts_match_std() {
