@@ -107,8 +107,9 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let n: u32 = if cfg.quick { 256 } else { 4096 };
     // from-base chains (a wide filter per level, and its f64 reference) run on a smaller image
     let small: u32 = if cfg.quick { 128 } else { 1024 };
-    // best of 5: the first runs also pay for first-touching their output pages
-    let reps = if cfg.quick { 1 } else { 5 };
+    // best of 11: the first runs also pay for first-touching their output pages, and
+    // the shared machine's bursts of load outlast a few 40 ms runs
+    let reps = if cfg.quick { 1 } else { 11 };
     let reps_f32 = if cfg.quick { 1 } else { 2 };
     let codes = test_rgba8(n);
     let chain_bytes = (0..full_chain_len(n, n)).map(|l| ((n >> l).max(1) as usize).pow(2) * 4).sum::<usize>();
