@@ -218,30 +218,24 @@ fn encode_rgba_avx2(data: &[f32], out: &mut [u8]) {
     while i < whole {
         // texels 2k and 2k + 1 in q[k]; SAFETY: i + 32 <= data.len().
         let v: [__m256; 4] = std::array::from_fn(|k| unsafe { _mm256_loadu_ps(data.as_ptr().add(i + 8 * k)) });
-        let covered: [__m256; 4] =
-            std::array::from_fn(|k| _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_permute_ps::<0xFF>(v[k]), zero));
-        let any = _mm256_or_ps(_mm256_or_ps(covered[0], covered[1]), _mm256_or_ps(covered[2], covered[3]));
-        if _mm256_movemask_ps(any) == 0 {
+        // transpose: lane m of each channel vector is texel [0, 2, 4, 6, 1, 3, 5, 7][m]
+        let t0 = _mm256_unpacklo_ps(v[0], v[1]); // r0 r2 g0 g2 | r1 r3 g1 g3
+        let t1 = _mm256_unpacklo_ps(v[2], v[3]); // r4 r6 g4 g6 | ...
+        let t2 = _mm256_unpackhi_ps(v[0], v[1]); // b0 b2 a0 a2 | ...
+        let t3 = _mm256_unpackhi_ps(v[2], v[3]);
+        let a = _mm256_shuffle_ps::<0xEE>(t2, t3);
+        let covered = _mm256_cmp_ps::<_CMP_GT_OQ>(a, zero);
+        if _mm256_movemask_ps(covered) == 0 {
             // every texel transparent (alpha 0, or below or NaN): every code is 0
             out[i..i + 32].fill(0);
             i += 32;
             continue;
         }
         // a quotient by a <= 0 or NaN is discarded (0), as the portable encoder does
-        let q: [__m256; 4] =
-            std::array::from_fn(|k| _mm256_and_ps(_mm256_div_ps(v[k], _mm256_permute_ps::<0xFF>(v[k])), covered[k]));
-        // transpose: lane m of each channel vector is texel [0, 2, 4, 6, 1, 3, 5, 7][m]
-        let t0 = _mm256_unpacklo_ps(q[0], q[1]); // r0 r2 g0 g2 | r1 r3 g1 g3
-        let t1 = _mm256_unpacklo_ps(q[2], q[3]); // r4 r6 g4 g6 | ...
-        let t2 = _mm256_unpackhi_ps(q[0], q[1]); // b0 b2 a0 a2 | ...
-        let t3 = _mm256_unpackhi_ps(q[2], q[3]);
-        let r = _mm256_shuffle_ps::<0x44>(t0, t1);
-        let g = _mm256_shuffle_ps::<0xEE>(t0, t1);
-        let b = _mm256_shuffle_ps::<0x44>(t2, t3);
-        // the alphas (not quotients) in the same lane order
-        let u2 = _mm256_unpackhi_ps(v[0], v[1]);
-        let u3 = _mm256_unpackhi_ps(v[2], v[3]);
-        let a = _mm256_shuffle_ps::<0xEE>(u2, u3);
+        let quotient = |x: __m256| _mm256_and_ps(_mm256_div_ps(x, a), covered);
+        let r = quotient(_mm256_shuffle_ps::<0x44>(t0, t1));
+        let g = quotient(_mm256_shuffle_ps::<0xEE>(t0, t1));
+        let b = quotient(_mm256_shuffle_ps::<0x44>(t2, t3));
         let alpha = _mm256_set_m128i(alpha4(_mm256_extractf128_ps::<1>(a)), alpha4(_mm256_castps256_ps128(a)));
         let codes = _mm256_or_si256(
             _mm256_or_si256(encode8(r), _mm256_slli_epi32::<8>(encode8(g))),
