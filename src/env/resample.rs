@@ -7,7 +7,7 @@
 //! smooth lookup), each weighted by the output map's area element dOmega.
 //! From a lat-long or Blinn-Newell source to a cube face, a small footprint
 //! away from the poles places its samples by its affine map in the source
-//! (within 1/50 texel of projecting each, tested) rather than by two
+//! (within 1/200 texel of projecting each, tested) rather than by two
 //! arctangents per sample.
 //! `Linear` reads the source as one limited linear function per texel (see
 //! [`super::linear`]) and integrates it exactly over boxes with the
@@ -387,7 +387,9 @@ fn sample_plan(src: &Source, target: Target, xf: f32, yf: f32, sampling: Samplin
 /// so that its stratified samples are placed by the map instead of a
 /// projection (two arctangents) each. The map's second-order error, about
 /// (extent / 2)^2 2 pi / (w r) texels (r the distance from the pole axis),
-/// is kept below 1/50 of a texel.
+/// is kept below 1/200 of a texel (at 1/50 the sky's error doubled at 4:1
+/// minification; at 1/200 the map serves about equal densities, where the
+/// time goes).
 #[inline]
 fn affine_footprint(
     src: &Source,
@@ -406,7 +408,7 @@ fn affine_footprint(
     };
     let w = image.width() as f32;
     // (false near the poles, r2 -> 0, and for steps of inf or NaN)
-    let accurate = extent2 * 0.25 * std::f32::consts::TAU < 0.02 * w * r2.sqrt();
+    let accurate = extent2 * 0.25 * std::f32::consts::TAU < 0.005 * w * r2.sqrt();
     if !accurate {
         return None;
     }
@@ -676,7 +678,7 @@ mod tests {
 
     #[test]
     fn affine_sample_positions_match_the_projection() {
-        // every sample the affine map places lies within 1/50 texel (plus
+        // every sample the affine map places lies within 1/200 texel (plus
         // rounding) of where projecting its direction puts it
         for (w, h) in [(64u32, 32u32), (512, 256), (4096, 2048)] {
             for projection in [Projection::LatLong, Projection::BlinnNewell] {
@@ -709,9 +711,9 @@ mod tests {
                             }
                         }
                     }
-                    assert!(worst < 0.02 + 2e-6 * w as f32, "{w}x{h} {projection:?} -> {n}: {worst}");
-                    // the map serves large sources at about equal density (4 lat-long texels per face texel) to 4:1
-                    if w >= 512 && (4 * n..=16 * n).contains(&w) {
+                    assert!(worst < 0.005 + 2e-6 * w as f32, "{w}x{h} {projection:?} -> {n}: {worst}");
+                    // the map serves large sources at equal density (w = 4 n: a face spans a quarter turn)
+                    if w >= 512 && w == 4 * n {
                         assert!(used > 0, "{w}x{h} {projection:?} -> {n}: unused");
                     }
                 }
