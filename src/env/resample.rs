@@ -145,7 +145,8 @@ fn sample_panorama(image: &Image, projection: Projection, d: Vec3, out: &mut [f3
 }
 
 /// [`sample_panorama`] at continuous coordinates (x, y) in texels, texel
-/// centres at integers; x may lie up to a texel beyond either side (it wraps).
+/// centres at integers; x may lie less than a turn (w) beyond either side
+/// (it wraps once).
 #[inline]
 fn bilinear_panorama(image: &Image, projection: Projection, x: f32, y: f32, out: &mut [f32]) {
     let (w, h) = (image.width() as i32, image.height() as i32);

@@ -216,7 +216,7 @@ fn encode_rgba_avx2(data: &[f32], out: &mut [u8]) {
     };
     let mut i = 0;
     while i < whole {
-        // texels 2k and 2k + 1 in q[k]; SAFETY: i + 32 <= data.len().
+        // texels 2k and 2k + 1 in v[k]; SAFETY: i + 32 <= data.len().
         let v: [__m256; 4] = std::array::from_fn(|k| unsafe { _mm256_loadu_ps(data.as_ptr().add(i + 8 * k)) });
         // transpose: lane m of each channel vector is texel [0, 2, 4, 6, 1, 3, 5, 7][m]
         let t0 = _mm256_unpacklo_ps(v[0], v[1]); // r0 r2 g0 g2 | r1 r3 g1 g3
