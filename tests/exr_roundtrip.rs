@@ -706,7 +706,11 @@ fn panicking_file(dir: &Path) -> PathBuf {
     path
 }
 
+// The corrupted tile makes the exr crate panic only with debug assertions and
+// overflow checks (the dev profile CI tests); in release it decodes it, and
+// no corruption tried (levels and tile indices out of range, sizes) panics there.
 #[test]
+#[cfg_attr(not(debug_assertions), ignore = "the exr crate panics on this file only with debug assertions")]
 fn a_panic_in_the_exr_crate_becomes_a_decode_error() {
     let dir = tempfile::tempdir().unwrap();
     let path = panicking_file(dir.path());
