@@ -599,48 +599,35 @@ fn render_lookups(src: &Source, target: Target, sampling: Sampling) -> Vec<f32> 
     render_texels(target, c, |xf, yf, out| {
         let mut val = [0.0f32; 4];
         let Plan { x: ax, y: ay, affine } = sample_plan(src, target, xf, yf, sampling);
+        // with an affine map: the source position from it, the face's area element from the plane coordinates
+        let mapped = match (affine, target, src) {
+            (Some(a), Target::Face { n, .. }, Source::Panorama { image, projection }) => {
+                Some((a, 2.0 / n as f32, *image, *projection))
+            }
+            _ => None,
+        };
         let mut acc = [0.0f32; 4];
         let mut wsum = 0.0f32;
-        if let (Some(Affine { at: (x0, y0), jx, jy }), Target::Face { n, .. }, Source::Panorama { image, projection }) =
-            (affine, target, src)
-        {
-            // the face's area element from the plane coordinates alone
-            let k = 2.0 / n as f32;
-            for j in 0..ay.n {
-                let fy = ((j as f32 + 0.5) / ay.n as f32 - 0.5) * ay.spread;
-                let b = (yf + 0.5 + fy) * k - 1.0;
-                for i in 0..ax.n {
-                    let fx = ((i as f32 + 0.5) / ax.n as f32 - 0.5) * ax.spread;
-                    let a = (xf + 0.5 + fx) * k - 1.0;
-                    let q = 1.0 + a * a + b * b;
-                    let wgt = 1.0 / (q * q.sqrt());
-                    bilinear_panorama(
-                        image,
-                        *projection,
-                        x0 + fx * jx.0 + fy * jy.0,
-                        y0 + fx * jx.1 + fy * jy.1,
-                        &mut val[..c],
-                    );
-                    for k in 0..c {
-                        acc[k] += wgt * val[k];
-                    }
-                    wsum += wgt;
-                }
-            }
-            for k in 0..c {
-                out[k] = acc[k] / wsum;
-            }
-            return;
-        }
         for j in 0..ay.n {
-            let sy = yf + 0.5 + ((j as f32 + 0.5) / ay.n as f32 - 0.5) * ay.spread;
+            let fy = ((j as f32 + 0.5) / ay.n as f32 - 0.5) * ay.spread;
+            let sy = yf + 0.5 + fy;
             for i in 0..ax.n {
-                let sx = xf + 0.5 + ((i as f32 + 0.5) / ax.n as f32 - 0.5) * ax.spread;
-                let (d, wgt) = target.dir_weight(sx, sy);
-                if wgt <= 0.0 {
-                    continue;
-                }
-                src.sample(d, &mut val[..c]);
+                let fx = ((i as f32 + 0.5) / ax.n as f32 - 0.5) * ax.spread;
+                let sx = xf + 0.5 + fx;
+                let wgt = if let Some((Affine { at: (x0, y0), jx, jy }, k, image, projection)) = mapped {
+                    let (a, b) = (sx * k - 1.0, sy * k - 1.0);
+                    let q = 1.0 + a * a + b * b;
+                    let (x, y) = (x0 + fx * jx.0 + fy * jy.0, y0 + fx * jx.1 + fy * jy.1);
+                    bilinear_panorama(image, projection, x, y, &mut val[..c]);
+                    1.0 / (q * q.sqrt())
+                } else {
+                    let (d, wgt) = target.dir_weight(sx, sy);
+                    if wgt <= 0.0 {
+                        continue;
+                    }
+                    src.sample(d, &mut val[..c]);
+                    wgt
+                };
                 for k in 0..c {
                     acc[k] += wgt * val[k];
                 }
