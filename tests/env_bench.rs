@@ -13,10 +13,20 @@ fn quick_env_bench_runs() {
     for t in tables {
         assert!(!t["rows"].as_array().unwrap().is_empty(), "{}", t["title"]);
     }
-    // the default footprint integration keeps the energy of the disc when minifying
+    // the integrating samplings keep the energy of the disc when minifying, and the
+    // default (area) beats a bilinear point sample on the RMS error of every conversion
     let minify = &tables[1]["rows"];
-    let energy = |row: &serde_json::Value| row[8].as_str().unwrap().parse::<f64>().unwrap().abs();
+    let number = |row: &serde_json::Value, k: usize| row[k].as_str().unwrap().parse::<f64>().unwrap();
     let rows = minify.as_array().unwrap();
-    let footprint = rows.iter().find(|r| r[1] == "footprint").unwrap();
-    assert!(energy(footprint) < 0.01, "{footprint}");
+    for name in ["area", "footprint"] {
+        let row = rows.iter().find(|r| r[1] == name).unwrap();
+        assert!(number(row, 8).abs() < 0.01, "{row}");
+    }
+    for t in &tables[..2] {
+        let rows = t["rows"].as_array().unwrap();
+        for area in rows.iter().filter(|r| r[1] == "area") {
+            let point = rows.iter().find(|r| r[0] == area[0] && r[1] == "bilinear point").unwrap();
+            assert!(number(area, 5) < number(point, 5), "{area} vs {point}");
+        }
+    }
 }

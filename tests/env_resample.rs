@@ -306,7 +306,8 @@ fn straight_alpha_is_filtered_premultiplied() {
     });
     assert_eq!(ll.alpha, texforge::image::AlphaMode::Straight);
     let src = EnvMap::Panorama { projection: Projection::LatLong, image: ll };
-    let EnvMap::Cube(c) = src.convert(Layout::Cube, 8, Sampling::default()) else { unreachable!() };
+    // (an odd face size, so that the edge, on the meridians x = 0, crosses the middle of texels)
+    let EnvMap::Cube(c) = src.convert(Layout::Cube, 7, Sampling::default()) else { unreachable!() };
     let mut partial = 0;
     for f in c.faces() {
         assert_eq!(f.alpha, texforge::image::AlphaMode::Straight);

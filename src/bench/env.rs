@@ -5,8 +5,8 @@
 //! texel averages are computed here in f64, independently of `env`:
 //! lat-long texels separably (Gauss-Legendre in colatitude times the closed
 //! form in longitude), cube texels by 2x2 Gauss-Legendre with the exact
-//! area element, and the disc by 32x32 midpoint sub-texels on the texels
-//! its rim crosses.
+//! area element, and the disc by subdividing the texels its rim crosses
+//! (exact solid angles of the parts, down to 2^-12 texel).
 
 use std::f64::consts::{PI, TAU};
 
@@ -116,13 +116,37 @@ impl Sky {
             .sum()
     }
 
-    fn sun(&self, d: DVec3) -> f64 {
-        if d.dot(self.sun) >= self.sun_cos { self.sun_radiance } else { 0.0 }
-    }
-
     /// True if a texel around `c` of angular radius `r` may touch the disc.
     fn near_sun(&self, c: DVec3, r: f64) -> bool {
         c.dot(self.sun).clamp(-1.0, 1.0).acos() <= self.sun_cos.acos() + r
+    }
+
+    /// The solid angle of the disc inside the texel region `r` = [x0, x1] x
+    /// [y0, y1], by subdivision: `cell` gives a region's centre, a bound on
+    /// its angular radius about the centre, and its exact solid angle.
+    /// Regions inside or outside the disc count whole; those its rim
+    /// crosses split in four, down to 2^-12 texel, where the centre decides
+    /// (an error of about 1e-6 of the texel's solid angle: the 32 x 32
+    /// midpoint grid this replaces was off by up to 1e-2 on rims that run
+    /// along its rows, a relative error of order 1 on a dim texel beside a
+    /// sun 235 times as bright).
+    fn disc_cover(&self, cell: &dyn Fn(f64, f64, f64, f64) -> (DVec3, f64, f64), r: [f64; 4], depth: u32) -> f64 {
+        let (c, reach, omega) = cell(r[0], r[1], r[2], r[3]);
+        let (dist, radius) = (c.dot(self.sun).clamp(-1.0, 1.0).acos(), self.sun_cos.acos());
+        if dist + reach <= radius {
+            return omega;
+        }
+        if dist - reach >= radius {
+            return 0.0;
+        }
+        if depth == 12 {
+            return if dist <= radius { omega } else { 0.0 };
+        }
+        let (xm, ym) = (0.5 * (r[0] + r[1]), 0.5 * (r[2] + r[3]));
+        [[r[0], xm, r[2], ym], [xm, r[1], r[2], ym], [r[0], xm, ym, r[3]], [xm, r[1], ym, r[3]]]
+            .iter()
+            .map(|&q| self.disc_cover(cell, q, depth + 1))
+            .sum()
     }
 
     /// Reference lat-long of w x h: per-texel averages.
@@ -185,18 +209,18 @@ impl Sky {
                 let rad = 2.0 * (PI / h as f64).hypot(TAU / w as f64 * (PI * vc).sin());
                 let mut sun = 0.0;
                 if self.near_sun(dir(uc, vc), rad) {
-                    const K: u32 = 32;
-                    let (mut acc, mut wsum) = (0.0, 0.0);
-                    for j in 0..K {
-                        let v = (y as f64 + (j as f64 + 0.5) / K as f64) / h as f64;
-                        let wgt = (PI * v).sin();
-                        for i in 0..K {
-                            let u = (x as f64 + (i as f64 + 0.5) / K as f64) / w as f64;
-                            acc += wgt * self.sun(dir(u, v));
-                            wsum += wgt;
-                        }
-                    }
-                    sun = acc / wsum;
+                    // texel [phi0, phi1] x [rho0, rho1] (rho: colatitude from +Y)
+                    let cell = |u0: f64, u1: f64, v0: f64, v1: f64| {
+                        let (r0, r1) = (PI * v0 / h as f64, PI * v1 / h as f64);
+                        let omega = TAU * (u1 - u0) / w as f64 * (r0.cos() - r1.cos());
+                        // a path along the meridian, then along the parallel, bounds the distance
+                        let widest = if r0 < 0.5 * PI && r1 > 0.5 * PI { 1.0 } else { r0.sin().max(r1.sin()) };
+                        let reach = 0.5 * ((r1 - r0) + TAU * (u1 - u0) / w as f64 * widest);
+                        (dir(0.5 * (u0 + u1) / w as f64, 0.5 * (v0 + v1) / h as f64), reach, omega)
+                    };
+                    sun = self.sun_radiance
+                        * self.disc_cover(&cell, [x as f64, x as f64 + 1.0, y as f64, y as f64 + 1.0], 0)
+                        / omega;
                 }
                 *o = sh / omega + sun;
             }
@@ -231,19 +255,23 @@ impl Sky {
                         let mut v = acc / wsum;
                         let (c, _) = at(x as f64 + 0.5, y as f64 + 0.5);
                         if self.near_sun(c, 4.0 / n as f64) {
-                            const K: u32 = 32;
-                            let (mut acc, mut wsum) = (0.0, 0.0);
-                            for j in 0..K {
-                                for i in 0..K {
-                                    let (d, wgt) = at(
-                                        x as f64 + (i as f64 + 0.5) / K as f64,
-                                        y as f64 + (j as f64 + 0.5) / K as f64,
-                                    );
-                                    acc += wgt * self.sun(d);
-                                    wsum += wgt;
-                                }
-                            }
-                            v += acc / wsum;
+                            // texel [a0, a1] x [b0, b1] of the face plane at distance 1
+                            let cell = |x0: f64, x1: f64, y0: f64, y1: f64| {
+                                let p = |px: f64, py: f64| {
+                                    (m + (2.0 * px / n as f64 - 1.0) * s + (2.0 * py / n as f64 - 1.0) * t).normalize()
+                                };
+                                let c = p(0.5 * (x0 + x1), 0.5 * (y0 + y1));
+                                // the texel lies inside the cap through its farthest corner (its edges are great circles)
+                                let reach = [p(x0, y0), p(x1, y0), p(x0, y1), p(x1, y1)]
+                                    .iter()
+                                    .map(|k| k.dot(c).clamp(-1.0, 1.0).acos())
+                                    .fold(0.0, f64::max);
+                                (c, reach, plane_rect_solid_angle(n, x0, x1, y0, y1))
+                            };
+                            let omega = plane_rect_solid_angle(n, x as f64, x as f64 + 1.0, y as f64, y as f64 + 1.0);
+                            v += self.sun_radiance
+                                * self.disc_cover(&cell, [x as f64, x as f64 + 1.0, y as f64, y as f64 + 1.0], 0)
+                                / omega;
                         }
                         *o = v;
                     }
@@ -252,6 +280,16 @@ impl Sky {
             })
             .collect()
     }
+}
+
+/// The exact solid angle of [x0, x1] x [y0, y1] (texel units) of a cube
+/// face of n texels: the plane rectangle at distance 1 seen from the centre.
+fn plane_rect_solid_angle(n: u32, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+    let f = |x: f64, y: f64| {
+        let (a, b) = (2.0 * x / n as f64 - 1.0, 2.0 * y / n as f64 - 1.0);
+        (a * b).atan2((1.0 + a * a + b * b).sqrt())
+    };
+    f(x1, y1) - f(x0, y1) - f(x1, y0) + f(x0, y0)
 }
 
 fn rgb_image(w: u32, h: u32, values: &[f64]) -> Image {
@@ -379,7 +417,14 @@ fn sampling_name(s: Sampling) -> String {
         Sampling::Footprint { scale, .. } => format!("footprint x{scale}"),
         Sampling::Linear { scale: 1.0, .. } => "linear".into(),
         Sampling::Linear { scale, .. } => format!("linear x{scale}"),
+        Sampling::Area { scale: 1.0, .. } => "area".into(),
+        Sampling::Area { scale, .. } => format!("area x{scale}"),
     }
+}
+
+/// The samples per texel column: none for the area sampling, which takes no samples.
+fn samples(n: f64, s: Sampling) -> Option<f64> {
+    if matches!(s, Sampling::Area { .. }) { None } else { Some(n) }
 }
 
 fn cells(e: &Errors) -> Vec<String> {
@@ -401,6 +446,8 @@ fn score_ll(l: &Image, reference: &[f64], sky: &Sky) -> Vec<String> {
 
 const LINEAR: Sampling = Sampling::Linear { scale: 1.0, max: 32 };
 const POINT: Sampling = Sampling::Point;
+const AREA: Sampling = Sampling::Area { scale: 1.0, max: 32 };
+const FOOTPRINT: Sampling = Sampling::Footprint { scale: 1.0, max: 32 };
 
 /// One measured conversion, as a table row.
 struct Row<'a> {
@@ -471,21 +518,21 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         let cube_source = Source::cube(&src_cube);
         let last = n == *sizes.last().expect("sizes");
         let mut row = Row { table: &mut t, threads: cfg.threads, reps };
-        for s in [Sampling::default(), LINEAR, POINT] {
-            let spt = resample::mean_samples(&ll_source, None, n, s);
+        for s in [AREA, FOOTPRINT, LINEAR, POINT] {
+            let spt = samples(resample::mean_samples(&ll_source, None, n, s), s);
             row.add(
                 format!("latlong {}x{h} -> cube {n}^2", 2 * h),
                 s,
-                Some(spt),
+                spt,
                 true,
                 || resample::to_cube(&ll_source, n, s),
                 |c: &CubeMap| score_cube(c, &ref_cube, &sky),
             );
-            let spt = resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s);
+            let spt = samples(resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s), s);
             row.add(
                 format!("cube {n}^2 -> latlong {}x{h}", 2 * h),
                 s,
-                Some(spt),
+                spt,
                 true,
                 || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
                 |l: &Image| score_ll(l, &ref_ll, &sky),
@@ -529,21 +576,21 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     for div in [4u32, 16] {
         let (n, h) = (big_n / div, big_h / div);
         let (ref_cube, ref_ll) = (sky.cube(n), sky.latlong(2 * h, h));
-        for s in [Sampling::default(), LINEAR, POINT] {
-            let spt = resample::mean_samples(&ll_source, None, n, s);
+        for s in [AREA, FOOTPRINT, LINEAR, POINT] {
+            let spt = samples(resample::mean_samples(&ll_source, None, n, s), s);
             row.add(
                 format!("latlong {}x{big_h} -> cube {n}^2", 2 * big_h),
                 s,
-                Some(spt),
+                spt,
                 false,
                 || resample::to_cube(&ll_source, n, s),
                 |c: &CubeMap| score_cube(c, &ref_cube, &sky),
             );
-            let spt = resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s);
+            let spt = samples(resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s), s);
             row.add(
                 format!("cube {big_n}^2 -> latlong {}x{h}", 2 * h),
                 s,
-                Some(spt),
+                spt,
                 false,
                 || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
                 |l: &Image| score_ll(l, &ref_ll, &sky),

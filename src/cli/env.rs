@@ -47,13 +47,16 @@ pub struct EnvArgs {
     /// Accept a lat-long / Blinn-Newell map that is not 2:1, or a sphere map that is not square.
     #[arg(long)]
     pub force: bool,
-    /// footprint (default): integrate each output texel's footprint with
-    /// stratified bilinear lookups (no aliasing, no ringing, energy kept,
-    /// seamless); linear: integrate the source taken as one limited linear
-    /// function per texel exactly over the footprint (sharper, no light from
-    /// texels the footprint does not overlap, 1.2-2.5x slower, energy kept
-    /// closely); point: one bilinear lookup per texel (aliases when minifying).
-    #[arg(long, value_enum, default_value_t = SamplingArg::Footprint)]
+    /// area (default): integrate the source exactly over each output
+    /// texel's footprint polygon, the source taken as one limited linear
+    /// function per texel, or two levels split by a line at sharp edges of
+    /// high contrast such as a sun's rim (no aliasing, no ringing, no blur
+    /// of its own, energy kept, seamless); footprint: stratified bilinear
+    /// lookups over the footprint (faster, blurs by a source texel); linear:
+    /// the limited linear function over axis-aligned boxes (energy kept
+    /// closely); point: one bilinear lookup per texel (aliases when
+    /// minifying). See BENCHMARKS.md for their speed and error.
+    #[arg(long, value_enum, default_value_t = SamplingArg::Area)]
     pub sampling: SamplingArg,
     /// Output encoding, as for `convert` (PNG 8 | 16, EXR half | float, KTX2 rgba16f, rgba32f, rgb9e5, ...).
     #[arg(long, value_name = "F")]
@@ -64,6 +67,7 @@ pub struct EnvArgs {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SamplingArg {
+    Area,
     Footprint,
     Linear,
     Point,
@@ -122,7 +126,8 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
 
     let size = args.size.unwrap_or_else(|| map.default_size(args.to));
     let sampling = match args.sampling {
-        SamplingArg::Footprint => Sampling::default(),
+        SamplingArg::Area => Sampling::default(),
+        SamplingArg::Footprint => Sampling::Footprint { scale: 1.0, max: 32 },
         SamplingArg::Linear => Sampling::Linear { scale: 1.0, max: 32 },
         SamplingArg::Point => Sampling::Point,
     };

@@ -72,7 +72,9 @@ fn limit(v: f32, sx: f32, sy: f32, rx: f32, ry: f32, lo: f32, hi: f32) -> (f32, 
     if reach <= 0.0 {
         return (0.0, 0.0);
     }
-    let room = (hi - v).min(v - lo).max(0.0);
+    let (up, down) = (hi - v, v - lo);
+    let room = if up < down { up } else { down };
+    let room = if room > 0.0 { room } else { 0.0 };
     if room >= reach {
         (sx, sy)
     } else {
@@ -154,20 +156,31 @@ impl Linear {
             let (down, down_shift, pd) =
                 if y + 1 == h { (h - 1, half, 2.0 * h as f32 - ybar[h - 1]) } else { (y + 1, 0, ybar[y + 1]) };
             let inv_dy = 1.0 / (pd - pu);
-            let row = |r: usize, shift: usize| -> Vec<f32> {
+            // a row's texel x (over a pole: half a turn away)
+            let row = |r: usize, shift: usize| {
                 let s = &src[r * w * c..(r + 1) * w * c];
-                if shift == 0 { s.to_vec() } else { [&s[shift * c..], &s[..shift * c]].concat() }
+                move |x: usize| {
+                    let x = x + shift;
+                    let x = if x >= w { x - w } else { x };
+                    &s[x * c..(x + 1) * c]
+                }
             };
             let (ur, dr) = (row(up, up_shift), row(down, down_shift));
             let cur = &src[y * w * c..(y + 1) * w * c];
-            // the vertical min and max of the three rows, then across three columns
             let mut vmin = vec![0.0f32; w * c];
             let mut vmax = vec![0.0f32; w * c];
-            for i in 0..w * c {
-                let (a, b, d) = (ur[i], cur[i], dr[i]);
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                vmin[i] = if d < lo { d } else { lo };
-                vmax[i] = if d > hi { d } else { hi };
+            let mut slope_y = vec![0.0f32; w * c];
+            // the vertical min and max of the three rows, then across three columns
+            for x in 0..w {
+                let (u, d) = (ur(x), dr(x));
+                for k in 0..c {
+                    let i = x * c + k;
+                    let (a, b, e) = (u[k], cur[i], d[k]);
+                    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                    vmin[i] = if e < lo { e } else { lo };
+                    vmax[i] = if e > hi { e } else { hi };
+                    slope_y[i] = (e - a) * inv_dy;
+                }
             }
             for x in 0..w {
                 let (xl, xr) = (if x == 0 { w - 1 } else { x - 1 }, wrap(x + 1));
@@ -176,10 +189,14 @@ impl Linear {
                     let (i, il, ir) = (x * c + k, xl * c + k, xr * c + k);
                     let v = cur[i];
                     let sx = 0.5 * (cur[ir] - cur[il]);
-                    let sy = (dr[i] - ur[i]) * inv_dy;
-                    let lo = vmin[il].min(vmin[i]).min(vmin[ir]);
-                    let hi = vmax[il].max(vmax[i]).max(vmax[ir]);
-                    let (sx, sy) = limit(v, sx, sy, 0.5, ry, lo, hi);
+                    // (plain comparisons: f32::min and max, which handle NaN, cost more here)
+                    let (a, b, d) = (vmin[il], vmin[i], vmin[ir]);
+                    let lo = if a < b { a } else { b };
+                    let lo = if d < lo { d } else { lo };
+                    let (a, b, d) = (vmax[il], vmax[i], vmax[ir]);
+                    let hi = if a > b { a } else { b };
+                    let hi = if d > hi { d } else { hi };
+                    let (sx, sy) = limit(v, sx, slope_y[i], 0.5, ry, lo, hi);
                     o[k] = v;
                     o[c + k] = sx;
                     o[2 * c + k] = sy;
@@ -191,6 +208,41 @@ impl Linear {
 
     pub fn channels(&self) -> usize {
         self.channels
+    }
+
+    /// (w, h) of a panorama's reconstruction; None for a cube.
+    pub(crate) fn panorama_size(&self) -> Option<(u32, u32)> {
+        match &self.kind {
+            Kind::Panorama { w, h, .. } => Some((*w, *h)),
+            Kind::Cube { .. } => None,
+        }
+    }
+
+    /// The face size of a cube's reconstruction; None for a panorama.
+    pub(crate) fn cube_size(&self) -> Option<u32> {
+        match &self.kind {
+            Kind::Cube { n } => Some(*n),
+            Kind::Panorama { .. } => None,
+        }
+    }
+
+    /// A cube texel's values, x-slopes and y-slopes (`channels` each), x
+    /// and y inside the face; they are anchored at its solid-angle centroid.
+    #[inline]
+    pub(crate) fn cube_texel(&self, face: usize, x: usize, y: usize) -> &[f32] {
+        let Kind::Cube { n } = &self.kind else { unreachable!("a cube's reconstruction") };
+        let stride = *n as usize + 2;
+        let o = ((face * stride + y + 1) * stride + x + 1) * 3 * self.channels;
+        &self.data[o..o + 3 * self.channels]
+    }
+
+    /// A panorama texel's values, x-slopes and y-slopes (`channels` each),
+    /// and the y of its centroid (its x is the column's middle).
+    #[inline]
+    pub(crate) fn panorama_texel(&self, x: usize, y: usize) -> (&[f32], f32) {
+        let Kind::Panorama { w, ybar, .. } = &self.kind else { unreachable!("a panorama's reconstruction") };
+        let o = (y * *w as usize + x) * 3 * self.channels;
+        (&self.data[o..o + 3 * self.channels], ybar[y])
     }
 
     /// The pieces of the box [x - hx, x + hx] along one axis, clamped to

@@ -15,6 +15,7 @@ pub mod cube;
 pub mod dir;
 pub mod linear;
 pub mod mips;
+pub mod remap;
 pub mod resample;
 pub mod sh;
 

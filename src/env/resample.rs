@@ -20,6 +20,7 @@ use rayon::prelude::*;
 use super::cube::{BorderedCube, CubeMap};
 use super::dir::{Face, Projection};
 use super::linear::Linear;
+use super::remap::{CubeRemap, Interfaces, MAX_SEGMENTS, Remap, Scratch};
 use crate::image::Image;
 
 /// How many samples each output texel takes.
@@ -43,11 +44,15 @@ pub enum Sampling {
     /// only closely where footprints turn against the source's axes. Sphere
     /// map sources, which have no such reconstruction, take `Footprint`.
     Linear { scale: f32, max: u32 },
+    /// Exact overlaps of each footprint polygon with the source texels (see
+    /// [`super::remap`]), from a lat-long or Blinn-Newell source; elsewhere
+    /// (cube and sphere map sources, footprints at the poles) `Linear`.
+    Area { scale: f32, max: u32 },
 }
 
 impl Default for Sampling {
     fn default() -> Self {
-        Sampling::Footprint { scale: 1.0, max: 32 }
+        Sampling::Area { scale: 1.0, max: 32 }
     }
 }
 
@@ -206,6 +211,18 @@ impl Target {
         match self {
             Target::Face { n, .. } => (n, n),
             Target::Panorama { w, h, .. } => (w, h),
+        }
+    }
+
+    /// Direction at continuous texel coordinates (x, y), not normalized.
+    #[inline]
+    fn point(self, x: f32, y: f32) -> Vec3 {
+        match self {
+            Target::Face { n, m, s, t } => {
+                let k = 2.0 / n as f32;
+                m + (x * k - 1.0) * s + (y * k - 1.0) * t
+            }
+            Target::Panorama { projection, w, h } => projection.dir(x / w as f32, y / h as f32),
         }
     }
 
@@ -371,7 +388,7 @@ fn sample_plan(src: &Source, target: Target, xf: f32, yf: f32, sampling: Samplin
     let (scale, max) = match sampling {
         Sampling::Point => return Plan { x: Axis { n: 1, spread: 0.0 }, y: Axis { n: 1, spread: 0.0 }, affine: None },
         Sampling::Footprint { scale, max } => (scale, max),
-        Sampling::Linear { .. } => unreachable!("box sampling has its own counts"),
+        Sampling::Linear { .. } | Sampling::Area { .. } => unreachable!("box sampling has its own counts"),
     };
     let (centre, ex, ey) = target.axes(xf, yf);
     let (jx, jy) = (src.texel_step(centre, ex), src.texel_step(centre, ey));
@@ -466,9 +483,10 @@ fn half_widths(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
 /// (every layout but the sphere map has one).
 fn effective(src: &Source, sampling: Sampling) -> Sampling {
     match (sampling, src) {
-        (Sampling::Linear { scale, max }, Source::Panorama { projection: Projection::Sphere, .. }) => {
-            Sampling::Footprint { scale, max }
-        }
+        (
+            Sampling::Linear { scale, max } | Sampling::Area { scale, max },
+            Source::Panorama { projection: Projection::Sphere, .. },
+        ) => Sampling::Footprint { scale, max },
         _ => sampling,
     }
 }
@@ -494,7 +512,7 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
                 (0..w)
                     .map(|x| {
                         let (xf, yf) = (x as f32, y as f32);
-                        if let Sampling::Linear { scale, max } = sampling {
+                        if let Sampling::Linear { scale, max } | Sampling::Area { scale, max } = sampling {
                             let b = box_axes(src, t, xf, yf, scale, max);
                             return (b.nx * b.ny) as u64;
                         }
@@ -510,20 +528,37 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
     total as f64 / texels as f64
 }
 
-/// The reconstruction the box sampling reads, when `sampling` needs one.
-fn reconstruction(src: &Source, sampling: Sampling) -> Option<Linear> {
-    match (effective(src, sampling), src) {
-        (Sampling::Linear { .. }, Source::Cube(b)) => Some(Linear::cube(b)),
-        (Sampling::Linear { .. }, Source::Panorama { image, projection }) => Linear::panorama(image, *projection),
+/// What the box and area samplings read: the source's reconstruction, and
+/// for the area sampling of a panorama its interface texels.
+struct Reconstruction {
+    lin: Linear,
+    interfaces: Option<Interfaces>,
+}
+
+/// The reconstruction `sampling` reads, when it needs one.
+fn reconstruction(src: &Source, sampling: Sampling) -> Option<Reconstruction> {
+    let lin = match (effective(src, sampling), src) {
+        (Sampling::Linear { .. } | Sampling::Area { .. }, Source::Cube(b)) => Linear::cube(b),
+        (Sampling::Linear { .. } | Sampling::Area { .. }, Source::Panorama { image, projection }) => {
+            Linear::panorama(image, *projection)?
+        }
+        _ => return None,
+    };
+    let interfaces = match (sampling, src) {
+        (Sampling::Area { .. }, Source::Panorama { image, .. }) => Some(Interfaces::panorama(image)),
+        (Sampling::Area { .. }, Source::Cube(b)) => Some(Interfaces::cube(b)),
         _ => None,
-    }
+    };
+    Some(Reconstruction { lin, interfaces })
 }
 
 /// Render `target` from `src` (with its reconstruction `lin` for the box
 /// sampling) into w x h x channels texels, rows in parallel.
-fn render(src: &Source, lin: Option<&Linear>, target: Target, sampling: Sampling) -> Vec<f32> {
-    match (effective(src, sampling), lin) {
-        (Sampling::Linear { scale, max }, Some(lin)) => render_boxes(src, lin, target, scale, max),
+fn render(src: &Source, rec: Option<&Reconstruction>, target: Target, sampling: Sampling) -> Vec<f32> {
+    match (effective(src, sampling), rec) {
+        (Sampling::Linear { scale, max }, Some(rec)) => render_boxes(src, &rec.lin, target, scale, max),
+        (Sampling::Area { scale, max }, Some(rec)) => render_area(src, rec, target, scale, max),
+        (Sampling::Area { scale, max }, None) => render_lookups(src, target, Sampling::Footprint { scale, max }),
         (Sampling::Linear { scale, max }, None) => render_lookups(src, target, Sampling::Footprint { scale, max }),
         (s, _) => render_lookups(src, target, s),
     }
@@ -534,8 +569,111 @@ fn render(src: &Source, lin: Option<&Linear>, target: Target, sampling: Sampling
 /// part's size (its extent along each source axis, J e), weighted by the
 /// output's area element.
 fn render_boxes(src: &Source, lin: &Linear, target: Target, scale: f32, max: u32) -> Vec<f32> {
+    render_texels(target, src.channels(), |xf, yf, out| box_texel(src, lin, target, xf, yf, scale, max, out))
+}
+
+/// The area sampling: exact footprint polygons from a panorama source, the
+/// box sampling where a footprint is not one (at the poles) and for other
+/// sources and sphere map targets.
+fn render_area(src: &Source, rec: &Reconstruction, target: Target, scale: f32, max: u32) -> Vec<f32> {
+    let lin = &rec.lin;
+    let (Some(interfaces), false) =
+        (&rec.interfaces, matches!(target, Target::Panorama { projection: Projection::Sphere, .. }))
+    else {
+        return render_boxes(src, lin, target, scale, max);
+    };
+    // the source's texels per radian, where they are largest
+    let source_density = match src {
+        Source::Panorama { image, .. } => image.height() as f32 / std::f32::consts::PI,
+        Source::Cube(b) => 0.5 * b.size() as f32,
+    };
+    match src {
+        Source::Panorama { projection, .. } => {
+            let Some(remap) = Remap::new(lin, interfaces, *projection) else {
+                return render_boxes(src, lin, target, scale, max);
+            };
+            render_footprints(
+                target,
+                src.channels(),
+                source_density,
+                |d| remap.position(d),
+                |points, scratch, out| remap.mean(points, scratch, out),
+                |xf, yf, out| box_texel(src, lin, target, xf, yf, scale, max, out),
+            )
+        }
+        Source::Cube(_) => {
+            let Some(remap) = CubeRemap::new(lin, interfaces) else {
+                return render_boxes(src, lin, target, scale, max);
+            };
+            render_footprints(
+                target,
+                src.channels(),
+                source_density,
+                |d| d,
+                |dirs, scratch, out| remap.mean(dirs, scratch, out),
+                |xf, yf, out| box_texel(src, lin, target, xf, yf, scale, max, out),
+            )
+        }
+    }
+}
+
+/// The area sampling's loop: each output texel's footprint as the points
+/// around it (`point` of the directions at its corners and along its
+/// edges; neighbours share them, so each is computed once), `mean` of
+/// them, or `fallback` where `mean` cannot take the footprint.
+fn render_footprints<P: Copy + Default + Send + Sync>(
+    target: Target,
+    c: usize,
+    source_density: f32,
+    point: impl Fn(Vec3) -> P + Sync,
+    mean: impl Fn(&[P], &mut Scratch, &mut [f32]) -> bool + Sync,
+    fallback: impl Fn(f32, f32, &mut [f32]) + Sync,
+) -> Vec<f32> {
+    // edges of several segments where footprints are large, so that they follow the curved edges
+    let (w, h) = target.size();
+    let texels_per_radian = match target {
+        Target::Face { n, .. } => 0.5 * n as f32,
+        Target::Panorama { h, .. } => h as f32 / std::f32::consts::PI,
+    };
+    let extent = source_density / texels_per_radian;
+    let seg = (1 + (extent * 0.25) as usize).min(MAX_SEGMENTS);
+    let gw = w as usize * seg + 1;
+    let mut grid = vec![P::default(); gw * (h as usize * seg + 1)];
+    grid.par_chunks_mut(gw).enumerate().for_each(|(gy, row)| {
+        let t = 1.0 / seg as f32;
+        for (gx, p) in row.iter_mut().enumerate() {
+            *p = point(target.point(gx as f32 * t, gy as f32 * t));
+        }
+    });
+    let mut data = vec![0.0f32; w as usize * h as usize * c];
+    data.par_chunks_mut(w as usize * c).enumerate().for_each(|(yi, row)| {
+        let mut scratch = Scratch::default();
+        let mut points = [P::default(); 4 * MAX_SEGMENTS];
+        for (xi, out) in row.chunks_exact_mut(c).enumerate() {
+            let (x, y) = (xi * seg, yi * seg);
+            for k in 0..seg {
+                points[k] = grid[y * gw + x + k];
+                points[seg + k] = grid[(y + k) * gw + x + seg];
+                points[2 * seg + k] = grid[(y + seg) * gw + x + seg - k];
+                points[3 * seg + k] = grid[(y + seg - k) * gw + x];
+            }
+            let (xf, yf) = (xi as f32, yi as f32);
+            if target.covers(xf + 0.5, yf + 0.5) && !mean(&points[..4 * seg], &mut scratch, out) {
+                fallback(xf, yf, out);
+            }
+        }
+    });
+    data
+}
+
+/// One output texel of the box sampling: split into nx x ny parts, each
+/// part the exact integral of the reconstruction over a box in the source
+/// of the part's size (its extent along each source axis, J e), weighted by
+/// the output's area element.
+#[allow(clippy::too_many_arguments)]
+fn box_texel(src: &Source, lin: &Linear, target: Target, xf: f32, yf: f32, scale: f32, max: u32, out: &mut [f32]) {
     let c = src.channels();
-    render_texels(target, c, |xf, yf, out| {
+    {
         let mut val = [0.0f32; 4];
         let BoxAxes { centre, sx: stx, sy: sty, nx, ny } = box_axes(src, target, xf, yf, scale, max);
         let mut reference = [0.0f32; 4];
@@ -577,7 +715,7 @@ fn render_boxes(src: &Source, lin: &Linear, target: Target, scale: f32, max: u32
                 out[k] = reference[k] + acc[k] / wsum;
             }
         }
-    })
+    }
 }
 
 /// Every texel of `target` (`c` values each) from `texel(x, y, out)` at its
@@ -680,7 +818,7 @@ mod tests {
                         for y in (0..n).step_by(step as usize) {
                             for x in (0..n).step_by(step as usize) {
                                 let (xf, yf) = (x as f32, y as f32);
-                                let p = sample_plan(&src, target, xf, yf, Sampling::default());
+                                let p = sample_plan(&src, target, xf, yf, Sampling::Footprint { scale: 1.0, max: 32 });
                                 let Some(a) = p.affine else { continue };
                                 used += 1;
                                 for j in 0..p.y.n {
