@@ -1,6 +1,7 @@
-//! `--sampling linear` (the limited piecewise-linear reconstruction,
-//! integrated over each output texel's footprint) against answers computed
-//! here independently: constants, whole-texel area-weighted means with exact
+//! The samplings that read the limited piecewise-linear reconstruction,
+//! `--sampling linear` (integrated over boxes) and `area` (the default,
+//! integrated over footprint polygons), against answers computed here
+//! independently: constants, whole-texel area-weighted means with exact
 //! solid angles, and no light beyond the texels a footprint overlaps.
 
 use texforge::env::dir::*;
@@ -9,6 +10,7 @@ use texforge::env::{CubeMap, EnvMap, Layout};
 use texforge::image::Image;
 
 const LINEAR: Sampling = Sampling::Linear { scale: 1.0, max: 32 };
+const AREA: Sampling = Sampling::Area { scale: 1.0, max: 32 };
 
 /// A fixed pseudo-random value in [0.5, 4.5) for texel index `i`.
 fn value(i: u64) -> f32 {
@@ -37,12 +39,20 @@ fn a_constant_map_stays_exactly_constant() {
         EnvMap::Panorama { projection: Projection::BlinnNewell, image: bn },
     ];
     // magnifying, about the same density and minifying, to cubes and panoramas
-    for src in &sources {
-        for to in [Layout::Cube, Layout::Panorama(Projection::LatLong), Layout::Panorama(Projection::BlinnNewell)] {
-            for size in [3u32, 7, 12, 25, 40] {
-                let out = src.convert(to, size, LINEAR);
-                let bad: Vec<f32> = values(&out).into_iter().filter(|&x| x != v).collect();
-                assert!(bad.is_empty(), "{} {size}: {} texels not {v}, e.g. {:?}", to.name(), bad.len(), &bad[..1]);
+    for sampling in [LINEAR, AREA] {
+        for src in &sources {
+            for to in [Layout::Cube, Layout::Panorama(Projection::LatLong), Layout::Panorama(Projection::BlinnNewell)] {
+                for size in [3u32, 7, 12, 25, 40] {
+                    let out = src.convert(to, size, sampling);
+                    let bad: Vec<f32> = values(&out).into_iter().filter(|&x| x != v).collect();
+                    assert!(
+                        bad.is_empty(),
+                        "{sampling:?} {} {size}: {} texels not {v}, e.g. {:?}",
+                        to.name(),
+                        bad.len(),
+                        &bad[..1]
+                    );
+                }
             }
         }
     }
@@ -50,12 +60,18 @@ fn a_constant_map_stays_exactly_constant() {
 
 #[test]
 fn whole_source_texels_give_the_area_weighted_mean() {
+    for (sampling, cube_tolerance) in [(LINEAR, 1e-4), (AREA, 2e-5)] {
+        whole_texels(sampling, cube_tolerance);
+    }
+}
+
+fn whole_texels(sampling: Sampling, cube_tolerance: f64) {
     // values constant per source texel; every output texel covers k x k whole
     // source texels, so its exact average is sum(v Omega) / sum(Omega) of them
     let (w, h, k) = (256u32, 128u32, 4u32);
     let ll = Image::from_fn(w, h, 1, |x, y, _| value((y * w + x) as u64));
     let src = Source::panorama(&ll, Projection::LatLong);
-    let out = resample::to_panorama(&src, Projection::LatLong, w / k, h / k, LINEAR);
+    let out = resample::to_panorama(&src, Projection::LatLong, w / k, h / k, sampling);
     let mut worst = 0.0f64;
     for oy in 0..h / k {
         for ox in 0..w / k {
@@ -71,13 +87,13 @@ fn whole_source_texels_give_the_area_weighted_mean() {
             worst = worst.max((out.texel(ox, oy)[0] as f64 - want).abs() / want);
         }
     }
-    assert!(worst < 2e-5, "lat-long: worst relative error {worst}");
+    assert!(worst < 2e-5, "{sampling:?} lat-long: worst relative error {worst}");
 
-    // the cube's area element enters separably, to second order along each
-    // axis; its cross term is left out, an error of about (2 / n)^2 a b / 10
+    // linear: the cube's area element enters separably, to second order along
+    // each axis; its cross term is left out, an error of about (2 / n)^2 a b / 10
     let n = 64u32;
     let cube = CubeMap::from_fn(n, 1, |f, x, y, _| value(((f.index() as u32 * n + y) * n + x) as u64));
-    let out = resample::to_cube(&Source::cube(&cube), n / k, LINEAR);
+    let out = resample::to_cube(&Source::cube(&cube), n / k, sampling);
     let mut worst = 0.0f64;
     for f in Face::ALL {
         for oy in 0..n / k {
@@ -95,7 +111,7 @@ fn whole_source_texels_give_the_area_weighted_mean() {
             }
         }
     }
-    assert!(worst < 1e-4, "cube: worst relative error {worst}");
+    assert!(worst < cube_tolerance, "{sampling:?} cube: worst relative error {worst}");
 }
 
 #[test]
@@ -112,8 +128,8 @@ fn no_light_reaches_texels_that_do_not_overlap_it() {
             let (a, b) = (o as f32 * s, (o + 1) as f32 * s);
             b > r.start as f32 - 0.5 && a < r.end as f32 + 0.5
         };
-        {
-            let out = resample::to_panorama(&src, Projection::LatLong, ow, oh, LINEAR);
+        for sampling in [LINEAR, AREA] {
+            let out = resample::to_panorama(&src, Projection::LatLong, ow, oh, sampling);
             let mut leaks = 0;
             for y in 0..oh {
                 for x in 0..ow {
@@ -122,7 +138,7 @@ fn no_light_reaches_texels_that_do_not_overlap_it() {
                     }
                 }
             }
-            assert_eq!(leaks, 0, "{ow}x{oh}: {leaks} texels away from the block are not the sky");
+            assert_eq!(leaks, 0, "{sampling:?} {ow}x{oh}: {leaks} texels away from the block are not the sky");
         }
     }
 }

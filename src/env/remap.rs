@@ -259,7 +259,8 @@ const INTERFACE_CONTRAST: f32 = 4.0;
 /// channels: `at(row, x, dy, dx)` is texel (x + dx, row + dy)'s values for
 /// dx, dy in -1..=1 (x + dx in -1..=w) and `row_of(row, dy)` the texels 0..w
 /// of row + dy together; `has_neighbours(row)` is false where a row has
-/// none (a panorama's pole rows).
+/// none (a panorama's pole rows); `weight(row, x, (u, v))` is the area element
+/// at (u, v) in texel x's own coordinates, as the integrator takes it.
 fn find_interfaces<'a>(
     rows: usize,
     w: usize,
@@ -267,6 +268,7 @@ fn find_interfaces<'a>(
     has_neighbours: impl Fn(usize) -> bool + Sync,
     at: impl Fn(usize, isize, isize, isize) -> &'a [f32] + Sync,
     row_of: impl Fn(usize, isize) -> &'a [f32] + Sync,
+    weight: impl Fn(usize, usize, (f32, f32)) -> f32 + Sync,
 ) -> (Vec<u32>, Vec<(u32, Interface)>) {
     let found: Vec<Vec<(u32, Interface)>> = (0..rows)
         .into_par_iter()
@@ -307,6 +309,12 @@ fn find_interfaces<'a>(
                 // Youngs' normal: the gradient of the fractions, towards the high side
                 let f: [[f32; 3]; 3] =
                     std::array::from_fn(|dy| std::array::from_fn(|dx| (sums[dy][x + dx] - lo) / (hi - lo)));
+                let clean = f.iter().flatten().filter(|&&v| !(0.25..=0.75).contains(&v)).count();
+                // (the texel itself, between the levels, is not among them)
+                let mid_clean = !(0.25..=0.75).contains(&f[1][1]) as usize;
+                if clean - mid_clean < TWO_LEVEL_NEIGHBOURS {
+                    continue;
+                }
                 let nx = (f[0][2] + 2.0 * f[1][2] + f[2][2]) - (f[0][0] + 2.0 * f[1][0] + f[2][0]);
                 let ny = (f[2][0] + 2.0 * f[2][1] + f[2][2]) - (f[0][0] + 2.0 * f[0][1] + f[0][2]);
                 let len = (nx * nx + ny * ny).sqrt();
@@ -330,22 +338,25 @@ fn find_interfaces<'a>(
                         (it.lo[q], it.hi[q], it.k[q]) = (v, v, 0.0);
                         continue;
                     }
-                    let frac = ((v - l) / (u - l)).clamp(0.0, 1.0);
-                    // the line's offset by bisection: the cut area falls as k grows
+                    // the weighted fraction of the texel the high level covers
+                    let wt = |u: f32, v: f32| weight(y, x, (u, v));
+                    let whole = wt(0.5, 0.5);
+                    let frac = ((v - l) / (u - l)).clamp(0.0, 1.0) * whole;
+                    // the line's offset by bisection: the cut falls as k grows
                     let (mut a, mut b) = (nx.min(0.0) + ny.min(0.0), nx.max(0.0) + ny.max(0.0));
                     for _ in 0..40 {
                         let m = 0.5 * (a + b);
-                        if cut_area(nx, ny, m) > frac {
+                        if cut_weight(nx, ny, m, &wt) > frac {
                             a = m;
                         } else {
                             b = m;
                         }
                     }
-                    // the levels that keep the texel's mean with the cut's actual area
-                    let area = cut_area(nx, ny, 0.5 * (a + b));
+                    // the high level that keeps the texel's (weighted) mean with the cut's actual share
+                    let share = cut_weight(nx, ny, 0.5 * (a + b), &wt);
                     it.k[q] = 0.5 * (a + b);
                     it.lo[q] = l;
-                    it.hi[q] = if area > 0.0 { l + (v - l) / area } else { v };
+                    it.hi[q] = if share > 0.0 { l + (v - l) * whole / share } else { v };
                 }
                 found.push((x as u32, it));
             }
@@ -376,6 +387,7 @@ impl Interfaces {
     /// (longitude wraps).
     pub fn panorama(image: &Image) -> Interfaces {
         let (w, h, c) = (image.width() as usize, image.height() as usize, image.channels());
+        let rows = row_weights(h as u32);
         let src = image.data();
         let (row_start, list) = find_interfaces(
             h,
@@ -399,6 +411,7 @@ impl Interfaces {
                 let y = (y as isize + dy) as usize;
                 &src[y * w * c..(y + 1) * w * c]
             },
+            |y, _, (_, v)| sin_weight(&rows, h as u32, y as f32 + v, y as i32).0,
         );
         Interfaces { row_start, list }
     }
@@ -424,6 +437,7 @@ impl Interfaces {
                 let at = (face * stride + (y as isize + 1 + dy) as usize) * stride + 1;
                 &src[at * c..(at + n) * c]
             },
+            |row, x, (u, v)| face_weight(n as u32, x as f32 + u, (row % n) as f32 + v).0,
         );
         Interfaces { row_start, list }
     }
@@ -440,15 +454,50 @@ impl Interfaces {
     }
 }
 
-/// The area of the unit square where nx x + ny y >= k.
-fn cut_area(nx: f32, ny: f32, k: f32) -> f32 {
+/// The part of the unit square where nx x + ny y >= k, weighted by the area
+/// element as the integrator weighs a piece: its area times `weight` at its
+/// centroid.
+fn cut_weight(nx: f32, ny: f32, k: f32, weight: &impl Fn(f32, f32) -> f32) -> f32 {
     let mut sq = Poly::empty();
     for q in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
         sq.push(q);
     }
     let mut cut = Poly::empty();
     sq.clip_into(nx, ny, k, &mut cut);
-    cut.moments::<false>((0.0, 0.0)).area
+    let m = cut.moments::<false>((0.0, 0.0));
+    if m.area > 0.0 { m.area * weight(m.cx, m.cy) } else { 0.0 }
+}
+
+/// The fraction of an interface texel's neighbours that must lie near its
+/// low or its high level (within a quarter of the step): a clean edge, not
+/// noise (on a sun's rim most neighbours are all sky or all sun).
+const TWO_LEVEL_NEIGHBOURS: usize = 6;
+
+/// Per row of a panorama of height h: sin and cos of pi (y + 1/2) / h.
+fn row_weights(h: u32) -> Vec<(f32, f32)> {
+    (0..h).map(|j| (std::f32::consts::PI * (j as f32 + 0.5) / h as f32).sin_cos()).collect()
+}
+
+/// A panorama's area element sin(pi y / h), to second order about the middle
+/// of row j (which holds y), and its derivative.
+#[inline]
+fn sin_weight(rows: &[(f32, f32)], h: u32, y: f32, j: i32) -> (f32, f32) {
+    let (s0, c0) = rows[j as usize];
+    let k = std::f32::consts::PI / h as f32;
+    let t = k * (y - j as f32 - 0.5);
+    (s0 * (1.0 - 0.5 * t * t) + c0 * t, k * (c0 - s0 * t))
+}
+
+/// A cube face's area element (1 + a^2 + b^2)^(-3/2) at a = 2 x / n - 1,
+/// b = 2 y / n - 1, and its gradient.
+#[inline]
+fn face_weight(n: u32, x: f32, y: f32) -> (f32, f32, f32) {
+    let k = 2.0 / n as f32;
+    let (a, b) = (x * k - 1.0, y * k - 1.0);
+    let q = 1.0 + a * a + b * b;
+    let w = 1.0 / (q * q.sqrt());
+    let g = -3.0 * w / q * k;
+    (w, g * a, g * b)
 }
 
 /// A source texel grid as the integrator reads it.
@@ -575,10 +624,8 @@ impl Grid for Remap<'_> {
     /// sin(pi y / h), to second order about the middle of y's row.
     #[inline]
     fn weight(&self, _x: f32, y: f32, j: i32) -> (f32, f32, f32) {
-        let (s0, c0) = self.rows[j as usize];
-        let k = std::f32::consts::PI / self.h as f32;
-        let t = k * (y - j as f32 - 0.5);
-        (s0 * (1.0 - 0.5 * t * t) + c0 * t, 0.0, k * (c0 - s0 * t))
+        let (w, dy) = sin_weight(&self.rows, self.h, y, j);
+        (w, 0.0, dy)
     }
 
     #[inline]
@@ -611,7 +658,7 @@ impl<'a> Remap<'a> {
         if projection == Projection::Sphere || interfaces.row_start.len() != h as usize + 1 {
             return None;
         }
-        let rows = (0..h).map(|j| (std::f32::consts::PI * (j as f32 + 0.5) / h as f32).sin_cos()).collect();
+        let rows = row_weights(h);
         Some(Remap { lin, projection, w, h, interfaces, rows })
     }
 
@@ -705,12 +752,7 @@ impl Grid for CubeFace<'_, '_> {
     /// (1 + a^2 + b^2)^(-3/2) at a = 2 x / n - 1, b = 2 y / n - 1.
     #[inline]
     fn weight(&self, x: f32, y: f32, _j: i32) -> (f32, f32, f32) {
-        let k = 2.0 / self.remap.n as f32;
-        let (a, b) = (x * k - 1.0, y * k - 1.0);
-        let q = 1.0 + a * a + b * b;
-        let w = 1.0 / (q * q.sqrt());
-        let g = -3.0 * w / q * k;
-        (w, g * a, g * b)
+        face_weight(self.remap.n, x, y)
     }
 
     #[inline]
