@@ -4,6 +4,7 @@
 //! independently: constants, whole-texel area-weighted means with exact
 //! solid angles, and no light beyond the texels a footprint overlaps.
 
+use glam::Vec3;
 use texforge::env::dir::*;
 use texforge::env::resample::{self, Sampling, Source};
 use texforge::env::{CubeMap, EnvMap, Layout};
@@ -141,4 +142,60 @@ fn no_light_reaches_texels_that_do_not_overlap_it() {
             assert_eq!(leaks, 0, "{sampling:?} {ow}x{oh}: {leaks} texels away from the block are not the sky");
         }
     }
+}
+
+#[test]
+fn a_suns_rim_gives_no_light_to_the_texels_beside_it() {
+    // a 3-degree disc of 1000 on a sky of 1, as exact-enough texel averages (32 x 32
+    // sub-texels, weighted by solid angle), minified 4:1 onto a cube: texels that
+    // overlap the disc's partly covered rim texels but not the disc itself get
+    // (almost) nothing with the area sampling (the rim texels are read as two levels
+    // split by a line), while any positive filter of the texels spreads their light
+    let (w, h) = (512u32, 256u32);
+    let sun = Vec3::new(0.3, 0.5, -0.8).normalize();
+    let cos_r = 3.0f32.to_radians().cos();
+    let ll = Image::from_fn(w, h, 1, |x, y, _| {
+        let (mut acc, mut wsum) = (0.0f64, 0.0f64);
+        for j in 0..32 {
+            for i in 0..32 {
+                let (u, v) =
+                    ((x as f32 + (i as f32 + 0.5) / 32.0) / w as f32, (y as f32 + (j as f32 + 0.5) / 32.0) / h as f32);
+                let d = latlong_dir(u, v);
+                let wgt = (std::f64::consts::PI * v as f64).sin();
+                acc += wgt * if d.dot(sun) >= cos_r { 1000.0 } else { 1.0 };
+                wsum += wgt;
+            }
+        }
+        (acc / wsum) as f32
+    });
+    let src = Source::panorama(&ll, Projection::LatLong);
+    let n = 32u32; // 4 source texels per face texel at the face centre
+    let excess = |s: Sampling| {
+        let cube = resample::to_cube(&src, n, s);
+        let mut worst = 0.0f32;
+        for f in Face::ALL {
+            for y in 0..n {
+                for x in 0..n {
+                    // the texel's nearest point to the sun (on a 17 x 17 grid over it), beyond the rim
+                    let mut near = f32::MAX;
+                    for j in 0..=16 {
+                        for i in 0..=16 {
+                            let (a, b) =
+                                ((x as f32 + i as f32 / 16.0) / n as f32, (y as f32 + j as f32 / 16.0) / n as f32);
+                            near = near.min(cube_dir(f, a, b).dot(sun).clamp(-1.0, 1.0).acos());
+                        }
+                    }
+                    let gap = near - cos_r.acos();
+                    // off the disc, yet within two source texels of its rim
+                    if gap > 1e-3 && gap < 2.0 * std::f32::consts::PI / h as f32 {
+                        worst = worst.max(cube.face(f).texel(x, y)[0] - 1.0);
+                    }
+                }
+            }
+        }
+        worst
+    };
+    let (area, footprint) = (excess(AREA), excess(Sampling::Footprint { scale: 1.0, max: 32 }));
+    assert!(footprint > 1.0, "footprint leaks {footprint}: the test sees the rim");
+    assert!(area < 0.05 * footprint && area < 0.5, "area {area} vs footprint {footprint}");
 }

@@ -842,3 +842,92 @@ fn cube_mean_of<const C: usize>(remap: &CubeRemap, dirs: &[Vec3], scratch: &mut 
     }
     true
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn poly(points: &[(f32, f32)]) -> Poly {
+        let mut p = Poly::empty();
+        for &q in points {
+            p.push(q);
+        }
+        p
+    }
+
+    #[test]
+    fn polygon_moments_match_closed_forms() {
+        // a 2 x 1 rectangle at (1, 3), counter-clockwise: area 2, centroid (2, 3.5),
+        // second moments w^3 h / 12, w h^3 / 12, 0
+        let r = poly(&[(1.0, 3.0), (3.0, 3.0), (3.0, 4.0), (1.0, 4.0)]);
+        let m = r.moments::<true>((1.0, 3.0));
+        assert!((m.area - 2.0).abs() < 1e-6 && (m.cx - 2.0).abs() < 1e-6 && (m.cy - 3.5).abs() < 1e-6);
+        assert!((m.ixx - 8.0 / 12.0).abs() < 1e-6 && (m.iyy - 2.0 / 12.0).abs() < 1e-6 && m.ixy.abs() < 1e-6);
+        // clockwise: the same with the sign of the area
+        let cw = poly(&[(1.0, 3.0), (1.0, 4.0), (3.0, 4.0), (3.0, 3.0)]);
+        assert!((cw.moments::<false>((0.0, 0.0)).area + 2.0).abs() < 1e-5);
+        // the right triangle (0,0) (1,0) (0,1): centroid (1/3, 1/3), Ixy about it -1/72
+        let t = poly(&[(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]).moments::<true>((0.0, 0.0));
+        assert!((t.area - 0.5).abs() < 1e-7 && (t.cx - 1.0 / 3.0).abs() < 1e-6);
+        assert!((t.ixy + 1.0 / 72.0).abs() < 1e-6 && (t.iyy - 1.0 / 36.0).abs() < 1e-6, "{} {}", t.ixy, t.iyy);
+    }
+
+    #[test]
+    fn splits_keep_the_whole_and_the_moments_in_one_pass_agree() {
+        let p = poly(&[(0.3, 0.2), (2.7, 0.6), (3.1, 2.9), (1.2, 3.4), (0.1, 1.8)]);
+        let whole = p.moments::<true>((0.0, 0.0));
+        for (k, y) in [(1.0, false), (2.5, false), (1.5, true), (0.2, true)] {
+            let (mut a, mut b) = (Poly::empty(), Poly::empty());
+            let m = if y {
+                p.split::<true, true, true>(k, (0.0, 0.0), &mut a, &mut b)
+            } else {
+                p.split::<false, true, true>(k, (0.0, 0.0), &mut a, &mut b)
+            };
+            let (ma, mb) = (a.moments::<true>((0.0, 0.0)), b.moments::<true>((0.0, 0.0)));
+            assert!((m.area - ma.area).abs() < 1e-6 && (m.cx - ma.cx).abs() < 1e-5 && (m.ixy - ma.ixy).abs() < 1e-5);
+            assert!((ma.area + mb.area - whole.area).abs() < 1e-5, "{k}");
+            let mx = ma.area * ma.cx + mb.area * mb.cx;
+            assert!((mx - whole.area * whole.cx).abs() < 1e-4, "{k}");
+        }
+    }
+
+    #[test]
+    fn an_interface_texel_keeps_its_mean_and_finds_a_straight_edge() {
+        // a lat-long of 1 with 101 beyond the line x - 0.4 y = 20.3 (texel units), texel
+        // averages by 64 x 64 midpoint sub-texels (the weight's variation left out: it is
+        // taken the same way below)
+        let (w, h) = (64u32, 32u32);
+        let bright = |x: f32, y: f32| x - 0.4 * y >= 20.3;
+        let img = Image::from_fn(w, h, 1, |x, y, _| {
+            let mut n = 0;
+            for j in 0..64 {
+                for i in 0..64 {
+                    n += bright(x as f32 + (i as f32 + 0.5) / 64.0, y as f32 + (j as f32 + 0.5) / 64.0) as u32;
+                }
+            }
+            1.0 + 100.0 * n as f32 / 4096.0
+        });
+        let found = Interfaces::panorama(&img);
+        let rows = row_weights(h);
+        let mut seen = 0;
+        for y in 4..28u32 {
+            for x in 0..w {
+                let Some(it) = found.get(x as usize, y as usize) else { continue };
+                seen += 1;
+                let v = img.texel(x, y)[0];
+                // the whole texel: low over the rest, high over the cut, weighted as the integrator weighs them
+                let wt = |_u: f32, t: f32| sin_weight(&rows, h, y as f32 + t, y as i32).0;
+                let share = cut_weight(it.nx, it.ny, it.k[0], &wt) / wt(0.5, 0.5);
+                let mean = it.lo[0] + (it.hi[0] - it.lo[0]) * share;
+                assert!((mean - v).abs() < 1e-4 * v, "({x}, {y}): {mean} vs {v}");
+                // the levels are the two sides', the normal the edge's (1, -0.4) / |.|
+                assert!((it.lo[0] - 1.0).abs() < 1e-3 && (it.hi[0] - 101.0).abs() < 2.0, "{} {}", it.lo[0], it.hi[0]);
+                let n = (1.0f32, -0.4f32);
+                let len = (n.0 * n.0 + n.1 * n.1).sqrt();
+                assert!((it.nx * n.0 + it.ny * n.1) / len > 0.995, "({x}, {y}): normal {} {}", it.nx, it.ny);
+            }
+        }
+        // every texel the edge crosses, away from the poles, is an interface
+        assert!(seen >= 24, "{seen}");
+    }
+}
