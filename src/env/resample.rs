@@ -9,9 +9,11 @@
 //! away from the poles places its samples by its affine map in the source
 //! (within 1/200 texel of projecting each, tested) rather than by two
 //! arctangents per sample.
-//! `Linear` reads the source as one limited linear function per texel (see
-//! [`super::linear`]) and integrates it exactly over boxes with the
-//! footprint's extent; `Point` is one bilinear lookup per texel. Lookups are
+//! `Area` (the default) integrates the source's reconstruction exactly over
+//! each footprint polygon (see [`super::remap`]); `Linear` reads the same
+//! limited linear function per texel (see [`super::linear`]) and integrates
+//! it exactly over boxes with the footprint's extent; `Point` is one
+//! bilinear lookup per texel. Lookups are
 //! seamless across cube faces, wrap in longitude and continue over the poles.
 
 use glam::Vec3;
@@ -32,8 +34,8 @@ pub enum Sampling {
     /// The footprint integral of the bilinear reconstruction:
     /// ceil(scale x extent in source texels) stratified bilinear lookups per
     /// axis (at most `max`) on a uniform grid over the whole footprint, so
-    /// nothing aliases and small bright sources keep their energy. The
-    /// default, with scale 1.
+    /// nothing aliases and small bright sources keep their energy; it blurs
+    /// by about a source texel.
     Footprint { scale: f32, max: u32 },
     /// The footprint integral of the source's limited piecewise-linear
     /// reconstruction (see [`super::linear`]): one box up to an extent of 2
@@ -44,9 +46,12 @@ pub enum Sampling {
     /// only closely where footprints turn against the source's axes. Sphere
     /// map sources, which have no such reconstruction, take `Footprint`.
     Linear { scale: f32, max: u32 },
-    /// Exact overlaps of each footprint polygon with the source texels (see
-    /// [`super::remap`]), from a lat-long or Blinn-Newell source; elsewhere
-    /// (cube and sphere map sources, footprints at the poles) `Linear`.
+    /// The default: the exact integral of the source's reconstruction over
+    /// each footprint polygon cut along the source texels' edges (see
+    /// [`super::remap`]), from lat-long, Blinn-Newell and cube sources to
+    /// cube and panorama targets; `Linear` (with the same `scale` and `max`)
+    /// for sphere map targets and footprints at a panorama's poles,
+    /// `Footprint` for sphere map sources.
     Area { scale: f32, max: u32 },
 }
 
