@@ -650,21 +650,32 @@ fn render_footprints<P: Copy + Default + Send + Sync>(
             *p = point(target.point(gx as f32 * t, gy as f32 * t));
         }
     });
-    let mut data = vec![0.0f32; w as usize * h as usize * c];
-    data.par_chunks_mut(w as usize * c).enumerate().for_each(|(yi, row)| {
+    // bands of rows, each walked in tiles of TILE x TILE texels: a tile's footprints
+    // lie together in the source, which stays in cache (rows of a polar face sweep it)
+    const TILE: usize = 16;
+    let (wu, hu) = (w as usize, h as usize);
+    let mut data = super::zeroed_large(wu * hu * c);
+    data.par_chunks_mut(TILE * wu * c).enumerate().for_each(|(band, rows)| {
         let mut scratch = Scratch::default();
         let mut points = [P::default(); 4 * MAX_SEGMENTS];
-        for (xi, out) in row.chunks_exact_mut(c).enumerate() {
-            let (x, y) = (xi * seg, yi * seg);
-            for k in 0..seg {
-                points[k] = grid[y * gw + x + k];
-                points[seg + k] = grid[(y + k) * gw + x + seg];
-                points[2 * seg + k] = grid[(y + seg) * gw + x + seg - k];
-                points[3 * seg + k] = grid[(y + seg - k) * gw + x];
-            }
-            let (xf, yf) = (xi as f32, yi as f32);
-            if target.covers(xf + 0.5, yf + 0.5) && !mean(&points[..4 * seg], &mut scratch, out) {
-                fallback(xf, yf, out);
+        let band_rows = rows.len() / (wu * c);
+        for x0 in (0..wu).step_by(TILE) {
+            for dy in 0..band_rows {
+                let yi = band * TILE + dy;
+                for xi in x0..(x0 + TILE).min(wu) {
+                    let out = &mut rows[(dy * wu + xi) * c..(dy * wu + xi + 1) * c];
+                    let (x, y) = (xi * seg, yi * seg);
+                    for k in 0..seg {
+                        points[k] = grid[y * gw + x + k];
+                        points[seg + k] = grid[(y + k) * gw + x + seg];
+                        points[2 * seg + k] = grid[(y + seg) * gw + x + seg - k];
+                        points[3 * seg + k] = grid[(y + seg - k) * gw + x];
+                    }
+                    let (xf, yf) = (xi as f32, yi as f32);
+                    if target.covers(xf + 0.5, yf + 0.5) && !mean(&points[..4 * seg], &mut scratch, out) {
+                        fallback(xf, yf, out);
+                    }
+                }
             }
         }
     });
