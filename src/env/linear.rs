@@ -90,7 +90,7 @@ impl Linear {
         let c = b.channels();
         let stride = n + 2;
         let src = b.data();
-        let mut data = super::zeroed_large(6 * stride * stride * 3 * c);
+        let mut data = vec![0.0f32; 6 * stride * stride * 3 * c];
         // the centroid lies within 1 / (4 n) texel of the texel's centre
         let reach = 0.5 + 0.25 / n as f32;
         data.par_chunks_mut(stride * 3 * c).enumerate().for_each(|(row, out)| {
@@ -146,7 +146,7 @@ impl Linear {
             })
             .collect();
         let src = image.data();
-        let mut data = super::zeroed_large(w * h * 3 * c);
+        let mut data = vec![0.0f32; w * h * 3 * c];
         let wrap = |x: usize| if x >= w { x - w } else { x };
         data.par_chunks_mut(w * 3 * c).enumerate().for_each(|(y, out)| {
             let yc = ybar[y];

@@ -29,30 +29,6 @@ pub use resample::{Sampling, Source};
 use crate::error::{Error, Result};
 use crate::image::{AlphaMode, Image, Levels, Texture};
 
-/// A zeroed buffer of `n` f32 that Linux may back with 2 MiB pages
-/// (madvise(MADV_HUGEPAGE) before its first touch; the system's default here
-/// is to do so only when asked): the resampler's reconstruction runs to
-/// hundreds of megabytes, and faulting it and the output in one 4 KiB page
-/// at a time cost about 8% of a 4096x2048 -> 1024^2 conversion. Advice only:
-/// contents and results are the same everywhere.
-pub(crate) fn zeroed_large(n: usize) -> Vec<f32> {
-    let v = vec![0.0f32; n];
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE: usize = 2 << 20;
-        let start = v.as_ptr() as usize;
-        let (first, end) = ((start + HUGE - 1) & !(HUGE - 1), (start + n * 4) & !(HUGE - 1));
-        if end > first {
-            // SAFETY: advice on whole pages inside the allocation, which it
-            // neither reads nor changes; a failure only leaves small pages.
-            unsafe {
-                libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
-            }
-        }
-    }
-    v
-}
-
 /// Every layout `texforge env` reads and writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Layout {

@@ -654,7 +654,7 @@ fn render_footprints<P: Copy + Default + Send + Sync>(
     // lie together in the source, which stays in cache (rows of a polar face sweep it)
     const TILE: usize = 16;
     let (wu, hu) = (w as usize, h as usize);
-    let mut data = super::zeroed_large(wu * hu * c);
+    let mut data = vec![0.0f32; wu * hu * c];
     data.par_chunks_mut(TILE * wu * c).enumerate().for_each(|(band, rows)| {
         let mut scratch = Scratch::default();
         let mut points = [P::default(); 4 * MAX_SEGMENTS];
