@@ -484,7 +484,7 @@ impl Row<'_> {
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let sky = Sky::new();
     let sizes: &[u32] = if cfg.quick { &[16, 32] } else { &[128, 256, 512, 1024] };
-    let reps = if cfg.quick { 1 } else { 2 };
+    let reps = if cfg.quick { 1 } else { 3 };
     let threads_col = format!("{} threads (s)", cfg.threads);
     let headers = [
         "conversion",
