@@ -1,9 +1,12 @@
-//! Conservative remapping from a lat-long or Blinn-Newell panorama: each
-//! output texel's footprint, as a polygon in the source's texel coordinates
-//! (its corners and edge points projected exactly), is cut along the source
-//! texels' edges, and the source's reconstruction is integrated exactly
-//! over every piece (area, centroid and second moment of the polygon),
-//! weighted by the panorama's area element sin(pi y / h).
+//! Conservative remapping (the area sampling) from a lat-long, Blinn-Newell
+//! or cube source: each output texel's footprint, as a polygon in the
+//! source's texel coordinates (its corners and edge points projected; on a
+//! cube, onto each face it touches, where its great-circle edges stay
+//! straight, and clipped to the face), is cut along the source texels'
+//! edges, and the source's reconstruction is integrated exactly over every
+//! piece (area, centroid and second moments of the polygon), weighted by the
+//! source's area element (sin(pi y / h) on a panorama, (1 + a^2 + b^2)^(-3/2)
+//! on a face) and its gradient.
 //!
 //! Neighbouring output texels share their edges' points, so the footprints
 //! tile the source without gaps or overlaps: every source texel gives all
@@ -15,7 +18,8 @@
 //! whose normal comes from the neighbours (Youngs' stencil) and whose
 //! position keeps the texel's mean. A partly covered texel on the rim of a
 //! sun so gives its light to the side the sun is on, not to a dim
-//! neighbour that merely overlaps it.
+//! neighbour that merely overlaps it. Interfaces are taken only at clean
+//! edges (most neighbours near one of the two levels), not in noise.
 //!
 //! Footprints that reach a pole row or wrap more than a quarter turn take
 //! the box integration of `Linear` instead (a polygon there is not a good
@@ -660,11 +664,6 @@ impl<'a> Remap<'a> {
         }
         let rows = row_weights(h);
         Some(Remap { lin, projection, w, h, interfaces, rows })
-    }
-
-    /// The width and height of the source.
-    pub fn size(&self) -> (u32, u32) {
-        (self.w, self.h)
     }
 
     /// The position of direction `d` in the source's texel coordinates.

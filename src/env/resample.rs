@@ -534,7 +534,7 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
 }
 
 /// What the box and area samplings read: the source's reconstruction, and
-/// for the area sampling of a panorama its interface texels.
+/// for the area sampling its interface texels.
 struct Reconstruction {
     lin: Linear,
     interfaces: Option<Interfaces>,
@@ -557,8 +557,8 @@ fn reconstruction(src: &Source, sampling: Sampling) -> Option<Reconstruction> {
     Some(Reconstruction { lin, interfaces })
 }
 
-/// Render `target` from `src` (with its reconstruction `lin` for the box
-/// sampling) into w x h x channels texels, rows in parallel.
+/// Render `target` from `src` (with its reconstruction `rec` for the box and
+/// area samplings) into w x h x channels texels, in parallel.
 fn render(src: &Source, rec: Option<&Reconstruction>, target: Target, sampling: Sampling) -> Vec<f32> {
     match (effective(src, sampling), rec) {
         (Sampling::Linear { scale, max }, Some(rec)) => render_boxes(src, &rec.lin, target, scale, max),
