@@ -423,8 +423,8 @@ fn sampling_name(s: Sampling) -> String {
 }
 
 /// The samples per texel column: none for the area sampling, which takes no samples.
-fn samples(n: f64, s: Sampling) -> Option<f64> {
-    if matches!(s, Sampling::Area { .. }) { None } else { Some(n) }
+fn samples(s: Sampling, count: impl FnOnce() -> f64) -> Option<f64> {
+    if matches!(s, Sampling::Area { .. }) { None } else { Some(count()) }
 }
 
 fn cells(e: &Errors) -> Vec<String> {
@@ -519,7 +519,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         let last = n == *sizes.last().expect("sizes");
         let mut row = Row { table: &mut t, threads: cfg.threads, reps };
         for s in [AREA, FOOTPRINT, LINEAR, POINT] {
-            let spt = samples(resample::mean_samples(&ll_source, None, n, s), s);
+            let spt = samples(s, || resample::mean_samples(&ll_source, None, n, s));
             row.add(
                 format!("latlong {}x{h} -> cube {n}^2", 2 * h),
                 s,
@@ -528,7 +528,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                 || resample::to_cube(&ll_source, n, s),
                 |c: &CubeMap| score_cube(c, &ref_cube, &sky),
             );
-            let spt = samples(resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s), s);
+            let spt = samples(s, || resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s));
             row.add(
                 format!("cube {n}^2 -> latlong {}x{h}", 2 * h),
                 s,
@@ -577,7 +577,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         let (n, h) = (big_n / div, big_h / div);
         let (ref_cube, ref_ll) = (sky.cube(n), sky.latlong(2 * h, h));
         for s in [AREA, FOOTPRINT, LINEAR, POINT] {
-            let spt = samples(resample::mean_samples(&ll_source, None, n, s), s);
+            let spt = samples(s, || resample::mean_samples(&ll_source, None, n, s));
             row.add(
                 format!("latlong {}x{big_h} -> cube {n}^2", 2 * big_h),
                 s,
@@ -586,7 +586,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                 || resample::to_cube(&ll_source, n, s),
                 |c: &CubeMap| score_cube(c, &ref_cube, &sky),
             );
-            let spt = samples(resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s), s);
+            let spt = samples(s, || resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s));
             row.add(
                 format!("cube {big_n}^2 -> latlong {}x{h}", 2 * h),
                 s,

@@ -517,6 +517,7 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
                 (0..w)
                     .map(|x| {
                         let (xf, yf) = (x as f32, y as f32);
+                        // (the area sampling takes no samples; its fallback, the boxes, are counted)
                         if let Sampling::Linear { scale, max } | Sampling::Area { scale, max } = sampling {
                             let b = box_axes(src, t, xf, yf, scale, max);
                             return (b.nx * b.ny) as u64;
