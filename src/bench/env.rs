@@ -654,6 +654,48 @@ mod tests {
     }
 
     #[test]
+    fn the_discs_texel_shares_add_up_to_its_solid_angle() {
+        // the subdivision's shares over every texel of a cube and of a lat-long
+        // against the cap's 2 pi (1 - cos r): to 5e-6 (the midpoint rule on the
+        // 2^-12 texel leaves; the 32 x 32 grid it replaced was off by up to 1.6%
+        // of a texel's area on a rim texel)
+        let sky = Sky::new();
+        let exact = TAU * (1.0 - sky.sun_cos);
+        let n = 48u32;
+        let mut cube = 0.0;
+        for f in Face::ALL {
+            let (m, s, t) = f.basis();
+            let (m, s, t) = (m.as_dvec3(), s.as_dvec3(), t.as_dvec3());
+            let cell = |x0: f64, x1: f64, y0: f64, y1: f64| {
+                let p = |px: f64, py: f64| {
+                    (m + (2.0 * px / n as f64 - 1.0) * s + (2.0 * py / n as f64 - 1.0) * t).normalize()
+                };
+                let c = p(0.5 * (x0 + x1), 0.5 * (y0 + y1));
+                let reach = [p(x0, y0), p(x1, y0), p(x0, y1), p(x1, y1)]
+                    .iter()
+                    .map(|k| k.dot(c).clamp(-1.0, 1.0).acos())
+                    .fold(0.0, f64::max);
+                (c, reach, plane_rect_solid_angle(n, x0, x1, y0, y1))
+            };
+            for y in 0..n {
+                for x in 0..n {
+                    cube += sky.disc_cover(&cell, [x as f64, x as f64 + 1.0, y as f64, y as f64 + 1.0], 0);
+                }
+            }
+        }
+        assert!((cube - exact).abs() < 5e-6 * exact, "cube: {cube} vs {exact}");
+        // the lat-long reference: texel averages back to a total, the band-limited part removed
+        let (w, h) = (96u32, 48u32);
+        let ll = sky.latlong(w, h);
+        let plain = Sky { sun_radiance: 0.0, ..Sky::new() }.latlong(w, h);
+        let disc: f64 = (0..w * h)
+            .map(|k| (ll[k as usize] - plain[k as usize]) * equirect_texel_solid_angle(w, h, k / w))
+            .sum::<f64>()
+            / sky.sun_radiance;
+        assert!((disc - exact).abs() < 5e-6 * exact, "lat-long: {disc} vs {exact}");
+    }
+
+    #[test]
     fn reference_texel_averages_agree_between_layouts() {
         // the 1x1-face cube and a lat-long hold the same total energy
         let sky = Sky::new();
