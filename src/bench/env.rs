@@ -149,6 +149,25 @@ impl Sky {
             .sum()
     }
 
+    /// The solid angle of the disc inside texel (x, y) of face `f` of n^2 texels.
+    fn face_disc_cover(&self, f: Face, n: u32, x: u32, y: u32) -> f64 {
+        let (m, s, t) = f.basis();
+        let (m, s, t) = (m.as_dvec3(), s.as_dvec3(), t.as_dvec3());
+        // [x0, x1] x [y0, y1] of the face plane at distance 1 (texel units)
+        let cell = |x0: f64, x1: f64, y0: f64, y1: f64| {
+            let p =
+                |px: f64, py: f64| (m + (2.0 * px / n as f64 - 1.0) * s + (2.0 * py / n as f64 - 1.0) * t).normalize();
+            let c = p(0.5 * (x0 + x1), 0.5 * (y0 + y1));
+            // the region lies inside the cap through its farthest corner (its edges are great circles)
+            let reach = [p(x0, y0), p(x1, y0), p(x0, y1), p(x1, y1)]
+                .iter()
+                .map(|k| k.dot(c).clamp(-1.0, 1.0).acos())
+                .fold(0.0, f64::max);
+            (c, reach, plane_rect_solid_angle(n, x0, x1, y0, y1))
+        };
+        self.disc_cover(&cell, [x as f64, x as f64 + 1.0, y as f64, y as f64 + 1.0], 0)
+    }
+
     /// Reference lat-long of w x h: per-texel averages.
     fn latlong(&self, w: u32, h: u32) -> Vec<f64> {
         const G: [(f64, f64); 4] = [
@@ -255,23 +274,8 @@ impl Sky {
                         let mut v = acc / wsum;
                         let (c, _) = at(x as f64 + 0.5, y as f64 + 0.5);
                         if self.near_sun(c, 4.0 / n as f64) {
-                            // texel [a0, a1] x [b0, b1] of the face plane at distance 1
-                            let cell = |x0: f64, x1: f64, y0: f64, y1: f64| {
-                                let p = |px: f64, py: f64| {
-                                    (m + (2.0 * px / n as f64 - 1.0) * s + (2.0 * py / n as f64 - 1.0) * t).normalize()
-                                };
-                                let c = p(0.5 * (x0 + x1), 0.5 * (y0 + y1));
-                                // the texel lies inside the cap through its farthest corner (its edges are great circles)
-                                let reach = [p(x0, y0), p(x1, y0), p(x0, y1), p(x1, y1)]
-                                    .iter()
-                                    .map(|k| k.dot(c).clamp(-1.0, 1.0).acos())
-                                    .fold(0.0, f64::max);
-                                (c, reach, plane_rect_solid_angle(n, x0, x1, y0, y1))
-                            };
                             let omega = plane_rect_solid_angle(n, x as f64, x as f64 + 1.0, y as f64, y as f64 + 1.0);
-                            v += self.sun_radiance
-                                * self.disc_cover(&cell, [x as f64, x as f64 + 1.0, y as f64, y as f64 + 1.0], 0)
-                                / omega;
+                            v += self.sun_radiance * self.face_disc_cover(f, n, x as u32, y as u32) / omega;
                         }
                         *o = v;
                     }
@@ -664,22 +668,9 @@ mod tests {
         let n = 48u32;
         let mut cube = 0.0;
         for f in Face::ALL {
-            let (m, s, t) = f.basis();
-            let (m, s, t) = (m.as_dvec3(), s.as_dvec3(), t.as_dvec3());
-            let cell = |x0: f64, x1: f64, y0: f64, y1: f64| {
-                let p = |px: f64, py: f64| {
-                    (m + (2.0 * px / n as f64 - 1.0) * s + (2.0 * py / n as f64 - 1.0) * t).normalize()
-                };
-                let c = p(0.5 * (x0 + x1), 0.5 * (y0 + y1));
-                let reach = [p(x0, y0), p(x1, y0), p(x0, y1), p(x1, y1)]
-                    .iter()
-                    .map(|k| k.dot(c).clamp(-1.0, 1.0).acos())
-                    .fold(0.0, f64::max);
-                (c, reach, plane_rect_solid_angle(n, x0, x1, y0, y1))
-            };
             for y in 0..n {
                 for x in 0..n {
-                    cube += sky.disc_cover(&cell, [x as f64, x as f64 + 1.0, y as f64, y as f64 + 1.0], 0);
+                    cube += sky.face_disc_cover(f, n, x, y);
                 }
             }
         }
