@@ -26,9 +26,39 @@ pub enum Error {
     /// A format, layout or option combination that texforge does not handle.
     #[error("{}: unsupported: {reason}", path.display())]
     Unsupported { path: PathBuf, reason: String },
-    /// A size limit was exceeded (guards against decompression bombs).
+    /// A size limit was exceeded (guards against decompression bombs);
+    /// `limit` says which one, with its value.
     #[error("{}: over the limit: {reason}", path.display())]
-    Limits { path: PathBuf, reason: String },
+    Limits { path: PathBuf, limit: Limit, reason: String },
+}
+
+/// The size limit (of [`crate::io::Limits`]) that an input exceeded, with its value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limit {
+    /// Largest width or height, in texels.
+    MaxSide(u32),
+    /// Largest width x height of one image, in texels.
+    MaxPixels(u64),
+    /// Largest decoded f32 size of the whole file, in bytes.
+    MaxBytes(u64),
+}
+
+impl Limit {
+    /// The command-line option that sets this limit.
+    pub fn option(self) -> &'static str {
+        match self {
+            Limit::MaxSide(_) => "--max-side",
+            Limit::MaxPixels(_) => "--max-pixels",
+            Limit::MaxBytes(_) => "--max-bytes",
+        }
+    }
+    /// The limit's value (texels or bytes).
+    pub fn value(self) -> u64 {
+        match self {
+            Limit::MaxSide(v) => v as u64,
+            Limit::MaxPixels(v) | Limit::MaxBytes(v) => v,
+        }
+    }
 }
 
 /// The crate-wide result.
@@ -50,8 +80,8 @@ impl Error {
     pub fn unsupported(path: impl AsRef<Path>, reason: impl fmt::Display) -> Self {
         Error::Unsupported { path: path.as_ref().to_path_buf(), reason: reason.to_string() }
     }
-    pub fn limits(path: impl AsRef<Path>, reason: impl fmt::Display) -> Self {
-        Error::Limits { path: path.as_ref().to_path_buf(), reason: reason.to_string() }
+    pub fn limits(path: impl AsRef<Path>, limit: Limit, reason: impl fmt::Display) -> Self {
+        Error::Limits { path: path.as_ref().to_path_buf(), limit, reason: reason.to_string() }
     }
 
     /// The file this error is about.

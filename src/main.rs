@@ -14,7 +14,10 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
         Err(texforge::cli::CliError::Job(e)) => {
-            eprintln!("texforge: error: {e}");
+            match &e {
+                texforge::Error::Limits { limit, .. } => eprintln!("texforge: error: {e} (set by {})", limit.option()),
+                _ => eprintln!("texforge: error: {e}"),
+            }
             ExitCode::from(1)
         }
     }

@@ -39,7 +39,7 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     let loaded = io::read(&args.input, &args.input_args.read_options())?;
     let encoding = match &args.format {
         Some(name) => Encoding::parse(name, out_format).map_err(CliError::Usage)?,
-        None => Encoding::default_for(out_format, loaded.texture.base(), loaded.source.float).expect("writable format"),
+        None => Encoding::default_for(out_format, loaded.texture.base(), &loaded.source).expect("writable format"),
     };
     io::write(out, &loaded.texture, encoding)?;
     Ok(())

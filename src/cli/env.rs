@@ -122,7 +122,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     }
 
     let opts = args.input_args.read_options();
-    let (map, float) = read_map(&args, &opts)?;
+    let (map, source) = read_map(&args, &opts)?;
 
     let size = args.size.unwrap_or_else(|| map.default_size(args.to));
     let sampling = match args.sampling {
@@ -142,7 +142,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     };
     let encoding = match &args.format {
         Some(name) => Encoding::parse(name, out_format).map_err(CliError::Usage)?,
-        None => Encoding::default_for(out_format, textures[0].base(), float).expect("writable format"),
+        None => Encoding::default_for(out_format, textures[0].base(), &source).expect("writable format"),
     };
     for (path, tex) in outputs.iter().zip(&textures) {
         io::write(path, tex, encoding)?;
@@ -154,8 +154,9 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Read the input file(s) into a map, and whether the samples were float.
-fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, bool), CliError> {
+/// Read the input file(s) into a map, and how the samples were stored (of
+/// six faces: the widest, which the default output encoding must hold).
+fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::SourceInfo), CliError> {
     let inputs: Vec<PathBuf> = match args.inputs.as_slice() {
         [one] if has_face_token(one) => Face::ALL.iter().map(|&f| with_face(one, f)).collect(),
         v => v.to_vec(),
@@ -177,22 +178,25 @@ fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, bool), Cl
     match inputs.len() {
         6 => {
             let mut faces = Vec::with_capacity(6);
-            let mut float = false;
+            let mut widest: Option<io::SourceInfo> = None;
             for (p, f) in inputs.iter().zip(Face::ALL) {
                 let loaded = io::read(p, opts)?;
                 if loaded.texture.is_cube() {
                     return Err(Error::invalid(p, format!("face {} is a whole cube map, not one face", f.label())).into());
                 }
-                float |= loaded.source.float;
+                let wider = |w: &io::SourceInfo| (loaded.source.float, loaded.source.bits_per_channel) > (w.float, w.bits_per_channel);
+                if widest.as_ref().is_none_or(wider) {
+                    widest = Some(loaded.source.clone());
+                }
                 faces.push(loaded.texture.base().clone());
             }
             let names: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-            Ok((EnvMap::Cube(CubeMap::new(faces, &names)?), float))
+            Ok((EnvMap::Cube(CubeMap::new(faces, &names)?), widest.expect("six faces")))
         }
         1 => {
             let path = &inputs[0];
             let Loaded { texture, source } = io::read(path, opts)?;
-            Ok((EnvMap::from_texture(&texture, args.from, args.force, path)?, source.float))
+            Ok((EnvMap::from_texture(&texture, args.from, args.force, path)?, source))
         }
         n => Err(Error::invalid(
             &inputs[0],

@@ -32,6 +32,9 @@ pub struct Report {
     pub bits_per_channel: u8,
     pub float: bool,
     pub color_space: ColorSpace,
+    /// What in the file decided the colour space (PNG chunks), where it has a choice.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub color_source: Option<String>,
     pub alpha: AlphaMode,
     /// "singular", "mip" or "rip".
     pub level_mode: &'static str,
@@ -81,6 +84,7 @@ pub fn report(args: &InfoArgs) -> crate::Result<Report> {
         bits_per_channel: loaded.source.bits_per_channel,
         float: loaded.source.float,
         color_space: loaded.source.color_space,
+        color_source: loaded.source.color_source.clone(),
         alpha: base.alpha,
         level_mode,
         levels: t.levels.as_slice().iter().map(|l| [l[0].width(), l[0].height()]).collect(),
@@ -93,16 +97,68 @@ pub fn report(args: &InfoArgs) -> crate::Result<Report> {
     })
 }
 
+/// What `info` says of a KTX2 file whose texels texforge does not decode.
+#[derive(Debug, Serialize)]
+pub struct HeaderReport {
+    pub file: String,
+    pub format: io::FileFormat,
+    #[serde(flatten)]
+    pub header: io::ktx2::HeaderSummary,
+    pub decoded: bool,
+    /// Why the texels were not decoded.
+    pub reason: String,
+}
+
+/// The header of an unsupported KTX2 file (BC7, UASTC, Zstandard, integer
+/// formats), or None for anything else.
+fn header_report(args: &InfoArgs, err: &crate::Error) -> Option<HeaderReport> {
+    let crate::Error::Unsupported { reason, .. } = err else { return None };
+    let bytes = std::fs::read(&args.file).ok()?;
+    let header = io::ktx2::header_summary(&bytes)?;
+    Some(HeaderReport {
+        file: args.file.display().to_string(),
+        format: io::FileFormat::Ktx2,
+        header,
+        decoded: false,
+        reason: reason.clone(),
+    })
+}
+
 pub fn run(args: InfoArgs) -> Result<(), CliError> {
-    let r = report(&args)?;
+    let r = match report(&args) {
+        Ok(r) => r,
+        Err(e) => {
+            let Some(h) = header_report(&args, &e) else { return Err(e.into()) };
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&h).expect("report serializes"));
+                return Ok(());
+            }
+            let x = &h.header;
+            println!("file:        {}", h.file);
+            println!("format:      KTX2 ({})", x.encoding);
+            println!(
+                "size:        {} x {}{}",
+                x.width,
+                x.height,
+                if x.depth > 0 { format!(" x {}", x.depth) } else { String::new() }
+            );
+            println!("levels:      {}", x.levels.max(1));
+            println!("faces:       {}{}", x.faces, if x.faces == 6 { " (cube map)" } else { "" });
+            println!("layers:      {}{}", x.layers.max(1), if x.layers > 0 { " (array)" } else { "" });
+            println!("supercompression: {}", x.supercompression);
+            println!("texels:      not decoded: {}", h.reason);
+            return Ok(());
+        }
+    };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r).expect("report serializes"));
         return Ok(());
     }
-    let names: &[&str] = match r.channels {
-        1 => &["Y"],
-        2 => &["Y", "A"],
-        3 => &["R", "G", "B"],
+    let names: &[&str] = match (r.channels, r.alpha) {
+        (1, _) => &["Y"],
+        (2, AlphaMode::None) => &["R", "G"],
+        (2, _) => &["Y", "A"],
+        (3, _) => &["R", "G", "B"],
         _ => &["R", "G", "B", "A"],
     };
     println!("file:        {}", r.file);
@@ -110,7 +166,10 @@ pub fn run(args: InfoArgs) -> Result<(), CliError> {
     println!("size:        {} x {}", r.width, r.height);
     println!("channels:    {} (alpha: {:?})", r.channels, r.alpha);
     println!("bit depth:   {} ({})", r.bits_per_channel, if r.float { "float" } else { "integer" });
-    println!("color space: {:?}", r.color_space);
+    match &r.color_source {
+        Some(found) => println!("color space: {:?} ({found})", r.color_space),
+        None => println!("color space: {:?}", r.color_space),
+    }
     let sizes: Vec<String> = r.levels.iter().map(|[w, h]| format!("{w}x{h}")).collect();
     println!("levels:      {} {}: {}", r.levels.len(), r.level_mode, sizes.join(" "));
     println!("faces:       {}{}", r.faces, if r.faces == 6 { " (cube map)" } else { "" });

@@ -261,7 +261,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
     };
     let encoding = match encoding {
         Some(e) => e,
-        None => Encoding::default_for(out_format, levels.base(), loaded.source.float).expect("writable format"),
+        None => Encoding::default_for(out_format, levels.base(), &loaded.source).expect("writable format"),
     };
     let out = &args.output;
     match target {

@@ -18,7 +18,8 @@ pub enum ColorSpace {
     Linear,
 }
 
-/// What the last channel of a 2- or 4-channel image is.
+/// What the last channel of a 2- or 4-channel image is. `None` on a
+/// 2-channel image means R,G data (KTX2 RG formats, EXR R,G), not gray + alpha.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AlphaMode {
@@ -62,6 +63,8 @@ impl Image {
     }
 
     /// Wrap interleaved data; `data.len()` must be width * height * channels.
+    /// 2 and 4 channels start with straight alpha (gray + alpha, RGBA); set
+    /// `alpha` to `AlphaMode::None` for RG or 4-channel data.
     pub fn from_vec(width: u32, height: u32, channels: u8, data: Vec<f32>) -> Self {
         assert!((1..=4).contains(&channels), "channels must be 1-4, got {channels}");
         assert_eq!(data.len(), width as usize * height as usize * channels as usize, "data length");
@@ -99,9 +102,10 @@ impl Image {
     pub fn channels(&self) -> usize {
         self.channels as usize
     }
-    /// True for 2 and 4 channels (gray+alpha, RGBA).
+    /// True when the last channel is alpha: 2 or 4 channels (gray + alpha,
+    /// RGBA) whose alpha mode is not `None` (RG data has none).
     pub fn has_alpha(&self) -> bool {
-        self.channels == 2 || self.channels == 4
+        (self.channels == 2 || self.channels == 4) && self.alpha != AlphaMode::None
     }
     pub fn texel_count(&self) -> usize {
         self.width as usize * self.height as usize
@@ -196,10 +200,12 @@ mod tests {
 pub const LUMA_709: [f32; 3] = [0.2126, 0.7152, 0.0722];
 
 impl Image {
-    /// The same texels with `n` channels: gray is replicated into RGB, a new
+    /// The same texels with `n` channels. Gray is replicated into RGB, a new
     /// alpha channel is 1, colour reduced to one channel is its Rec. 709
     /// luminance (other semantics keep the first channel), a dropped alpha is
-    /// simply dropped (straight colour stays as it is).
+    /// simply dropped (straight colour stays as it is). Two channels without
+    /// alpha are R,G: RGB(A) to 2 channels keeps R and G, R,G to 3 or 4 adds
+    /// B = 0. Gray + alpha to 2 channels stays gray + alpha.
     pub fn to_channels(&self, n: usize) -> Image {
         let c = self.channels();
         if c == n {
@@ -207,14 +213,17 @@ impl Image {
         }
         assert!((1..=4).contains(&n), "channels must be 1-4, got {n}");
         let colour = self.semantic == Semantic::Color;
+        let src_alpha = self.has_alpha();
+        let gray_alpha = c == 2 && src_alpha;
         let mut data = Vec::with_capacity(self.texel_count() * n);
         for px in self.data.chunks_exact(c) {
-            // (gray-or-rgb, alpha) of the source texel
+            // (rgb, alpha) of the source texel
             let (rgb, a) = match c {
                 1 => ([px[0]; 3], None),
-                2 => ([px[0]; 3], Some(px[1])),
+                2 if gray_alpha => ([px[0]; 3], Some(px[1])),
+                2 => ([px[0], px[1], 0.0], None),
                 3 => ([px[0], px[1], px[2]], None),
-                _ => ([px[0], px[1], px[2]], Some(px[3])),
+                _ => ([px[0], px[1], px[2]], src_alpha.then_some(px[3])),
             };
             let gray = if c >= 3 && colour {
                 rgb[0] * LUMA_709[0] + rgb[1] * LUMA_709[1] + rgb[2] * LUMA_709[2]
@@ -223,8 +232,8 @@ impl Image {
             };
             match n {
                 1 => data.push(gray),
-                2 if c == 3 && !colour => data.extend_from_slice(&rgb[..2]),
-                2 => data.extend_from_slice(&[gray, a.unwrap_or(1.0)]),
+                2 if gray_alpha => data.extend_from_slice(&[gray, a.unwrap_or(1.0)]),
+                2 => data.extend_from_slice(&rgb[..2]),
                 3 => data.extend_from_slice(&rgb),
                 _ => data.extend_from_slice(&[rgb[0], rgb[1], rgb[2], a.unwrap_or(1.0)]),
             }
@@ -232,14 +241,11 @@ impl Image {
         let mut out = Image::from_vec(self.width, self.height, n as u8, data);
         out.color_space = self.color_space;
         out.semantic = self.semantic;
-        out.alpha = if !out.has_alpha() {
-            AlphaMode::None
-        } else if self.has_alpha() {
-            self.alpha
-        } else if n == 2 && c == 3 && !colour {
-            AlphaMode::None // RG data, not gray + alpha
-        } else {
-            AlphaMode::Straight
+        out.alpha = match n {
+            2 if gray_alpha => self.alpha,
+            4 if src_alpha => self.alpha,
+            4 => AlphaMode::Straight, // the new alpha channel is 1
+            _ => AlphaMode::None,
         };
         out
     }
@@ -247,10 +253,13 @@ impl Image {
 
 impl Image {
     /// Colour times alpha (the last channel); the result is marked premultiplied.
-    /// Call it on images with alpha only.
+    /// Images without alpha (RG data included) come back unchanged.
     pub fn to_premultiplied(&self) -> Image {
         let c = self.channels();
         let mut out = self.clone();
+        if !self.has_alpha() {
+            return out;
+        }
         for px in out.data.chunks_exact_mut(c) {
             let a = px[c - 1];
             for v in &mut px[..c - 1] {
@@ -266,6 +275,9 @@ impl Image {
     pub fn to_straight(&self) -> Image {
         let c = self.channels();
         let mut out = self.clone();
+        if !self.has_alpha() {
+            return out;
+        }
         for px in out.data.chunks_exact_mut(c) {
             let a = px[c - 1];
             for v in &mut px[..c - 1] {
@@ -292,6 +304,28 @@ mod channel_tests {
         normal.semantic = Semantic::NormalMap;
         assert_eq!(normal.to_channels(2).data(), &[0.5, 0.25]);
         assert_eq!(normal.to_channels(2).alpha, AlphaMode::None);
+    }
+
+    #[test]
+    fn two_channels_without_alpha_are_red_and_green() {
+        // RGB colour to 2 channels keeps R and G (no luminance, no alpha)
+        let rgb = Image::from_vec(1, 1, 3, vec![0.5, 0.25, 1.0]);
+        let rg = rgb.to_channels(2);
+        assert_eq!((rg.data(), rg.alpha, rg.has_alpha()), (&[0.5f32, 0.25][..], AlphaMode::None, false));
+        let rgba = Image::from_vec(1, 1, 4, vec![0.5, 0.25, 1.0, 0.75]);
+        assert_eq!(rgba.to_channels(2).data(), &[0.5, 0.25]);
+        // R,G back to 3 and 4 channels: B = 0, a new opaque alpha
+        assert_eq!(rg.to_channels(3).data(), &[0.5, 0.25, 0.0]);
+        assert_eq!(rg.to_channels(4).data(), &[0.5, 0.25, 0.0, 1.0]);
+        assert_eq!(rg.to_channels(1).data(), &[0.5]);
+        // premultiplication leaves R,G data alone
+        assert_eq!(rg.to_premultiplied(), rg);
+        assert_eq!(rg.to_straight(), rg);
+        // gray + alpha stays gray + alpha
+        let la = Image::from_vec(1, 1, 2, vec![0.5, 0.25]);
+        assert_eq!(la.to_channels(4).data(), &[0.5, 0.5, 0.5, 0.25]);
+        assert_eq!(la.to_channels(4).alpha, AlphaMode::Straight);
+        assert_eq!(la.to_premultiplied().data(), &[0.125, 0.25]);
     }
 
     #[test]

@@ -1,6 +1,23 @@
-//! PNG, JPEG, TGA and Radiance HDR through the `image` crate. 8- and 16-bit
-//! codes become linear f32 through the sRGB tables (or /255, /65535 for
-//! linear data); alpha is always linear.
+//! PNG, JPEG, TGA and Radiance HDR. PNG goes through the `png` crate (its
+//! colour chunks decide the transfer function), the others through the
+//! `image` crate. 8- and 16-bit codes become linear f32 through the sRGB
+//! tables (or /255, /65535 for linear data); alpha is always linear.
+//!
+//! PNG colour, in the order PNG (third edition) ranks the chunks: cICP with
+//! transfer 13 (sRGB) or 8 (linear); iCCP (not interpreted: read as sRGB,
+//! and `info` says so); sRGB; gAMA (1.0 is linear, 0.45455 is read as the
+//! sRGB curve, any other g as v^(1/g)); none of them: sRGB, as PNG specifies.
+//! An integer image read as linear (gAMA 1.0, cICP 8, or `--color linear`)
+//! holds data, not colour ([`Semantic::Data`]).
+//!
+//! Writing PNG: colour (semantic colour, or sRGB-encoded values) is encoded
+//! with the sRGB curve and marked with the sRGB chunk; linear data (normal
+//! maps, heights, masks) is stored as plain codes and marked gAMA 1.0, so
+//! that it reads back as linear.
+//!
+//! Truncated or corrupt files are errors: PNG is read to its IEND chunk,
+//! JPEG must end its last scan with an EOI marker, TGA and HDR must hold
+//! every texel their header promises.
 
 use std::io::Cursor;
 use std::path::Path;
@@ -8,7 +25,7 @@ use std::path::Path;
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
 
 use super::{FileFormat, Loaded, ReadOptions, SourceInfo};
-use crate::error::{Error, Result};
+use crate::error::{Error, Limit, Result};
 use crate::image::{AlphaMode, ColorSpace, Image, Semantic, Texture, srgb};
 
 fn image_format(format: FileFormat) -> ImageFormat {
@@ -21,14 +38,28 @@ fn image_format(format: FileFormat) -> ImageFormat {
     }
 }
 
-fn decode_error(path: &Path, format: FileFormat, e: image::ImageError) -> Error {
+fn decode_error(path: &Path, format: FileFormat, opts: &ReadOptions, e: image::ImageError) -> Error {
     match e {
-        image::ImageError::Limits(l) => Error::limits(path, l),
+        image::ImageError::Limits(l) => Error::limits(
+            path,
+            Limit::MaxBytes(opts.limits.max_bytes),
+            format!(
+                "the {} decoder's buffers exceed the limit of {} bytes ({l})",
+                format.name(),
+                opts.limits.max_bytes
+            ),
+        ),
         e => Error::decode(path, format!("{} decoder: {e}", format.name())),
     }
 }
 
 pub(super) fn read(path: &Path, bytes: &[u8], format: FileFormat, opts: &ReadOptions) -> Result<Loaded> {
+    if format == FileFormat::Png {
+        return read_png(path, bytes, opts);
+    }
+    if format == FileFormat::Jpeg {
+        check_jpeg_complete(path, bytes)?;
+    }
     let mut reader = ImageReader::with_format(Cursor::new(bytes), image_format(format));
     // Our own check below names the limit that was hit; the decoder's own
     // allocation cap is only a second line of defence.
@@ -36,17 +67,194 @@ pub(super) fn read(path: &Path, bytes: &[u8], format: FileFormat, opts: &ReadOpt
     limits.max_alloc = Some(opts.limits.max_bytes);
     reader.limits(limits);
     // dimensions first: refuse absurd sizes before any pixel is decoded
-    let decoder = reader.into_decoder().map_err(|e| decode_error(path, format, e))?;
+    let decoder = reader.into_decoder().map_err(|e| decode_error(path, format, opts, e))?;
     let (w, h) = decoder.dimensions();
     let channels = decoder.color_type().channel_count() as u64;
     opts.limits.check(path, w as u64, h as u64, w as u64 * h as u64 * channels * 4)?;
-    let dynamic = DynamicImage::from_decoder(decoder).map_err(|e| decode_error(path, format, e))?;
+    if format == FileFormat::Tga {
+        check_tga_complete(path, bytes)?;
+    }
+    let dynamic = DynamicImage::from_decoder(decoder).map_err(|e| decode_error(path, format, opts, e))?;
 
     let float = matches!(dynamic, DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_));
     let implied = if float { ColorSpace::Linear } else { ColorSpace::Srgb };
     let color_space = opts.assume.unwrap_or(implied);
-    let (image, encoding, bits) = to_linear(dynamic, color_space)?;
-    let source = SourceInfo { format, encoding, bits_per_channel: bits, float, color_space };
+    let (mut image, encoding, bits) = to_linear(dynamic, color_space)?;
+    if !float && color_space == ColorSpace::Linear {
+        image.semantic = Semantic::Data;
+    }
+    let source = SourceInfo { format, encoding, bits_per_channel: bits, float, color_space, color_source: None };
+    Ok(Loaded { texture: Texture::single(image), source })
+}
+
+/// A JPEG's last scan must be followed by its EOI marker; decoders fill a
+/// cut-off scan with grey and report success. Inside entropy-coded data every
+/// 0xFF is followed by 0x00 or a restart marker, so FF D9 after the last SOS
+/// (FF DA) is the end of the image.
+fn check_jpeg_complete(path: &Path, bytes: &[u8]) -> Result<()> {
+    let last_sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
+    let complete = last_sos.is_some_and(|i| bytes[i..].windows(2).any(|w| w == [0xFF, 0xD9]));
+    if complete {
+        Ok(())
+    } else {
+        Err(Error::decode(path, "JPEG truncated or corrupt: no end-of-image marker after the last scan"))
+    }
+}
+
+/// An uncompressed TGA must hold every texel its header promises (the
+/// decoder pads a short file); RLE files are checked by the decoder.
+fn check_tga_complete(path: &Path, bytes: &[u8]) -> Result<()> {
+    if bytes.len() < 18 {
+        return Err(Error::decode(path, "TGA truncated: shorter than its 18-byte header"));
+    }
+    let image_type = bytes[2];
+    if !matches!(image_type, 1..=3) {
+        return Ok(()); // RLE (9-11) or no image data
+    }
+    let id_len = bytes[0] as u64;
+    let map_len = u16::from_le_bytes([bytes[5], bytes[6]]) as u64;
+    let map_bits = bytes[7] as u64;
+    let map_bytes = if bytes[1] != 0 { map_len * map_bits.div_ceil(8) } else { 0 };
+    let (w, h, bits) = (
+        u16::from_le_bytes([bytes[12], bytes[13]]) as u64,
+        u16::from_le_bytes([bytes[14], bytes[15]]) as u64,
+        bytes[16] as u64,
+    );
+    let pixel_bytes = w * h * bits.div_ceil(8);
+    let needed = 18 + id_len + map_bytes + pixel_bytes;
+    if (bytes.len() as u64) < needed {
+        return Err(Error::decode(
+            path,
+            format!("TGA truncated: {w}x{h} texels of {bits} bits need {needed} bytes, the file has {}", bytes.len()),
+        ));
+    }
+    Ok(())
+}
+
+/// The transfer function a PNG's chunks declare, and what was found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Transfer {
+    Srgb,
+    Linear,
+    /// gAMA g (neither 1.0 nor sRGB's 0.45455): linear = v^(1/g).
+    Gamma(f32),
+}
+
+fn png_transfer(info: &png::Info) -> (Transfer, String) {
+    if let Some(cicp) = &info.coding_independent_code_points {
+        match cicp.transfer_function {
+            13 => return (Transfer::Srgb, "cICP transfer 13 (sRGB)".into()),
+            8 => return (Transfer::Linear, "cICP transfer 8 (linear)".into()),
+            _ => {} // a transfer texforge does not model: fall back to the other chunks
+        }
+    }
+    if info.icc_profile.is_some() {
+        return (Transfer::Srgb, "iCCP profile (not interpreted; read as sRGB)".into());
+    }
+    if info.srgb.is_some() {
+        return (Transfer::Srgb, "sRGB chunk".into());
+    }
+    if let Some(g) = info.gama_chunk {
+        let scaled = g.into_scaled();
+        return match scaled {
+            100_000 => (Transfer::Linear, "gAMA 1.0 (linear)".into()),
+            // 1/2.2 as encoders write it for sRGB content (45455), give or take rounding
+            45_000..=46_000 => (Transfer::Srgb, format!("gAMA {:.5} (read as sRGB)", scaled as f64 / 1e5)),
+            0 => (Transfer::Srgb, "gAMA 0 (invalid; read as sRGB)".into()),
+            _ => {
+                let g = scaled as f32 / 1e5;
+                (Transfer::Gamma(g), format!("gAMA {:.5} (decoded as v^(1/{:.5}))", g, g))
+            }
+        };
+    }
+    (Transfer::Srgb, "no colour chunk (sRGB, as PNG specifies)".into())
+}
+
+fn png_error(path: &Path, opts: &ReadOptions, e: png::DecodingError) -> Error {
+    match e {
+        png::DecodingError::LimitsExceeded => Error::limits(
+            path,
+            Limit::MaxBytes(opts.limits.max_bytes),
+            format!("the PNG decoder's buffers exceed the limit of {} bytes", opts.limits.max_bytes),
+        ),
+        png::DecodingError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            Error::decode(path, "PNG truncated: the file ends before its IEND chunk")
+        }
+        e => Error::decode(path, format!("PNG decoder: {e}")),
+    }
+}
+
+fn read_png(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
+    // The IHDR chunk comes first (8-byte signature, length, "IHDR", width,
+    // height, depth, colour type): check its size before the decoder sizes any buffer.
+    if bytes.len() >= 26 && &bytes[12..16] == b"IHDR" {
+        let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]) as u64;
+        let (w, h) = (be(16), be(20));
+        let channels = match bytes[25] {
+            0 => 1,
+            4 => 2,
+            2 => 3,
+            _ => 4,
+        };
+        opts.limits.check(path, w, h, w * h * channels * 4)?;
+    }
+    let max_alloc = usize::try_from(opts.limits.max_bytes).unwrap_or(usize::MAX);
+    let mut decoder = png::Decoder::new_with_limits(Cursor::new(bytes), png::Limits { bytes: max_alloc });
+    // palette -> RGB(A), tRNS -> alpha, 1/2/4-bit gray -> 8-bit; 16 bits stay 16
+    decoder.set_transformations(png::Transformations::EXPAND);
+    let mut reader = decoder.read_info().map_err(|e| png_error(path, opts, e))?;
+    let (w, h) = (reader.info().width, reader.info().height);
+    let (colour_type, depth) = reader.output_color_type();
+    let channels = colour_type.samples();
+    opts.limits.check(path, w as u64, h as u64, w as u64 * h as u64 * channels as u64 * 4)?;
+    let (transfer, found) = png_transfer(reader.info());
+    let size = reader.output_buffer_size().ok_or_else(|| Error::decode(path, "PNG too large for this machine"))?;
+    let mut buf = vec![0u8; size];
+    reader.next_frame(&mut buf).map_err(|e| png_error(path, opts, e))?;
+    reader.finish().map_err(|e| png_error(path, opts, e))?;
+
+    let transfer = match opts.assume {
+        Some(ColorSpace::Srgb) => Transfer::Srgb,
+        Some(ColorSpace::Linear) => Transfer::Linear,
+        None => transfer,
+    };
+    let found = if opts.assume.is_some() { format!("{found}; overridden: read as {transfer:?}") } else { found };
+    let bits: u8 = if depth == png::BitDepth::Sixteen { 16 } else { 8 };
+    let alpha = channels == 2 || channels == 4;
+    let colour = |i: usize| !(alpha && i % channels == channels - 1);
+    let max = if bits == 16 { 65535.0 } else { 255.0 };
+    let table = srgb::decode_u8_table();
+    let decode = |i: usize, code: u16| -> f32 {
+        match transfer {
+            Transfer::Srgb if colour(i) => {
+                if bits == 16 {
+                    srgb::decode_u16(code)
+                } else {
+                    table[code as usize]
+                }
+            }
+            Transfer::Gamma(g) if colour(i) => (code as f64 / max as f64).powf(1.0 / g as f64) as f32,
+            _ => code as f32 / max,
+        }
+    };
+    let data: Vec<f32> = if bits == 16 {
+        buf.chunks_exact(2).enumerate().map(|(i, c)| decode(i, u16::from_be_bytes([c[0], c[1]]))).collect()
+    } else {
+        buf.iter().enumerate().map(|(i, &c)| decode(i, c as u16)).collect()
+    };
+    let names = ["", "L", "LA", "RGB", "RGBA"];
+    let mut image = Image::from_vec(w, h, channels as u8, data);
+    image.color_space = if transfer == Transfer::Srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
+    image.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
+    image.semantic = if transfer == Transfer::Linear { Semantic::Data } else { Semantic::Color };
+    let source = SourceInfo {
+        format: FileFormat::Png,
+        encoding: format!("{}{bits}", names[channels]),
+        bits_per_channel: bits,
+        float: false,
+        color_space: image.color_space,
+        color_source: Some(found),
+    };
     Ok(Loaded { texture: Texture::single(image), source })
 }
 
@@ -121,7 +329,8 @@ fn straight(image: &Image) -> std::borrow::Cow<'_, Image> {
     }
 }
 
-/// Encode the single image of `texture` as an 8- or 16-bit PNG.
+/// Encode the single image of `texture` as an 8- or 16-bit PNG: colour with
+/// the sRGB curve and the sRGB chunk, linear data as plain codes with gAMA 1.0.
 pub(super) fn encode_png(path: &Path, texture: &Texture, bits: u8) -> Result<Vec<u8>> {
     let count = texture.images().count();
     if count != 1 {
@@ -132,40 +341,50 @@ pub(super) fn encode_png(path: &Path, texture: &Texture, bits: u8) -> Result<Vec
     }
     let image = texture.base();
     let (w, h, c) = (image.width(), image.height(), image.channels());
-    let srgb_colour = image.color_space == ColorSpace::Srgb;
+    let srgb_curve = image.color_space == ColorSpace::Srgb || image.semantic == Semantic::Color;
+    let alpha = image.has_alpha();
+    let colour = |i: usize| !(alpha && i % c == c - 1);
     let straight = straight(image);
     let samples = straight.data();
-    let dynamic = match bits {
+    let (raw, depth): (Vec<u8>, png::BitDepth) = match bits {
         8 => {
             let enc = srgb::encode_u8_table();
-            let raw: Vec<u8> = samples
+            let raw = samples
                 .iter()
                 .enumerate()
-                .map(|(i, &v)| if srgb_colour && is_colour(i, c) { enc.encode(v) } else { srgb::unorm_u8(v) })
+                .map(|(i, &v)| if srgb_curve && colour(i) { enc.encode(v) } else { srgb::unorm_u8(v) })
                 .collect();
-            match c {
-                1 => DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(w, h, raw).expect("size")),
-                2 => DynamicImage::ImageLumaA8(image::ImageBuffer::from_raw(w, h, raw).expect("size")),
-                3 => DynamicImage::ImageRgb8(image::ImageBuffer::from_raw(w, h, raw).expect("size")),
-                _ => DynamicImage::ImageRgba8(image::ImageBuffer::from_raw(w, h, raw).expect("size")),
-            }
+            (raw, png::BitDepth::Eight)
         }
         16 => {
-            let raw: Vec<u16> = samples
+            let raw = samples
                 .iter()
                 .enumerate()
-                .map(|(i, &v)| if srgb_colour && is_colour(i, c) { srgb::encode_u16(v) } else { srgb::unorm_u16(v) })
+                .flat_map(|(i, &v)| {
+                    let code = if srgb_curve && colour(i) { srgb::encode_u16(v) } else { srgb::unorm_u16(v) };
+                    code.to_be_bytes()
+                })
                 .collect();
-            match c {
-                1 => DynamicImage::ImageLuma16(image::ImageBuffer::from_raw(w, h, raw).expect("size")),
-                2 => DynamicImage::ImageLumaA16(image::ImageBuffer::from_raw(w, h, raw).expect("size")),
-                3 => DynamicImage::ImageRgb16(image::ImageBuffer::from_raw(w, h, raw).expect("size")),
-                _ => DynamicImage::ImageRgba16(image::ImageBuffer::from_raw(w, h, raw).expect("size")),
-            }
+            (raw, png::BitDepth::Sixteen)
         }
         other => return Err(Error::unsupported(path, format!("PNG has 8 or 16 bits per channel, not {other}"))),
     };
-    let mut out = Cursor::new(Vec::new());
-    dynamic.write_to(&mut out, ImageFormat::Png).map_err(|e| Error::encode(path, e))?;
-    Ok(out.into_inner())
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, w, h);
+    encoder.set_color(match c {
+        1 => png::ColorType::Grayscale,
+        2 => png::ColorType::GrayscaleAlpha,
+        3 => png::ColorType::Rgb,
+        _ => png::ColorType::Rgba,
+    });
+    encoder.set_depth(depth);
+    if srgb_curve {
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    } else {
+        encoder.set_source_gamma(png::ScaledFloat::from_scaled(100_000));
+    }
+    let mut writer = encoder.write_header().map_err(|e| Error::encode(path, e))?;
+    writer.write_image_data(&raw).map_err(|e| Error::encode(path, e))?;
+    writer.finish().map_err(|e| Error::encode(path, e))?;
+    Ok(out)
 }

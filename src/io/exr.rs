@@ -472,6 +472,7 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         bits_per_channel: bits,
         float,
         color_space: ColorSpace::Linear,
+        color_source: None,
     };
     let texture = Texture { faces: 1, layers: 1, is_array: false, levels };
     Ok(Loaded { texture, source })

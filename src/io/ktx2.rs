@@ -125,23 +125,62 @@ fn gcd(a: usize, b: usize) -> usize {
 }
 
 /// True where channel `i` of a `channels`-channel texel is alpha (always
-/// linear): the last of 2 (gray + alpha) or 4.
+/// linear): the 4th. KTX2's 2-channel formats are R,G, never gray + alpha.
 fn is_alpha(i: usize, channels: usize) -> bool {
-    (channels == 2 || channels == 4) && i == channels - 1
+    channels == 4 && i == 3
 }
 
-/// The default texel format for an image: RGBA16F for float sources, else
-/// RGBA8 (sRGB for sRGB colour), R8 / R8G8 for 1 / 2 channels.
-pub fn default_format(image: &Image, source_float: bool) -> PixelFormat {
-    if source_float {
-        return PixelFormat::R16G16B16A16_SFLOAT;
+/// The default texel format for an image, from the source it was read from,
+/// so that every stored bit survives:
+/// - a KTX2 source's own format, while it still fits the image (same channel
+///   count, same transfer);
+/// - else by the source's samples: 8-bit -> R8 / RG8 / RGBA8 (`_SRGB` for
+///   sRGB colour); 16-bit linear -> R16 / RG16 / RGBA16 UNORM; 16-bit sRGB ->
+///   R32F / RGBA32F (KTX2 has no 16-bit sRGB format; UNORM16 merges up to 13
+///   dark codes, half up to 14 bright ones, f32 holds each decoded code);
+///   half, 9-bit (E5B9G9R9) and Radiance HDR (8-bit mantissas) -> R16F / RG16F
+///   / RGBA16F; 32-bit float or uint -> R32F / RG32F / RGBA32F.
+///
+/// RGB becomes RGBA (no 3-channel float formats here; RGBA8 is what GPUs
+/// sample), and gray + alpha becomes RGBA (gray in R, G and B), which keeps
+/// its alpha; two channels without alpha are R,G.
+pub fn default_format(image: &Image, source: &SourceInfo) -> PixelFormat {
+    use PixelFormat::*;
+    let srgb = image.color_space == ColorSpace::Srgb;
+    let own = (source.format == FileFormat::Ktx2).then(|| PixelFormat::from_name(&source.encoding)).flatten();
+    if let Some(own) = own
+        && own.channels() == image.channels()
+        && own.is_srgb() == srgb
+    {
+        return own;
     }
-    match (image.channels(), image.color_space) {
-        (1, ColorSpace::Srgb) => PixelFormat::R8_SRGB,
-        (1, _) => PixelFormat::R8_UNORM,
-        (2, _) => PixelFormat::R8G8_UNORM,
-        (_, ColorSpace::Srgb) => PixelFormat::R8G8B8A8_SRGB,
-        _ => PixelFormat::R8G8B8A8_UNORM,
+    let c = match image.channels() {
+        2 if image.has_alpha() => 4,
+        3 => 4,
+        c => c,
+    };
+    let bits = if source.format == FileFormat::Hdr { 16 } else { source.bits_per_channel };
+    let pick = |formats: [PixelFormat; 3]| match c {
+        1 => formats[0],
+        2 => formats[1],
+        _ => formats[2],
+    };
+    if source.float || bits > 16 {
+        if bits <= 16 {
+            pick([R16_SFLOAT, R16G16_SFLOAT, R16G16B16A16_SFLOAT])
+        } else {
+            pick([R32_SFLOAT, R32G32_SFLOAT, R32G32B32A32_SFLOAT])
+        }
+    } else if bits > 8 {
+        if srgb {
+            pick([R32_SFLOAT, R32G32_SFLOAT, R32G32B32A32_SFLOAT])
+        } else {
+            pick([R16_UNORM, R16G16_UNORM, R16G16B16A16_UNORM])
+        }
+    } else if srgb {
+        pick([R8_SRGB, R8G8_UNORM, R8G8B8A8_SRGB])
+    } else {
+        pick([R8_UNORM, R8G8_UNORM, R8G8B8A8_UNORM])
     }
 }
 
@@ -487,6 +526,137 @@ fn describe_vk(value: u32) -> String {
     }
 }
 
+/// The name `ktx info` gives a Data Format Descriptor colour model.
+fn color_model_name(model: u8) -> String {
+    let name = match model {
+        0 => "KHR_DF_MODEL_UNSPECIFIED",
+        1 => "KHR_DF_MODEL_RGBSDA",
+        2 => "KHR_DF_MODEL_YUVSDA",
+        128 => "KHR_DF_MODEL_BC1A",
+        129 => "KHR_DF_MODEL_BC2",
+        130 => "KHR_DF_MODEL_BC3",
+        131 => "KHR_DF_MODEL_BC4",
+        132 => "KHR_DF_MODEL_BC5",
+        133 => "KHR_DF_MODEL_BC6H",
+        134 => "KHR_DF_MODEL_BC7",
+        160 => "KHR_DF_MODEL_ETC1",
+        161 => "KHR_DF_MODEL_ETC2",
+        162 => "KHR_DF_MODEL_ASTC",
+        163 => "KHR_DF_MODEL_ETC1S",
+        164 => "KHR_DF_MODEL_PVRTC",
+        165 => "KHR_DF_MODEL_PVRTC2",
+        166 => "KHR_DF_MODEL_UASTC",
+        _ => return format!("colour model {model}"),
+    };
+    format!("{name} ({model})")
+}
+
+/// The name `ktx info` gives a supercompression scheme.
+fn supercompression_name(scheme: u32) -> String {
+    let name = match scheme {
+        0 => "KTX_SS_NONE",
+        1 => "KTX_SS_BASIS_LZ",
+        2 => "KTX_SS_ZSTD",
+        3 => "KTX_SS_ZLIB",
+        _ => return format!("scheme {scheme}"),
+    };
+    format!("{name} ({scheme})")
+}
+
+/// What a KTX2 header says, read from the raw bytes: enough for `info` to
+/// describe files whose texels texforge does not decode (block-compressed,
+/// supercompressed, UASTC, integer formats).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct HeaderSummary {
+    /// The vkFormat by name, e.g. "VK_FORMAT_BC7_UNORM_BLOCK (145)"; for
+    /// VK_FORMAT_UNDEFINED with the DFD's colour model, e.g.
+    /// "VK_FORMAT_UNDEFINED (0), KHR_DF_MODEL_UASTC (166)".
+    pub encoding: String,
+    pub width: u32,
+    pub height: u32,
+    pub depth: u32,
+    pub layers: u32,
+    pub faces: u32,
+    pub levels: u32,
+    /// e.g. "KTX_SS_ZSTD (2)".
+    pub supercompression: String,
+}
+
+/// The header of a KTX2 file, or None when even the header is cut off.
+pub fn header_summary(bytes: &[u8]) -> Option<HeaderSummary> {
+    if bytes.len() < Header::LENGTH || !bytes.starts_with(&[0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB]) {
+        return None;
+    }
+    let u32_at = |i: usize| u32::from_le_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+    let vk = u32_at(12);
+    let format = match Format::new(vk) {
+        Some(f) => format!("VK_FORMAT_{f:?} ({vk})"),
+        None => {
+            // the DFD's first Basic block: u32 total size, two u32 words, then the colour model byte
+            let dfd = u32_at(48) as usize;
+            match bytes.get(dfd + 12) {
+                Some(&model) => format!("VK_FORMAT_UNDEFINED ({vk}), {}", color_model_name(model)),
+                None => format!("VK_FORMAT_UNDEFINED ({vk})"),
+            }
+        }
+    };
+    Some(HeaderSummary {
+        encoding: format,
+        width: u32_at(20),
+        height: u32_at(24),
+        depth: u32_at(28),
+        layers: u32_at(32),
+        faces: u32_at(36),
+        levels: u32_at(40),
+        supercompression: supercompression_name(u32_at(44)),
+    })
+}
+
+/// Each level's byteOffset must be where the KTX 2.0 layout puts it (as
+/// `ktx validate` checks, errors 4003 and 4004): the first (smallest) level
+/// right after the last metadata section, rounded up to lcm(texel block size,
+/// 4), every larger level after the one before it, rounded up the same way.
+/// Data at any other offset would be decoded from shifted bytes.
+fn check_level_offsets(
+    header: &Header,
+    bytes: &[u8],
+    format: PixelFormat,
+    level_count: u32,
+    images: u64,
+) -> std::result::Result<(), String> {
+    let align = level_alignment(format) as u64;
+    let index_end = (Header::LENGTH + level_count as usize * LevelIndex::LENGTH) as u64;
+    let ix = &header.index;
+    let sections_end = if ix.sgd_byte_length != 0 {
+        ix.sgd_byte_offset.saturating_add(ix.sgd_byte_length)
+    } else if ix.kvd_byte_length != 0 {
+        ix.kvd_byte_offset as u64 + ix.kvd_byte_length as u64
+    } else if ix.dfd_byte_length != 0 {
+        ix.dfd_byte_offset as u64 + ix.dfd_byte_length as u64
+    } else {
+        index_end
+    };
+    let block = texel_block_size(format) as u64;
+    let (width, height) = (header.pixel_width, header.pixel_height.max(1));
+    let mut expected = sections_end.next_multiple_of(align);
+    for l in (0..level_count).rev() {
+        let at = Header::LENGTH + l as usize * LevelIndex::LENGTH;
+        let Some(entry) = bytes.get(at..at + 8) else { return Ok(()) }; // the crate reports the truncation
+        let offset = u64::from_le_bytes(entry.try_into().expect("8 bytes"));
+        if offset % align != 0 {
+            return Err(format!(
+                "level {l} byteOffset {offset} is not a multiple of lcm(texel block size, 4) = {align} (expected {expected})"
+            ));
+        }
+        if offset != expected {
+            return Err(format!("level {l} byteOffset {offset} is not where the KTX2 layout puts it ({expected})"));
+        }
+        let texels = level_size(width, l) as u64 * level_size(height, l) as u64;
+        expected = expected.saturating_add(texels.saturating_mul(block).saturating_mul(images)).next_multiple_of(align);
+    }
+    Ok(())
+}
+
 /// Walk the DFD blocks the way `ktx2::Reader::new` will, and refuse a Basic
 /// block with a texel block dimension byte of 255: the crate (0.5.0) adds 1 to
 /// it in a `u8` and panics. Everything else malformed is left to the crate,
@@ -569,24 +739,31 @@ pub fn read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     precheck_dfd(bytes).map_err(|e| Error::decode(path, format!("KTX2: {e}")))?;
     let reader = ktx2::Reader::new(bytes).map_err(|e| Error::decode(path, parse_error(e)))?;
     let header = reader.header();
+    let summary = header_summary(bytes);
+    let format_name =
+        summary.as_ref().map_or_else(|| describe_vk(header.format.map_or(0, |f| f.value())), |s| s.encoding.clone());
     if let Some(scheme) = header.supercompression_scheme {
         return Err(Error::unsupported(
             path,
             format!(
-                "KTX2 supercompression scheme {scheme:?} ({}) (vkFormat {}): texforge reads uncompressed KTX2 only",
-                scheme.value(),
-                describe_vk(header.format.map_or(0, |f| f.value()))
+                "KTX2 supercompression {} ({format_name}): texforge reads uncompressed KTX2 only",
+                supercompression_name(scheme.value())
             ),
         ));
     }
     let vk_value = header.format.map_or(0, |f| f.value());
     let Some(format) = from_vk(vk_value) else {
-        let name = describe_vk(vk_value);
-        let what = if name.contains("_BLOCK") { "is block-compressed" } else { "is not one texforge reads" };
+        let what = if vk_value == 0 {
+            "is a transcodable or custom encoding (no vkFormat)"
+        } else if format_name.contains("_BLOCK") {
+            "is block-compressed"
+        } else {
+            "is not one texforge reads"
+        };
         let known: Vec<String> = PixelFormat::ALL.iter().map(|f| f.vk_name()).collect();
         return Err(Error::unsupported(
             path,
-            format!("KTX2 vkFormat {name} {what} (uncompressed formats read: {})", known.join(", ")),
+            format!("KTX2 {format_name} {what} (uncompressed formats read: {})", known.join(", ")),
         ));
     };
     if header.pixel_depth > 0 {
@@ -632,6 +809,8 @@ pub fn read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         acc.saturating_add(texels.saturating_mul(channels as u64 * 4).saturating_mul(images))
     });
     opts.limits.check(path, width as u64, height as u64, total_f32_bytes)?;
+    check_level_offsets(&header, bytes, format, level_count, images)
+        .map_err(|e| Error::decode(path, format!("KTX2 {e}")))?;
 
     let Some(dfd) = reader.basic_dfd() else {
         return Err(Error::decode(path, "KTX2 has no basic data format descriptor block"));
@@ -675,11 +854,12 @@ pub fn read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                 }
                 let mut img = Image::from_vec(w, h, channels as u8, data);
                 img.color_space = color_space;
-                img.semantic = Semantic::Color;
-                img.alpha = match (img.has_alpha(), premultiplied) {
-                    (false, _) => AlphaMode::None,
-                    (true, true) => AlphaMode::Premultiplied,
-                    (true, false) => AlphaMode::Straight,
+                // R,G formats hold two data channels (as OpenEXR's R,G), not gray + alpha
+                img.semantic = if channels == 2 { Semantic::Data } else { Semantic::Color };
+                img.alpha = match (channels, premultiplied) {
+                    (4, true) => AlphaMode::Premultiplied,
+                    (4, false) => AlphaMode::Straight,
+                    _ => AlphaMode::None,
                 };
                 img
             })
@@ -704,6 +884,7 @@ pub fn read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         bits_per_channel: bits_per_channel(format),
         float: is_float(format),
         color_space,
+        color_source: None,
     };
     Ok(Loaded { texture, source })
 }

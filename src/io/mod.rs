@@ -13,8 +13,8 @@ pub mod ktx2;
 
 use std::path::Path;
 
-use crate::error::{Error, Result};
-use crate::image::{ColorSpace, Image, Texture};
+use crate::error::{Error, Limit, Result};
+use crate::image::{ColorSpace, Image, Semantic, Texture};
 
 /// The container formats texforge knows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -108,21 +108,28 @@ impl Limits {
             return Err(Error::invalid(path, format!("image is {w}x{h}: zero-sized images hold no texels")));
         }
         if w > self.max_side as u64 || h > self.max_side as u64 {
-            return Err(Error::limits(path, format!("{w}x{h} exceeds {} texels per side (--max-side)", self.max_side)));
+            return Err(Error::limits(
+                path,
+                Limit::MaxSide(self.max_side),
+                format!("{w}x{h} exceeds the limit of {} texels per side", self.max_side),
+            ));
         }
         if w * h > self.max_pixels {
             return Err(Error::limits(
                 path,
-                format!("{w}x{h} = {} texels exceeds {} (--max-pixels)", w * h, self.max_pixels),
+                Limit::MaxPixels(self.max_pixels),
+                format!("{w}x{h} = {} texels exceeds the limit of {} texels", w * h, self.max_pixels),
             ));
         }
         if total_bytes > self.max_bytes {
             return Err(Error::limits(
                 path,
+                Limit::MaxBytes(self.max_bytes),
                 format!(
-                    "decoded size {} exceeds {} (--max-bytes)",
+                    "decoded size {} exceeds the limit of {} ({} bytes)",
                     human_bytes(total_bytes),
-                    human_bytes(self.max_bytes)
+                    human_bytes(self.max_bytes),
+                    self.max_bytes
                 ),
             ));
         }
@@ -150,7 +157,8 @@ pub enum NonFinite {
     Refuse,
     /// Keep them (for `info`, which reports them).
     Allow,
-    /// NaN -> 0, +-Inf -> +-f32::MAX.
+    /// NaN -> 0, +Inf -> the channel's largest finite value in the file,
+    /// -Inf -> its smallest (0 where the channel holds none).
     Clamp,
     /// NaN and +-Inf -> 0.
     Zero,
@@ -178,6 +186,9 @@ pub struct SourceInfo {
     pub float: bool,
     /// The colour space the file declares or implies.
     pub color_space: ColorSpace,
+    /// What in the file decided the colour space, where the format has a
+    /// choice (PNG: "sRGB chunk", "gAMA 1.0 (linear)", "no colour chunk ...").
+    pub color_source: Option<String>,
 }
 
 /// A decoded file: the texture, and how it was stored.
@@ -239,12 +250,39 @@ fn apply_nonfinite(path: &Path, texture: &mut Texture, policy: NonFinite) -> Res
                 }
             }
         }
-        NonFinite::Clamp | NonFinite::Zero => {
-            let zero = policy == NonFinite::Zero;
+        NonFinite::Zero => {
+            for v in texture.images_mut().flat_map(|img| img.data_mut().iter_mut()) {
+                if !v.is_finite() {
+                    *v = 0.0;
+                }
+            }
+            Ok(())
+        }
+        NonFinite::Clamp => {
+            // the channel's own finite range over every image, so that a filter
+            // run afterwards sees no value beyond what the file holds (f32::MAX
+            // would ring to -65504 in half, or overflow to Inf)
+            let channels = texture.base().channels();
+            let mut range = vec![None::<(f32, f32)>; channels];
+            for img in texture.images() {
+                for (r, ir) in range.iter_mut().zip(img.channel_ranges()) {
+                    if let Some((lo, hi)) = ir {
+                        *r = Some(r.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+                    }
+                }
+            }
             for img in texture.images_mut() {
-                for v in img.data_mut() {
+                let c = img.channels();
+                for (i, v) in img.data_mut().iter_mut().enumerate() {
                     if !v.is_finite() {
-                        *v = if zero || v.is_nan() { 0.0 } else { f32::MAX.copysign(*v) };
+                        let (lo, hi) = range.get(i % c).copied().flatten().unwrap_or((0.0, 0.0));
+                        *v = if v.is_nan() {
+                            0.0
+                        } else if *v > 0.0 {
+                            hi
+                        } else {
+                            lo
+                        };
                     }
                 }
             }
@@ -288,14 +326,23 @@ pub enum Encoding {
 }
 
 impl Encoding {
-    /// The default encoding for an image written to `format`: PNG 8-bit, EXR
-    /// half, KTX2 RGBA8 (sRGB when the image is sRGB colour). Float sources
-    /// stay float: RGBA16F in KTX2, 16-bit PNG.
-    pub fn default_for(format: FileFormat, image: &Image, source_float: bool) -> Option<Self> {
+    /// The default encoding for an image written to `format`, from what the
+    /// source stored, so that no bit is dropped without `--format`: KTX2 see
+    /// [`ktx2::default_format`]; PNG 16-bit for 16-bit, float and linear-colour
+    /// sources (which 8-bit sRGB codes would merge), else 8-bit; OpenEXR float
+    /// for 32-bit float and 16-bit integer sources (half holds 11 bits), else half.
+    pub fn default_for(format: FileFormat, image: &Image, source: &SourceInfo) -> Option<Self> {
+        let wide = source.bits_per_channel > 8 && source.format != FileFormat::Hdr;
         match format {
-            FileFormat::Png => Some(Encoding::Png { bits: if source_float { 16 } else { 8 } }),
-            FileFormat::Exr => Some(Encoding::Exr { half: true }),
-            FileFormat::Ktx2 => Some(Encoding::Ktx2(ktx2::default_format(image, source_float))),
+            FileFormat::Png => {
+                let linear_colour = image.semantic == Semantic::Color && image.color_space == ColorSpace::Linear;
+                Some(Encoding::Png { bits: if wide || source.float || linear_colour { 16 } else { 8 } })
+            }
+            FileFormat::Exr => {
+                let half = !wide || (source.float && source.bits_per_channel <= 16);
+                Some(Encoding::Exr { half })
+            }
+            FileFormat::Ktx2 => Some(Encoding::Ktx2(ktx2::default_format(image, source))),
             _ => None,
         }
     }
