@@ -211,14 +211,16 @@ fn nonfinite_floats_are_refused_or_repaired() {
     assert_eq!((v["nan_count"].as_u64(), v["inf_count"].as_u64()), (Some(1), Some(2)));
 
     let allow = ReadOptions { nonfinite: NonFinite::Allow, ..Default::default() };
-    for (mode, nan, inf) in [("clamp", 0.0, f32::MAX), ("zero", 0.0, 0.0)] {
+    // clamp: +Inf at (3, 2) channel 0 becomes that channel's largest finite value,
+    // (x + y + 0) / 4 at x + y = 4: 1.0; -Inf at (0, 2) channel 2 its smallest, (0 + 0 + 2) / 4
+    for (mode, nan, inf, neg_inf) in [("clamp", 0.0, 1.0, 0.5), ("zero", 0.0, 0.0, 0.0)] {
         let (code, _, err) = texforge(&["convert", &input, "-o", &out, "--nonfinite", mode, "--format", "float"]);
         assert_eq!(code, 0, "{err}");
         let back = io::read(out.as_ref(), &allow).unwrap();
         let b = back.texture.base();
         assert_eq!(b.texel(2, 1)[1], nan, "{mode}");
         assert_eq!(b.texel(3, 2)[0], inf, "{mode}");
-        assert_eq!(b.texel(0, 2)[2], -inf, "{mode}");
+        assert_eq!(b.texel(0, 2)[2], neg_inf, "{mode}");
         assert_eq!(b.texel(1, 1)[0], 0.5, "{mode}: finite values untouched");
     }
 }

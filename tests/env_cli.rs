@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use texforge::image::{ColorSpace, Image, Texture};
+use texforge::image::{ColorSpace, Image, Semantic, Texture};
 use texforge::io::{self, Encoding, ReadOptions};
 
 const TOKENS: [&str; 6] = ["px", "nx", "py", "ny", "pz", "nz"];
@@ -19,6 +19,7 @@ fn bin() -> Command {
 fn write_png16(path: &Path, img: &Image) {
     let mut img = img.clone();
     img.color_space = ColorSpace::Linear;
+    img.semantic = Semantic::Data; // a labelled pattern: plain codes, not sRGB colour
     io::write(path, &Texture::single(img), Encoding::Png { bits: 16 }).unwrap();
 }
 
@@ -119,6 +120,7 @@ fn every_net_places_and_orients_each_face_texel_by_texel_and_round_trips_exactly
                 {
                     let mut want = pattern(i, n);
                     want.color_space = ColorSpace::Linear;
+                    want.semantic = Semantic::Data;
                     want
                 },
                 "{net} -> {t}"

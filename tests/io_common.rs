@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use texforge::image::{AlphaMode, ColorSpace, Image, Texture, srgb};
+use texforge::image::{AlphaMode, ColorSpace, Image, Semantic, Texture, srgb};
 use texforge::io::{self, Encoding, ReadOptions};
 
 /// Deterministic pseudo-random codes.
@@ -38,6 +38,10 @@ fn image_from_codes(w: u32, h: u32, c: u8, bits: u8, space: ColorSpace, raw: &[u
         .collect();
     let mut img = Image::from_vec(w, h, c, data);
     img.color_space = space;
+    if space == ColorSpace::Linear {
+        // linear PNG codes are data (colour is written with the sRGB curve)
+        img.semantic = Semantic::Data;
+    }
     img
 }
 
@@ -85,8 +89,10 @@ fn premultiplied_images_are_written_straight() {
     img.alpha = AlphaMode::Premultiplied;
     let p = dir.path().join("pm.png");
     io::write(&p, &Texture::single(img), Encoding::Png { bits: 8 }).unwrap();
+    // straight colour (0.5, 0.25, 0), sRGB-encoded: round(255 * (1.055 v^(1/2.4) - 0.055))
+    let code = |v: f64| (255.0 * (1.055 * v.powf(1.0 / 2.4) - 0.055)).round() as u8;
     let raw = image::open(&p).unwrap().to_rgba8().into_raw();
-    assert_eq!(raw, vec![128, 64, 0, 128]);
+    assert_eq!(raw, vec![code(0.5), code(0.25), 0, 128]);
 }
 
 fn write_with_image_crate(path: &Path, img: &image::DynamicImage) {

@@ -92,10 +92,10 @@ fn default_formats_and_float_formats() {
         assert_eq!(j["bits_per_channel"], bits);
         assert_eq!(j["float"], true);
         assert_eq!(j["color_space"], "linear");
-        // a float KTX2 converts to KTX2 again with RGBA16F by default
+        // a float KTX2 converts to KTX2 again in its own format by default
         let again = dir.path().join(format!("{name}-again.ktx2"));
         ok(&["convert", p(&out), "-o", p(&again)]);
-        assert_eq!(info_json(&again)["encoding"], "R16G16B16A16_SFLOAT");
+        assert_eq!(info_json(&again)["encoding"], vk);
     }
     // a Vulkan name works as --format too
     let out = dir.path().join("vk.ktx2");
@@ -125,6 +125,21 @@ fn refused(dir: &Path, bad: &Path, reason: &str) {
     assert_eq!(before, after, "no temporary file left");
 }
 
+/// A well-formed KTX2 file texforge does not decode: `info` describes its
+/// header and says why the texels were not decoded, `convert` is refused.
+fn undecoded(dir: &Path, file: &Path, reason: &str) {
+    let out = ok(&["info", p(file)]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("not decoded") && text.contains(reason), "{text}");
+    let target = dir.join("never.png");
+    let out = texforge(&["convert", p(file), "-o", p(&target)]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(reason), "{err}");
+    assert!(!target.exists(), "no output file");
+}
+
 #[test]
 fn bad_ktx2_files_are_refused_cleanly() {
     let dir = tempfile::tempdir().unwrap();
@@ -150,12 +165,12 @@ fn bad_ktx2_files_are_refused_cleanly() {
     let mut b = bytes.clone();
     b[44..48].copy_from_slice(&2u32.to_le_bytes());
     std::fs::write(&bad, &b).unwrap();
-    refused(dir.path(), &bad, "supercompression");
+    undecoded(dir.path(), &bad, "supercompression KTX_SS_ZSTD");
     // block-compressed
     let mut b = bytes.clone();
     b[12..16].copy_from_slice(&145u32.to_le_bytes());
     std::fs::write(&bad, &b).unwrap();
-    refused(dir.path(), &bad, "BC7_UNORM_BLOCK");
+    undecoded(dir.path(), &bad, "BC7_UNORM_BLOCK");
     // an empty file
     std::fs::write(&bad, b"").unwrap();
     refused(dir.path(), &bad, "empty");

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use texforge::Error;
-use texforge::image::{AlphaMode, ColorSpace, Image, Levels, Texture, full_chain_len, level_size};
+use texforge::image::{AlphaMode, ColorSpace, Image, Levels, Semantic, Texture, full_chain_len, level_size};
 use texforge::io::ktx2 as tfk;
 use texforge::io::{PixelFormat, ReadOptions};
 
@@ -196,6 +196,11 @@ fn image_from_bytes(f: PixelFormat, w: u32, h: u32, bytes: &[u8]) -> Image {
     let data: Vec<f32> = bytes.chunks(info.block).flat_map(|b| decode_texel(f, b)).collect();
     let mut img = Image::from_vec(w, h, info.channels as u8, data);
     img.color_space = if info.srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
+    if info.channels == 2 {
+        // KTX2's two-channel formats are R,G data, never gray + alpha
+        img.alpha = AlphaMode::None;
+        img.semantic = Semantic::Data;
+    }
     img
 }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use common::{assert_fails, files_in, texforge};
 use texforge::filter::{Address, Kernel};
-use texforge::image::{ColorSpace, Image, Levels, Texture, srgb};
+use texforge::image::{ColorSpace, Image, Levels, Semantic, Texture, srgb};
 use texforge::io::{self, Encoding, ReadOptions};
 use texforge::mip::{self, MipOptions};
 
@@ -222,7 +222,9 @@ fn normal_maps_stay_unit_and_toksvig_adds_roughness() {
         let z = (1.0 - a * a - b * b).sqrt();
         [a, b, z][c] * 0.5 + 0.5
     });
-    write_png(&input, &img, 16); // linear image: 16-bit unorm codes
+    let mut img = img;
+    img.semantic = Semantic::NormalMap; // data: 16-bit unorm codes, not sRGB colour
+    write_png(&input, &img, 16);
     let out = dir.path().join("n_{level}.exr");
     let (code, _, err) = texforge(&[
         "mip",
