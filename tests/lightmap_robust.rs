@@ -246,3 +246,59 @@ fn ambient_occlusion_next_to_a_wall() {
     let (rms, max) = rel_errors(&pairs);
     assert!(rms < 0.02 && max < 0.05, "rms {rms} max {max}");
 }
+
+#[test]
+fn back_face_of_a_wall_beside_a_plane_is_black() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    // a one-sided wall x = 1.02, height 1, long enough to be infinite here,
+    // facing +x: the plane sees only its back
+    let (gap, height) = (1.02, 1.0);
+    let mut wall = Obj::new();
+    wall.quad([gap, 0.0, -60.0], [0.0, height, 0.0], [0.0, 0.0, 120.0], [0.0, 0.0], [1.0, 1.0]);
+    wall.write(&p(dir.path(), "wall.obj"));
+    let l = 0.8;
+    let scene = format!(
+        "[settings]\nresolution = 8\nsamples = 1024\nbounces = 0\n[[mesh]]\nfile = \"plane.obj\"\n\
+         [[mesh]]\nfile = \"wall.obj\"\nbake = false\n[sky]\nradiance = {l}\n"
+    );
+    let sp = write_scene(dir.path(), &scene);
+    let (out, mask) = (p(dir.path(), "out.exr"), p(dir.path(), "mask.exr"));
+    bake(&["lightmap", s(&sp), "-o", s(&out), "--mask", s(&mask), "--format", "float", "--quiet"]);
+    let (map, mask) = (Map::read(&out), Map::read(&mask));
+    // 2-D view factor of a horizontal element to an infinite strip seen between
+    // angles a1 < a2 from its normal: (sin a2 - sin a1) / 2; the wall spans
+    // sin a from d / sqrt(d^2 + h^2) to 1, the rest is open sky
+    let open = |x: f64| {
+        let d = gap - x;
+        1.0 - (1.0 - d / (d * d + height * height).sqrt()) / 2.0
+    };
+    let mut pairs = vec![];
+    for y in 0..8 {
+        for x in 0..8 {
+            assert_eq!(mask.channel("Y")[y * 8 + x], 1.0, "texel ({x}, {y}) valid");
+            let x0 = -1.0 + 0.25 * x as f64;
+            let reference = l * texel_mean(|px, _| open(px), x0, x0 + 0.25, 0.0, 1.0, 16);
+            pairs.push((map.rgb(x, y)[0] as f64, reference));
+        }
+    }
+    let (rms, max) = rel_errors(&pairs);
+    assert!(rms < 0.01 && max < 0.03, "rms {rms} max {max}");
+}
+
+#[test]
+fn a_scene_without_light_warns_and_succeeds() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "plane.obj"));
+    let out = p(dir.path(), "out.exr");
+    for (extra, warns) in [("", true), ("[sky]\nradiance = 0\n", true), ("[sky]\nradiance = 1\n", false)] {
+        let sp = write_scene(
+            dir.path(),
+            &format!("[settings]\nresolution = 4\nsamples = 4\n[[mesh]]\nfile = \"plane.obj\"\n{extra}"),
+        );
+        let r = texforge(&["lightmap", s(&sp), "-o", s(&out)]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(r.status.success(), "{err}");
+        assert_eq!(err.contains("warning") && err.contains("no light"), warns, "{extra:?}: {err}");
+    }
+}

@@ -1,6 +1,7 @@
 //! Light-map baking: error against closed forms (point light over a plane,
 //! constant sky over an open plane, rectangle light over a parallel plane,
-//! closed furnace box) as samples per texel grow; a realistic room (window,
+//! closed furnace box) as samples per texel grow; an HDR sky with a small
+//! sun, cosine-sampled and importance-sampled; a realistic room (window,
 //! sky and sun, boxes) against a converged bake; and the ray caster itself.
 //! The closed forms here are f64 and written independently of the baker.
 
@@ -10,8 +11,10 @@ use std::time::Instant;
 use glam::{Vec2, Vec3};
 
 use super::{BenchConfig, Table, on_threads, sig, time_best};
+use crate::env::{EnvMap, Projection};
+use crate::image::Image;
 use crate::lightmap::trace::Tracer;
-use crate::lightmap::{BakeOptions, Light, MeshLightmap, Resolution, Scene, SceneMesh, Settings, bake};
+use crate::lightmap::{BakeOptions, Light, MeshLightmap, Resolution, Scene, SceneMesh, Settings, SkySampling, bake};
 use crate::mesh::Mesh;
 
 /// CPU time (user + system) this process has used, from /proc/self/stat
@@ -287,7 +290,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let quick = cfg.quick;
     let res = if quick { 8 } else { 32 };
     let counts: &[u32] = if quick { &[16] } else { &[16, 64, 256, 1024] };
-    let opts = BakeOptions { padding: 0, ao: false, stitch: false };
+    let opts = BakeOptions { padding: 0, ..Default::default() };
     let mut t = Table::new(
         "Light maps against closed forms",
         format!(
@@ -366,7 +369,105 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             }
         }
     }
-    vec![t, r, ray_table(cfg)]
+    vec![t, sun_sky_table(cfg), r, ray_table(cfg)]
+}
+
+/// A w x h lat-long sky of radiance `sky` with a disc of radiance `sun` on the
+/// texels whose centres lie within `radius` of the unit direction `dir`, and
+/// the reference E / pi on a plane facing +y: sky + (sun - sky) sum(Omega cos) / pi
+/// over the disc's texels (exact texel solid angles, cos at the texel centre; f64).
+fn sun_sky(w: u32, h: u32, dir: [f64; 3], radius: f64, sun: f64, sky: f64) -> (Image, f64) {
+    let centre = |x: u32, y: u32| {
+        let phi = 2.0 * PI * ((x as f64 + 0.5) / w as f64 - 0.5);
+        let theta = PI * (0.5 - (y as f64 + 0.5) / h as f64);
+        [theta.cos() * phi.sin(), theta.sin(), theta.cos() * phi.cos()]
+    };
+    let inside = |x: u32, y: u32| {
+        let d = centre(x, y);
+        (d[0] * dir[0] + d[1] * dir[1] + d[2] * dir[2]).min(1.0).acos() < radius
+    };
+    let mut disc = 0.0;
+    for y in 0..h {
+        let omega = 2.0 * PI / w as f64 * ((PI * y as f64 / h as f64).cos() - (PI * (y + 1) as f64 / h as f64).cos());
+        for x in 0..w {
+            if inside(x, y) {
+                disc += omega * centre(x, y)[1].max(0.0);
+            }
+        }
+    }
+    let image = Image::from_fn(w, h, 3, |x, y, _| if inside(x, y) { sun as f32 } else { sky as f32 });
+    (image, sky + (sun - sky) * disc / PI)
+}
+
+/// An open plane under an HDR sky with a sun: the cosine lobe alone against
+/// sampling the map combined with it (multiple importance sampling).
+fn sun_sky_table(cfg: &BenchConfig) -> Table {
+    let quick = cfg.quick;
+    let (res, (mw, mh)) = if quick { (8, (256, 128)) } else { (32, (1024, 512)) };
+    let counts: &[u32] = if quick { &[16] } else { &[16, 64, 256, 1024] };
+    let norm = (0.45f64 * 0.45 + 0.8 * 0.8 + 0.3 * 0.3).sqrt();
+    let dir = [0.45 / norm, 0.8 / norm, -0.3 / norm];
+    // a sun of 0.6 degrees radius giving ten times the sky's irradiance
+    let (radius, sky) = (0.6f64.to_radians(), 0.5);
+    let sun = 10.0 * sky * PI / (2.0 * PI * (1.0 - radius.cos()) * dir[1]);
+    let (image, reference) = sun_sky(mw, mh, dir, radius, sun, sky);
+    let scene = Scene {
+        meshes: vec![SceneMesh::new(plane())],
+        lights: vec![],
+        sky: Vec3::ONE,
+        sky_map: Some(EnvMap::Panorama { projection: Projection::LatLong, image }),
+        settings: Settings {
+            resolution: Resolution::Fixed(res, res),
+            samples: 1,
+            bounces: 0,
+            ao_distance: None,
+            seed: 1,
+        },
+    };
+    let mut t = Table::new(
+        "HDR sun sky: error vs samples",
+        format!(
+            "{res}x{res} map of an open plane under a {mw}x{mh} lat-long sky of radiance {sky} with a sun disc of {} degrees radius ({} in radiance, ten times the sky's irradiance, {} degrees off the normal); reference E / pi = {} from the exact texel solid angles (f64). `cosine`: hemisphere rays only; `mis`: the map's luminance distribution and the cosine lobe, power heuristic (the default). Fireflies: texels above 20x the median, and above twice the reference. {} threads.",
+            sig(radius.to_degrees(), 2),
+            sig(sun, 3),
+            sig(dir[1].acos().to_degrees(), 3),
+            sig(reference, 4),
+            cfg.threads
+        ),
+        &[
+            "samples / texel",
+            "sky sampling",
+            "bake ms (wall)",
+            "RMS rel. error",
+            "max rel. error",
+            "texels > 20x median",
+            "texels > 2x reference",
+        ],
+    );
+    for &n in counts {
+        for (name, sampling) in [("cosine", SkySampling::Cosine), ("mis", SkySampling::Mis)] {
+            let mut s = scene.clone();
+            s.settings.samples = n;
+            let opts = BakeOptions { padding: 0, sky_sampling: sampling, ..Default::default() };
+            let (secs, _, maps) = on_threads(cfg.threads, || timed(|| bake(&s, &opts, &|_| {})));
+            let (rms, max) = errors(&maps[0], &|_, _| reference);
+            let values: Vec<f32> = maps[0].light.data().chunks(3).map(|c| c[0]).collect();
+            let above = |k: f64| values.iter().filter(|&&v| v as f64 > k).count();
+            let mut sorted = values.clone();
+            sorted.sort_by(f32::total_cmp);
+            let median = sorted[sorted.len() / 2] as f64;
+            t.row(vec![
+                n.to_string(),
+                name.into(),
+                sig(secs * 1e3, 3),
+                sig(rms, 2),
+                sig(max, 2),
+                above(20.0 * median).to_string(),
+                above(2.0 * reference).to_string(),
+            ]);
+        }
+    }
+    t
 }
 
 /// The ray caster alone: BVH build and closest-hit / occlusion rays per second

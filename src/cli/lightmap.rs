@@ -89,7 +89,13 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
         );
         b
     };
-    let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch };
+    if !args.quiet && lightmap::emits_nothing(&scene) {
+        eprintln!(
+            "texforge: warning: {}: no light, sky or emissive mesh: the light map is black",
+            args.scene.display()
+        );
+    }
+    let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch, ..Default::default() };
     let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n));
     bar.finish_and_clear();
     for (map, t) in maps.iter().zip(&targets) {

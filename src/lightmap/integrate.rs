@@ -2,6 +2,10 @@
 //! directional and rectangle lights by next-event estimation (shadow rays),
 //! sky and emissive surfaces by cosine-sampled rays, and N diffuse bounces
 //! by path tracing with the same next-event estimation at every vertex.
+//! An environment-map sky is also sampled by its own distribution (`sky`)
+//! with a shadow ray at every vertex; that sample and the cosine ray's miss
+//! are weighed by the power heuristic, so a small bright sun converges like
+//! a directional light and the mean stays the same.
 //!
 //! With cosine sampling (pdf cos / pi) one direction w estimates
 //! E = pi L_in(w); at a diffuse hit x, L_in = Le(x) + rho(x) / pi E(x), so a
@@ -16,6 +20,7 @@ use crate::image::Image;
 
 use super::sample::{Rng, SphericalRect, cosine_hemisphere};
 use super::scene::{Light, Scene};
+use super::sky::{SkyDistribution, SkySampling, power_heuristic};
 use super::trace::{Tracer, inset, interpolate_point, offset_origin};
 
 /// Shadow rays stop this fraction short of the light, so geometry that
@@ -45,11 +50,13 @@ pub struct World<'a> {
     pub sky: Vec3,
     /// The sky's environment map, scaled by `sky`.
     pub sky_map: Option<crate::env::resample::Source<'a>>,
+    /// Importance sampling of `sky_map` (None: cosine rays only).
+    pub sky_distribution: Option<SkyDistribution>,
     pub bounces: u32,
 }
 
 impl<'a> World<'a> {
-    pub fn new(scene: &'a Scene) -> World<'a> {
+    pub fn new(scene: &'a Scene, sky_sampling: SkySampling) -> World<'a> {
         let (mut pos, mut ng, mut ns, mut mesh, mut first) = (vec![], vec![], vec![], vec![], vec![]);
         let mut material_uv = vec![];
         for (mi, m) in scene.meshes.iter().enumerate() {
@@ -71,6 +78,11 @@ impl<'a> World<'a> {
                 mesh.push(mi as u32);
             }
         }
+        let sky_map = scene.sky_map.as_ref().map(|m| m.source());
+        let sky_distribution = match (&sky_map, sky_sampling) {
+            (Some(src), SkySampling::Mis) => SkyDistribution::new(src, scene.sky),
+            _ => None,
+        };
         World {
             tracer: Tracer::new(&pos),
             pos,
@@ -85,7 +97,8 @@ impl<'a> World<'a> {
             two_sided: scene.meshes.iter().map(|m| m.two_sided).collect(),
             lights: scene.lights.clone(),
             sky: scene.sky,
-            sky_map: scene.sky_map.as_ref().map(|m| m.source()),
+            sky_map,
+            sky_distribution,
             bounces: scene.settings.bounces,
         }
     }
@@ -217,6 +230,26 @@ impl<'a> World<'a> {
         e
     }
 
+    /// The sky-distribution half of the sky estimate at `s` from `u`: L cos / pdf
+    /// for an unshadowed direction, times its power-heuristic weight against the
+    /// cosine lobe (whose half is the weighted miss of the hemisphere ray).
+    fn sky_sample(&self, s: &Surface, dist: &SkyDistribution, u: Vec2, rays: &mut u64) -> Vec3 {
+        let smp = dist.sample(u);
+        let w = smp.w;
+        let cos = s.ns.dot(w);
+        if cos <= 0.0 || s.ng.dot(w) <= 0.0 || !(smp.pdf > 0.0) {
+            return Vec3::ZERO;
+        }
+        *rays += 1;
+        let o = offset_origin(s.p, s.err, s.ng, w);
+        if self.tracer.occluded(o, w, f32::INFINITY) {
+            return Vec3::ZERO;
+        }
+        let weight = power_heuristic(smp.pdf, cos / std::f32::consts::PI);
+        let c = self.sky_radiance(w) * (cos * weight / smp.pdf);
+        if c.is_finite() { c } else { Vec3::ZERO }
+    }
+
     /// (cos at the surface, r^2) for an unshadowed point light at `position`.
     fn point(&self, s: &Surface, position: Vec3, rays: &mut u64) -> Option<(f32, f32)> {
         let d = position - s.p;
@@ -251,9 +284,14 @@ impl<'a> World<'a> {
         let mut throughput = Vec3::ONE;
         let mut s = *s;
         let mut depth = 0;
+        let sky_key = self.lights.len();
         loop {
             e += throughput
                 * if depth == 0 { self.direct(&s, rect_u, rays) } else { self.direct(&s, &mut |_| rng.vec2(), rays) };
+            if let Some(dist) = &self.sky_distribution {
+                let u = if depth == 0 { rect_u(sky_key) } else { rng.vec2() };
+                e += throughput * self.sky_sample(&s, dist, u, rays);
+            }
             let u = if depth == 0 { first_dir } else { rng.vec2() };
             let w = cosine_hemisphere(s.ns, u);
             if w.dot(s.ng) <= 0.0 {
@@ -262,7 +300,14 @@ impl<'a> World<'a> {
             *rays += 1;
             let o = offset_origin(s.p, s.err, s.ng, w);
             let Some(hit) = self.tracer.closest(o, w, f32::INFINITY) else {
-                e += throughput * std::f32::consts::PI * self.sky_radiance(w);
+                let weight = match &self.sky_distribution {
+                    Some(dist) => power_heuristic(s.ns.dot(w).max(0.0) / std::f32::consts::PI, dist.pdf(w)),
+                    None => 1.0,
+                };
+                let c = throughput * (std::f32::consts::PI * weight) * self.sky_radiance(w);
+                if c.is_finite() {
+                    e += c;
+                }
                 break;
             };
             let ti = hit.triangle as usize;

@@ -5,6 +5,7 @@
 //! - `seams`: least-squares seam stitching between charts that meet in 3D
 //! - `trace`: BVH ray casting with error-bounded ray origins
 //! - `integrate`: direct light, sky, emitters, diffuse bounces
+//! - `sky`: importance sampling of an environment-map sky
 //! - `output`: writing maps (EXR with a metadata attribute)
 //! - `sample`: deterministic hashing, strata, hemisphere sampling
 //!
@@ -19,6 +20,7 @@ pub mod raster;
 pub mod sample;
 pub mod scene;
 pub mod seams;
+pub mod sky;
 pub mod trace;
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -27,6 +29,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 pub use scene::{Light, Resolution, Scene, SceneMesh, Settings};
+pub use sky::SkySampling;
 
 use crate::image::{Image, Semantic};
 use integrate::World;
@@ -46,12 +49,34 @@ pub struct BakeOptions {
     pub ao: bool,
     /// Stitch seams between charts that share an edge in 3D (after dilation).
     pub stitch: bool,
+    /// How an environment-map sky is sampled (a constant sky is always cosine-sampled).
+    pub sky_sampling: SkySampling,
 }
 
 impl Default for BakeOptions {
     fn default() -> Self {
-        BakeOptions { padding: 4, ao: false, stitch: false }
+        BakeOptions { padding: 4, ao: false, stitch: false, sky_sampling: SkySampling::Mis }
     }
+}
+
+/// True when nothing in `scene` gives light: no light of non-zero power, no
+/// sky (or a sky map that is black everywhere) and no emissive mesh, so every
+/// light map bakes black.
+pub fn emits_nothing(scene: &Scene) -> bool {
+    let positive = |c: Vec3| c.max_element() > 0.0;
+    let lights = scene.lights.iter().any(|l| match *l {
+        Light::Point { intensity, .. } | Light::Spot { intensity, .. } => positive(intensity),
+        Light::Directional { irradiance, .. } => positive(irradiance),
+        Light::Rect { radiance, .. } => positive(radiance),
+    });
+    let sky = positive(scene.sky)
+        && match &scene.sky_map {
+            None => true,
+            Some(crate::env::EnvMap::Cube(c)) => c.faces().iter().any(|f| f.data().iter().any(|v| *v > 0.0)),
+            Some(crate::env::EnvMap::Panorama { image, .. }) => image.data().iter().any(|v| *v > 0.0),
+        };
+    let emission = scene.meshes.iter().any(|m| positive(m.emission));
+    !(lights || sky || emission)
 }
 
 /// What seam stitching did.
@@ -137,7 +162,7 @@ pub fn total_rows(scene: &Scene) -> u64 {
 
 /// Bake every mesh with `bake = true`; `progress(rows)` is called as rows finish.
 pub fn bake(scene: &Scene, opts: &BakeOptions, progress: &(dyn Fn(u64) + Sync)) -> Vec<MeshLightmap> {
-    let world = World::new(scene);
+    let world = World::new(scene, opts.sky_sampling);
     let ao_distance = scene.settings.ao_distance.unwrap_or_else(|| {
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         for t in &world.pos {
@@ -205,6 +230,9 @@ fn bake_mesh(
                     let dir_perm = rng.permutation(n);
                     let light_perm = rng.permutation(n);
                     let (mut sum, mut unoccluded, mut used, mut back) = (Vec3::ZERO, 0u32, 0u32, 0u32);
+                    // a path whose first ray meets a one-sided back face still
+                    // counts, black from that direction (its direct light stays):
+                    // dropping it would weigh the texel towards the open directions
                     for sp in &points {
                         let Some(surface) = world.surface(first + sp.triangle, sp.bary, None) else { continue };
                         let mut srng = Rng::new(&[seed, mi as u64, texel, sp.index as u64]);
@@ -216,21 +244,18 @@ fn bake_mesh(
                         };
                         let res =
                             world.irradiance(&surface, first_dir, &mut rect_u, &mut srng, ao_distance, &mut row_rays);
-                        if res.back_face {
-                            back += 1;
-                            continue;
-                        }
                         used += 1;
+                        back += res.back_face as u32;
                         sum += res.e;
                         if !res.occluded {
                             unoccluded += 1;
                         }
                     }
-                    r.samples = used + back;
-                    if used + back == 0 {
+                    r.samples = used;
+                    if used == 0 {
                         return r; // only degenerate triangles here
                     }
-                    if back * 2 > used + back || used == 0 {
+                    if back * 2 > used {
                         r.state = TexelState::Invalid;
                         return r;
                     }
