@@ -450,7 +450,7 @@ fn sun_sky_table(cfg: &BenchConfig) -> Table {
             s.settings.samples = n;
             let opts = BakeOptions { padding: 0, sky_sampling: sampling, ..Default::default() };
             let (secs, _, maps) = on_threads(cfg.threads, || timed(|| bake(&s, &opts, &|_| {})));
-            let (rms, max) = errors(&maps[0], &|_, _| reference);
+            let (rms, max) = errors(&maps[0], |_, _| reference);
             let values: Vec<f32> = maps[0].light.data().chunks(3).map(|c| c[0]).collect();
             let above = |k: f64| values.iter().filter(|&&v| v as f64 > k).count();
             let mut sorted = values.clone();

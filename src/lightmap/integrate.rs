@@ -237,7 +237,7 @@ impl<'a> World<'a> {
         let smp = dist.sample(u);
         let w = smp.w;
         let cos = s.ns.dot(w);
-        if cos <= 0.0 || s.ng.dot(w) <= 0.0 || !(smp.pdf > 0.0) {
+        if cos <= 0.0 || s.ng.dot(w) <= 0.0 || smp.pdf <= 0.0 || !smp.pdf.is_finite() {
             return Vec3::ZERO;
         }
         *rays += 1;
