@@ -223,7 +223,10 @@ fn environment_map_sky_over_open_planes() {
 
 /// A plane facing +y, then one facing -y, under `sky` (an environment file in
 /// `dir`) scaled by 2: every texel sees only its hemisphere, of radiance `up`
-/// or `down`, so the light map holds 2 up / 2 down within `tol`.
+/// or `down`, so the light map holds 2 up / 2 down within `tol`. Sampling
+/// the map as well as the cosine lobe (the default) adds noise a uniform
+/// hemisphere does not have under cosine rays alone: 4096 samples keep it
+/// near 0.3%.
 fn assert_sky_over_open_planes(dir: &std::path::Path, sky: &str, up: f64, down: f64, tol: f64) {
     let mut facing_down = plane(1.0);
     for f in &mut facing_down.f {
@@ -232,7 +235,7 @@ fn assert_sky_over_open_planes(dir: &std::path::Path, sky: &str, up: f64, down: 
     for (name, obj, expect) in [("up", plane(1.0), up), ("down", facing_down, down)] {
         obj.write(&p(dir, "plane.obj"));
         let scene = format!(
-            "[settings]\nresolution = 8\n[[mesh]]\nfile = \"plane.obj\"\n[sky]\nenvironment = \"{sky}\"\nradiance = 2\n"
+            "[settings]\nresolution = 8\nsamples = 4096\n[[mesh]]\nfile = \"plane.obj\"\n[sky]\nenvironment = \"{sky}\"\nradiance = 2\n"
         );
         let (map, _) = run(dir, &scene);
         for v in map.channel("G") {

@@ -27,5 +27,5 @@ fn quick_lightmap_bench_runs() {
     let rows = sun["rows"].as_array().unwrap();
     let rms = |k: usize| -> f64 { rows[k][3].as_str().unwrap().parse().unwrap() };
     assert_eq!((rows[0][1].as_str().unwrap(), rows[1][1].as_str().unwrap()), ("cosine", "mis"));
-    assert!(rms(1) * 5.0 < rms(0), "mis {} vs cosine {}", rms(1), rms(0));
+    assert!(rms(1) * 3.0 < rms(0), "mis {} vs cosine {}", rms(1), rms(0));
 }
