@@ -1,14 +1,16 @@
-//! `texforge lightmap SCENE.toml -o OUT [--padding N] [--quiet] [--ao FILE] [--mask FILE]`.
+//! `texforge lightmap SCENE.toml -o OUT [--padding N] [--quiet] [--ao FILE] [--mask FILE]
+//! [--unwrap [--mesh-out FILE]]` plus the shared texture-read options.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::CliError;
+use super::{CliError, InputArgs};
 use crate::io::atomic;
 use crate::lightmap::scene::SceneOptions;
 use crate::lightmap::{self, BakeOptions, Scene, output};
+use crate::mesh::write;
 
 #[derive(Debug, Args)]
 pub struct LightmapArgs {
@@ -35,6 +37,11 @@ pub struct LightmapArgs {
     /// projected and packed with `max(2, --padding)` texels between charts).
     #[arg(long)]
     pub unwrap: bool,
+    /// With --unwrap: where to write each unwrapped mesh with its light-map UVs
+    /// as TEXCOORD_1 (.glb) or as its vt (.obj); `{mesh}` as for -o. Default:
+    /// beside the light map, OUT with the extension .glb.
+    #[arg(long, value_name = "FILE")]
+    pub mesh_out: Option<PathBuf>,
     /// Stitch seams: make bilinear lookups agree on both sides of chart
     /// borders that meet in 3D (least squares, after dilation).
     #[arg(long)]
@@ -42,6 +49,15 @@ pub struct LightmapArgs {
     /// No progress bar or warnings on stderr.
     #[arg(long)]
     pub quiet: bool,
+    /// How the sky and the material textures are read.
+    #[command(flatten)]
+    pub input: InputArgs,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MeshFormat {
+    Glb,
+    Obj,
 }
 
 /// `pattern` with `{mesh}` replaced; several meshes need the placeholder.
@@ -57,7 +73,11 @@ fn output_for(pattern: &Path, mesh: &str, several: bool) -> Result<PathBuf, CliE
 }
 
 pub fn run(args: LightmapArgs) -> Result<(), CliError> {
-    let scene_opts = SceneOptions { unwrap: args.unwrap.then_some(args.padding.max(2)) };
+    if args.mesh_out.is_some() && !args.unwrap {
+        return Err(CliError::Usage("--mesh-out writes unwrapped meshes: it needs --unwrap".into()));
+    }
+    let scene_opts =
+        SceneOptions { unwrap: args.unwrap.then_some(args.padding.max(2)), read: args.input.read_options() };
     let scene = Scene::load_with(&args.scene, &scene_opts)?;
     let names: Vec<&str> = scene.meshes.iter().filter(|m| m.bake).map(|m| m.mesh.name.as_str()).collect();
     if names.is_empty() {
@@ -79,6 +99,31 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
         }
         targets.push(t);
     }
+    // unwrapped meshes are written beside their light maps
+    let mut mesh_targets = vec![];
+    for name in &names {
+        let unwrapped = scene.meshes.iter().any(|m| m.mesh.name == *name && m.unwrapped.is_some());
+        if !unwrapped {
+            mesh_targets.push(None);
+            continue;
+        }
+        let path = match &args.mesh_out {
+            Some(p) => output_for(p, name, several)?,
+            None => output_for(&args.output, name, several)?.with_extension("glb"),
+        };
+        let format = match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("glb") => MeshFormat::Glb,
+            Some("obj") => MeshFormat::Obj,
+            _ => {
+                return Err(CliError::Usage(format!(
+                    "{}: unwrapped meshes are written as .glb or .obj",
+                    path.display()
+                )));
+            }
+        };
+        atomic::check_parent(&path)?;
+        mesh_targets.push(Some((path, format)));
+    }
     let bar = if args.quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -92,7 +137,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
     let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch };
     let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n));
     bar.finish_and_clear();
-    for (map, t) in maps.iter().zip(&targets) {
+    for ((map, t), mt) in maps.iter().zip(&targets).zip(&mesh_targets) {
         if !args.quiet {
             if let Some(u) = scene.meshes.iter().find(|m| m.mesh.name == map.name).and_then(|m| m.unwrapped) {
                 eprintln!(
@@ -130,6 +175,17 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
         }
         if let Some((p, e)) = &t[2] {
             output::write_map(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", *e)?;
+        }
+        if let Some((p, format)) = mt {
+            let mesh = &scene.meshes.iter().find(|m| m.mesh.name == map.name).expect("baked mesh").mesh;
+            let (written, what) = match format {
+                MeshFormat::Glb => (write::write_glb(p, mesh)?, "glTF"),
+                MeshFormat::Obj => (write::write_obj(p, mesh)?, "OBJ"),
+            };
+            if !args.quiet {
+                let set = if *format == MeshFormat::Glb { "TEXCOORD_1" } else { "light-map UVs as vt" };
+                println!("wrote {} ({what}, {} vertices, {set})", p.display(), written.vertices);
+            }
         }
     }
     Ok(())

@@ -59,11 +59,14 @@ pub struct SceneMesh {
 }
 
 /// Choices made when loading a scene file.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct SceneOptions {
     /// Generate light-map UVs for meshes without them, with this many texels
     /// between charts (None: such meshes are an error).
     pub unwrap: Option<u32>,
+    /// How texture inputs (the sky, albedo and emission textures) are read:
+    /// limits, NaN / Inf policy, colour-space override.
+    pub read: crate::io::ReadOptions,
 }
 
 /// How to bake.
@@ -506,7 +509,7 @@ impl SceneFile {
                     }
                 });
                 let o = UnwrapOptions { width: w, height: h, gap, max_angle_deg: 45.0 };
-                unwrapped = Some(unwrap(&mut mesh, &o));
+                unwrapped = Some(unwrap(&mut mesh, &o).map_err(|e| Error::invalid(&file, e))?);
                 resolution = Some((w, h));
             }
             let albedo_texture = match &m.albedo_texture {
@@ -521,7 +524,7 @@ impl SceneFile {
                     ));
                 }
                 Some(t) => {
-                    let loaded = crate::io::read(&base.join(t), &crate::io::ReadOptions::default())?;
+                    let loaded = crate::io::read(&base.join(t), &opts.read)?;
                     let img = loaded.texture.base();
                     let rgb = Image::from_fn(img.width(), img.height(), 3, |x, y, c| {
                         let px = img.texel(x, y);
@@ -567,7 +570,7 @@ impl SceneFile {
                     None => None,
                     Some(file) => {
                         let file = base.join(file);
-                        let loaded = crate::io::read(&file, &crate::io::ReadOptions::default())?;
+                        let loaded = crate::io::read(&file, &opts.read)?;
                         let layout =
                             match &sf.layout {
                                 Some(name) => Some(crate::env::Layout::parse(name).ok_or_else(|| {
@@ -575,6 +578,16 @@ impl SceneFile {
                                 })?),
                                 None => None,
                             };
+                        let (w, h) = (loaded.texture.base().width(), loaded.texture.base().height());
+                        if layout.is_none() && !loaded.texture.is_cube() && crate::env::Layout::detect(w, h).is_none() {
+                            return Err(Error::invalid(
+                                &file,
+                                format!(
+                                    "cannot tell the layout of a {w}x{h} sky (2:1 latlong, 4:3 hcross, 3:4 vcross, \
+                                     6:1 hstrip, 1:6 vstrip, 1:1 sphere): name it with layout = \"...\" in [sky]"
+                                ),
+                            ));
+                        }
                         Some(crate::env::EnvMap::from_texture(&loaded.texture, layout, false, &file)?)
                     }
                 };

@@ -8,6 +8,7 @@
 //! swaps the winding back so fronts stay fronts.
 
 pub mod unwrap;
+pub mod write;
 
 use std::path::Path;
 
@@ -228,6 +229,9 @@ fn no_uvs(path: &Path, name: &str, what: &str) -> Error {
     Error::invalid(path, format!("mesh '{name}' has no light-map UVs: {what} (bake with --unwrap to generate them)"))
 }
 
+/// Node instances a glTF scene may expand to (nodes shared by several parents multiply).
+const MAX_NODE_VISITS: usize = 1 << 20;
+
 fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Result<Mesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::decode(path, format!("glTF: {e}")))?;
@@ -244,13 +248,33 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
     // a file without scenes contributes each mesh once, untransformed
     let mut instances: Vec<(gltf::Mesh, Mat4)> = vec![];
     if let Some(scene) = gltf.document.default_scene().or_else(|| gltf.document.scenes().next()) {
-        let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
-        while let Some((node, parent)) = stack.pop() {
+        // depth-first with the current path of ancestors: a node among its own
+        // ancestors is a cycle (the hierarchy would never end); a node shared by
+        // two parents (not a tree, but finite) is instanced under each, up to a limit
+        let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+        let mut path_nodes: Vec<usize> = vec![];
+        let mut visits = 0usize;
+        while let Some((node, parent, depth)) = stack.pop() {
+            path_nodes.truncate(depth);
+            if path_nodes.contains(&node.index()) {
+                return Err(Error::invalid(
+                    path,
+                    format!("mesh '{name}': glTF node {} is its own ancestor (a cycle in the node hierarchy)", node.index()),
+                ));
+            }
+            visits += 1;
+            if visits > MAX_NODE_VISITS {
+                return Err(Error::limits(
+                    path,
+                    format!("mesh '{name}': the glTF node hierarchy expands to over {MAX_NODE_VISITS} node instances"),
+                ));
+            }
+            path_nodes.push(node.index());
             let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
             if let Some(m) = node.mesh() {
                 instances.push((m, world));
             }
-            stack.extend(node.children().map(|c| (c, world)));
+            stack.extend(node.children().map(|c| (c, world, depth + 1)));
         }
         // a fixed order, whatever the traversal did
         instances.sort_by_key(|(m, _)| m.index());

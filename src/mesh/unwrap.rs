@@ -41,8 +41,87 @@ struct Chart {
     size: Vec2,
 }
 
+/// The projection plane of a chart whose first triangle has normal `n`.
+fn basis(n: Vec3) -> (Vec3, Vec3) {
+    if n == Vec3::ZERO { (Vec3::X, Vec3::Y) } else { n.any_orthonormal_pair() }
+}
+
+/// Whether two 2D triangles overlap with positive area (touching along an
+/// edge or at a vertex does not count). Separating axes: the six edge normals;
+/// `tol` (a length) absorbs rounding on edges the triangles share.
+fn interiors_overlap(a: &[Vec2; 3], b: &[Vec2; 3], tol: f32) -> bool {
+    for (x, y) in [(a, b), (b, a)] {
+        let sign = (x[1] - x[0]).perp_dot(x[2] - x[0]).signum();
+        for k in 0..3 {
+            let (p, q) = (x[k], x[(k + 1) % 3]);
+            let e = q - p;
+            let limit = tol * e.length();
+            // y lies wholly outside (or on) this edge's line: separated
+            if y.iter().all(|&v| sign * e.perp_dot(v - p) <= limit) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// A chart being grown: its triangles projected onto its plane, bucketed in
+/// a uniform grid so that a candidate is tested only against its neighbours.
+struct ChartGrid {
+    cell: f32,
+    cells: HashMap<(i64, i64), Vec<usize>>,
+    /// Triangles spanning too many cells to bucket: tested against every candidate.
+    big: Vec<usize>,
+    tris: Vec<[Vec2; 3]>,
+}
+
+impl ChartGrid {
+    const MAX_CELLS: i64 = 4096;
+
+    fn new(cell: f32) -> Self {
+        ChartGrid { cell, cells: HashMap::new(), big: vec![], tris: vec![] }
+    }
+
+    fn range(&self, t: &[Vec2; 3]) -> (i64, i64, i64, i64) {
+        let lo = t[0].min(t[1]).min(t[2]) / self.cell;
+        let hi = t[0].max(t[1]).max(t[2]) / self.cell;
+        (lo.x.floor() as i64, lo.y.floor() as i64, hi.x.floor() as i64, hi.y.floor() as i64)
+    }
+
+    /// Whether `t` overlaps a triangle of the chart.
+    fn overlaps(&self, t: &[Vec2; 3], tol: f32) -> bool {
+        let hit = |i: &usize| interiors_overlap(&self.tris[*i], t, tol);
+        if self.big.iter().any(hit) {
+            return true;
+        }
+        let (x0, y0, x1, y1) = self.range(t);
+        if (x1 - x0 + 1) * (y1 - y0 + 1) > Self::MAX_CELLS {
+            return (0..self.tris.len()).any(|i| hit(&i));
+        }
+        (y0..=y1).any(|y| (x0..=x1).any(|x| self.cells.get(&(x, y)).is_some_and(|v| v.iter().any(hit))))
+    }
+
+    fn insert(&mut self, t: [Vec2; 3]) {
+        let i = self.tris.len();
+        self.tris.push(t);
+        let (x0, y0, x1, y1) = self.range(&t);
+        if (x1 - x0 + 1) * (y1 - y0 + 1) > Self::MAX_CELLS {
+            self.big.push(i);
+            return;
+        }
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                self.cells.entry((x, y)).or_default().push(i);
+            }
+        }
+    }
+}
+
 /// Group triangles into charts (deterministic: seeds in triangle order,
-/// neighbours in breadth-first order).
+/// neighbours in breadth-first order). A chart's projection is one-to-one:
+/// a neighbour whose projected triangle would overlap the chart's starts or
+/// joins another chart, so a surface that curls back over itself (within
+/// the angle) is cut rather than folded onto itself.
 fn charts(mesh: &Mesh, max_angle_deg: f32) -> Vec<Vec<usize>> {
     let n = mesh.triangles.len();
     // weld by exact position so that split vertices (UV or normal seams in the file) still connect
@@ -67,10 +146,25 @@ fn charts(mesh: &Mesh, max_angle_deg: f32) -> Vec<Vec<usize>> {
             }
         }
     }
+    let corners = |ti: usize| mesh.triangles[ti].map(|i| mesh.positions[i as usize]);
     let normal = |ti: usize| {
-        let [a, b, c] = mesh.triangles[ti].map(|i| mesh.positions[i as usize]);
+        let [a, b, c] = corners(ti);
         (b - a).cross(c - a).normalize_or_zero()
     };
+    // grid cells about one mean edge long; overlap tolerance a millionth of the mesh's size
+    let mut edge_sum = 0.0f64;
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for ti in 0..n {
+        let p = corners(ti);
+        edge_sum += ((p[1] - p[0]).length() + (p[2] - p[1]).length() + (p[0] - p[2]).length()) as f64;
+        for q in p {
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+    }
+    let extent = (hi - lo).max_element().max(f32::MIN_POSITIVE);
+    let cell = ((edge_sum / (3 * n.max(1)) as f64) as f32).max(extent * 1e-4);
+    let tol = extent * 1e-6;
     let cos_max = max_angle_deg.to_radians().cos();
     let mut chart_of = vec![usize::MAX; n];
     let mut out: Vec<Vec<usize>> = vec![];
@@ -80,6 +174,10 @@ fn charts(mesh: &Mesh, max_angle_deg: f32) -> Vec<Vec<usize>> {
         }
         let id = out.len();
         let n0 = normal(seed);
+        let (bt, bs) = basis(n0);
+        let project = |ti: usize| corners(ti).map(|p| Vec2::new(p.dot(bt), p.dot(bs)));
+        let mut grid = ChartGrid::new(cell);
+        grid.insert(project(seed));
         chart_of[seed] = id;
         let mut members = vec![seed];
         let mut head = 0;
@@ -95,10 +193,16 @@ fn charts(mesh: &Mesh, max_angle_deg: f32) -> Vec<Vec<usize>> {
                     continue;
                 }
                 let other = if nb[0] == ti { nb[1] } else { nb[0] };
-                if chart_of[other] == usize::MAX && normal(other).dot(n0) >= cos_max {
-                    chart_of[other] = id;
-                    members.push(other);
+                if chart_of[other] != usize::MAX || normal(other).dot(n0) < cos_max {
+                    continue;
                 }
+                let uv = project(other);
+                if grid.overlaps(&uv, tol) {
+                    continue;
+                }
+                grid.insert(uv);
+                chart_of[other] = id;
+                members.push(other);
             }
         }
         out.push(members);
@@ -106,15 +210,15 @@ fn charts(mesh: &Mesh, max_angle_deg: f32) -> Vec<Vec<usize>> {
     out
 }
 
-/// Replace `mesh`'s UVs by an unwrapped atlas (unwelding the mesh).
-pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> UnwrapReport {
+/// Replace `mesh`'s UVs by an unwrapped atlas (unwelding the mesh). Err: the
+/// charts do not fit the atlas with the gaps asked for (a usage message).
+pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> Result<UnwrapReport, String> {
     let groups = charts(mesh, opts.max_angle_deg);
-    let mut list: Vec<Chart> = groups
+    let list: Vec<Chart> = groups
         .into_iter()
         .map(|tris| {
             let [a, b, c] = mesh.triangles[tris[0]].map(|i| mesh.positions[i as usize]);
-            let n = (b - a).cross(c - a).normalize_or_zero();
-            let (t, s) = if n == Vec3::ZERO { (Vec3::X, Vec3::Y) } else { n.any_orthonormal_pair() };
+            let (t, s) = basis((b - a).cross(c - a).normalize_or_zero());
             let uv: Vec<[Vec2; 3]> = tris
                 .iter()
                 .map(|&ti| {
@@ -134,17 +238,35 @@ pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> UnwrapReport {
     order.sort_by(|&a, &b| list[b].size.y.total_cmp(&list[a].size.y).then(a.cmp(&b)));
 
     let (w, h, gap) = (opts.width as f32, opts.height as f32, opts.gap as f32);
+    // the largest scale that packs: charts cannot cover more than the atlas
+    // (upper bound); below the smallest tried, every chart is one texel anyway
     let area: f32 = list.iter().map(|c| c.size.x * c.size.y).sum::<f32>().max(1e-30);
-    let mut scale = ((w - gap) * (h - gap) * 0.8 / area).sqrt();
+    let side = list.iter().map(|c| c.size.max_element()).fold(0.0f32, f32::max).max(1e-30);
+    let mut hi_scale = ((w * h) / area).sqrt().min(w.max(h) / side);
+    let mut lo_scale = hi_scale * 1e-6;
     let mut offsets = vec![Vec2::ZERO; list.len()];
-    for _ in 0..400 {
-        if shelf_pack(&list, &order, scale, w, h, gap, &mut offsets) {
-            break;
-        }
-        scale *= 0.97;
+    if !shelf_pack(&list, &order, lo_scale, w, h, gap, &mut offsets) {
+        return Err(format!(
+            "mesh '{}': its {} charts do not fit a {}x{} light map with {} texels between them \
+             (raise the resolution or lower --padding)",
+            mesh.name,
+            list.len(),
+            opts.width,
+            opts.height,
+            opts.gap
+        ));
     }
-    // even the last scale may fail for absurd inputs (thousands of charts in a
-    // tiny map): the overlap count of the bake then says so
+    let mut trial = offsets.clone();
+    for _ in 0..40 {
+        let mid = (lo_scale * hi_scale).sqrt();
+        if shelf_pack(&list, &order, mid, w, h, gap, &mut trial) {
+            lo_scale = mid;
+            offsets.copy_from_slice(&trial);
+        } else {
+            hi_scale = mid;
+        }
+    }
+    let scale = lo_scale;
 
     let mut m = Mesh {
         name: mesh.name.clone(),
@@ -156,7 +278,7 @@ pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> UnwrapReport {
     };
     let mut normals = mesh.normals.as_ref().map(|_| vec![]);
     let mut material = mesh.material_uvs.as_ref().map(|_| vec![]);
-    for (ci, chart) in list.iter_mut().enumerate() {
+    for (ci, chart) in list.iter().enumerate() {
         for (k, &ti) in chart.tris.iter().enumerate() {
             let base = m.positions.len() as u32;
             for (corner, &vi) in mesh.triangles[ti].iter().enumerate() {
@@ -176,7 +298,7 @@ pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> UnwrapReport {
     m.normals = normals;
     m.material_uvs = material;
     *mesh = m;
-    UnwrapReport { charts: list.len(), texels_per_unit: scale }
+    Ok(UnwrapReport { charts: list.len(), texels_per_unit: scale })
 }
 
 /// Place charts on shelves at `scale` texels per unit; false if they do not fit.
@@ -239,7 +361,7 @@ mod tests {
     #[test]
     fn cube_unwraps_into_six_charts_without_overlap() {
         let mut m = cube();
-        let r = unwrap(&mut m, &UnwrapOptions { width: 64, height: 64, gap: 2, max_angle_deg: 30.0 });
+        let r = unwrap(&mut m, &UnwrapOptions { width: 64, height: 64, gap: 2, max_angle_deg: 30.0 }).unwrap();
         assert_eq!(r.charts, 6);
         assert_eq!(m.uvs.len(), 36);
         // uniform density: each face's UV area is (2 * scale / 64)^2 / 2 per triangle
