@@ -259,7 +259,10 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
             if path_nodes.contains(&node.index()) {
                 return Err(Error::invalid(
                     path,
-                    format!("mesh '{name}': glTF node {} is its own ancestor (a cycle in the node hierarchy)", node.index()),
+                    format!(
+                        "mesh '{name}': glTF node {} is its own ancestor (a cycle in the node hierarchy)",
+                        node.index()
+                    ),
                 ));
             }
             visits += 1;
