@@ -182,3 +182,95 @@ fn overlapping_light_map_uvs_are_reported_with_a_count() {
     let r = texforge(&["lightmap", s(&sp), "-o", s(&out), "--quiet"]);
     assert!(r.stderr.is_empty());
 }
+
+/// Run texforge with a deadline: a hang is a failure, not a stuck test.
+fn run_within(args: &[&str], secs: u64) -> std::process::Output {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_texforge"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed().as_secs() > secs {
+            child.kill().unwrap();
+            panic!("texforge {args:?} did not finish within {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn gltf_node_cycles_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let pos = [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]];
+    let uv = vec![[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]];
+    let text = gltf(&pos, &[0, 1, 2], &[uv.clone(), uv]);
+    let one = "\"nodes\":[{\"mesh\":0}]";
+    assert!(text.contains(one));
+    for (file, nodes) in [
+        ("self.gltf", "\"nodes\":[{\"mesh\":0,\"children\":[0]}]"),
+        ("pair.gltf", "\"nodes\":[{\"mesh\":0,\"children\":[1]},{\"children\":[0]}]"),
+    ] {
+        std::fs::write(p(dir.path(), file), text.replace(one, nodes)).unwrap();
+        let sp = scene(dir.path(), &format!("[[mesh]]\nfile = \"{file}\"\n{SKY}"));
+        let out = p(dir.path(), "out.exr");
+        let r = run_within(&["lightmap", s(&sp), "-o", s(&out)], 30);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(file) && err.contains("cycle in the node hierarchy"), "{err}");
+        assert!(!out.exists());
+    }
+}
+
+/// The shared read options reach the sky: `--nonfinite`, `--color`, `--max-*`.
+#[test]
+fn lightmap_takes_the_shared_read_options() {
+    use texforge::image::{Image, Texture};
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "floor.obj"));
+    let settings = "[settings]\nresolution = 4\nsamples = 16\nbounces = 0\n";
+    let out = p(dir.path(), "out.exr");
+
+    // a 2:1 sky of 1.0 with one NaN texel in the bottom (unseen) half
+    let sky = Image::from_fn(8, 4, 3, |x, y, _| if (x, y) == (3, 3) { f32::NAN } else { 1.0 });
+    let exr = p(dir.path(), "sky.exr");
+    texforge::io::write(&exr, &Texture::single(sky), texforge::io::Encoding::Exr { half: false }).unwrap();
+    let sp =
+        scene(dir.path(), &format!("{settings}[[mesh]]\nfile = \"floor.obj\"\n[sky]\nenvironment = \"sky.exr\"\n"));
+    let err = fails(dir.path(), &sp, 1);
+    assert!(err.contains("sky.exr") && err.contains("--nonfinite"), "{err}");
+    bake(&["lightmap", s(&sp), "-o", s(&out), "--format", "float", "--nonfinite", "zero"]);
+    // an upward floor sees only the upper half: L = 1 exactly
+    assert!(Map::read(&out).channel("R").iter().all(|&v| (v - 1.0).abs() < 1e-5));
+    let r = texforge(&["lightmap", s(&sp), "-o", s(&out), "--nonfinite", "zero", "--max-side", "4"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("sky.exr"));
+
+    // an 8-bit PNG sky of code 128: sRGB by default, 128 / 255 with --color linear
+    let png = p(dir.path(), "sky.png");
+    image::RgbImage::from_pixel(8, 4, image::Rgb([128, 128, 128])).save(&png).unwrap();
+    let sp =
+        scene(dir.path(), &format!("{settings}[[mesh]]\nfile = \"floor.obj\"\n[sky]\nenvironment = \"sky.png\"\n"));
+    let srgb = ((128.0f64 / 255.0 + 0.055) / 1.055).powf(2.4);
+    for (color, expect) in [("auto", srgb), ("linear", 128.0 / 255.0)] {
+        bake(&["lightmap", s(&sp), "-o", s(&out), "--format", "float", "--color", color]);
+        let v = Map::read(&out).channel("G")[5] as f64;
+        assert!((v - expect).abs() < 1e-4, "--color {color}: {v} vs {expect}");
+    }
+}
+
+#[test]
+fn sky_of_unknown_shape_names_the_scene_key() {
+    let dir = tempfile::tempdir().unwrap();
+    plane(1.0).write(&p(dir.path(), "floor.obj"));
+    let png = p(dir.path(), "sky.png");
+    image::RgbImage::from_pixel(6, 5, image::Rgb([128, 128, 128])).save(&png).unwrap();
+    let sp = scene(dir.path(), "[[mesh]]\nfile = \"floor.obj\"\n[sky]\nenvironment = \"sky.png\"\n");
+    let err = fails(dir.path(), &sp, 1);
+    assert!(err.contains("sky.png") && err.contains("layout = ") && err.contains("[sky]"), "{err}");
+    assert!(!err.contains("--from"), "{err}");
+}
