@@ -12,10 +12,8 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::image::Image;
-
 use super::sample::{Rng, SphericalRect, cosine_hemisphere};
-use super::scene::{Light, Scene};
+use super::scene::{Light, Scene, SceneMesh};
 use super::trace::{Tracer, inset, interpolate_point, offset_origin};
 
 /// Shadow rays stop this fraction short of the light, so geometry that
@@ -34,12 +32,8 @@ pub struct World<'a> {
     pub mesh: Vec<u32>,
     /// First world triangle of each scene mesh.
     pub first: Vec<u32>,
-    pub albedo: Vec<Vec3>,
-    /// Per scene mesh: its albedo texture, if any.
-    pub albedo_texture: Vec<Option<Image>>,
-    /// Material UVs of each triangle's corners (zero when the mesh has none).
-    pub material_uv: Vec<[Vec2; 3]>,
-    pub emission: Vec<Vec3>,
+    /// The scene meshes, for their materials.
+    pub meshes: &'a [SceneMesh],
     pub two_sided: Vec<bool>,
     pub lights: Vec<Light>,
     pub sky: Vec3,
@@ -51,7 +45,6 @@ pub struct World<'a> {
 impl<'a> World<'a> {
     pub fn new(scene: &'a Scene) -> World<'a> {
         let (mut pos, mut ng, mut ns, mut mesh, mut first) = (vec![], vec![], vec![], vec![], vec![]);
-        let mut material_uv = vec![];
         for (mi, m) in scene.meshes.iter().enumerate() {
             first.push(pos.len() as u32);
             for t in &m.mesh.triangles {
@@ -61,10 +54,6 @@ impl<'a> World<'a> {
                     Some(vn) => t.map(|i| vn[i as usize]),
                     None => [n; 3],
                 };
-                material_uv.push(match &m.mesh.material_uvs {
-                    Some(uv) => t.map(|i| uv[i as usize]),
-                    None => [Vec2::ZERO; 3],
-                });
                 pos.push(p);
                 ng.push(n);
                 ns.push(vn);
@@ -78,10 +67,7 @@ impl<'a> World<'a> {
             ns,
             mesh,
             first,
-            albedo: scene.meshes.iter().map(|m| m.albedo).collect(),
-            albedo_texture: scene.meshes.iter().map(|m| m.albedo_texture.clone()).collect(),
-            material_uv,
-            emission: scene.meshes.iter().map(|m| m.emission).collect(),
+            meshes: &scene.meshes,
             two_sided: scene.meshes.iter().map(|m| m.two_sided).collect(),
             lights: scene.lights.clone(),
             sky: scene.sky,
@@ -102,24 +88,12 @@ impl<'a> World<'a> {
 
     /// Diffuse albedo of scene mesh `m` at barycentrics `b` of world triangle `t`.
     pub fn albedo_at(&self, m: usize, t: u32, b: [f32; 3]) -> Vec3 {
-        let Some(tex) = &self.albedo_texture[m] else { return self.albedo[m] };
-        let uv = self.material_uv[t as usize];
-        let p = uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2];
-        // bilinear, repeat addressing, texel centres at +0.5
-        let (w, h) = (tex.width() as i64, tex.height() as i64);
-        let x = p.x * w as f32 - 0.5;
-        let y = p.y * h as f32 - 0.5;
-        if !x.is_finite() || !y.is_finite() {
-            return Vec3::ZERO;
-        }
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let at = |dx: i64, dy: i64| {
-            let xi = (x0 as i64 + dx).rem_euclid(w) as u32;
-            let yi = (y0 as i64 + dy).rem_euclid(h) as u32;
-            Vec3::from_slice(tex.texel(xi, yi))
-        };
-        (at(0, 0) * (1.0 - fx) + at(1, 0) * fx) * (1.0 - fy) + (at(0, 1) * (1.0 - fx) + at(1, 1) * fx) * fy
+        self.meshes[m].albedo_at((t - self.first[m]) as usize, b)
+    }
+
+    /// Emitted radiance of scene mesh `m` at barycentrics `b` of world triangle `t`.
+    pub fn emission_at(&self, m: usize, t: u32, b: [f32; 3]) -> Vec3 {
+        self.meshes[m].emission_at((t - self.first[m]) as usize, b)
     }
 
     /// A surface point on world triangle `t` at barycentrics `b`, facing `toward`
@@ -277,7 +251,7 @@ impl<'a> World<'a> {
                 }
                 break; // back faces are black
             }
-            e += throughput * std::f32::consts::PI * self.emission[m];
+            e += throughput * std::f32::consts::PI * self.emission_at(m, hit.triangle, hit.bary);
             if depth == self.bounces {
                 break;
             }

@@ -10,12 +10,13 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use glam::{EulerRot, Mat4, Quat, Vec3};
+use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::mesh::unwrap::{UnwrapOptions, UnwrapReport, unwrap};
+use crate::mesh::material::{self, FileMaterials, Needs, Wrap};
+use crate::mesh::unwrap::{UnwrapOptions, UnwrapReport, unwrap_ordered};
 use crate::mesh::{self, Mesh, UvSet};
 
 /// A light source that is not geometry (rectangle lights do not cast
@@ -56,6 +57,10 @@ pub struct SceneMesh {
     pub resolution: Option<(u32, u32)>,
     /// Set when the light-map UVs were generated ([`SceneOptions::unwrap`]).
     pub unwrapped: Option<UnwrapReport>,
+    /// The mesh file's own materials per triangle (glTF), with the scene's
+    /// `albedo` / `emission` already put in their place where given; None:
+    /// `albedo`, `albedo_texture` and `emission` above hold for every triangle.
+    pub materials: Option<FileMaterials>,
 }
 
 /// Choices made when loading a scene file.
@@ -122,6 +127,35 @@ impl SceneMesh {
             bake: true,
             resolution: None,
             unwrapped: None,
+            materials: None,
+        }
+    }
+
+    fn material_uv(&self, t: usize, b: [f32; 3]) -> Vec2 {
+        let Some(uv) = &self.mesh.material_uvs else { return Vec2::ZERO };
+        let [p, q, r] = self.mesh.triangles[t].map(|i| uv[i as usize]);
+        p * b[0] + q * b[1] + r * b[2]
+    }
+
+    /// Diffuse albedo at barycentrics `b` of triangle `t` of this mesh: the
+    /// scene's `albedo_texture` (repeat, bilinear), else the file's material,
+    /// else `albedo`.
+    pub fn albedo_at(&self, t: usize, b: [f32; 3]) -> Vec3 {
+        if let Some(tex) = &self.albedo_texture {
+            return material::sample(tex, [Wrap::Repeat; 2], false, self.material_uv(t, b));
+        }
+        match &self.materials {
+            Some(f) => f.materials[f.of_triangle[t] as usize].albedo(self.material_uv(t, b)),
+            None => self.albedo,
+        }
+    }
+
+    /// Emitted radiance at barycentrics `b` of triangle `t`: the file's material
+    /// where the scene gives no `emission`, else `emission`.
+    pub fn emission_at(&self, t: usize, b: [f32; 3]) -> Vec3 {
+        match &self.materials {
+            Some(f) => f.materials[f.of_triangle[t] as usize].emission(self.material_uv(t, b)),
+            None => self.emission,
         }
     }
 }
@@ -494,7 +528,9 @@ impl SceneFile {
             }
             let file = base.join(&m.file);
             let load = mesh::LoadOptions { uv_set, transform, allow_missing_uvs: opts.unwrap.is_some() };
-            let mut mesh = mesh::load(&file, &name, &load)?;
+            let needs =
+                Needs { base: m.albedo.is_none() && m.albedo_texture.is_none(), emissive: m.emission.is_none() };
+            let (mut mesh, mut materials) = mesh::load_with_materials(&file, &name, &load, needs, &opts.read)?;
             let what = |k: &str| format!("mesh '{name}': {k}");
             let mut resolution = m.resolution.map(|r| check_size(path, &what("resolution"), r.get())).transpose()?;
             let mut unwrapped = None;
@@ -509,7 +545,11 @@ impl SceneFile {
                     }
                 });
                 let o = UnwrapOptions { width: w, height: h, gap, max_angle_deg: 45.0 };
-                unwrapped = Some(unwrap(&mut mesh, &o).map_err(|e| Error::invalid(&file, e))?);
+                let (report, order) = unwrap_ordered(&mut mesh, &o).map_err(|e| Error::invalid(&file, e))?;
+                if let Some(f) = &mut materials {
+                    f.of_triangle = order.iter().map(|&t| f.of_triangle[t]).collect();
+                }
+                unwrapped = Some(report);
                 resolution = Some((w, h));
             }
             let albedo_texture = match &m.albedo_texture {
@@ -539,10 +579,33 @@ impl SceneFile {
                     Some(rgb)
                 }
             };
+            let albedo = finite_colour(path, &what("albedo"), m.albedo.unwrap_or(Rgb(Vec3::splat(0.5))), Some(1.0))?;
+            let emission = finite_colour(path, &what("emission"), m.emission.unwrap_or(Rgb(Vec3::ZERO)), None)?;
+            // the scene's values replace the file's (factor and texture alike)
+            if let Some(f) = &mut materials {
+                for mat in &mut f.materials {
+                    if !needs.base {
+                        (mat.base_color, mat.base_texture) = (albedo, None);
+                    }
+                    if !needs.emissive {
+                        (mat.emissive, mat.emissive_texture) = (emission, None);
+                    }
+                }
+                let textured = f.materials.iter().any(|m| m.base_texture.is_some() || m.emissive_texture.is_some());
+                if textured && mesh.material_uvs.is_none() {
+                    return Err(Error::invalid(
+                        &file,
+                        what(
+                            "its material has a texture but the mesh has no TEXCOORD_0 (set albedo / emission in the scene)",
+                        ),
+                    ));
+                }
+            }
             meshes.push(SceneMesh {
                 albedo_texture,
-                albedo: finite_colour(path, &what("albedo"), m.albedo.unwrap_or(Rgb(Vec3::splat(0.5))), Some(1.0))?,
-                emission: finite_colour(path, &what("emission"), m.emission.unwrap_or(Rgb(Vec3::ZERO)), None)?,
+                albedo,
+                emission,
+                materials,
                 two_sided: m.two_sided,
                 bake: m.bake.unwrap_or(true),
                 resolution,

@@ -7,6 +7,7 @@
 //! side (both formats' convention); a transform with a negative determinant
 //! swaps the winding back so fronts stay fronts.
 
+pub mod material;
 pub mod unwrap;
 pub mod write;
 
@@ -157,17 +158,33 @@ impl Mesh {
 /// Load the mesh file at `path` (.obj, .gltf, .glb) as one mesh named `name`
 /// (all objects / primitives of the file merged), transformed and validated.
 pub fn load(path: &Path, name: &str, opts: &LoadOptions) -> Result<Mesh> {
+    let needs = material::Needs { base: false, emissive: false };
+    Ok(load_with_materials(path, name, opts, needs, &crate::io::ReadOptions::default())?.0)
+}
+
+/// [`load`], with the glTF file's materials (None for OBJ: its materials
+/// come from the scene); `needs` says which textures to read, with `read`.
+pub fn load_with_materials(
+    path: &Path,
+    name: &str,
+    opts: &LoadOptions,
+    needs: material::Needs,
+    read: &crate::io::ReadOptions,
+) -> Result<(Mesh, Option<material::FileMaterials>)> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    let mut mesh = match ext.as_deref() {
-        Some("obj") => load_obj(path, name, &opts.uv_set, opts.allow_missing_uvs)?,
-        Some("gltf" | "glb") => load_gltf(path, name, &opts.uv_set, opts.allow_missing_uvs)?,
+    let (mut mesh, materials) = match ext.as_deref() {
+        Some("obj") => (load_obj(path, name, &opts.uv_set, opts.allow_missing_uvs)?, None),
+        Some("gltf" | "glb") => {
+            let (m, f) = load_gltf(path, name, &opts.uv_set, opts.allow_missing_uvs, needs, read)?;
+            (m, Some(f))
+        }
         _ => return Err(Error::unsupported(path, "mesh files must be .obj, .gltf or .glb")),
     };
     // refuse bad input before the transform can hide it (or create it: overflow)
     mesh.validate(path)?;
     mesh.transform(opts.transform);
     mesh.validate(path)?;
-    Ok(mesh)
+    Ok((mesh, materials))
 }
 
 fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Result<Mesh> {
@@ -232,7 +249,14 @@ fn no_uvs(path: &Path, name: &str, what: &str) -> Error {
 /// Node instances a glTF scene may expand to (nodes shared by several parents multiply).
 const MAX_NODE_VISITS: usize = 1 << 20;
 
-fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Result<Mesh> {
+fn load_gltf(
+    path: &Path,
+    name: &str,
+    uv_set: &UvSet,
+    allow_missing: bool,
+    needs: material::Needs,
+    read: &crate::io::ReadOptions,
+) -> Result<(Mesh, material::FileMaterials)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::decode(path, format!("glTF: {e}")))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -244,6 +268,8 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
     };
     let mut mesh = Mesh::empty_for_loading(name);
     let mut missing = false;
+    // the glTF material of each triangle, then the used ones in first-use order
+    let mut triangle_material: Vec<Option<usize>> = vec![];
     // instances: the nodes of the default (or first) scene, with their world transforms;
     // a file without scenes contributes each mesh once, untransformed
     let mut instances: Vec<(gltf::Mesh, Mat4)> = vec![];
@@ -355,6 +381,7 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
                 _ => mesh.normals = None,
             }
             mesh.triangles.extend(part.triangles.iter().map(|t| t.map(|i| i + base)));
+            triangle_material.resize(mesh.triangles.len(), prim.material().index());
         }
     }
     if mesh.triangles.is_empty() {
@@ -363,7 +390,20 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
     if missing {
         mesh.uvs.clear();
     }
-    Ok(mesh)
+    let mut used: Vec<Option<usize>> = vec![];
+    let mut of_triangle = Vec::with_capacity(triangle_material.len());
+    for m in &triangle_material {
+        let k = used.iter().position(|u| u == m).unwrap_or_else(|| {
+            used.push(*m);
+            used.len() - 1
+        });
+        of_triangle.push(k as u32);
+    }
+    let materials = used
+        .iter()
+        .map(|&m| material::read(path, &gltf.document, &buffers, m, needs, read))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((mesh, material::FileMaterials { materials, of_triangle }))
 }
 
 #[cfg(test)]

@@ -213,6 +213,12 @@ fn charts(mesh: &Mesh, max_angle_deg: f32) -> Vec<Vec<usize>> {
 /// Replace `mesh`'s UVs by an unwrapped atlas (unwelding the mesh). Err: the
 /// charts do not fit the atlas with the gaps asked for (a usage message).
 pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> Result<UnwrapReport, String> {
+    unwrap_ordered(mesh, opts).map(|(r, _)| r)
+}
+
+/// [`unwrap`], also returning the original index of each new triangle (for
+/// per-triangle data such as materials).
+pub fn unwrap_ordered(mesh: &mut Mesh, opts: &UnwrapOptions) -> Result<(UnwrapReport, Vec<usize>), String> {
     let groups = charts(mesh, opts.max_angle_deg);
     let list: Vec<Chart> = groups
         .into_iter()
@@ -298,7 +304,8 @@ pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> Result<UnwrapReport, Str
     m.normals = normals;
     m.material_uvs = material;
     *mesh = m;
-    Ok(UnwrapReport { charts: list.len(), texels_per_unit: scale })
+    let order = list.iter().flat_map(|c| c.tris.iter().copied()).collect();
+    Ok((UnwrapReport { charts: list.len(), texels_per_unit: scale }, order))
 }
 
 /// Place charts on shelves at `scale` texels per unit; false if they do not fit.
