@@ -108,8 +108,11 @@ fn ramps_obj(count: usize) -> String {
     s
 }
 
+/// Positions, TEXCOORD_1 and triangles of a mesh file.
+type MeshData = (Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<[u32; 3]>);
+
 /// Positions, TEXCOORD_1 and triangles of a .glb, read by the `gltf` crate.
-fn read_glb(path: &std::path::Path) -> (Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<[u32; 3]>) {
+fn read_glb(path: &std::path::Path) -> MeshData {
     let (doc, buffers, _) = gltf::import(path).expect("the gltf crate reads the written mesh");
     let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
     let r = prim.reader(|b| Some(&buffers[b.index()]));
