@@ -7,7 +7,9 @@
 //! side (both formats' convention); a transform with a negative determinant
 //! swaps the winding back so fronts stay fronts.
 
+pub mod material;
 pub mod unwrap;
+pub mod write;
 
 use std::path::Path;
 
@@ -156,17 +158,33 @@ impl Mesh {
 /// Load the mesh file at `path` (.obj, .gltf, .glb) as one mesh named `name`
 /// (all objects / primitives of the file merged), transformed and validated.
 pub fn load(path: &Path, name: &str, opts: &LoadOptions) -> Result<Mesh> {
+    let needs = material::Needs { base: false, emissive: false };
+    Ok(load_with_materials(path, name, opts, needs, &crate::io::ReadOptions::default())?.0)
+}
+
+/// [`load`], with the glTF file's materials (None for OBJ: its materials
+/// come from the scene); `needs` says which textures to read, with `read`.
+pub fn load_with_materials(
+    path: &Path,
+    name: &str,
+    opts: &LoadOptions,
+    needs: material::Needs,
+    read: &crate::io::ReadOptions,
+) -> Result<(Mesh, Option<material::FileMaterials>)> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    let mut mesh = match ext.as_deref() {
-        Some("obj") => load_obj(path, name, &opts.uv_set, opts.allow_missing_uvs)?,
-        Some("gltf" | "glb") => load_gltf(path, name, &opts.uv_set, opts.allow_missing_uvs)?,
+    let (mut mesh, materials) = match ext.as_deref() {
+        Some("obj") => (load_obj(path, name, &opts.uv_set, opts.allow_missing_uvs)?, None),
+        Some("gltf" | "glb") => {
+            let (m, f) = load_gltf(path, name, &opts.uv_set, opts.allow_missing_uvs, needs, read)?;
+            (m, Some(f))
+        }
         _ => return Err(Error::unsupported(path, "mesh files must be .obj, .gltf or .glb")),
     };
     // refuse bad input before the transform can hide it (or create it: overflow)
     mesh.validate(path)?;
     mesh.transform(opts.transform);
     mesh.validate(path)?;
-    Ok(mesh)
+    Ok((mesh, materials))
 }
 
 fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Result<Mesh> {
@@ -228,7 +246,17 @@ fn no_uvs(path: &Path, name: &str, what: &str) -> Error {
     Error::invalid(path, format!("mesh '{name}' has no light-map UVs: {what} (bake with --unwrap to generate them)"))
 }
 
-fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Result<Mesh> {
+/// Node instances a glTF scene may expand to (nodes shared by several parents multiply).
+const MAX_NODE_VISITS: usize = 1 << 20;
+
+fn load_gltf(
+    path: &Path,
+    name: &str,
+    uv_set: &UvSet,
+    allow_missing: bool,
+    needs: material::Needs,
+    read: &crate::io::ReadOptions,
+) -> Result<(Mesh, material::FileMaterials)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::decode(path, format!("glTF: {e}")))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -240,17 +268,42 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
     };
     let mut mesh = Mesh::empty_for_loading(name);
     let mut missing = false;
+    // the glTF material of each triangle, then the used ones in first-use order
+    let mut triangle_material: Vec<Option<usize>> = vec![];
     // instances: the nodes of the default (or first) scene, with their world transforms;
     // a file without scenes contributes each mesh once, untransformed
     let mut instances: Vec<(gltf::Mesh, Mat4)> = vec![];
     if let Some(scene) = gltf.document.default_scene().or_else(|| gltf.document.scenes().next()) {
-        let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
-        while let Some((node, parent)) = stack.pop() {
+        // depth-first with the current path of ancestors: a node among its own
+        // ancestors is a cycle (the hierarchy would never end); a node shared by
+        // two parents (not a tree, but finite) is instanced under each, up to a limit
+        let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+        let mut path_nodes: Vec<usize> = vec![];
+        let mut visits = 0usize;
+        while let Some((node, parent, depth)) = stack.pop() {
+            path_nodes.truncate(depth);
+            if path_nodes.contains(&node.index()) {
+                return Err(Error::invalid(
+                    path,
+                    format!(
+                        "mesh '{name}': glTF node {} is its own ancestor (a cycle in the node hierarchy)",
+                        node.index()
+                    ),
+                ));
+            }
+            visits += 1;
+            if visits > MAX_NODE_VISITS {
+                return Err(Error::limits(
+                    path,
+                    format!("mesh '{name}': the glTF node hierarchy expands to over {MAX_NODE_VISITS} node instances"),
+                ));
+            }
+            path_nodes.push(node.index());
             let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
             if let Some(m) = node.mesh() {
                 instances.push((m, world));
             }
-            stack.extend(node.children().map(|c| (c, world)));
+            stack.extend(node.children().map(|c| (c, world, depth + 1)));
         }
         // a fixed order, whatever the traversal did
         instances.sort_by_key(|(m, _)| m.index());
@@ -328,6 +381,7 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
                 _ => mesh.normals = None,
             }
             mesh.triangles.extend(part.triangles.iter().map(|t| t.map(|i| i + base)));
+            triangle_material.resize(mesh.triangles.len(), prim.material().index());
         }
     }
     if mesh.triangles.is_empty() {
@@ -336,7 +390,20 @@ fn load_gltf(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Re
     if missing {
         mesh.uvs.clear();
     }
-    Ok(mesh)
+    let mut used: Vec<Option<usize>> = vec![];
+    let mut of_triangle = Vec::with_capacity(triangle_material.len());
+    for m in &triangle_material {
+        let k = used.iter().position(|u| u == m).unwrap_or_else(|| {
+            used.push(*m);
+            used.len() - 1
+        });
+        of_triangle.push(k as u32);
+    }
+    let materials = used
+        .iter()
+        .map(|&m| material::read(path, &gltf.document, &buffers, m, needs, read))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((mesh, material::FileMaterials { materials, of_triangle }))
 }
 
 #[cfg(test)]
