@@ -226,7 +226,7 @@ fn image(
     let rename = |e: Error| match e {
         Error::Io { source, .. } => Error::invalid(path, format!("{what}: {source}")),
         Error::Decode { reason, .. } => Error::decode(path, format!("{what}: {reason}")),
-        Error::Limits { reason, .. } => Error::limits(path, format!("{what}: {reason}")),
+        Error::Limits { limit, reason, .. } => Error::limits(path, limit, format!("{what}: {reason}")),
         Error::Unsupported { reason, .. } => Error::unsupported(path, format!("{what}: {reason}")),
         Error::InvalidInput { reason, .. } | Error::Encode { reason, .. } => {
             Error::invalid(path, format!("{what}: {reason}"))

@@ -293,7 +293,7 @@ fn load_gltf(
             }
             visits += 1;
             if visits > MAX_NODE_VISITS {
-                return Err(Error::limits(
+                return Err(Error::invalid(
                     path,
                     format!("mesh '{name}': the glTF node hierarchy expands to over {MAX_NODE_VISITS} node instances"),
                 ));
