@@ -6,16 +6,21 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let cli = texforge::cli::Cli::parse();
+    let cli = match texforge::cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // clap's message, under the same prefix as every other error
+            let text = e.render().to_string();
+            eprint!("{}", text.replacen("error: ", texforge::cli::ERROR_PREFIX, 1));
+            return ExitCode::from(2);
+        }
+        Err(e) => e.exit(), // --help, --version
+    };
     match cli.run() {
         Ok(()) => ExitCode::SUCCESS,
-        Err(texforge::cli::CliError::Usage(msg)) => {
-            eprintln!("texforge: error: {msg}");
-            ExitCode::from(2)
-        }
-        Err(texforge::cli::CliError::Job(e)) => {
-            eprintln!("texforge: error: {e}");
-            ExitCode::from(1)
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -142,7 +142,7 @@ fn unknown_extensions() {
     std::fs::write(&unknown, b"no magic number here").unwrap();
     assert_fails(&["info", &unknown], 1, "data.xyz", "unknown extension '.xyz'");
     let out = arg(dir.path(), "out.bmp");
-    assert_fails(&["convert", &good, "-o", &out], 1, "out.bmp", "unknown extension '.bmp'");
+    assert_fails(&["convert", &good, "-o", &out], 2, "out.bmp", "unknown extension '.bmp'");
     assert!(!files_in(dir.path()).contains(&"out.bmp".to_string()));
 }
 
@@ -151,7 +151,7 @@ fn output_folder_missing() {
     let dir = tempfile::tempdir().unwrap();
     let good = good_png(dir.path());
     let out = arg(dir.path(), "no/such/folder/out.png");
-    assert_fails(&["convert", &good, "-o", &out], 1, "out.png", "does not exist");
+    assert_fails(&["convert", &good, "-o", &out], 2, "out.png", "does not exist");
     assert_eq!(files_in(dir.path()), ["good.png"]);
 }
 

@@ -1,11 +1,12 @@
-//! `texforge lightmap SCENE.toml -o OUT [--padding N] [--quiet] [--ao FILE] [--mask FILE]`.
+//! `texforge lightmap SCENE.toml -o OUT [--padding N] [--ao FILE] [--mask FILE]` (and the global --quiet).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::CliError;
+use super::{CliError, Outputs, format_label, wrote_line};
+use crate::image::{Image, Texture};
 use crate::io::atomic;
 use crate::lightmap::scene::SceneOptions;
 use crate::lightmap::{self, BakeOptions, Scene, output};
@@ -39,9 +40,6 @@ pub struct LightmapArgs {
     /// borders that meet in 3D (least squares, after dilation).
     #[arg(long)]
     pub stitch: bool,
-    /// No progress bar or warnings on stderr.
-    #[arg(long)]
-    pub quiet: bool,
 }
 
 /// `pattern` with `{mesh}` replaced; several meshes need the placeholder.
@@ -74,12 +72,13 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 continue;
             };
             let encoding = output::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
-            atomic::check_parent(&path)?;
+            atomic::check_parent(&path).map_err(CliError::arg)?;
             t.push(Some((path, encoding)));
         }
         targets.push(t);
     }
-    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+    let quiet = super::quiet();
+    let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
         let b = indicatif::ProgressBar::new(lightmap::total_rows(&scene));
@@ -92,8 +91,16 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
     let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch };
     let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n));
     bar.finish_and_clear();
+    // the light, AO and mask files of every mesh appear together
+    let mut outputs = Outputs::begin();
+    let mut write = |path: &Path, image: &Image, meaning: &str, encoding| -> Result<(), CliError> {
+        output::write_map(path, image, meaning, encoding)?;
+        let tex = Texture::single(image.clone());
+        outputs.wrote(wrote_line(path, &format_label(&tex, encoding), &tex));
+        Ok(())
+    };
     for (map, t) in maps.iter().zip(&targets) {
-        if !args.quiet {
+        if !quiet {
             if let Some(u) = scene.meshes.iter().find(|m| m.mesh.name == map.name).and_then(|m| m.unwrapped) {
                 eprintln!(
                     "texforge: mesh '{}': unwrapped into {} charts, {:.3} texels per unit",
@@ -123,14 +130,14 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
             }
         }
         if let Some((p, e)) = &t[0] {
-            output::write_map(p, &map.light, lightmap::VALUE_MEANING, *e)?;
+            write(p, &map.light, lightmap::VALUE_MEANING, *e)?;
         }
         if let (Some((p, e)), Some(ao)) = (&t[1], &map.ao) {
-            output::write_map(p, ao, "ambient occlusion: cosine-weighted unoccluded fraction", *e)?;
+            write(p, ao, "ambient occlusion: cosine-weighted unoccluded fraction", *e)?;
         }
         if let Some((p, e)) = &t[2] {
-            output::write_map(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", *e)?;
+            write(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", *e)?;
         }
     }
-    Ok(())
+    outputs.finish()
 }

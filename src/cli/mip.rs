@@ -1,11 +1,11 @@
 //! `texforge mip IN -o OUT [options]`: mip chains (KTX2, OpenEXR MIPMAP, or
 //! one file per level) and rip levels (OpenEXR RIPMAP, or one file per level).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use super::{CliError, ColorArg, InputArgs};
+use super::{CliError, ColorArg, InputArgs, Outputs, usage};
 use crate::error::Error;
 use crate::filter::{Address, Kernel};
 use crate::image::{Levels, Semantic, Texture};
@@ -128,15 +128,11 @@ enum Target {
     Pattern(FileFormat),
 }
 
-fn usage(path: &Path, msg: impl std::fmt::Display) -> CliError {
-    CliError::Usage(format!("{}: {msg}", path.display()))
-}
-
 fn target(args: &MipArgs) -> Result<Target, CliError> {
     let out = &args.output;
     let s = out.to_string_lossy();
     let (has_level, has_x, has_y) = (s.contains("{level}"), s.contains("{x}"), s.contains("{y}"));
-    let format = FileFormat::from_path(out)?;
+    let format = FileFormat::from_path(out).map_err(CliError::arg)?;
     if has_level || has_x || has_y {
         if args.rip && (!has_x || !has_y || has_level) {
             return Err(usage(out, "a rip pattern needs both {x} and {y} (and no {level})"));
@@ -153,6 +149,10 @@ fn target(args: &MipArgs) -> Result<Target, CliError> {
         FileFormat::Ktx2 if args.rip => Err(usage(
             out,
             "KTX2 has no rip levels; write --rip to OpenEXR (.exr, RIPMAP) or to a per-level pattern such as out_{x}_{y}.png or .exr",
+        )),
+        FileFormat::Exr if args.levels.is_some() || args.min_size > 1 => Err(usage(
+            out,
+            "OpenEXR MIPMAP / RIPMAP files hold full chains only: drop --levels / --min-size, or write .ktx2 or a pattern such as out_{level}.exr",
         )),
         FileFormat::Ktx2 | FileFormat::Exr => Ok(Target::File(format)),
         FileFormat::Png => Err(usage(
@@ -217,7 +217,9 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         .map(|f| Encoding::parse(f, out_format))
         .transpose()
         .map_err(|e| usage(&args.output, e))?;
-    io::atomic::check_parent(&args.output)?;
+    if !args.output.to_string_lossy().contains('{') || matches!(target, Target::File(_)) {
+        super::check_output(&args.output)?;
+    }
 
     // normal maps are linear data unless the user says otherwise
     let mut read = args.input_args.read_options();
@@ -255,19 +257,20 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
     };
     // every level is computed before the first byte is written
     let levels = if args.rip {
-        mip::build_rip_levels(&image, &opts).map_err(|e| e.at(input))?
+        mip::build_rip_levels(&image, &opts).map_err(|e| CliError::mip(e, input))?
     } else {
-        Levels::Mip(mip::build_mip_chain(&image, &opts).map_err(|e| e.at(input))?)
+        Levels::Mip(mip::build_mip_chain(&image, &opts).map_err(|e| CliError::mip(e, input))?)
     };
     let encoding = match encoding {
         Some(e) => e,
         None => Encoding::default_for(out_format, levels.base(), loaded.source.float).expect("writable format"),
     };
     let out = &args.output;
+    let mut outputs = Outputs::begin();
     match target {
         Target::File(_) => {
             let texture = Texture { faces: 1, layers: 1, is_array: false, levels: levels.map(|i| vec![i]) };
-            io::write(out, &texture, encoding)?;
+            outputs.write(out, &texture, encoding)?;
         }
         Target::Pattern(_) => {
             let pattern = out.to_string_lossy().into_owned();
@@ -287,11 +290,13 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
                     .map(|(l, img)| (PathBuf::from(pattern.replace("{level}", &l.to_string())), img))
                     .collect(),
             };
+            for (path, _) in &named {
+                super::check_output(path)?;
+            }
             for (path, img) in named {
-                io::atomic::check_parent(&path)?;
-                io::write(&path, &Texture::single(img.clone()), encoding)?;
+                outputs.write(&path, &Texture::single(img.clone()), encoding)?;
             }
         }
     }
-    Ok(())
+    outputs.finish()
 }

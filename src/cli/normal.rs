@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
-use super::{CliError, ColorArg, InputArgs, OutputArg};
+use super::{CliError, ColorArg, InputArgs, OutputArg, Outputs, usage};
 use crate::Error;
 use crate::image::{ColorSpace, Image, Texture};
 use crate::io::{self, Encoding, FileFormat, PixelFormat};
@@ -110,10 +110,6 @@ pub enum EncodingArg {
     Rgba32f,
 }
 
-fn usage(path: &Path, msg: impl std::fmt::Display) -> CliError {
-    CliError::Usage(format!("{}: {msg}", path.display()))
-}
-
 /// A positive finite number, or a usage error naming the option.
 fn positive(input: &Path, name: &str, v: f64) -> Result<f64, CliError> {
     if v.is_finite() && v > 0.0 {
@@ -126,10 +122,7 @@ fn positive(input: &Path, name: &str, v: f64) -> Result<f64, CliError> {
 pub fn run(args: NormalArgs) -> Result<(), CliError> {
     let input = args.input.as_path();
     let out = args.out.output.as_path();
-    let out_format = FileFormat::from_path(out)?;
-    if !matches!(out_format, FileFormat::Png | FileFormat::Exr | FileFormat::Ktx2) {
-        return Err(usage(out, format!("texforge writes .png, .exr and .ktx2, not {}", out_format.name())));
-    }
+    let out_format = super::output_format(out)?;
 
     let height_range = positive(input, "--height-range", args.height_range)?;
     if !args.strength.is_finite() {
@@ -162,7 +155,15 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
         }
     }
 
-    io::atomic::check_parent(out)?;
+    if args.to_height && args.strength == 0.0 {
+        return Err(usage(input, "--strength 0 flattens everything: no heights to integrate"));
+    }
+    for (name, v) in [("--texel-size", args.texel_size), ("--size", args.size)] {
+        if let Some(v) = v {
+            positive(input, name, v)?;
+        }
+    }
+    super::check_output(out)?;
     let mut opts = args.input_args.read_options();
     // height fields and normal maps are data: linear unless --color says otherwise
     if args.input_args.color == ColorArg::Auto {
@@ -185,6 +186,7 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
     };
     let scale = normal::gradient_scale(args.strength, height_range, texel_size);
     if scale.abs() > 1e30 {
+        // --size and the image's width together: known once the file is read
         return Err(usage(input, format!("strength x height range / texel size = {scale:e} is beyond 1e30")));
     }
 
@@ -219,6 +221,15 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
     }
     let params = NormalParams { operator: operator(args.operator), address, scale, y_down: args.y_down };
     let encoding = encoding.expect("forward pass has an encoding");
+    if address == Address::Wrap
+        && let Some(seam) = wrap_seam(&height)
+    {
+        super::note(format!(
+            "warning: {}: --address wrap (the default) joins the {seam}; for a map that does not tile pass --address clamp or mirror",
+            input.display()
+        ));
+    }
+    let mut outputs = Outputs::begin();
     if args.mips {
         let mode = match args.mip_mode {
             MipModeArg::Average => MipMode::Average,
@@ -228,13 +239,71 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
             .map_err(|e| e.at(input))?;
         let images =
             levels.iter().map(|l| normal::encode_with_alpha(&l.normals, encoding, l.roughness.as_deref())).collect();
-        io::write(out, &Texture::mip(images), io_encoding(encoding, out_format))?;
+        outputs.write(out, &Texture::mip(images), io_encoding(encoding, out_format))?;
+        outputs.finish()?;
+        report_slopes(input, &levels[0].normals);
         return Ok(());
     }
     let normals = normal::normals(&height, &params);
     let stored = normal::encode(&normals, encoding);
-    io::write(out, &Texture::single(stored), io_encoding(encoding, out_format))?;
+    outputs.write(out, &Texture::single(stored), io_encoding(encoding, out_format))?;
+    outputs.finish()?;
+    report_slopes(input, &normals);
     Ok(())
+}
+
+/// The slope angles (degrees from flat) of unit normals: (max, mean).
+fn slope_range(normals: &Image) -> (f64, f64) {
+    let (mut max, mut sum) = (0f64, 0f64);
+    for n in normals.data().chunks_exact(3) {
+        let a = (n[2] as f64).clamp(-1.0, 1.0).acos().to_degrees();
+        max = max.max(a);
+        sum += a;
+    }
+    (max, sum / (normals.texel_count().max(1) as f64))
+}
+
+/// One line on stderr saying how steep the map came out, so a nearly flat
+/// result (8-bit heights at the default units) shows at once.
+fn report_slopes(input: &Path, normals: &Image) {
+    let (max, mean) = slope_range(normals);
+    let hint = if max < 5.0 { " (nearly flat: raise --height-range or lower --texel-size / --size)" } else { "" };
+    super::note(format!("{}: slopes up to {max:.2} degrees, mean {mean:.2}{hint}", input.display()));
+}
+
+/// Where wrap joins borders unlike the map's own neighbour steps: the median
+/// jump across the left-right (top-bottom) seam above the 99th percentile of
+/// the horizontal (vertical) steps inside the map. A tiling map's seam is a
+/// step like any other; a non-tiling one jumps by about its whole range.
+fn wrap_seam(height: &Image) -> Option<String> {
+    let (w, h) = (height.width() as usize, height.height() as usize);
+    if w < 3 || h < 3 {
+        return None;
+    }
+    let d = height.data();
+    let at = |x: usize, y: usize| d[y * w + x] as f64;
+    // at most about a million steps per axis, on a fixed grid (deterministic)
+    let (sx, sy) = ((w / 1024).max(1), (h / 1024).max(1));
+    let percentile = |mut v: Vec<f64>, q: f64| -> f64 {
+        let k = ((v.len() - 1) as f64 * q).round() as usize;
+        *v.select_nth_unstable_by(k, f64::total_cmp).1
+    };
+    let mut seams = vec![];
+    let across: Vec<f64> = (0..h).map(|y| (at(0, y) - at(w - 1, y)).abs()).collect();
+    let steps: Vec<f64> =
+        (0..h).step_by(sy).flat_map(|y| (0..w - 1).step_by(sx).map(move |x| (at(x + 1, y) - at(x, y)).abs())).collect();
+    let (jump, p99) = (percentile(across, 0.5), percentile(steps, 0.99));
+    if jump > p99 {
+        seams.push(format!("left and right borders (median jump {jump:.3}, 99% of steps inside are at most {p99:.3})"));
+    }
+    let down: Vec<f64> = (0..w).map(|x| (at(x, 0) - at(x, h - 1)).abs()).collect();
+    let steps: Vec<f64> =
+        (0..h - 1).step_by(sy).flat_map(|y| (0..w).step_by(sx).map(move |x| (at(x, y + 1) - at(x, y)).abs())).collect();
+    let (jump, p99) = (percentile(down, 0.5), percentile(steps, 0.99));
+    if jump > p99 {
+        seams.push(format!("top and bottom borders (median jump {jump:.3}, 99% of steps inside are at most {p99:.3})"));
+    }
+    (!seams.is_empty()).then(|| seams.join(" and the "))
 }
 
 fn operator(a: OperatorArg) -> Operator {
@@ -321,8 +390,9 @@ fn write_height(out: &Path, format: FileFormat, height: Image, height_range: f64
             Encoding::Png { bits: 16 }
         }
     };
-    io::write(out, &Texture::single(height), encoding)?;
-    Ok(())
+    let mut outputs = Outputs::begin();
+    outputs.write(out, &Texture::single(height), encoding)?;
+    outputs.finish()
 }
 
 /// A value rounded up to 3 significant digits, for messages.
