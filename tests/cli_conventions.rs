@@ -117,6 +117,8 @@ fn argument_refusals_come_before_the_read() {
                 "--to".into(),
                 "latlong".into(),
                 "--mips".into(),
+                "--size".into(),
+                "8".into(),
             ],
             "{level}",
         ),

@@ -235,7 +235,7 @@ fn bad_input_is_refused_with_one_line_and_no_output() {
     let exr_out = dir.path().join("out.exr");
     assert_refused(&["normal", g, "-o", s(&exr_out), "--encoding", "rg8"], 2, "float encodings", &exr_out);
     let txt = dir.path().join("out.txt");
-    assert_refused(&["normal", g, "-o", s(&txt)], 1, "unknown extension", &txt);
+    assert_refused(&["normal", g, "-o", s(&txt)], 2, "unknown extension", &txt);
 }
 
 #[test]

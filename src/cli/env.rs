@@ -134,6 +134,26 @@ fn check_output_size(args: &EnvArgs, size: u32, channels: usize, default: bool) 
     Ok(())
 }
 
+/// A mip chain of more than one level does not fit a PNG: refused before
+/// any work (once the size is known) with the two ways out.
+fn check_png_chain(args: &EnvArgs, size: u32) -> Result<(), CliError> {
+    let out = &args.out.output;
+    let (w, h) = match args.to {
+        Layout::Panorama(_) => (output_shape(args.to, size).0, size as u64),
+        _ => (size as u64, size as u64),
+    };
+    let levels = crate::image::full_chain_len(w as u32, h as u32);
+    if args.mips && levels > 1 && !has_token(out, LEVEL) && FileFormat::from_path(out).ok() == Some(FileFormat::Png) {
+        return Err(usage(
+            out,
+            format!(
+                "a PNG holds one image, the chain has {levels} levels: write it to .ktx2 or .exr, or put {LEVEL} in -o (one PNG per level)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 pub fn run(args: EnvArgs) -> Result<(), CliError> {
     let out = &args.out.output;
     // every refusal the command line shows comes before the read
@@ -162,14 +182,6 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     if args.mips && args.to == Layout::Panorama(Projection::Sphere) {
         return Err(usage(out, "--mips of a sphere map: write --to cube or --to latlong with --mips"));
     }
-    if args.mips && !level_pattern && out_format == FileFormat::Png {
-        return Err(usage(
-            out,
-            format!(
-                "a PNG holds one image: write the mip chain to .ktx2 or .exr, or put {LEVEL} in -o (one PNG per level)"
-            ),
-        ));
-    }
     if args.size == Some(0) {
         return Err(usage(out, "--size must be at least 1"));
     }
@@ -178,6 +190,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     if let Some(n) = args.size {
         // the channel count is not known yet: one channel is the least the output holds
         check_output_size(&args, n, 1, false)?;
+        check_png_chain(&args, n)?;
     }
     if out.parent().is_some_and(|p| !p.to_string_lossy().contains('{')) {
         super::check_output(out)?;
@@ -191,6 +204,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
 
     let size = args.size.unwrap_or_else(|| map.default_size(args.to));
     check_output_size(&args, size, map.channels(), args.size.is_none())?;
+    check_png_chain(&args, size)?;
     let sampling = match args.sampling {
         SamplingArg::Area => Sampling::default(),
         SamplingArg::Footprint => Sampling::Footprint { scale: 1.0, max: 32 },
