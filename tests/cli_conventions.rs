@@ -278,6 +278,18 @@ fn convert_picks_faces_and_levels_of_a_cube_chain() {
         assert_eq!(f.levels.len(), t.levels.len());
         assert!(same(f.base(), &t.levels.as_slice()[0][i]), "{n}");
     }
+    // info describes the part picked
+    let (json, _) = ok(&["info", &cube, "--face", "back", "--level", "1", "--json"]);
+    let r: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let img = &t.levels.as_slice()[1][5];
+    assert_eq!((r["width"].as_u64(), r["faces"].as_u64()), (Some(level_size(8, 1) as u64), Some(1)));
+    assert_eq!(r["levels"].as_array().unwrap().len(), 1);
+    for (c, range) in img.channel_ranges().iter().enumerate() {
+        let (lo, hi) = range.unwrap();
+        assert_eq!(r["range"][c][0].as_f64().map(|v| v as f32), Some(lo));
+        assert_eq!(r["range"][c][1].as_f64().map(|v| v as f32), Some(hi));
+    }
+    assert_fails(&["info", &cube, "--level", "4"], 1, "cube.ktx2", "0 to 3");
     // a cube into an EXR names both ways out
     let (code, _, err) = texforge(&["convert", &cube, "-o", &arg(d, "one.exr")]);
     assert_eq!(code, 1);

@@ -69,27 +69,7 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     let input = &args.input;
     let n_levels = t.levels.len();
     let (faces, layers) = (t.faces as usize, t.layers as usize);
-    if let Some(l) = args.level
-        && l >= n_levels
-    {
-        return Err(Error::invalid(
-            input,
-            format!("--level {l}: the file has {n_levels} level(s), 0 to {}", n_levels - 1),
-        )
-        .into());
-    }
-    if let Some(f) = args.face
-        && faces != 6
-    {
-        return Err(Error::invalid(input, format!("--face {f}: the file is not a cube map")).into());
-    }
-    if let Some(l) = args.layer
-        && l >= layers
-    {
-        return Err(
-            Error::invalid(input, format!("--layer {l}: the file has {layers} layer(s), 0 to {}", layers - 1)).into()
-        );
-    }
+    check_picks(t, input, args.level, args.face, args.layer)?;
 
     // each dimension is picked (one), split (a pattern), or kept in the file
     let split = |token| has_token(out, token);
@@ -162,8 +142,38 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     outputs.finish()
 }
 
+/// Refuse a --level / --face / --layer the file does not have.
+pub(super) fn check_picks(
+    t: &Texture,
+    input: &std::path::Path,
+    level: Option<usize>,
+    face: Option<usize>,
+    layer: Option<usize>,
+) -> Result<(), CliError> {
+    let n_levels = t.levels.len();
+    let layers = t.layers as usize;
+    if let Some(l) = level
+        && l >= n_levels
+    {
+        let msg = format!("--level {l}: the file has {n_levels} level(s), 0 to {}", n_levels - 1);
+        return Err(Error::invalid(input, msg).into());
+    }
+    if let Some(f) = face
+        && t.faces != 6
+    {
+        return Err(Error::invalid(input, format!("--face {f}: the file is not a cube map")).into());
+    }
+    if let Some(l) = layer
+        && l >= layers
+    {
+        let msg = format!("--layer {l}: the file has {layers} layer(s), 0 to {}", layers - 1);
+        return Err(Error::invalid(input, msg).into());
+    }
+    Ok(())
+}
+
 /// The part of `t` at one level, face and layer (None: all of them).
-fn select(t: &Texture, level: Option<usize>, face: Option<usize>, layer: Option<usize>) -> Texture {
+pub(super) fn select(t: &Texture, level: Option<usize>, face: Option<usize>, layer: Option<usize>) -> Texture {
     let faces = t.faces as usize;
     let keep = |images: &Vec<Image>| -> Vec<Image> {
         images

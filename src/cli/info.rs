@@ -16,6 +16,15 @@ pub struct InfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Describe only this mip level (0 is the largest).
+    #[arg(long, value_name = "L")]
+    pub level: Option<usize>,
+    /// Describe only this cube face (as for `convert --face`).
+    #[arg(long, value_name = "F", value_parser = super::parse_face, allow_hyphen_values = true)]
+    pub face: Option<usize>,
+    /// Describe only this array layer.
+    #[arg(long, value_name = "N")]
+    pub layer: Option<usize>,
     #[command(flatten)]
     pub input: InputArgs,
 }
@@ -46,11 +55,18 @@ pub struct Report {
     pub inf_count: usize,
 }
 
-pub fn report(args: &InfoArgs) -> crate::Result<Report> {
+pub fn report(args: &InfoArgs) -> Result<Report, CliError> {
     let mut opts = args.input.read_options();
     opts.nonfinite = NonFinite::Allow; // info reports them instead
     let loaded = io::read(&args.file, &opts)?;
-    let t = &loaded.texture;
+    let picked;
+    let t = if args.level.is_some() || args.face.is_some() || args.layer.is_some() {
+        super::convert::check_picks(&loaded.texture, &args.file, args.level, args.face, args.layer)?;
+        picked = super::convert::select(&loaded.texture, args.level, args.face, args.layer);
+        &picked
+    } else {
+        &loaded.texture
+    };
     let base = t.base();
     let mut range: Vec<Option<[f32; 2]>> = vec![None; base.channels()];
     let (mut nan_count, mut inf_count) = (0, 0);
