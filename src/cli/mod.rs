@@ -212,8 +212,11 @@ impl Outputs {
     pub fn finish(mut self) -> Result<(), CliError> {
         self.set.take().expect("open set").commit()?;
         if !quiet() {
+            use std::io::Write;
+            // the files are in place: a closed pipe (`| head`) is no failure
+            let mut out = std::io::stdout().lock();
             for l in &self.lines {
-                println!("{l}");
+                let _ = writeln!(out, "{l}");
             }
         }
         Ok(())
