@@ -1,12 +1,13 @@
-//! `texforge lightmap SCENE.toml -o OUT [--padding N] [--quiet] [--ao FILE] [--mask FILE]
-//! [--unwrap [--mesh-out FILE]]` plus the shared texture-read options.
+//! `texforge lightmap SCENE.toml -o OUT [--padding N] [--ao FILE] [--mask FILE]
+//! [--unwrap [--mesh-out FILE]]` plus the shared texture-read options and the global --quiet.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::{CliError, InputArgs};
+use super::{CliError, InputArgs, Outputs, format_label, wrote_line};
+use crate::image::{Image, Texture};
 use crate::io::atomic;
 use crate::lightmap::scene::SceneOptions;
 use crate::lightmap::{self, BakeOptions, Scene, output};
@@ -46,9 +47,6 @@ pub struct LightmapArgs {
     /// borders that meet in 3D (least squares, after dilation).
     #[arg(long)]
     pub stitch: bool,
-    /// No progress bar or warnings on stderr.
-    #[arg(long)]
-    pub quiet: bool,
     /// How the sky and the material textures are read.
     #[command(flatten)]
     pub input: InputArgs,
@@ -94,7 +92,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 continue;
             };
             let encoding = output::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
-            atomic::check_parent(&path)?;
+            atomic::check_parent(&path).map_err(CliError::arg)?;
             t.push(Some((path, encoding)));
         }
         targets.push(t);
@@ -121,10 +119,11 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 )));
             }
         };
-        atomic::check_parent(&path)?;
+        atomic::check_parent(&path).map_err(CliError::arg)?;
         mesh_targets.push(Some((path, format)));
     }
-    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+    let quiet = super::quiet();
+    let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
         let b = indicatif::ProgressBar::new(lightmap::total_rows(&scene));
@@ -134,7 +133,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
         );
         b
     };
-    if !args.quiet && lightmap::emits_nothing(&scene) {
+    if !quiet && lightmap::emits_nothing(&scene) {
         eprintln!(
             "texforge: warning: {}: no light, sky or emissive mesh: the light map is black",
             args.scene.display()
@@ -143,8 +142,17 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
     let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch, ..Default::default() };
     let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n));
     bar.finish_and_clear();
+    // the light, AO, mask and mesh files of every mesh appear together
+    let mut outputs = Outputs::begin();
+    let mut write = |path: &Path, image: &Image, meaning: &str, encoding| -> Result<(), CliError> {
+        output::write_map(path, image, meaning, encoding)?;
+        let tex = Texture::single(image.clone());
+        outputs.wrote(wrote_line(path, &format_label(&tex, encoding), &tex));
+        Ok(())
+    };
+    let mut mesh_lines = vec![];
     for ((map, t), mt) in maps.iter().zip(&targets).zip(&mesh_targets) {
-        if !args.quiet {
+        if !quiet {
             if let Some(u) = scene.meshes.iter().find(|m| m.mesh.name == map.name).and_then(|m| m.unwrapped) {
                 eprintln!(
                     "texforge: mesh '{}': unwrapped into {} charts, {:.3} texels per unit",
@@ -174,13 +182,13 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
             }
         }
         if let Some((p, e)) = &t[0] {
-            output::write_map(p, &map.light, lightmap::VALUE_MEANING, *e)?;
+            write(p, &map.light, lightmap::VALUE_MEANING, *e)?;
         }
         if let (Some((p, e)), Some(ao)) = (&t[1], &map.ao) {
-            output::write_map(p, ao, "ambient occlusion: cosine-weighted unoccluded fraction", *e)?;
+            write(p, ao, "ambient occlusion: cosine-weighted unoccluded fraction", *e)?;
         }
         if let Some((p, e)) = &t[2] {
-            output::write_map(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", *e)?;
+            write(p, &map.mask, "texel validity: 1 valid, 0.5 invalid (sees back faces), 0 empty", *e)?;
         }
         if let Some((p, format)) = mt {
             let mesh = &scene.meshes.iter().find(|m| m.mesh.name == map.name).expect("baked mesh").mesh;
@@ -188,11 +196,12 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 MeshFormat::Glb => (write::write_glb(p, mesh)?, "glTF"),
                 MeshFormat::Obj => (write::write_obj(p, mesh)?, "OBJ"),
             };
-            if !args.quiet {
-                let set = if *format == MeshFormat::Glb { "TEXCOORD_1" } else { "light-map UVs as vt" };
-                println!("wrote {} ({what}, {} vertices, {set})", p.display(), written.vertices);
-            }
+            let set = if *format == MeshFormat::Glb { "TEXCOORD_1" } else { "light-map UVs as vt" };
+            mesh_lines.push(format!("wrote {} ({what}, {} vertices, {set})", p.display(), written.vertices));
         }
     }
-    Ok(())
+    for line in mesh_lines {
+        outputs.wrote(line);
+    }
+    outputs.finish()
 }
