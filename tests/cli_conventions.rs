@@ -402,7 +402,8 @@ fn every_output_is_reported_once_and_quiet_silences() {
     let sky = latlong_exr(d, "sky.exr", 32);
     let cube = arg(d, "cube.ktx2");
     let (out, _) = ok(&["env", &sky, "-o", &cube, "--to", "cube", "--mips", "--size", "8"]);
-    assert_eq!(out, format!("wrote {cube} (KTX2 R16G16B16A16_SFLOAT, 8x8, 4 levels, 6 faces)\n"));
+    // a 32-bit float source keeps 32-bit floats (README, KTX2 defaults)
+    assert_eq!(out, format!("wrote {cube} (KTX2 R32G32B32A32_SFLOAT, 8x8, 4 levels, 6 faces)\n"));
     let (out, _) = ok(&["env", &sky, "-o", &arg(d, "f_{face}.png"), "--to", "faces", "--size", "4"]);
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines.len(), 6, "{out}");

@@ -10,6 +10,12 @@
 //! lookups inside it read (its texels and their neighbours), so the density
 //! never falls far below radiance x cosine where the sky is bright, and a
 //! one-texel sun cannot hide in the neighbour of a dark cell.
+//!
+//! The weights are compensated (Karlik et al. 2019, "MIS compensation"):
+//! the map's solid-angle mean luminance is subtracted and negatives clamp to
+//! zero. The cosine rays already serve the smooth part of the sky well; the
+//! map samples go where it is brighter than average (a sun), and a uniform
+//! sky has no distribution at all, so it is sampled exactly as before.
 
 use std::f32::consts::PI;
 
@@ -109,7 +115,7 @@ impl SkyDistribution {
     /// The distribution of `source` scaled by `scale`, or None for a sky map
     /// that is black everywhere or a sphere map (those stay cosine-sampled).
     pub fn new(source: &Source, scale: Vec3) -> Option<SkyDistribution> {
-        let (grid, rows, cols, weight): (Grid, usize, usize, Vec<f64>) = match source {
+        let (grid, rows, cols, lum, omega): (Grid, usize, usize, Vec<f64>, Vec<f64>) = match source {
             Source::Panorama { image, projection } => {
                 if *projection == Projection::Sphere {
                     return None;
@@ -117,7 +123,7 @@ impl SkyDistribution {
                 let (w, h) = (image.width(), image.height());
                 let k = block(w as u64 * h as u64);
                 let (gw, gh) = (w.div_ceil(k), h.div_ceil(k));
-                let mut weight = Vec::with_capacity(gw as usize * gh as usize);
+                let (mut lum, mut omegas) = (Vec::with_capacity(gw as usize * gh as usize), vec![]);
                 for j in 0..gh {
                     let omega = equirect_texel_solid_angle(gw, gh, j);
                     let (y0, y1) = span(j, gh, h);
@@ -136,16 +142,17 @@ impl SkyDistribution {
                                 m = m.max(luminance(px, scale));
                             }
                         }
-                        weight.push(m as f64 * omega);
+                        lum.push(m as f64);
+                        omegas.push(omega);
                     }
                 }
-                (Grid::Equirect { projection: *projection, gw, gh }, gh as usize, gw as usize, weight)
+                (Grid::Equirect { projection: *projection, gw, gh }, gh as usize, gw as usize, lum, omegas)
             }
             Source::Cube(b) => {
                 let n = b.size();
                 let k = block(6 * n as u64 * n as u64);
                 let g = n.div_ceil(k);
-                let mut weight = Vec::with_capacity(6 * g as usize * g as usize);
+                let (mut lum, mut omegas) = (Vec::with_capacity(6 * g as usize * g as usize), vec![]);
                 for f in Face::ALL {
                     for j in 0..g {
                         let (y0, y1) = span(j, g, n);
@@ -158,13 +165,18 @@ impl SkyDistribution {
                                     m = m.max(luminance(cube_texel(b, f, x, y), scale));
                                 }
                             }
-                            weight.push(m as f64 * cube_texel_solid_angle(g, i, j));
+                            lum.push(m as f64);
+                            omegas.push(cube_texel_solid_angle(g, i, j));
                         }
                     }
                 }
-                (Grid::Cube { g }, 6 * g as usize, g as usize, weight)
+                (Grid::Cube { g }, 6 * g as usize, g as usize, lum, omegas)
             }
         };
+        let mean = lum.iter().zip(&omega).map(|(l, o)| l * o).sum::<f64>() / omega.iter().sum::<f64>();
+        // a millionth of the mean is rounding in that mean, not sky
+        let weight: Vec<f64> =
+            lum.iter().zip(&omega).map(|(l, o)| if l - mean > 1e-6 * mean { (l - mean) * o } else { 0.0 }).collect();
         let row_sums: Vec<f64> = weight.chunks(cols).map(|r| r.iter().sum()).collect();
         let (marginal, total) = cdf(row_sums.iter().copied());
         if total <= 0.0 || !total.is_finite() {
@@ -310,6 +322,22 @@ mod tests {
             })
             .count();
         assert!(near > 900, "{near}");
+    }
+
+    #[test]
+    fn compensation_leaves_a_uniform_sky_to_the_cosine_rays() {
+        let img = Image::from_fn(16, 8, 3, |_, _, _| 0.7);
+        assert!(SkyDistribution::new(&Source::panorama(&img, Projection::LatLong), Vec3::ONE).is_none());
+        // half the sphere at 1, half at 3: mean 2, so only the bright half (and the
+        // row beside it, whose lookups read it) is ever sampled
+        let img = Image::from_fn(16, 8, 3, |_, y, _| if y < 4 { 3.0 } else { 1.0 });
+        let d = SkyDistribution::new(&Source::panorama(&img, Projection::LatLong), Vec3::ONE).unwrap();
+        let mut rng = Rng::new(&[2]);
+        for _ in 0..1000 {
+            let (_, v) = Projection::LatLong.uv(d.sample(rng.vec2()).w);
+            assert!(v < 5.0 / 8.0, "v {v}");
+        }
+        check(&d);
     }
 
     #[test]
