@@ -202,10 +202,17 @@ pub struct Loaded {
 /// magic number, else from the extension.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_bytes(path, &bytes, opts)
+}
+
+/// Read a file's bytes already in memory (an image embedded in a glTF, say);
+/// `path` names them in errors and gives the extension for formats without a
+/// magic number.
+pub fn read_bytes(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     if bytes.is_empty() {
         return Err(Error::decode(path, "file is empty"));
     }
-    let format = match FileFormat::sniff(&bytes) {
+    let format = match FileFormat::sniff(bytes) {
         Some(f) => f,
         None => match FileFormat::from_path(path)? {
             FileFormat::Tga => FileFormat::Tga,
@@ -214,10 +221,10 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     };
     let mut loaded = match format {
         FileFormat::Png | FileFormat::Jpeg | FileFormat::Tga | FileFormat::Hdr => {
-            common::read(path, &bytes, format, opts)?
+            common::read(path, bytes, format, opts)?
         }
-        FileFormat::Exr => exr::read(path, &bytes, opts)?,
-        FileFormat::Ktx2 => ktx2::read(path, &bytes, opts)?,
+        FileFormat::Exr => exr::read(path, bytes, opts)?,
+        FileFormat::Ktx2 => ktx2::read(path, bytes, opts)?,
     };
     apply_nonfinite(path, &mut loaded.texture, opts.nonfinite)?;
     Ok(loaded)

@@ -253,12 +253,10 @@ fn image(
             }
         },
     };
-    // io reads files: the embedded bytes go through a private temporary file
-    let tmp = crate::io::atomic::temp_path(&std::env::temp_dir().join("texforge-gltf-image"));
-    std::fs::write(&tmp, &bytes).map_err(|e| Error::io(&tmp, e))?;
-    let loaded = crate::io::read(&tmp, read);
-    let _ = std::fs::remove_file(&tmp);
-    Ok(loaded.map_err(rename)?.texture.base().clone())
+    if crate::io::FileFormat::sniff(&bytes).is_none() {
+        return Err(Error::unsupported(path, format!("{what}: the embedded image is neither PNG nor JPEG")));
+    }
+    Ok(crate::io::read_bytes(path, &bytes, read).map_err(rename)?.texture.base().clone())
 }
 
 fn base64_decode(s: &str) -> Option<Vec<u8>> {
