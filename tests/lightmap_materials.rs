@@ -106,3 +106,46 @@ fn gltf_materials_are_read_with_sampler_and_transform() {
     close(scene.meshes[0].emission_at(0, bary(0.2, 0.6)), [0.0; 3], "emission override");
     assert!(Path::new(&dir.path().join("tri.glb")).exists());
 }
+
+/// `glb` with its image's source (the embedded buffer view) replaced by `source`.
+fn with_image_source(glb: &[u8], source: &str) -> Vec<u8> {
+    let embedded = r#"{"bufferView":3,"mimeType":"image/png"}"#;
+    let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let json = std::str::from_utf8(&glb[20..20 + json_len]).unwrap();
+    assert!(json.contains(embedded));
+    let mut json = json.replace(embedded, source).into_bytes();
+    json.resize(json.len().next_multiple_of(4), b' ');
+    let bin = &glb[20 + json_len..]; // the BIN chunk with its header
+    let mut out = b"glTF".to_vec();
+    out.extend(2u32.to_le_bytes());
+    out.extend(((12 + 8 + json.len() + bin.len()) as u32).to_le_bytes());
+    out.extend((json.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&json);
+    out.extend(bin);
+    out
+}
+
+/// An image given as a base64 data URI reads as the same texels as the
+/// embedded one; a broken data URI is one clear error.
+#[test]
+fn data_uri_images_read_like_embedded_ones() {
+    use base64::Engine as _;
+    let dir = tempfile::tempdir().unwrap();
+    let sp = dir.path().join("scene.toml");
+    let uri =
+        format!(r#"{{"uri":"data:image/png;base64,{}"}}"#, base64::engine::general_purpose::STANDARD.encode(png()));
+    std::fs::write(dir.path().join("tri.glb"), glb()).unwrap();
+    std::fs::write(dir.path().join("uri.glb"), with_image_source(&glb(), &uri)).unwrap();
+    let a = Scene::parse("[[mesh]]\nfile = \"tri.glb\"\n", &sp).unwrap();
+    let b = Scene::parse("[[mesh]]\nfile = \"uri.glb\"\n", &sp).unwrap();
+    for (u, v) in [(0.2, 0.6), (0.6, 0.2), (0.2, 0.2)] {
+        let bary = [1.0 - u - v, v, u];
+        assert_eq!(a.meshes[0].albedo_at(0, bary), b.meshes[0].albedo_at(0, bary));
+        assert_eq!(a.meshes[0].emission_at(0, bary), b.meshes[0].emission_at(0, bary));
+    }
+    let broken = with_image_source(&glb(), r#"{"uri":"data:image/png;base64,!!!!"}"#);
+    std::fs::write(dir.path().join("bad.glb"), broken).unwrap();
+    let err = Scene::parse("[[mesh]]\nfile = \"bad.glb\"\n", &sp).unwrap_err().to_string();
+    assert!(err.contains("bad.glb") && err.contains("base64"), "{err}");
+}

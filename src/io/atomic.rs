@@ -65,7 +65,8 @@ pub struct OutputSet {
 }
 
 impl OutputSet {
-    /// Open a set on this thread (sets do not nest).
+    /// Open a set on this thread (sets do not nest). Only writes made on this
+    /// thread are staged: write a set's files from the thread that opened it.
     pub fn begin() -> OutputSet {
         STAGED.with(|s| {
             let mut s = s.borrow_mut();

@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+use base64::Engine as _;
 use glam::{Vec2, Vec3};
 
 use crate::error::{Error, Result};
@@ -245,7 +246,9 @@ fn image(
                     .split_once(";base64,")
                     .map(|(_, d)| d)
                     .ok_or_else(|| Error::unsupported(path, format!("{what}: only base64 data URIs are read")))?;
-                base64_decode(b64).ok_or_else(|| Error::decode(path, format!("{what}: bad base64 in the data URI")))?
+                base64::engine::general_purpose::STANDARD
+                    .decode(b64)
+                    .map_err(|e| Error::decode(path, format!("{what}: bad base64 in the data URI: {e}")))?
             }
             None => {
                 let file = base.join(uri);
@@ -259,31 +262,6 @@ fn image(
     Ok(crate::io::read_bytes(path, &bytes, read).map_err(rename)?.texture.base().clone())
 }
 
-fn base64_decode(s: &str) -> Option<Vec<u8>> {
-    let value = |c: u8| match c {
-        b'A'..=b'Z' => Some(c - b'A'),
-        b'a'..=b'z' => Some(c - b'a' + 26),
-        b'0'..=b'9' => Some(c - b'0' + 52),
-        b'+' | b'-' => Some(62),
-        b'/' | b'_' => Some(63),
-        _ => None,
-    };
-    let mut out = Vec::with_capacity(s.len() / 4 * 3);
-    let (mut acc, mut bits) = (0u32, 0);
-    for &c in s.as_bytes().iter().filter(|c| !c.is_ascii_whitespace()) {
-        if c == b'=' {
-            break;
-        }
-        acc = acc << 6 | value(c)? as u32;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-        }
-    }
-    Some(out)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -293,6 +271,5 @@ mod tests {
         assert_eq!((-1..5).map(|i| wrap(i, 2, Wrap::Repeat)).collect::<Vec<_>>(), [1, 0, 1, 0, 1, 0]);
         assert_eq!((-1..5).map(|i| wrap(i, 2, Wrap::Mirror)).collect::<Vec<_>>(), [0, 0, 1, 1, 0, 0]);
         assert_eq!((-1..5).map(|i| wrap(i, 2, Wrap::Clamp)).collect::<Vec<_>>(), [0, 0, 1, 1, 1, 1]);
-        assert_eq!(base64_decode("aGVsbG8=").unwrap(), b"hello");
     }
 }
