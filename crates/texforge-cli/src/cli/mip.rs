@@ -1,0 +1,289 @@
+//! `texforge mip IN -o OUT [options]`: mip chains (KTX2, OpenEXR MIPMAP, or
+//! one file per level) and rip levels (OpenEXR RIPMAP, or one file per level).
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use super::{CliError, ColorArg, InputArgs, Outputs, usage};
+use texforge::error::{Error, ResultExt};
+use texforge::filter::{Address, Kernel};
+use texforge::image::{Levels, Semantic, Texture};
+use texforge::io::{self, Encoding, FileFormat};
+use texforge::mip::{self, MipOptions, Source, Toksvig};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FilterArg {
+    /// Average of each output texel's exact footprint.
+    Box,
+    /// Bilinear (triangle) kernel, one output texel each side.
+    Tent,
+    /// Kaiser-windowed sinc (see --kaiser-*).
+    Kaiser,
+    /// Lanczos, 3 lobes.
+    Lanczos3,
+    /// Mitchell-Netravali cubic, B = C = 1/3.
+    Mitchell,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FromArg {
+    /// Every level filtered from level 0.
+    Base,
+    /// Each level filtered from the level above (default).
+    Previous,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum AddressArg {
+    /// Tile (repeat): tiling textures tile at every level.
+    Wrap,
+    /// Mirrored repeat (default).
+    Mirror,
+    /// Clamp to the edge texel.
+    Clamp,
+    /// Transparent black outside the image.
+    Border,
+}
+
+impl From<AddressArg> for Address {
+    fn from(a: AddressArg) -> Self {
+        match a {
+            AddressArg::Wrap => Address::Wrap,
+            AddressArg::Mirror => Address::Mirror,
+            AddressArg::Clamp => Address::Clamp,
+            AddressArg::Border => Address::Border,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct MipArgs {
+    /// The image to reduce (.png .jpg .tga .hdr .exr .ktx2; a KTX2's level 0 is used).
+    pub input: PathBuf,
+    /// Output: .ktx2 (mip chain), .exr (MIPMAP, or RIPMAP with --rip), or a
+    /// pattern with {level} (mips) or {x} and {y} (rips) for one .png/.exr per level.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+    /// Filter kernel (default: kaiser; box with --data).
+    #[arg(long, value_enum)]
+    pub filter: Option<FilterArg>,
+    /// Kaiser half-width, in output texels.
+    #[arg(long, value_name = "W", allow_negative_numbers = true)]
+    pub kaiser_width: Option<f64>,
+    /// Kaiser window shape (0 = plain truncated sinc).
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    pub kaiser_alpha: Option<f64>,
+    /// Kaiser sinc stretch (below 1 blurs, above 1 sharpens).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub kaiser_stretch: Option<f64>,
+    /// Filter each level from the base or from the previous level.
+    #[arg(long, value_enum, default_value_t = FromArg::Previous)]
+    pub from: FromArg,
+    /// Address mode on both axes.
+    #[arg(long, value_enum, default_value_t = AddressArg::Mirror)]
+    pub address: AddressArg,
+    /// Address mode across (overrides --address).
+    #[arg(long, value_enum)]
+    pub address_u: Option<AddressArg>,
+    /// Address mode down (overrides --address).
+    #[arg(long, value_enum)]
+    pub address_v: Option<AddressArg>,
+    /// Keep the alpha-test coverage at threshold T (alpha > T) of level 0 at every level.
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    pub coverage: Option<f32>,
+    /// RGB (or RG) are unit normals stored as n * 0.5 + 0.5: filter, renormalize, re-encode.
+    #[arg(long)]
+    pub normal_map: bool,
+    /// With --normal-map: write each level's Toksvig roughness into the 4th channel.
+    #[arg(long)]
+    pub toksvig: bool,
+    /// Level-0 roughness for --toksvig when the normal map has no 4th channel.
+    #[arg(long, value_name = "R", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub roughness: f32,
+    /// The values are data, not colour: box filter by default, alpha not premultiplied.
+    #[arg(long)]
+    pub data: bool,
+    /// Build rip levels (every (w >> i) x (h >> j)) instead of a mip chain.
+    #[arg(long)]
+    pub rip: bool,
+    /// At most N levels (per axis with --rip).
+    #[arg(long, value_name = "N")]
+    pub levels: Option<u32>,
+    /// Stop before levels whose longer side (per axis with --rip) is below S.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub min_size: u32,
+    /// Output encoding, as for `convert`: PNG 8 | 16, OpenEXR half | float, KTX2 a texel format.
+    #[arg(long, value_name = "F")]
+    pub format: Option<String>,
+    #[command(flatten)]
+    pub input_args: InputArgs,
+}
+
+/// Where the levels go.
+enum Target {
+    /// One file holding every level.
+    File(FileFormat),
+    /// One file per level, from a pattern.
+    Pattern(FileFormat),
+}
+
+fn target(args: &MipArgs) -> Result<Target, CliError> {
+    let out = &args.output;
+    let s = out.to_string_lossy();
+    let (has_level, has_x, has_y) = (s.contains("{level}"), s.contains("{x}"), s.contains("{y}"));
+    let format = FileFormat::from_path(out).map_err(CliError::arg)?;
+    if has_level || has_x || has_y {
+        if args.rip && (!has_x || !has_y || has_level) {
+            return Err(usage(out, "a rip pattern needs both {x} and {y} (and no {level})"));
+        }
+        if !args.rip && (!has_level || has_x || has_y) {
+            return Err(usage(out, "a mip pattern needs {level} ({x} and {y} are for --rip)"));
+        }
+        if !matches!(format, FileFormat::Png | FileFormat::Exr) {
+            return Err(usage(out, format!("a per-level pattern writes .png or .exr files, not {}", format.name())));
+        }
+        return Ok(Target::Pattern(format));
+    }
+    match format {
+        FileFormat::Ktx2 if args.rip => Err(usage(
+            out,
+            "KTX2 has no rip levels; write --rip to OpenEXR (.exr, RIPMAP) or to a per-level pattern such as out_{x}_{y}.png or .exr",
+        )),
+        FileFormat::Exr if args.levels.is_some() || args.min_size > 1 => Err(usage(
+            out,
+            "OpenEXR MIPMAP / RIPMAP files hold full chains only: drop --levels / --min-size, or write .ktx2 or a pattern such as out_{level}.exr",
+        )),
+        FileFormat::Ktx2 | FileFormat::Exr => Ok(Target::File(format)),
+        FileFormat::Png => Err(usage(
+            out,
+            "PNG holds one image: write .ktx2 or .exr, or a pattern such as out_{level}.png (out_{x}_{y}.png with --rip)",
+        )),
+        other => Err(usage(out, format!("texforge writes .ktx2, .exr or per-level .png/.exr, not {}", other.name()))),
+    }
+}
+
+fn kernel(args: &MipArgs) -> Result<Kernel, CliError> {
+    let kaiser_params = args.kaiser_width.is_some() || args.kaiser_alpha.is_some() || args.kaiser_stretch.is_some();
+    let filter = args.filter.unwrap_or(if args.data { FilterArg::Box } else { FilterArg::Kaiser });
+    if kaiser_params && filter != FilterArg::Kaiser {
+        return Err(usage(&args.input, "--kaiser-width/--kaiser-alpha/--kaiser-stretch need --filter kaiser"));
+    }
+    let k = match filter {
+        FilterArg::Box => Kernel::Box,
+        FilterArg::Tent => Kernel::Tent,
+        FilterArg::Lanczos3 => Kernel::Lanczos3,
+        FilterArg::Mitchell => Kernel::Mitchell,
+        FilterArg::Kaiser => {
+            let Kernel::Kaiser { width, alpha, stretch } = texforge::filter::KAISER_DEFAULT else { unreachable!() };
+            Kernel::Kaiser {
+                width: args.kaiser_width.unwrap_or(width),
+                alpha: args.kaiser_alpha.unwrap_or(alpha),
+                stretch: args.kaiser_stretch.unwrap_or(stretch),
+            }
+        }
+    };
+    Ok(k)
+}
+
+pub fn run(args: MipArgs) -> Result<(), CliError> {
+    let target = target(&args)?;
+    let kernel = kernel(&args)?;
+    let input = &args.input;
+    if args.normal_map && args.data {
+        return Err(CliError::from(Error::parameter_excludes("normal_map", "data")));
+    }
+    // every option is checked (by the library's own rules) before the input is read
+    let opts = MipOptions {
+        kernel,
+        from: match args.from {
+            FromArg::Base => Source::Base,
+            FromArg::Previous => Source::Previous,
+        },
+        address_u: args.address_u.unwrap_or(args.address).into(),
+        address_v: args.address_v.unwrap_or(args.address).into(),
+        max_levels: args.levels,
+        min_size: args.min_size.max(1),
+        coverage: args.coverage,
+        normal_map: args.normal_map,
+        toksvig: args.toksvig.then_some(Toksvig { base_roughness: args.roughness }),
+    };
+    opts.check().map_err(|e| CliError::from(e.at(input)))?;
+    let out_format = match target {
+        Target::File(f) | Target::Pattern(f) => f,
+    };
+    let encoding = args
+        .format
+        .as_deref()
+        .map(|f| Encoding::parse(f, out_format))
+        .transpose()
+        .map_err(|e| usage(&args.output, e))?;
+    if !args.output.to_string_lossy().contains('{') || matches!(target, Target::File(_)) {
+        super::check_output(&args.output)?;
+    }
+
+    // normal maps are linear data unless the user says otherwise
+    let mut read = args.input_args.read_options();
+    if args.normal_map && args.input_args.color == ColorArg::Auto {
+        read.assume = Some(texforge::image::ColorSpace::Linear);
+    }
+    let loaded = io::read(input, &read)?;
+    let count = loaded.texture.faces * loaded.texture.layers;
+    if count != 1 {
+        return Err(Error::unsupported(format!(
+            "texforge mip takes one 2D image; this file holds {count} faces/layers per level"
+        ))
+        .at(input)
+        .into());
+    }
+    let mut image = loaded.texture.base().clone();
+    if args.normal_map {
+        image.semantic = Semantic::NormalMap;
+    } else if args.data {
+        image.semantic = Semantic::Data;
+    }
+    // every level is computed before the first byte is written
+    let levels = if args.rip {
+        mip::build_rip_levels(&image, &opts).at(input)?
+    } else {
+        Levels::Mip(mip::build_mip_chain(&image, &opts).at(input)?)
+    };
+    let encoding = match encoding {
+        Some(e) => e,
+        None => Encoding::default_for(out_format, levels.base(), &loaded.source).expect("writable format"),
+    };
+    let out = &args.output;
+    let mut outputs = Outputs::begin();
+    match target {
+        Target::File(_) => {
+            let texture = Texture { faces: 1, layers: 1, is_array: false, levels: levels.map(|i| vec![i]) };
+            outputs.write(out, &texture, encoding)?;
+        }
+        Target::Pattern(_) => {
+            let pattern = out.to_string_lossy().into_owned();
+            let named: Vec<(PathBuf, &texforge::image::Image)> = match &levels {
+                Levels::Rip { x_count, levels, .. } => levels
+                    .iter()
+                    .enumerate()
+                    .map(|(k, img)| {
+                        let (i, j) = (k % x_count, k / x_count);
+                        (PathBuf::from(pattern.replace("{x}", &i.to_string()).replace("{y}", &j.to_string())), img)
+                    })
+                    .collect(),
+                other => other
+                    .as_slice()
+                    .iter()
+                    .enumerate()
+                    .map(|(l, img)| (PathBuf::from(pattern.replace("{level}", &l.to_string())), img))
+                    .collect(),
+            };
+            for (path, _) in &named {
+                super::check_output(path)?;
+            }
+            for (path, img) in named {
+                outputs.write(&path, &Texture::single(img.clone()), encoding)?;
+            }
+        }
+    }
+    outputs.finish()
+}

@@ -1,0 +1,400 @@
+//! Command-line definitions (clap derive), one file per subcommand. Nothing
+//! here computes anything: arguments become library calls.
+
+mod bench;
+mod convert;
+mod env;
+mod info;
+mod lightmap;
+mod mip;
+mod normal;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use texforge::image::{ColorSpace, Texture};
+use texforge::io::{self, Encoding, FileFormat, Limits, NonFinite, ReadOptions};
+
+/// texforge: turns source textures into GPU-ready assets (normal maps, mip and
+/// rip chains, environment maps, light maps, previews).
+#[derive(Debug, Parser)]
+#[command(name = "texforge", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    /// Worker threads (default: all cores). Output is byte-identical for any count.
+    #[arg(long, global = true, value_name = "N")]
+    pub threads: Option<usize>,
+
+    /// Print nothing on success: no `wrote ...` lines, notes, warnings or progress (errors still go to stderr).
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Describe a texture file: format, size, levels, faces, layers, value ranges.
+    Info(info::InfoArgs),
+    /// Re-encode a texture in another format (PNG, OpenEXR, KTX2).
+    Convert(convert::ConvertArgs),
+    /// Build a gamma-correct mip chain or rip levels (KTX2, OpenEXR, or one PNG/EXR per level).
+    Mip(mip::MipArgs),
+    /// Height map -> tangent-space normal map (or back, with --to-height).
+    Normal(normal::NormalArgs),
+    /// Convert environment maps between cube, faces, crosses, strips, lat-long, Blinn-Newell and sphere layouts.
+    Env(env::EnvArgs),
+    /// Bake light maps (irradiance / pi) for the static meshes of a TOML scene.
+    Lightmap(lightmap::LightmapArgs),
+    /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
+    Bench(bench::BenchArgs),
+}
+
+/// Why the binary stops. The rule, in [`CliError::exit_code`]: an error the
+/// command line alone shows (an option's value, a combination of options, an
+/// output path) is `Usage`, exit 2, and is found before any input is read;
+/// an error that needs a file's content (or the bake / write itself) is
+/// `Job`, exit 1. Both print one line after [`ERROR_PREFIX`]. A library
+/// [`Error::Parameter`] is a usage error whatever the path: [`CliError::from`]
+/// is the one place that turns parameter names into flag names.
+#[derive(Debug)]
+pub enum CliError {
+    Usage(String),
+    Job(texforge::Error),
+}
+
+/// What every error line starts with (clap's own errors included).
+pub const ERROR_PREFIX: &str = "texforge: error: ";
+
+/// The flag that sets the library parameter (an options field) `name`.
+pub fn flag_for(name: &str) -> String {
+    match name {
+        "max_side" | "max_pixels" | "max_bytes" => format!("--{}", name.replace('_', "-")),
+        "kernel" => "--filter".into(),
+        "max_levels" => "--levels".into(),
+        "normal_map" => "--normal-map".into(),
+        other => format!("--{}", other.replace('_', "-")),
+    }
+}
+
+impl CliError {
+    /// A library error about an argument (an output path, an option value): exit 2.
+    pub fn arg(e: texforge::Error) -> CliError {
+        CliError::Usage(message(&e))
+    }
+
+    /// The process exit code: 2 for bad arguments, 1 for a failed job.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Usage(_) => 2,
+            CliError::Job(_) => 1,
+        }
+    }
+}
+
+/// A library error's message in the command line's words: parameters by
+/// their flags, limits with the flag that sets them.
+fn message(e: &texforge::Error) -> String {
+    match e {
+        texforge::Error::At { path, source } => format!("{}: {}", path.display(), message(source)),
+        texforge::Error::Parameter(p) => p.message_as(&flag_for),
+        texforge::Error::Limits { limit, .. } => format!("{e} (set by {})", flag_for(limit.name())),
+        e => e.to_string(),
+    }
+}
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CliError::Usage(m) => write!(f, "{ERROR_PREFIX}{m}"),
+            CliError::Job(e) => write!(f, "{ERROR_PREFIX}{}", message(e)),
+        }
+    }
+}
+
+impl From<texforge::Error> for CliError {
+    fn from(e: texforge::Error) -> Self {
+        if matches!(e.cause(), texforge::Error::Parameter(_)) { CliError::arg(e) } else { CliError::Job(e) }
+    }
+}
+
+/// A usage error about `path` (an input or output argument).
+pub(crate) fn usage(path: &Path, msg: impl std::fmt::Display) -> CliError {
+    CliError::Usage(format!("{}: {msg}", path.display()))
+}
+
+static QUIET: AtomicBool = AtomicBool::new(false);
+
+/// True with `--quiet`: nothing but errors is printed.
+pub fn quiet() -> bool {
+    QUIET.load(Ordering::Relaxed)
+}
+
+static NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// A warning or note for stderr, printed once the command has succeeded
+/// (a failed run prints its one error line only), unless `--quiet`.
+pub(crate) fn note(msg: impl std::fmt::Display) {
+    NOTES.lock().expect("notes").push(format!("texforge: {msg}"));
+}
+
+/// The output file format from its extension, which texforge must be able to write (exit 2 otherwise).
+pub(crate) fn output_format(path: &Path) -> Result<FileFormat, CliError> {
+    let f = FileFormat::from_path(path).map_err(CliError::arg)?;
+    if !matches!(f, FileFormat::Png | FileFormat::Exr | FileFormat::Ktx2) {
+        return Err(usage(path, format!("texforge writes .png, .exr and .ktx2, not {}", f.name())));
+    }
+    Ok(f)
+}
+
+/// The output's folder must exist: checked before the work (exit 2 otherwise).
+pub(crate) fn check_output(path: &Path) -> Result<(), CliError> {
+    io::atomic::check_parent(path).map_err(CliError::arg)
+}
+
+/// How one written file is described: `PNG 8-bit RGB`, `OpenEXR half RGBA`,
+/// `KTX2 R8G8B8A8_SRGB`.
+pub fn format_label(texture: &Texture, encoding: Encoding) -> String {
+    let base = texture.base();
+    let c = base.channels();
+    match encoding {
+        Encoding::Png { bits } => {
+            let ch = ["Gray", "Gray+alpha", "RGB", "RGBA"][c.clamp(1, 4) - 1];
+            format!("PNG {bits}-bit {ch}")
+        }
+        Encoding::Exr { half } => {
+            let ch = match c {
+                1 => "Y",
+                2 if base.has_alpha() => "YA",
+                2 => "RG",
+                3 => "RGB",
+                _ => "RGBA",
+            };
+            format!("OpenEXR {} {ch}", if half { "half" } else { "float" })
+        }
+        Encoding::Ktx2(pf) => format!("KTX2 {}", pf.vk_name().trim_start_matches("VK_FORMAT_")),
+    }
+}
+
+/// `wrote PATH (FORMAT, WxH, N level[s][, 6 faces][, L layers])`.
+pub fn wrote_line(path: &Path, format: &str, texture: &Texture) -> String {
+    let base = texture.base();
+    let n = texture.levels.len();
+    let mut s = format!(
+        "wrote {} ({format}, {}x{}, {n} level{}",
+        path.display(),
+        base.width(),
+        base.height(),
+        if n == 1 { "" } else { "s" }
+    );
+    if texture.faces == 6 {
+        s += ", 6 faces";
+    }
+    if texture.is_array || texture.layers > 1 {
+        s += &format!(", {} layer{}", texture.layers, if texture.layers == 1 { "" } else { "s" });
+    }
+    s + ")"
+}
+
+/// The outputs of one command, written as one set (see
+/// [`io::atomic::OutputSet`]) and reported once they are all in place.
+pub(crate) struct Outputs {
+    set: Option<io::atomic::OutputSet>,
+    lines: Vec<String>,
+}
+
+impl Outputs {
+    pub fn begin() -> Outputs {
+        Outputs { set: Some(io::atomic::OutputSet::begin()), lines: vec![] }
+    }
+
+    /// Write one texture of the set.
+    pub fn write(&mut self, path: &Path, texture: &Texture, encoding: Encoding) -> Result<(), CliError> {
+        io::write(path, texture, encoding)?;
+        self.lines.push(wrote_line(path, &format_label(texture, encoding), texture));
+        Ok(())
+    }
+
+    /// Record a file written by other means (a writer of its own, through the atomic module).
+    pub fn wrote(&mut self, line: String) {
+        self.lines.push(line);
+    }
+
+    /// Put every file in place, then print one line for each (unless `--quiet`).
+    pub fn finish(mut self) -> Result<(), CliError> {
+        self.set.take().expect("open set").commit()?;
+        if !quiet() {
+            use std::io::Write;
+            // the files are in place: a closed pipe (`| head`) is no failure
+            let mut out = std::io::stdout().lock();
+            for l in &self.lines {
+                let _ = writeln!(out, "{l}");
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Cli {
+    pub fn run(self) -> Result<(), CliError> {
+        QUIET.store(self.quiet, Ordering::Relaxed);
+        if let Some(n) = self.threads {
+            if n == 0 {
+                return Err(CliError::Usage("--threads must be at least 1".into()));
+            }
+            // fails only if a pool already exists, which cannot happen this early
+            let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+        }
+        let result = match self.command {
+            Command::Info(a) => info::run(a),
+            Command::Convert(a) => convert::run(a),
+            Command::Env(a) => env::run(a),
+            Command::Bench(a) => bench::run(a),
+            Command::Mip(a) => mip::run(a),
+            Command::Normal(a) => normal::run(a),
+            Command::Lightmap(a) => lightmap::run(a),
+        };
+        let notes = std::mem::take(&mut *NOTES.lock().expect("notes"));
+        if result.is_ok() && !self.quiet {
+            for n in notes {
+                eprintln!("{n}");
+            }
+        }
+        result
+    }
+}
+
+/// What to do with NaN / Inf in float inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum NonFiniteArg {
+    /// Refuse the file (default), naming the count and the first position.
+    Refuse,
+    /// NaN -> 0, +-Inf -> the largest finite f32 of that sign.
+    Clamp,
+    /// NaN and +-Inf -> 0.
+    Zero,
+}
+
+/// How to interpret the input's colour values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ColorArg {
+    /// Follow the file: PNG, JPEG, TGA are sRGB; EXR and HDR linear; KTX2 by its format.
+    Auto,
+    /// The stored values are sRGB-encoded.
+    Srgb,
+    /// The stored values are linear (data, normal maps, height fields).
+    Linear,
+}
+
+impl ColorArg {
+    pub fn assume(self) -> Option<ColorSpace> {
+        match self {
+            ColorArg::Auto => None,
+            ColorArg::Srgb => Some(ColorSpace::Srgb),
+            ColorArg::Linear => Some(ColorSpace::Linear),
+        }
+    }
+}
+
+/// Options shared by every command that reads a texture.
+#[derive(Debug, Clone, Args)]
+pub struct InputArgs {
+    /// Refuse images wider or taller than this many texels.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_side)]
+    pub max_side: u32,
+    /// Refuse images of more texels (width x height) than this.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_pixels)]
+    pub max_pixels: u64,
+    /// Refuse files whose decoded size (f32 per channel, all levels) is above this many bytes.
+    #[arg(long, value_name = "BYTES", default_value_t = Limits::default().max_bytes)]
+    pub max_bytes: u64,
+    /// NaN / Inf in float inputs: refuse, or repair by clamping or zeroing.
+    #[arg(long, value_enum, default_value_t = NonFiniteArg::Refuse)]
+    pub nonfinite: NonFiniteArg,
+    /// Colour space of the input values.
+    #[arg(long, value_enum, default_value_t = ColorArg::Auto)]
+    pub color: ColorArg,
+}
+
+impl InputArgs {
+    pub fn read_options(&self) -> ReadOptions {
+        ReadOptions {
+            limits: Limits { max_side: self.max_side, max_pixels: self.max_pixels, max_bytes: self.max_bytes },
+            nonfinite: match self.nonfinite {
+                NonFiniteArg::Refuse => NonFinite::Refuse,
+                NonFiniteArg::Clamp => NonFinite::Clamp,
+                NonFiniteArg::Zero => NonFinite::Zero,
+            },
+            assume: self.color.assume(),
+        }
+    }
+}
+
+/// An output path argument, shared so every command says the same.
+#[derive(Debug, Clone, Args)]
+pub struct OutputArg {
+    /// Output file; its extension picks the format (.png, .exr, .ktx2).
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+}
+
+/// How the six files of a cube are told apart in a `{face}` pattern, in the
+/// order +X -X +Y -Y +Z -Z. right/left/top/bottom/front/back follow OpenGL's
+/// cube targets as most skybox packs do: right = +X, top = +Y, front = +Z.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FaceNames {
+    /// px nx py ny pz nz (the default on output).
+    Px,
+    /// posx negx posy negy posz negz.
+    Posx,
+    /// right left top bottom front back.
+    RightLeft,
+}
+
+impl FaceNames {
+    pub const ALL: [FaceNames; 3] = [FaceNames::Px, FaceNames::Posx, FaceNames::RightLeft];
+
+    /// The six names, +X -X +Y -Y +Z -Z.
+    pub fn names(self) -> [&'static str; 6] {
+        match self {
+            FaceNames::Px => ["px", "nx", "py", "ny", "pz", "nz"],
+            FaceNames::Posx => ["posx", "negx", "posy", "negy", "posz", "negz"],
+            FaceNames::RightLeft => ["right", "left", "top", "bottom", "front", "back"],
+        }
+    }
+}
+
+/// The `{face}` placeholder of input and output patterns.
+pub const FACE_TOKEN: &str = "{face}";
+
+/// `pattern` with every `token` replaced by `value`.
+pub(crate) fn fill(pattern: &Path, token: &str, value: &str) -> PathBuf {
+    PathBuf::from(pattern.to_string_lossy().replace(token, value))
+}
+
+pub(crate) fn has_token(p: &Path, token: &str) -> bool {
+    p.to_string_lossy().contains(token)
+}
+
+/// A `--face` value: 0-5, +x / -x ..., or any name of [`FaceNames`].
+pub(crate) fn parse_face(s: &str) -> Result<usize, String> {
+    let l = s.to_ascii_lowercase();
+    if let Ok(i) = l.parse::<usize>()
+        && i < 6
+    {
+        return Ok(i);
+    }
+    if let Some(i) = ["+x", "-x", "+y", "-y", "+z", "-z"].iter().position(|n| *n == l) {
+        return Ok(i);
+    }
+    for names in FaceNames::ALL {
+        if let Some(i) = names.names().iter().position(|n| *n == l) {
+            return Ok(i);
+        }
+    }
+    Err(format!(
+        "unknown face '{s}' (0-5, +x -x +y -y +z -z, px nx ..., posx negx ..., right left top bottom front back)"
+    ))
+}

@@ -1,0 +1,391 @@
+//! PNG, JPEG, TGA and Radiance HDR. PNG goes through the `png` crate (its
+//! colour chunks decide the transfer function), the others through the
+//! `image` crate. 8- and 16-bit codes become linear f32 through the sRGB
+//! tables (or /255, /65535 for linear data); alpha is always linear.
+//!
+//! PNG colour, in the order PNG (third edition) ranks the chunks: cICP with
+//! transfer 13 (sRGB) or 8 (linear); iCCP (not interpreted: read as sRGB,
+//! and `info` says so); sRGB; gAMA (1.0 is linear, 0.45455 is read as the
+//! sRGB curve, any other g as v^(1/g)); none of them: sRGB, as PNG specifies.
+//! An integer image read as linear (gAMA 1.0, cICP 8, or `--color linear`)
+//! holds data, not colour ([`Semantic::Data`]).
+//!
+//! Writing PNG: colour (semantic colour, or sRGB-encoded values) is encoded
+//! with the sRGB curve and marked with the sRGB chunk; linear data (normal
+//! maps, heights, masks) is stored as plain codes and marked gAMA 1.0, so
+//! that it reads back as linear.
+//!
+//! Truncated or corrupt files are errors: PNG is read to its IEND chunk,
+//! JPEG must end its last scan with an EOI marker, TGA and HDR must hold
+//! every texel their header promises.
+
+use std::io::Cursor;
+use std::path::Path;
+
+use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
+
+use super::{FileFormat, Loaded, ReadOptions, SourceInfo};
+use crate::error::{Error, Limit, Result};
+use crate::image::{AlphaMode, ColorSpace, Image, Semantic, Texture, srgb};
+
+fn image_format(format: FileFormat) -> ImageFormat {
+    match format {
+        FileFormat::Png => ImageFormat::Png,
+        FileFormat::Jpeg => ImageFormat::Jpeg,
+        FileFormat::Tga => ImageFormat::Tga,
+        FileFormat::Hdr => ImageFormat::Hdr,
+        FileFormat::Exr | FileFormat::Ktx2 => unreachable!("not an image-crate format"),
+    }
+}
+
+fn decode_error(path: &Path, format: FileFormat, opts: &ReadOptions, e: image::ImageError) -> Error {
+    match e {
+        image::ImageError::Limits(l) => Error::limits(
+            Limit::MaxBytes(opts.limits.max_bytes),
+            format!(
+                "the {} decoder's buffers exceed the limit of {} bytes ({l})",
+                format.name(),
+                opts.limits.max_bytes
+            ),
+        )
+        .at(path),
+        e => Error::decode(format!("{} decoder: {e}", format.name())).at(path),
+    }
+}
+
+pub(super) fn read(path: &Path, bytes: &[u8], format: FileFormat, opts: &ReadOptions) -> Result<Loaded> {
+    if format == FileFormat::Png {
+        return read_png(path, bytes, opts);
+    }
+    if format == FileFormat::Jpeg {
+        check_jpeg_complete(path, bytes)?;
+    }
+    let mut reader = ImageReader::with_format(Cursor::new(bytes), image_format(format));
+    // Our own check below names the limit that was hit; the decoder's own
+    // allocation cap is only a second line of defence.
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(opts.limits.max_bytes);
+    reader.limits(limits);
+    // dimensions first: refuse absurd sizes before any pixel is decoded
+    let decoder = reader.into_decoder().map_err(|e| decode_error(path, format, opts, e))?;
+    let (w, h) = decoder.dimensions();
+    let channels = decoder.color_type().channel_count() as u64;
+    opts.limits.check(path, w as u64, h as u64, w as u64 * h as u64 * channels * 4)?;
+    if format == FileFormat::Tga {
+        check_tga_complete(path, bytes)?;
+    }
+    let dynamic = DynamicImage::from_decoder(decoder).map_err(|e| decode_error(path, format, opts, e))?;
+
+    let float = matches!(dynamic, DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_));
+    let implied = if float { ColorSpace::Linear } else { ColorSpace::Srgb };
+    let color_space = opts.assume.unwrap_or(implied);
+    let (mut image, encoding, bits) = to_linear(dynamic, color_space)?;
+    if !float && color_space == ColorSpace::Linear {
+        image.semantic = Semantic::Data;
+    }
+    let source = SourceInfo { format, encoding, bits_per_channel: bits, float, color_space, color_source: None };
+    Ok(Loaded { texture: Texture::single(image), source })
+}
+
+/// A JPEG's last scan must be followed by its EOI marker; decoders fill a
+/// cut-off scan with grey and report success. Inside entropy-coded data every
+/// 0xFF is followed by 0x00 or a restart marker, so FF D9 after the last SOS
+/// (FF DA) is the end of the image.
+fn check_jpeg_complete(path: &Path, bytes: &[u8]) -> Result<()> {
+    let last_sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
+    let complete = last_sos.is_some_and(|i| bytes[i..].windows(2).any(|w| w == [0xFF, 0xD9]));
+    if complete {
+        Ok(())
+    } else {
+        Err(Error::decode("JPEG truncated or corrupt: no end-of-image marker after the last scan").at(path))
+    }
+}
+
+/// An uncompressed TGA must hold every texel its header promises (the
+/// decoder pads a short file); RLE files are checked by the decoder.
+fn check_tga_complete(path: &Path, bytes: &[u8]) -> Result<()> {
+    if bytes.len() < 18 {
+        return Err(Error::decode("TGA truncated: shorter than its 18-byte header").at(path));
+    }
+    let image_type = bytes[2];
+    if !matches!(image_type, 1..=3) {
+        return Ok(()); // RLE (9-11) or no image data
+    }
+    let id_len = bytes[0] as u64;
+    let map_len = u16::from_le_bytes([bytes[5], bytes[6]]) as u64;
+    let map_bits = bytes[7] as u64;
+    let map_bytes = if bytes[1] != 0 { map_len * map_bits.div_ceil(8) } else { 0 };
+    let (w, h, bits) = (
+        u16::from_le_bytes([bytes[12], bytes[13]]) as u64,
+        u16::from_le_bytes([bytes[14], bytes[15]]) as u64,
+        bytes[16] as u64,
+    );
+    let pixel_bytes = w * h * bits.div_ceil(8);
+    let needed = 18 + id_len + map_bytes + pixel_bytes;
+    if (bytes.len() as u64) < needed {
+        return Err(Error::decode(format!(
+            "TGA truncated: {w}x{h} texels of {bits} bits need {needed} bytes, the file has {}",
+            bytes.len()
+        ))
+        .at(path));
+    }
+    Ok(())
+}
+
+/// The transfer function a PNG's chunks declare, and what was found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Transfer {
+    Srgb,
+    Linear,
+    /// gAMA g (neither 1.0 nor sRGB's 0.45455): linear = v^(1/g).
+    Gamma(f32),
+}
+
+fn png_transfer(info: &png::Info) -> (Transfer, String) {
+    if let Some(cicp) = &info.coding_independent_code_points {
+        match cicp.transfer_function {
+            13 => return (Transfer::Srgb, "cICP transfer 13 (sRGB)".into()),
+            8 => return (Transfer::Linear, "cICP transfer 8 (linear)".into()),
+            _ => {} // a transfer texforge does not model: fall back to the other chunks
+        }
+    }
+    if info.icc_profile.is_some() {
+        return (Transfer::Srgb, "iCCP profile (not interpreted; read as sRGB)".into());
+    }
+    if info.srgb.is_some() {
+        return (Transfer::Srgb, "sRGB chunk".into());
+    }
+    if let Some(g) = info.gama_chunk {
+        let scaled = g.into_scaled();
+        return match scaled {
+            100_000 => (Transfer::Linear, "gAMA 1.0 (linear)".into()),
+            // 1/2.2 as encoders write it for sRGB content (45455), give or take rounding
+            45_000..=46_000 => (Transfer::Srgb, format!("gAMA {:.5} (read as sRGB)", scaled as f64 / 1e5)),
+            0 => (Transfer::Srgb, "gAMA 0 (invalid; read as sRGB)".into()),
+            _ => {
+                let g = scaled as f32 / 1e5;
+                (Transfer::Gamma(g), format!("gAMA {:.5} (decoded as v^(1/{:.5}))", g, g))
+            }
+        };
+    }
+    (Transfer::Srgb, "no colour chunk (sRGB, as PNG specifies)".into())
+}
+
+fn png_error(path: &Path, opts: &ReadOptions, e: png::DecodingError) -> Error {
+    match e {
+        png::DecodingError::LimitsExceeded => Error::limits(
+            Limit::MaxBytes(opts.limits.max_bytes),
+            format!("the PNG decoder's buffers exceed the limit of {} bytes", opts.limits.max_bytes),
+        )
+        .at(path),
+        png::DecodingError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            Error::decode("PNG truncated: the file ends before its IEND chunk").at(path)
+        }
+        e => Error::decode(format!("PNG decoder: {e}")).at(path),
+    }
+}
+
+fn read_png(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
+    // The IHDR chunk comes first (8-byte signature, length, "IHDR", width,
+    // height, depth, colour type): check its size before the decoder sizes any buffer.
+    if bytes.len() >= 26 && &bytes[12..16] == b"IHDR" {
+        let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]) as u64;
+        let (w, h) = (be(16), be(20));
+        let channels = match bytes[25] {
+            0 => 1,
+            4 => 2,
+            2 => 3,
+            _ => 4,
+        };
+        opts.limits.check(path, w, h, w * h * channels * 4)?;
+    }
+    let max_alloc = usize::try_from(opts.limits.max_bytes).unwrap_or(usize::MAX);
+    let mut decoder = png::Decoder::new_with_limits(Cursor::new(bytes), png::Limits { bytes: max_alloc });
+    // palette -> RGB(A), tRNS -> alpha, 1/2/4-bit gray -> 8-bit; 16 bits stay 16
+    decoder.set_transformations(png::Transformations::EXPAND);
+    let mut reader = decoder.read_info().map_err(|e| png_error(path, opts, e))?;
+    let (w, h) = (reader.info().width, reader.info().height);
+    let (colour_type, depth) = reader.output_color_type();
+    let channels = colour_type.samples();
+    opts.limits.check(path, w as u64, h as u64, w as u64 * h as u64 * channels as u64 * 4)?;
+    let (transfer, found) = png_transfer(reader.info());
+    let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine").at(path))?;
+    let mut buf = vec![0u8; size];
+    reader.next_frame(&mut buf).map_err(|e| png_error(path, opts, e))?;
+    reader.finish().map_err(|e| png_error(path, opts, e))?;
+
+    let transfer = match opts.assume {
+        Some(ColorSpace::Srgb) => Transfer::Srgb,
+        Some(ColorSpace::Linear) => Transfer::Linear,
+        None => transfer,
+    };
+    let found = if opts.assume.is_some() { format!("{found}; overridden: read as {transfer:?}") } else { found };
+    let bits: u8 = if depth == png::BitDepth::Sixteen { 16 } else { 8 };
+    let alpha = channels == 2 || channels == 4;
+    let colour = |i: usize| !(alpha && i % channels == channels - 1);
+    let max = if bits == 16 { 65535.0 } else { 255.0 };
+    let table = srgb::decode_u8_table();
+    let decode = |i: usize, code: u16| -> f32 {
+        match transfer {
+            Transfer::Srgb if colour(i) => {
+                if bits == 16 {
+                    srgb::decode_u16(code)
+                } else {
+                    table[code as usize]
+                }
+            }
+            Transfer::Gamma(g) if colour(i) => (code as f64 / max as f64).powf(1.0 / g as f64) as f32,
+            _ => code as f32 / max,
+        }
+    };
+    let data: Vec<f32> = if bits == 16 {
+        buf.chunks_exact(2).enumerate().map(|(i, c)| decode(i, u16::from_be_bytes([c[0], c[1]]))).collect()
+    } else {
+        buf.iter().enumerate().map(|(i, &c)| decode(i, c as u16)).collect()
+    };
+    let names = ["", "L", "LA", "RGB", "RGBA"];
+    let mut image = Image::from_vec(w, h, channels as u8, data);
+    image.color_space = if transfer == Transfer::Srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
+    image.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
+    image.semantic = if transfer == Transfer::Linear { Semantic::Data } else { Semantic::Color };
+    let source = SourceInfo {
+        format: FileFormat::Png,
+        encoding: format!("{}{bits}", names[channels]),
+        bits_per_channel: bits,
+        float: false,
+        color_space: image.color_space,
+        color_source: Some(found),
+    };
+    Ok(Loaded { texture: Texture::single(image), source })
+}
+
+/// Decode the integer or float samples of `dynamic` into linear f32.
+fn to_linear(dynamic: DynamicImage, color_space: ColorSpace) -> Result<(Image, String, u8)> {
+    let (w, h) = (dynamic.width(), dynamic.height());
+    let srgb_colour = color_space == ColorSpace::Srgb;
+    let (channels, bits, data): (u8, u8, Vec<f32>) = match dynamic {
+        DynamicImage::ImageLuma8(b) => (1, 8, decode8(b.as_raw(), 1, srgb_colour)),
+        DynamicImage::ImageLumaA8(b) => (2, 8, decode8(b.as_raw(), 2, srgb_colour)),
+        DynamicImage::ImageRgb8(b) => (3, 8, decode8(b.as_raw(), 3, srgb_colour)),
+        DynamicImage::ImageRgba8(b) => (4, 8, decode8(b.as_raw(), 4, srgb_colour)),
+        DynamicImage::ImageLuma16(b) => (1, 16, decode16(b.as_raw(), 1, srgb_colour)),
+        DynamicImage::ImageLumaA16(b) => (2, 16, decode16(b.as_raw(), 2, srgb_colour)),
+        DynamicImage::ImageRgb16(b) => (3, 16, decode16(b.as_raw(), 3, srgb_colour)),
+        DynamicImage::ImageRgba16(b) => (4, 16, decode16(b.as_raw(), 4, srgb_colour)),
+        DynamicImage::ImageRgb32F(b) => (3, 32, float_samples(b.into_raw(), 3, srgb_colour)),
+        DynamicImage::ImageRgba32F(b) => (4, 32, float_samples(b.into_raw(), 4, srgb_colour)),
+        // the enum is non-exhaustive; convert anything newer to RGBA float
+        other => (4, 32, float_samples(other.into_rgba32f().into_raw(), 4, srgb_colour)),
+    };
+    let names = ["", "L", "LA", "RGB", "RGBA"];
+    let encoding = if bits == 32 {
+        format!("{}32F", names[channels as usize])
+    } else {
+        format!("{}{bits}", names[channels as usize])
+    };
+    let mut image = Image::from_vec(w, h, channels, data);
+    image.color_space = color_space;
+    image.alpha = if image.has_alpha() { AlphaMode::Straight } else { AlphaMode::None };
+    image.semantic = Semantic::Color;
+    Ok((image, encoding, bits))
+}
+
+/// Channels that carry colour (the sRGB curve applies) vs alpha (always linear).
+fn is_colour(i: usize, channels: usize) -> bool {
+    !(channels == 2 || channels == 4) || i % channels != channels - 1
+}
+
+fn decode8(raw: &[u8], channels: usize, srgb_colour: bool) -> Vec<f32> {
+    let table = srgb::decode_u8_table();
+    raw.iter()
+        .enumerate()
+        .map(|(i, &c)| if srgb_colour && is_colour(i, channels) { table[c as usize] } else { c as f32 / 255.0 })
+        .collect()
+}
+
+fn decode16(raw: &[u16], channels: usize, srgb_colour: bool) -> Vec<f32> {
+    raw.iter()
+        .enumerate()
+        .map(|(i, &c)| if srgb_colour && is_colour(i, channels) { srgb::decode_u16(c) } else { c as f32 / 65535.0 })
+        .collect()
+}
+
+fn float_samples(mut raw: Vec<f32>, channels: usize, srgb_colour: bool) -> Vec<f32> {
+    if srgb_colour {
+        for (i, v) in raw.iter_mut().enumerate() {
+            if is_colour(i, channels) {
+                *v = srgb::decode(*v);
+            }
+        }
+    }
+    raw
+}
+
+/// `image` with straight alpha (premultiplied colour is divided by alpha).
+fn straight(image: &Image) -> std::borrow::Cow<'_, Image> {
+    if image.alpha == AlphaMode::Premultiplied && image.has_alpha() {
+        std::borrow::Cow::Owned(image.to_straight())
+    } else {
+        std::borrow::Cow::Borrowed(image)
+    }
+}
+
+/// Encode the single image of `texture` as an 8- or 16-bit PNG: colour with
+/// the sRGB curve and the sRGB chunk, linear data as plain codes with gAMA 1.0.
+pub(super) fn encode_png(path: &Path, texture: &Texture, bits: u8) -> Result<Vec<u8>> {
+    let count = texture.images().count();
+    if count != 1 {
+        return Err(Error::unsupported(format!(
+            "PNG holds one image, this texture has {count} (use KTX2 or EXR, or a {{level}} pattern)"
+        ))
+        .at(path));
+    }
+    let image = texture.base();
+    let (w, h, c) = (image.width(), image.height(), image.channels());
+    let srgb_curve = image.color_space == ColorSpace::Srgb || image.semantic == Semantic::Color;
+    let alpha = image.has_alpha();
+    let colour = |i: usize| !(alpha && i % c == c - 1);
+    let straight = straight(image);
+    let samples = straight.data();
+    let (raw, depth): (Vec<u8>, png::BitDepth) = match bits {
+        8 => {
+            let enc = srgb::encode_u8_table();
+            let raw = samples
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| if srgb_curve && colour(i) { enc.encode(v) } else { srgb::unorm_u8(v) })
+                .collect();
+            (raw, png::BitDepth::Eight)
+        }
+        16 => {
+            let raw = samples
+                .iter()
+                .enumerate()
+                .flat_map(|(i, &v)| {
+                    let code = if srgb_curve && colour(i) { srgb::encode_u16(v) } else { srgb::unorm_u16(v) };
+                    code.to_be_bytes()
+                })
+                .collect();
+            (raw, png::BitDepth::Sixteen)
+        }
+        other => return Err(Error::unsupported(format!("PNG has 8 or 16 bits per channel, not {other}")).at(path)),
+    };
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, w, h);
+    encoder.set_color(match c {
+        1 => png::ColorType::Grayscale,
+        2 => png::ColorType::GrayscaleAlpha,
+        3 => png::ColorType::Rgb,
+        _ => png::ColorType::Rgba,
+    });
+    encoder.set_depth(depth);
+    if srgb_curve {
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    } else {
+        encoder.set_source_gamma(png::ScaledFloat::from_scaled(100_000));
+    }
+    let mut writer = encoder.write_header().map_err(|e| Error::encode(e).at(path))?;
+    writer.write_image_data(&raw).map_err(|e| Error::encode(e).at(path))?;
+    writer.finish().map_err(|e| Error::encode(e).at(path))?;
+    Ok(out)
+}

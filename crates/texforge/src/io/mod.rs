@@ -1,0 +1,486 @@
+//! Reading and writing files. Pixels are decoded here, once, into linear f32
+//! [`Image`]s and encoded here again; nothing else in the crate touches bytes.
+//!
+//! - `common`: PNG, JPEG, TGA, Radiance HDR through the `image` crate
+//! - `exr`: OpenEXR through `exr` (single, mip and rip levels)
+//! - `ktx2`: KTX 2.0, read with the `ktx2` crate, written by us on its types
+//! - `atomic`: write to a temporary file beside the target, then rename
+
+pub mod atomic;
+mod common;
+pub mod exr;
+pub mod ktx2;
+
+use std::path::Path;
+
+use crate::error::{Error, Limit, Result};
+use crate::image::{ColorSpace, Image, Semantic, Texture};
+
+/// The container formats texforge knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FileFormat {
+    Png,
+    Jpeg,
+    Tga,
+    Hdr,
+    Exr,
+    Ktx2,
+}
+
+impl FileFormat {
+    /// The format named by the path's extension (case-insensitive).
+    pub fn from_path(path: &Path) -> Result<Self> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        Ok(match ext.as_deref() {
+            Some("png") => FileFormat::Png,
+            Some("jpg" | "jpeg") => FileFormat::Jpeg,
+            Some("tga") => FileFormat::Tga,
+            Some("hdr") => FileFormat::Hdr,
+            Some("exr") => FileFormat::Exr,
+            Some("ktx2") => FileFormat::Ktx2,
+            Some(other) => {
+                return Err(Error::unsupported(format!(
+                    "unknown extension '.{other}' (known: .png .jpg .jpeg .tga .hdr .exr .ktx2)"
+                ))
+                .at(path));
+            }
+            None => {
+                return Err(Error::unsupported(
+                    "no file extension to tell the format (.png .jpg .tga .hdr .exr .ktx2)",
+                )
+                .at(path));
+            }
+        })
+    }
+
+    /// The format that a file's first bytes announce, if any.
+    pub fn sniff(bytes: &[u8]) -> Option<Self> {
+        if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+            Some(FileFormat::Png)
+        } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+            Some(FileFormat::Jpeg)
+        } else if bytes.starts_with(b"#?RADIANCE") || bytes.starts_with(b"#?RGBE") {
+            Some(FileFormat::Hdr)
+        } else if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+            Some(FileFormat::Exr)
+        } else if bytes.starts_with(&[0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A]) {
+            Some(FileFormat::Ktx2)
+        } else {
+            None // TGA has no magic number
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            FileFormat::Png => "PNG",
+            FileFormat::Jpeg => "JPEG",
+            FileFormat::Tga => "TGA",
+            FileFormat::Hdr => "Radiance HDR",
+            FileFormat::Exr => "OpenEXR",
+            FileFormat::Ktx2 => "KTX2",
+        }
+    }
+}
+
+/// Size limits checked from the header, before any pixel is decoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest width or height, in texels.
+    pub max_side: u32,
+    /// Largest width x height of one image, in texels.
+    pub max_pixels: u64,
+    /// Largest decoded size of the whole file (all levels, faces, layers) as f32 texels, in bytes.
+    pub max_bytes: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits { max_side: 32768, max_pixels: 32768 * 32768, max_bytes: 2 << 30 }
+    }
+}
+
+impl Limits {
+    /// Refuse an image of w x h x channels before decoding it; `total_bytes`
+    /// is the decoded f32 size of everything the file holds.
+    pub fn check(&self, path: &Path, w: u64, h: u64, total_bytes: u64) -> Result<()> {
+        if w == 0 || h == 0 {
+            return Err(Error::invalid(format!("image is {w}x{h}: zero-sized images hold no texels")).at(path));
+        }
+        if w > self.max_side as u64 || h > self.max_side as u64 {
+            return Err(Error::limits(
+                Limit::MaxSide(self.max_side),
+                format!("{w}x{h} exceeds the limit of {} texels per side", self.max_side),
+            )
+            .at(path));
+        }
+        if w * h > self.max_pixels {
+            return Err(Error::limits(
+                Limit::MaxPixels(self.max_pixels),
+                format!("{w}x{h} = {} texels exceeds the limit of {} texels", w * h, self.max_pixels),
+            )
+            .at(path));
+        }
+        if total_bytes > self.max_bytes {
+            return Err(Error::limits(
+                Limit::MaxBytes(self.max_bytes),
+                format!(
+                    "decoded size {} exceeds the limit of {} ({} bytes)",
+                    human_bytes(total_bytes),
+                    human_bytes(self.max_bytes),
+                    self.max_bytes
+                ),
+            )
+            .at(path));
+        }
+        Ok(())
+    }
+}
+
+/// Bytes as "1.5 GiB" for messages.
+pub fn human_bytes(b: u64) -> String {
+    const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
+    let mut v = b as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u < UNITS.len() - 1 {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 { format!("{b} B") } else { format!("{v:.1} {}", UNITS[u]) }
+}
+
+/// What to do with NaN and infinite values in float inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NonFinite {
+    /// Refuse the file, naming the count and the first position (the default).
+    #[default]
+    Refuse,
+    /// Keep them (for `info`, which reports them).
+    Allow,
+    /// NaN -> 0, +Inf -> the channel's largest finite value in the file,
+    /// -Inf -> its smallest (0 where the channel holds none).
+    Clamp,
+    /// NaN and +-Inf -> 0.
+    Zero,
+}
+
+/// How to read a file.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ReadOptions {
+    pub limits: Limits,
+    pub nonfinite: NonFinite,
+    /// Override the colour space the file implies (e.g. a PNG that holds a
+    /// normal map or a height field is linear data, not sRGB colour).
+    pub assume: Option<ColorSpace>,
+}
+
+/// How the samples were stored in the file.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct SourceInfo {
+    pub format: FileFormat,
+    /// The stored encoding in the file's own terms, e.g. "RGBA8", "R16G16B16A16_SFLOAT", "half".
+    pub encoding: String,
+    /// Bits per channel as stored (9 for E5B9G9R9's mantissa, 16 for half).
+    pub bits_per_channel: u8,
+    /// True when the stored samples are floating point.
+    pub float: bool,
+    /// The colour space the file declares or implies.
+    pub color_space: ColorSpace,
+    /// What in the file decided the colour space, where the format has a
+    /// choice (PNG: "sRGB chunk", "gAMA 1.0 (linear)", "no colour chunk ...").
+    pub color_source: Option<String>,
+}
+
+/// A decoded file: the texture, and how it was stored.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    pub texture: Texture,
+    pub source: SourceInfo,
+}
+
+/// Read any supported file; the format comes from the content where it has a
+/// magic number, else from the extension.
+pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io(e).at(path))?;
+    read_bytes(path, &bytes, opts)
+}
+
+/// Read a file's bytes already in memory (an image embedded in a glTF, say);
+/// `path` names them in errors and gives the extension for formats without a
+/// magic number.
+pub fn read_bytes(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
+    if bytes.is_empty() {
+        return Err(Error::decode("file is empty").at(path));
+    }
+    let format = match FileFormat::sniff(bytes) {
+        Some(f) => f,
+        None => match FileFormat::from_path(path)? {
+            FileFormat::Tga => FileFormat::Tga,
+            other => return Err(Error::decode(format!("not a {} file (wrong signature)", other.name())).at(path)),
+        },
+    };
+    let mut loaded = match format {
+        FileFormat::Png | FileFormat::Jpeg | FileFormat::Tga | FileFormat::Hdr => {
+            common::read(path, bytes, format, opts)?
+        }
+        FileFormat::Exr => exr::read(path, bytes, opts)?,
+        FileFormat::Ktx2 => ktx2::read(path, bytes, opts)?,
+    };
+    apply_nonfinite(path, &mut loaded.texture, opts.nonfinite)?;
+    Ok(loaded)
+}
+
+/// Check or repair NaN / Inf according to the policy.
+fn apply_nonfinite(path: &Path, texture: &mut Texture, policy: NonFinite) -> Result<()> {
+    match policy {
+        NonFinite::Allow => Ok(()),
+        NonFinite::Refuse => {
+            let mut total = 0;
+            let mut first = None;
+            for (i, img) in texture.images().enumerate() {
+                let (n, pos) = img.nonfinite();
+                total += n;
+                if first.is_none() {
+                    first = pos.map(|p| (i, p));
+                }
+            }
+            match first {
+                None => Ok(()),
+                Some((i, (x, y, c))) => {
+                    let which = if texture.images().count() > 1 { format!(" of image {i}") } else { String::new() };
+                    Err(Error::invalid(format!(
+                            "{total} non-finite value(s) (NaN or Inf), first at texel ({x}, {y}) channel {c}{which}; use --nonfinite clamp|zero to repair"
+                        )).at(path))
+                }
+            }
+        }
+        NonFinite::Zero => {
+            for v in texture.images_mut().flat_map(|img| img.data_mut().iter_mut()) {
+                if !v.is_finite() {
+                    *v = 0.0;
+                }
+            }
+            Ok(())
+        }
+        NonFinite::Clamp => {
+            // the channel's own finite range over every image, so that a filter
+            // run afterwards sees no value beyond what the file holds (f32::MAX
+            // would ring to -65504 in half, or overflow to Inf)
+            let channels = texture.base().channels();
+            let mut range = vec![None::<(f32, f32)>; channels];
+            for img in texture.images() {
+                for (r, ir) in range.iter_mut().zip(img.channel_ranges()) {
+                    if let Some((lo, hi)) = ir {
+                        *r = Some(r.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+                    }
+                }
+            }
+            for img in texture.images_mut() {
+                let c = img.channels();
+                for (i, v) in img.data_mut().iter_mut().enumerate() {
+                    if !v.is_finite() {
+                        let (lo, hi) = range.get(i % c).copied().flatten().unwrap_or((0.0, 0.0));
+                        *v = if v.is_nan() {
+                            0.0
+                        } else if *v > 0.0 {
+                            hi
+                        } else {
+                            lo
+                        };
+                    }
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Texel formats of the KTX2 writer (Vulkan names) that texforge writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[allow(non_camel_case_types)]
+pub enum PixelFormat {
+    R8_UNORM,
+    R8G8_UNORM,
+    R8G8B8_UNORM,
+    R8G8B8A8_UNORM,
+    R8_SRGB,
+    R8G8B8_SRGB,
+    R8G8B8A8_SRGB,
+    R16_UNORM,
+    R16G16_UNORM,
+    R16G16B16A16_UNORM,
+    R16_SFLOAT,
+    R16G16_SFLOAT,
+    R16G16B16A16_SFLOAT,
+    R32_SFLOAT,
+    R32G32_SFLOAT,
+    R32G32B32A32_SFLOAT,
+    E5B9G9R9_UFLOAT_PACK32,
+}
+
+/// How to encode the output file's samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Encoding {
+    /// PNG of 8 or 16 bits per channel; sRGB curve if the image's colour space is sRGB.
+    Png { bits: u8 },
+    /// OpenEXR, half (16-bit) or full float samples.
+    Exr { half: bool },
+    /// KTX2 in the given texel format.
+    Ktx2(PixelFormat),
+}
+
+impl Encoding {
+    /// The default encoding for an image written to `format`, from what the
+    /// source stored, so that no bit is dropped without `--format`: KTX2 see
+    /// [`ktx2::default_format`]; PNG 16-bit for 16-bit, float and linear-colour
+    /// sources (which 8-bit sRGB codes would merge), else 8-bit; OpenEXR float
+    /// for 32-bit float and 16-bit integer sources (half holds 11 bits), else half.
+    pub fn default_for(format: FileFormat, image: &Image, source: &SourceInfo) -> Option<Self> {
+        let wide = source.bits_per_channel > 8 && source.format != FileFormat::Hdr;
+        match format {
+            FileFormat::Png => {
+                let linear_colour = image.semantic == Semantic::Color && image.color_space == ColorSpace::Linear;
+                Some(Encoding::Png { bits: if wide || source.float || linear_colour { 16 } else { 8 } })
+            }
+            FileFormat::Exr => {
+                let half = !wide || (source.float && source.bits_per_channel <= 16);
+                Some(Encoding::Exr { half })
+            }
+            FileFormat::Ktx2 => Some(Encoding::Ktx2(ktx2::default_format(image, source))),
+            _ => None,
+        }
+    }
+}
+
+/// Write a texture to `path` in `encoding`, atomically (temporary file, then rename).
+pub fn write(path: &Path, texture: &Texture, encoding: Encoding) -> Result<()> {
+    write_with_metadata(path, texture, encoding, &[])
+}
+
+/// [`write`], with (key, value) text metadata stored where the format has a
+/// place for it: OpenEXR text attributes, KTX2 key/value pairs (keys must not
+/// start with "KTX"). PNG output does not store it.
+pub fn write_with_metadata(
+    path: &Path,
+    texture: &Texture,
+    encoding: Encoding,
+    metadata: &[(&str, &str)],
+) -> Result<()> {
+    let format = FileFormat::from_path(path)?;
+    match (format, encoding) {
+        (FileFormat::Png, Encoding::Png { bits }) => {
+            let bytes = common::encode_png(path, texture, bits)?;
+            atomic::write_bytes(path, &bytes)
+        }
+        (FileFormat::Exr, Encoding::Exr { half }) => {
+            atomic::write_with(path, |tmp| exr::write(path, tmp, texture, half, metadata))
+        }
+        (FileFormat::Ktx2, Encoding::Ktx2(pf)) => {
+            let bytes = ktx2::write(path, texture, pf, metadata)?;
+            atomic::write_bytes(path, &bytes)
+        }
+        (f, e) => Err(Error::unsupported(format!("cannot write {e:?} into a {} file", f.name())).at(path)),
+    }
+}
+
+impl PixelFormat {
+    /// Every format, for `--help` and tests.
+    pub const ALL: [PixelFormat; 17] = [
+        PixelFormat::R8_UNORM,
+        PixelFormat::R8G8_UNORM,
+        PixelFormat::R8G8B8_UNORM,
+        PixelFormat::R8G8B8A8_UNORM,
+        PixelFormat::R8_SRGB,
+        PixelFormat::R8G8B8_SRGB,
+        PixelFormat::R8G8B8A8_SRGB,
+        PixelFormat::R16_UNORM,
+        PixelFormat::R16G16_UNORM,
+        PixelFormat::R16G16B16A16_UNORM,
+        PixelFormat::R16_SFLOAT,
+        PixelFormat::R16G16_SFLOAT,
+        PixelFormat::R16G16B16A16_SFLOAT,
+        PixelFormat::R32_SFLOAT,
+        PixelFormat::R32G32_SFLOAT,
+        PixelFormat::R32G32B32A32_SFLOAT,
+        PixelFormat::E5B9G9R9_UFLOAT_PACK32,
+    ];
+
+    /// The short name used on the command line: r8, rg8, rgb8, rgba8,
+    /// r8-srgb, rgb8-srgb, rgba8-srgb, r16, rg16, rgba16, r16f, rg16f,
+    /// rgba16f, r32f, rg32f, rgba32f, rgb9e5.
+    pub fn short_name(self) -> &'static str {
+        use PixelFormat::*;
+        match self {
+            R8_UNORM => "r8",
+            R8G8_UNORM => "rg8",
+            R8G8B8_UNORM => "rgb8",
+            R8G8B8A8_UNORM => "rgba8",
+            R8_SRGB => "r8-srgb",
+            R8G8B8_SRGB => "rgb8-srgb",
+            R8G8B8A8_SRGB => "rgba8-srgb",
+            R16_UNORM => "r16",
+            R16G16_UNORM => "rg16",
+            R16G16B16A16_UNORM => "rgba16",
+            R16_SFLOAT => "r16f",
+            R16G16_SFLOAT => "rg16f",
+            R16G16B16A16_SFLOAT => "rgba16f",
+            R32_SFLOAT => "r32f",
+            R32G32_SFLOAT => "rg32f",
+            R32G32B32A32_SFLOAT => "rgba32f",
+            E5B9G9R9_UFLOAT_PACK32 => "rgb9e5",
+        }
+    }
+
+    /// The Vulkan name without the VK_FORMAT_ prefix.
+    pub fn vk_name(self) -> String {
+        format!("{self:?}")
+    }
+
+    /// Parse a short name or a Vulkan name (with or without VK_FORMAT_), any case.
+    pub fn from_name(name: &str) -> Option<Self> {
+        let upper = name.to_ascii_uppercase();
+        let upper = upper.strip_prefix("VK_FORMAT_").unwrap_or(&upper);
+        Self::ALL.into_iter().find(|f| f.short_name().eq_ignore_ascii_case(name) || f.vk_name() == upper)
+    }
+
+    /// Channels stored per texel (E5B9G9R9 stores 3).
+    pub fn channels(self) -> usize {
+        use PixelFormat::*;
+        match self {
+            R8_UNORM | R8_SRGB | R16_UNORM | R16_SFLOAT | R32_SFLOAT => 1,
+            R8G8_UNORM | R16G16_UNORM | R16G16_SFLOAT | R32G32_SFLOAT => 2,
+            R8G8B8_UNORM | R8G8B8_SRGB | E5B9G9R9_UFLOAT_PACK32 => 3,
+            _ => 4,
+        }
+    }
+
+    /// True for the *_SRGB formats.
+    pub fn is_srgb(self) -> bool {
+        matches!(self, PixelFormat::R8_SRGB | PixelFormat::R8G8B8_SRGB | PixelFormat::R8G8B8A8_SRGB)
+    }
+}
+
+impl Encoding {
+    /// Parse `--format` for an output of `format`: PNG `8` / `16`, EXR `half` /
+    /// `float`, KTX2 any [`PixelFormat`] name.
+    pub fn parse(name: &str, format: FileFormat) -> std::result::Result<Self, String> {
+        let lower = name.to_ascii_lowercase();
+        match format {
+            FileFormat::Png => match lower.as_str() {
+                "8" | "png8" | "u8" => Ok(Encoding::Png { bits: 8 }),
+                "16" | "png16" | "u16" => Ok(Encoding::Png { bits: 16 }),
+                _ => Err(format!("PNG output takes --format 8 or 16, not '{name}'")),
+            },
+            FileFormat::Exr => match lower.as_str() {
+                "half" | "f16" | "16f" => Ok(Encoding::Exr { half: true }),
+                "float" | "f32" | "32f" => Ok(Encoding::Exr { half: false }),
+                _ => Err(format!("OpenEXR output takes --format half or float, not '{name}'")),
+            },
+            FileFormat::Ktx2 => PixelFormat::from_name(name).map(Encoding::Ktx2).ok_or_else(|| {
+                let names: Vec<_> = PixelFormat::ALL.iter().map(|f| f.short_name()).collect();
+                format!("KTX2 output takes --format {}, or a VK_FORMAT name; not '{name}'", names.join(", "))
+            }),
+            other => Err(format!("texforge does not write {} files (write .png, .exr or .ktx2)", other.name())),
+        }
+    }
+}

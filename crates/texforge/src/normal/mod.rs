@@ -1,0 +1,421 @@
+//! Height maps to tangent-space normal maps, and back.
+//!
+//! Conventions (DESIGN.md, "Normal maps"): tangent space with +X to the right
+//! (increasing column) and +Y up (decreasing row: image row 0 is at the top),
+//! OpenGL style; `y_down` gives the DirectX convention (green flipped). The
+//! normal of a height field h is normalize(-dh/dx, -dh/dy, 1), so with +Y up
+//! and rows growing downwards, -dh/dy = +dh/drow.
+//!
+//! - [`gradient`]: the operators (central, Sobel, Scharr, Prewitt, 5x5 Sobel,
+//!   multiscale), each normalized so a linear ramp gives its exact slope, as a
+//!   scalar f64 reference and a fast row-based f32 path
+//! - [`integrate`]: normal map -> height field by least squares (Poisson),
+//!   FFT for wrap and mirror, multigrid-preconditioned conjugate gradients for clamp
+//! - here: the parameters, the height channel, the stored encodings, mip chains
+
+pub mod gradient;
+pub mod integrate;
+
+pub use gradient::{normals, normals_into, normals_reference};
+pub use integrate::{Solver, slopes_from_normals, to_height};
+
+use crate::image::{AlphaMode, ColorSpace, Image, LUMA_709, Semantic};
+
+/// The gradient estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Operator {
+    /// (h[x+1] - h[x-1]) / 2: smallest footprint, no smoothing.
+    Central,
+    /// 3x3 Sobel, [1 2 1] smoothing across: divided by 8.
+    Sobel,
+    /// 3x3 Scharr, [3 10 3] smoothing across: divided by 32 (best rotation invariance of the 3x3s).
+    Scharr,
+    /// 3x3 Prewitt, [1 1 1] smoothing across: divided by 6.
+    Prewitt,
+    /// 5x5 Sobel: derivative [-1 -2 0 2 1] (/8), smoothing [1 4 6 4 1] (/16).
+    Sobel5,
+    /// Sobel at spacings 1, 2 and 4 texels, weighted 1/2, 1/4, 1/4: keeps fine
+    /// detail and adds the broad shape.
+    Multiscale,
+}
+
+impl Operator {
+    pub const ALL: [Operator; 6] = [
+        Operator::Central,
+        Operator::Sobel,
+        Operator::Scharr,
+        Operator::Prewitt,
+        Operator::Sobel5,
+        Operator::Multiscale,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Operator::Central => "central",
+            Operator::Sobel => "sobel",
+            Operator::Scharr => "scharr",
+            Operator::Prewitt => "prewitt",
+            Operator::Sobel5 => "sobel5",
+            Operator::Multiscale => "multiscale",
+        }
+    }
+
+    /// How far the stencil reaches from the centre texel.
+    pub fn radius(self) -> usize {
+        match self {
+            Operator::Central | Operator::Sobel | Operator::Scharr | Operator::Prewitt => 1,
+            Operator::Sobel5 => 2,
+            Operator::Multiscale => 4,
+        }
+    }
+}
+
+/// How texels outside the image are defined (notes section 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Address {
+    /// Repeat: a tiling height map gives a tiling normal map.
+    Wrap,
+    /// Clamp to edge.
+    Clamp,
+    /// Mirrored repeat (the edge texel is repeated, as GL_MIRRORED_REPEAT).
+    Mirror,
+}
+
+impl Address {
+    /// The texel index that `i` (any integer) reads in a row of `n` texels.
+    #[inline]
+    pub fn index(self, i: i64, n: usize) -> usize {
+        let n = n as i64;
+        (match self {
+            Address::Wrap => i.rem_euclid(n),
+            Address::Clamp => i.clamp(0, n - 1),
+            Address::Mirror => {
+                let m = i.rem_euclid(2 * n);
+                if m >= n { 2 * n - 1 - m } else { m }
+            }
+        }) as usize
+    }
+}
+
+impl Address {
+    /// The same mode for the [`crate::filter`] resamplers (which also have a border mode).
+    pub fn filter_address(self) -> crate::filter::Address {
+        match self {
+            Address::Wrap => crate::filter::Address::Wrap,
+            Address::Clamp => crate::filter::Address::Clamp,
+            Address::Mirror => crate::filter::Address::Mirror,
+        }
+    }
+}
+
+/// Everything that turns a height field (one channel, in height units) into normals.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalParams {
+    pub operator: Operator,
+    pub address: Address,
+    /// Multiplier from (height value per texel) to the tangent-space slope
+    /// (world height per world distance): strength * height_range / texel_size.
+    pub scale: f64,
+    /// DirectX convention: tangent +Y points down the image (green flipped).
+    pub y_down: bool,
+}
+
+impl NormalParams {
+    /// Unit-free defaults: central differences, wrap, slope = height difference per texel.
+    pub fn new(operator: Operator) -> Self {
+        NormalParams { operator, address: Address::Wrap, scale: 1.0, y_down: false }
+    }
+}
+
+/// The slope multiplier of physical units: a height value v is v * `height_range`
+/// world units high, a texel is `texel_size` world units wide, and `strength`
+/// multiplies the result (1 for true physical slopes).
+pub fn gradient_scale(strength: f64, height_range: f64, texel_size: f64) -> f64 {
+    strength * height_range / texel_size
+}
+
+/// The channel that holds the height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HeightChannel {
+    R,
+    G,
+    B,
+    A,
+    /// Rec. 709 luminance of linear RGB (the gray value of a gray image).
+    Luma,
+}
+
+/// One channel of `image` as a 1-channel height image; Err names why not
+/// (e.g. `a` of an image without alpha).
+pub fn height_channel(image: &Image, channel: HeightChannel) -> Result<Image, String> {
+    let c = image.channels();
+    // index of the channel in the texel, or None for luma
+    let pick = match (channel, c) {
+        (HeightChannel::Luma, _) => None,
+        (HeightChannel::A, 2) => Some(1),
+        (HeightChannel::A, 4) => Some(3),
+        (HeightChannel::A, _) => return Err(format!("--channel a: the image has no alpha channel ({c} channel(s))")),
+        // gray (and gray + alpha): r, g and b are all the gray value
+        (_, 1 | 2) => Some(0),
+        (HeightChannel::R, _) => Some(0),
+        (HeightChannel::G, _) => Some(1),
+        (HeightChannel::B, _) => Some(2),
+    };
+    let data: Vec<f32> = match pick {
+        Some(i) => image.data().chunks_exact(c).map(|px| px[i]).collect(),
+        None if c >= 3 => image
+            .data()
+            .chunks_exact(c)
+            .map(|px| px[0] * LUMA_709[0] + px[1] * LUMA_709[1] + px[2] * LUMA_709[2])
+            .collect(),
+        None => image.data().chunks_exact(c).map(|px| px[0]).collect(),
+    };
+    let mut out = Image::from_vec(image.width(), image.height(), 1, data);
+    out.color_space = ColorSpace::Linear;
+    out.semantic = Semantic::Height;
+    Ok(out)
+}
+
+/// How a normal map is stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum NormalEncoding {
+    /// 8-bit unorm n * 0.5 + 0.5.
+    Rgb8,
+    /// As rgb8, alpha 1 (opaque).
+    Rgba8,
+    /// 8-bit unorm x and y only; the shader rebuilds z = sqrt(1 - x^2 - y^2).
+    Rg8,
+    /// As rg8 with 16 bits.
+    Rg16,
+    /// Half floats holding n itself (signed), alpha 1.
+    Rgba16f,
+    /// 32-bit floats holding n itself (signed), alpha 1.
+    Rgba32f,
+}
+
+impl NormalEncoding {
+    pub const ALL: [NormalEncoding; 6] = [
+        NormalEncoding::Rgb8,
+        NormalEncoding::Rgba8,
+        NormalEncoding::Rg8,
+        NormalEncoding::Rg16,
+        NormalEncoding::Rgba16f,
+        NormalEncoding::Rgba32f,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            NormalEncoding::Rgb8 => "rgb8",
+            NormalEncoding::Rgba8 => "rgba8",
+            NormalEncoding::Rg8 => "rg8",
+            NormalEncoding::Rg16 => "rg16",
+            NormalEncoding::Rgba16f => "rgba16f",
+            NormalEncoding::Rgba32f => "rgba32f",
+        }
+    }
+
+    pub fn channels(self) -> usize {
+        match self {
+            NormalEncoding::Rgb8 => 3,
+            NormalEncoding::Rg8 | NormalEncoding::Rg16 => 2,
+            _ => 4,
+        }
+    }
+
+    /// Float encodings store n; unorm ones n * 0.5 + 0.5.
+    pub fn is_float(self) -> bool {
+        matches!(self, NormalEncoding::Rgba16f | NormalEncoding::Rgba32f)
+    }
+
+    /// Bits per channel as stored.
+    pub fn bits(self) -> u8 {
+        match self {
+            NormalEncoding::Rgb8 | NormalEncoding::Rgba8 | NormalEncoding::Rg8 => 8,
+            NormalEncoding::Rg16 | NormalEncoding::Rgba16f => 16,
+            NormalEncoding::Rgba32f => 32,
+        }
+    }
+}
+
+/// Unit normals (3 channels, signed) as the image to write in `encoding`:
+/// unorm encodings hold n * 0.5 + 0.5 (the writer rounds to nearest, so 0
+/// becomes 0.5 * 255 = 127.5 -> code 128, and flat ground is (128, 128, 255)),
+/// float encodings n itself. Linear colour space: no transfer curve is applied.
+pub fn encode(normals: &Image, encoding: NormalEncoding) -> Image {
+    assert_eq!(normals.channels(), 3, "normals are 3-channel images");
+    let c = encoding.channels();
+    let unorm = !encoding.is_float();
+    let mut data = Vec::with_capacity(normals.texel_count() * c);
+    for n in normals.data().chunks_exact(3) {
+        let v = |x: f32| if unorm { x * 0.5 + 0.5 } else { x };
+        match c {
+            2 => data.extend_from_slice(&[v(n[0]), v(n[1])]),
+            3 => data.extend_from_slice(&[v(n[0]), v(n[1]), v(n[2])]),
+            _ => data.extend_from_slice(&[v(n[0]), v(n[1]), v(n[2]), 1.0]),
+        }
+    }
+    let mut out = Image::from_vec(normals.width(), normals.height(), c as u8, data);
+    out.color_space = ColorSpace::Linear;
+    out.alpha = if c == 4 { AlphaMode::Straight } else { AlphaMode::None };
+    // the image semantic means n * 0.5 + 0.5; signed float vectors are plain data
+    out.semantic = if unorm { Semantic::NormalMap } else { Semantic::Data };
+    out
+}
+
+/// A stored normal map (2-4 channels) back to unit normals in the +Y-up
+/// convention: `signed` is true when the values are n itself (float files),
+/// false for n * 0.5 + 0.5 (unorm files); 2 channels rebuild z =
+/// sqrt(1 - x^2 - y^2); `y_down` flips the stored green first. Vectors are
+/// renormalized (8-bit storage is not exactly unit length); a zero vector
+/// becomes (0, 0, 1).
+pub fn decode(stored: &Image, signed: bool, y_down: bool) -> Result<Image, String> {
+    let c = stored.channels();
+    if c < 2 {
+        return Err(format!("a normal map has 2 (x, y) or 3-4 (x, y, z) channels, this image has {c}"));
+    }
+    let mut data = Vec::with_capacity(stored.texel_count() * 3);
+    for px in stored.data().chunks_exact(c) {
+        let v = |x: f32| if signed { x as f64 } else { x as f64 * 2.0 - 1.0 };
+        let (x, mut y) = (v(px[0]), v(px[1]));
+        if y_down {
+            y = -y;
+        }
+        let z = if c == 2 { (1.0 - x * x - y * y).max(0.0).sqrt() } else { v(px[2]) };
+        let len = (x * x + y * y + z * z).sqrt();
+        if len > 0.0 && len.is_finite() {
+            data.extend_from_slice(&[(x / len) as f32, (y / len) as f32, (z / len) as f32]);
+        } else {
+            data.extend_from_slice(&[0.0, 0.0, 1.0]);
+        }
+    }
+    let mut out = Image::from_vec(stored.width(), stored.height(), 3, data);
+    out.semantic = Semantic::Data;
+    Ok(out)
+}
+
+/// How the levels of a normal-map mip chain are made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MipMode {
+    /// Filter the level-0 normals and renormalize (the mip library's normal-map chain).
+    Average,
+    /// Filter the height field to each level and take that level's normals:
+    /// the normals of the smoothed surface (texel size grows with the level).
+    Height,
+}
+
+/// One level of a normal-map chain: unit normals (3 channels, signed) and,
+/// with Toksvig, the roughness that accounts for the normals it averages.
+#[derive(Debug, Clone)]
+pub struct NormalLevel {
+    pub normals: Image,
+    pub roughness: Option<Vec<f32>>,
+}
+
+/// The mip chain of the normal map of `height` (full chain, level 0 first).
+/// `toksvig` is the level-0 roughness: each level then carries the Toksvig
+/// roughness of the level-0 normals under it (from the averaged chain, in
+/// both modes: the spread is that of the finest normals).
+pub fn normal_mips(
+    height: &Image,
+    p: &NormalParams,
+    mode: MipMode,
+    toksvig: Option<f32>,
+) -> crate::Result<Vec<NormalLevel>> {
+    use crate::mip::{MipOptions, Toksvig, build_mip_chain};
+    let base = normals(height, p);
+    let address = p.address.filter_address();
+    let averaged = if mode == MipMode::Average || toksvig.is_some() {
+        // unquantized n * 0.5 + 0.5, the mip library's normal-map representation
+        let stored = encode(&base, NormalEncoding::Rgb8);
+        let opts = MipOptions {
+            normal_map: true,
+            toksvig: toksvig.map(|r| Toksvig { base_roughness: r }),
+            address_u: address,
+            address_v: address,
+            ..MipOptions::for_image(&stored)
+        };
+        Some(build_mip_chain(&stored, &opts)?)
+    } else {
+        None
+    };
+    let roughness = |l: usize| -> Option<Vec<f32>> {
+        toksvig?;
+        let level = &averaged.as_ref().expect("averaged chain")[l];
+        Some(level.data().chunks_exact(level.channels()).map(|px| px[3]).collect())
+    };
+    match mode {
+        MipMode::Average => {
+            let chain = averaged.as_ref().expect("averaged chain");
+            Ok(chain
+                .iter()
+                .enumerate()
+                .map(|(l, level)| {
+                    let c = level.channels();
+                    let data = level.data().chunks_exact(c).flat_map(|px| [px[0], px[1], px[2]]).collect();
+                    let three = Image::from_vec(level.width(), level.height(), 3, data);
+                    let normals = decode(&three, false, false).expect("3 channels");
+                    NormalLevel { normals, roughness: roughness(l) }
+                })
+                .collect())
+        }
+        MipMode::Height => {
+            let opts = MipOptions { address_u: address, address_v: address, ..MipOptions::for_image(height) };
+            let chain = build_mip_chain(height, &opts)?;
+            Ok(chain
+                .iter()
+                .enumerate()
+                .map(|(l, level)| {
+                    // the same world width over fewer texels: slopes per texel grow
+                    let scale = p.scale * level.width() as f64 / height.width() as f64;
+                    let normals = normals(level, &NormalParams { scale, ..*p });
+                    NormalLevel { normals, roughness: roughness(l) }
+                })
+                .collect())
+        }
+    }
+}
+
+/// [`encode`] with the 4th channel (of 4-channel encodings) taken from `alpha`.
+pub fn encode_with_alpha(normals: &Image, encoding: NormalEncoding, alpha: Option<&[f32]>) -> Image {
+    let mut out = encode(normals, encoding);
+    if let (Some(a), 4) = (alpha, out.channels()) {
+        for (px, &v) in out.data_mut().chunks_exact_mut(4).zip(a) {
+            px[3] = v;
+        }
+    }
+    out
+}
+
+/// The angle between two vectors, in degrees, accurate for tiny angles too.
+pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let s = (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]).sqrt();
+    let c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    s.atan2(c).to_degrees()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn address_modes_follow_the_notes() {
+        let wrap: Vec<_> = (-3..7).map(|i| Address::Wrap.index(i, 4)).collect();
+        assert_eq!(wrap, [1, 2, 3, 0, 1, 2, 3, 0, 1, 2]);
+        let clamp: Vec<_> = (-3..7).map(|i| Address::Clamp.index(i, 4)).collect();
+        assert_eq!(clamp, [0, 0, 0, 0, 1, 2, 3, 3, 3, 3]);
+        let mirror: Vec<_> = (-3..9).map(|i| Address::Mirror.index(i, 4)).collect();
+        assert_eq!(mirror, [2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0]);
+        assert!((-5..5).all(|i| Address::Mirror.index(i, 1) == 0 && Address::Wrap.index(i, 1) == 0));
+    }
+
+    #[test]
+    fn flat_ground_encodes_to_half_and_one() {
+        let flat = Image::from_vec(1, 1, 3, vec![0.0, 0.0, 1.0]);
+        assert_eq!(encode(&flat, NormalEncoding::Rgb8).data(), &[0.5, 0.5, 1.0]);
+        assert_eq!(crate::image::srgb::unorm_u8(0.5), 128);
+        assert_eq!(encode(&flat, NormalEncoding::Rgba32f).data(), &[0.0, 0.0, 1.0, 1.0]);
+        let back = decode(&encode(&flat, NormalEncoding::Rg8), false, false).unwrap();
+        assert_eq!(back.data(), &[0.0, 0.0, 1.0]);
+    }
+}
