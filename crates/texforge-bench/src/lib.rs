@@ -4,7 +4,14 @@
 //! independently of the fast paths.
 //!
 //! Each section is a function returning tables; [`SECTIONS`] lists them in
-//! the order BENCHMARKS.md shows them.
+//! the order BENCHMARKS.md shows them. The crate uses only the library's
+//! public API: a reference cannot share code with what it checks.
+//!
+//! - [`srgb`]: the sRGB codecs against the bench's own exact curve
+//! - [`mip`]: mip chains against an f64 reference that integrates the kernels
+//! - [`normal`]: height -> normal operators against analytic normals and an f64 reference
+//! - [`env`]: environment-map conversions and cube mips against an analytic sky's exact texel averages
+//! - [`lightmap`]: light-map bakes against closed forms, and the ray caster
 
 pub mod env;
 pub mod lightmap;
@@ -28,13 +35,18 @@ pub struct BenchConfig {
 /// One table: a title, a sentence on what it measures, and rows of cells.
 #[derive(Debug, Clone, Serialize)]
 pub struct Table {
+    /// The heading.
     pub title: String,
+    /// What is measured and how, printed under the heading.
     pub note: String,
+    /// Column names.
     pub headers: Vec<String>,
+    /// Cells, one `Vec` per row, as many as `headers`.
     pub rows: Vec<Vec<String>>,
 }
 
 impl Table {
+    /// An empty table with these columns.
     pub fn new(title: impl Into<String>, note: impl Into<String>, headers: &[&str]) -> Self {
         Table {
             title: title.into(),
@@ -43,10 +55,12 @@ impl Table {
             rows: vec![],
         }
     }
+    /// Append a row (as many cells as headers).
     pub fn row(&mut self, cells: Vec<String>) {
         debug_assert_eq!(cells.len(), self.headers.len());
         self.rows.push(cells);
     }
+    /// The table as a Markdown section: heading, note, table.
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
             "### {}\n\n{}\n\n| {} |\n|{}\n",
@@ -64,8 +78,11 @@ impl Table {
 
 /// A named section of the benchmark.
 pub struct Section {
+    /// The name `texforge bench NAME` selects and the JSON key.
     pub name: &'static str,
+    /// The Markdown heading.
     pub title: &'static str,
+    /// Measure and return the section's tables.
     pub run: fn(&BenchConfig) -> Vec<Table>,
 }
 

@@ -44,6 +44,24 @@ fn per_cpu(rays: u64, cpu: Option<f64>) -> String {
     }
 }
 
+/// The ray table's query generator, the bench's own (not the baker's):
+/// SplitMix64 (Steele, Lea and Flood, 2014), 24-bit floats in [0, 1).
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    fn f32(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u32 << 24) as f32
+    }
+}
+
 /// Append the quad `o + s eu + t ev` (front side eu x ev), UVs (s, t) -> [uv0, uv1].
 fn quad(m: &mut Mesh, o: Vec3, eu: Vec3, ev: Vec3, uv0: Vec2, uv1: Vec2) {
     let base = m.positions.len() as u32;
@@ -286,6 +304,7 @@ pub fn room_scene(res: u32, samples: u32, seed: u64) -> Scene {
     s
 }
 
+/// The section's tables, in BENCHMARKS.md order.
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let quick = cfg.quick;
     let res = if quick { 8 } else { 32 };
@@ -490,7 +509,7 @@ fn ray_table(cfg: &BenchConfig) -> Table {
     let t0 = Instant::now();
     let tracer = Tracer::new(&tris);
     let build = t0.elapsed().as_secs_f64();
-    let mut rng = texforge::lightmap::sample::Rng::new(&[5]);
+    let mut rng = SplitMix(5);
     let queries: Vec<(Vec3, Vec3)> = (0..rays)
         .map(|_| {
             let o = Vec3::new(rng.f32(), 0.5, rng.f32());

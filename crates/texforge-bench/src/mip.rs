@@ -67,7 +67,7 @@ fn opts(kernel: Kernel, from: Source) -> MipOptions {
 
 /// Max and RMS difference in codes of levels 1.. (`fast`) against the f64 reference.
 fn code_error(fast: &[Vec<u8>], codes: &[u8], n: u32, k: RefKernel, from: Source) -> (u32, f64) {
-    let t: Vec<f64> = (0..256).map(|c| srgb::decode_exact(c as f64 / 255.0)).collect();
+    let t: Vec<f64> = (0..256).map(|c| crate::srgb::exact::decode(c as f64 / 255.0)).collect();
     let base: Vec<f64> =
         codes.iter().enumerate().map(|(i, &c)| if i % 4 == 3 { c as f64 / 255.0 } else { t[c as usize] }).collect();
     let levels = full_chain_len(n, n) as usize;
@@ -103,6 +103,7 @@ fn float_error(fast: &[Image], image: &Image, k: RefKernel, from: Source) -> (f6
     (max, rms)
 }
 
+/// The section's tables, in BENCHMARKS.md order.
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let n: u32 = if cfg.quick { 256 } else { 4096 };
     // from-base chains (a wide filter per level, and its f64 reference) run on a smaller image

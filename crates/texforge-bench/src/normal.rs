@@ -7,7 +7,11 @@
 //! texture is 1 world unit wide (`--size 1`), so the gradient scale is n and
 //! every resolution should give the same normals. The analytic normal is
 //! normalize(-dh/du, +dh/dv, 1) (+Y up = -v), evaluated in f64 here,
-//! independently of the operators.
+//! independently of the operators. The "fast vs reference" column checks the
+//! fast path against [`reference`], the operators written from their
+//! definitions in f64.
+
+mod reference;
 
 use std::f64::consts::TAU;
 
@@ -157,13 +161,14 @@ fn analytic_tilt(field: Field, n: usize, stride: usize) -> f64 {
     tilt / count as f64
 }
 
+/// The section's tables, in BENCHMARKS.md order.
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let sizes: &[usize] = if cfg.quick { &[64, 256] } else { &[512, 2048, 8192] };
     let mut speed = Table::new(
         "Height -> normal map: speed",
         format!(
             "f32 height in, 3 x f32 unit normals out (into a reused buffer), wrap addressing, sum-of-sines field; best of several runs. \
-             Threads: 1 and {}. The last column compares the fast path with the scalar f64 reference (largest angle between them) at the smallest size.",
+             Threads: 1 and {}. The last column compares the fast path with the bench's f64 reference (largest angle between them) at the smallest size: each operator from its definition (derivative along times smoothing across, normalized to a ramp's slope), taps read with wrap addressing from the same f32 height Image (a library type), the normals rounded to f32 like the output.",
             cfg.threads
         ),
         &["operator", "size", "Mpixel/s, 1 thread", "Mpixel/s, all threads", "speed-up", "fast vs reference"],
@@ -213,12 +218,13 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                     });
                     let mp = (n * n) as f64 / 1e6;
                     let check = if n == sizes[0] {
-                        let reference = normal::normals_reference(&height, &params);
+                        let reference = reference::normals(height.data(), n, n, op, params.scale);
+                        // the reference rounded to f32 like the output it is compared with
                         let max = out
                             .data()
                             .chunks_exact(3)
-                            .zip(reference.data().chunks_exact(3))
-                            .map(|(a, b)| angle_deg(to64(a), to64(b)))
+                            .zip(&reference)
+                            .map(|(a, b)| angle_deg(to64(a), b.map(|v| v as f32 as f64)))
                             .fold(0.0, f64::max);
                         format!("{} deg", sig(max, 2))
                     } else {

@@ -1,12 +1,13 @@
 //! The f64 reference for the mip section, written apart from `filter` and
 //! `mip`: its own kernel formulas, its own integration (adaptive Simpson to
 //! 1e-13 on each piece between breakpoints), its own address mapping
-//! (mirrored repeat), and straightforward separable loops in f64 (rows
-//! first, then columns: the other order from the fast path).
+//! (mirrored repeat), its own sRGB curve ([`crate::srgb::exact`]), and
+//! straightforward separable loops in f64 (rows first, then columns: the
+//! other order from the fast path).
 
 use rayon::prelude::*;
 
-use texforge::image::srgb;
+use crate::srgb::exact;
 
 /// The kernels by name, as the issue defines them.
 #[derive(Debug, Clone, Copy)]
@@ -223,6 +224,6 @@ pub fn chain(
 
 /// 8-bit sRGB code of a linear value, exact curve in f64, round to nearest.
 pub fn code(v: f64, colour: bool) -> u8 {
-    let e = if colour { srgb::encode_exact(v.clamp(0.0, 1.0)) } else { v.clamp(0.0, 1.0) };
+    let e = if colour { exact::encode(v.clamp(0.0, 1.0)) } else { v.clamp(0.0, 1.0) };
     (e * 255.0 + 0.5).floor() as u8
 }
