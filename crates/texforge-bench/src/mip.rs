@@ -70,7 +70,7 @@ fn code_error(fast: &[Vec<u8>], codes: &[u8], n: u32, k: RefKernel, from: Source
     let t: Vec<f64> = (0..256).map(|c| crate::srgb::exact::decode(c as f64 / 255.0)).collect();
     let base: Vec<f64> =
         codes.iter().enumerate().map(|(i, &c)| if i % 4 == 3 { c as f64 / 255.0 } else { t[c as usize] }).collect();
-    let levels = full_chain_len(n, n) as usize;
+    let levels = reference::chain_len(n as usize);
     let reference = reference::chain(&base, n as usize, n as usize, 4, k, from == Source::Base, levels);
     let (mut max, mut sq, mut count) = (0u32, 0f64, 0usize);
     for (f, r) in fast.iter().zip(reference.iter().skip(1)) {
@@ -88,7 +88,7 @@ fn code_error(fast: &[Vec<u8>], codes: &[u8], n: u32, k: RefKernel, from: Source
 fn float_error(fast: &[Image], image: &Image, k: RefKernel, from: Source) -> (f64, f64) {
     let n = image.width() as usize;
     let base: Vec<f64> = image.data().iter().map(|&v| v as f64).collect();
-    let reference = reference::chain(&base, n, n, 4, k, from == Source::Base, fast.len());
+    let reference = reference::chain(&base, n, n, 4, k, from == Source::Base, reference::chain_len(n));
     let (mut max, mut rms) = (0f64, 0f64);
     for (f, r) in fast.iter().zip(&reference).skip(1) {
         let peak = r.iter().fold(0f64, |m, v| m.max(v.abs()));

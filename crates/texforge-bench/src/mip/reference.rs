@@ -184,6 +184,11 @@ pub fn resample(src: &[f64], w: usize, h: usize, c: usize, k: RefKernel, mw: usi
     out
 }
 
+/// The levels of a full chain of an n x n image (the GL / Vulkan rule): floor(log2 n) + 1.
+pub fn chain_len(n: usize) -> usize {
+    (usize::BITS - n.leading_zeros()) as usize
+}
+
 /// The reference chain of straight-alpha RGBA (`c` = 4) linear values:
 /// premultiplied, resampled from the base or the previous level, divided.
 pub fn chain(
@@ -226,4 +231,25 @@ pub fn chain(
 pub fn code(v: f64, colour: bool) -> u8 {
     let e = if colour { exact::encode(v.clamp(0.0, 1.0)) } else { v.clamp(0.0, 1.0) };
     (e * 255.0 + 0.5).floor() as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chain_lengths_follow_the_gl_rule() {
+        let lens: Vec<usize> = [1, 2, 3, 4, 255, 256, 4096].into_iter().map(chain_len).collect();
+        assert_eq!(lens, [1, 2, 2, 3, 8, 9, 13]);
+    }
+
+    #[test]
+    fn a_box_halving_averages_pairs_and_keeps_a_constant() {
+        let t = taps(RefKernel::Box, 4, 2);
+        assert_eq!(t, vec![vec![(0, 0.5), (1, 0.5)], vec![(2, 0.5), (3, 0.5)]]);
+        for k in [RefKernel::Tent, RefKernel::Lanczos3, RefKernel::Mitchell] {
+            let out = resample(&[0.25; 16 * 4], 16, 4, 1, k, 8, 2);
+            assert!(out.iter().all(|v| (v - 0.25).abs() < 1e-12), "{k:?}");
+        }
+    }
 }
