@@ -11,7 +11,7 @@ use std::time::Instant;
 use fast_image_resize as fir;
 use texforge::filter::{KAISER_DEFAULT, Kernel};
 use texforge::image::{full_chain_len, srgb};
-use texforge::mip::{MipOptions, srgb8::build_mip_levels_srgb8};
+use texforge::mip::{MipOptions, build_mip_levels_srgb8};
 
 fn best<R>(reps: usize, mut f: impl FnMut() -> R) -> (f64, R) {
     let mut t_best = f64::INFINITY;

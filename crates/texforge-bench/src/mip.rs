@@ -151,7 +151,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             let o = opts(kernel, from);
             // from-base chains run a wide filter per level: they are measured on the smaller image
             let (img, m) = if from == Source::Base { (&small_codes, small) } else { (&codes, n) };
-            let run = || mip::srgb8::build_mip_levels_srgb8(img, m, m, 4, &o).expect("chain");
+            let run = || mip::build_mip_levels_srgb8(img, m, m, 4, &o).expect("chain");
             let (s1, out1) = on_threads(1, || time_best(reps, run));
             let (sn, outn) = on_threads(cfg.threads, || time_best(reps, run));
             let (max, rms) = code_error(&out1, img, m, rk, from);

@@ -14,8 +14,9 @@ use std::f64::consts::TAU;
 use rayon::prelude::*;
 
 use super::{BenchConfig, Table, on_threads, sig, time_best};
+use texforge::filter::Address;
 use texforge::image::Image;
-use texforge::normal::{self, Address, NormalParams, Operator, angle_deg};
+use texforge::normal::{self, NormalParams, Operator, angle_deg};
 
 /// An analytic height field: h(u, v) and its gradient (dh/du, dh/dv).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -202,7 +203,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             let height = field.sample(n);
             let mut row = vec![field.name().to_string(), format!("{n}^2")];
             for (oi, op) in Operator::ALL.into_iter().enumerate() {
-                let params = NormalParams { operator: op, address: Address::Wrap, scale: n as f64, y_down: false };
+                let params = NormalParams { address: Address::Wrap, scale: n as f64, ..NormalParams::new(op) };
                 let normals = if field == Field::Sines {
                     // into a reused buffer: the kernel, not the page faults of a fresh 12n^2-byte allocation
                     let mut out = normal::normals(&height, &params);

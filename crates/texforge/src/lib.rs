@@ -10,6 +10,7 @@
 //! - [`filter`], [`mip`]: resampling kernels, polyphase weights and address modes; gamma-correct mip and rip chains
 //! - [`env`]: environment maps: cube faces, nets, lat-long, Blinn-Newell, sphere maps, conversions, cube mips, SH
 //! - [`normal`]: height maps to tangent-space normal maps (operators, units, encodings) and back (Poisson)
+//! - [`CpuExtensions`]: the CPU-extension choice the kernels are reached through (`simd`)
 //! - [`mesh`]: static meshes from OBJ and glTF, light-map UV sets; [`lightmap`]: light-map baking (scene file, BVH ray tracing, integrators, dilation)
 
 pub mod env;
@@ -21,5 +22,7 @@ pub mod lightmap;
 pub mod mesh;
 pub mod mip;
 pub mod normal;
+mod simd;
 
 pub use error::{Error, Result};
+pub use simd::CpuExtensions;

@@ -95,7 +95,7 @@ fn fast_path_bytes_equal_the_f32_path() {
             for from in [Source::Previous, Source::Base] {
                 for address in [Address::Mirror, Address::Wrap, Address::Clamp, Address::Border] {
                     let o = MipOptions { kernel, from, address_u: address, address_v: address, ..Default::default() };
-                    let fast = mip::srgb8::build_mip_levels_srgb8(&src, w, h, c, &o).unwrap();
+                    let fast = mip::build_mip_levels_srgb8(&src, w, h, c, &o).unwrap();
                     let slow = via_f32_and_png(&src, w, h, c, &o, dir.path());
                     assert_eq!(fast.len() + 1, slow.len());
                     assert_eq!(slow[0], src, "level 0 is the input");
@@ -125,9 +125,9 @@ fn thread_counts_agree(w: u32, h: u32) {
     for kernel in [Kernel::Box, KAISER_DEFAULT] {
         for address in [Address::Mirror, Address::Wrap] {
             let o = MipOptions { kernel, address_u: address, address_v: address, ..Default::default() };
-            let a = pool(1).install(|| mip::srgb8::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap());
-            let b = pool(2).install(|| mip::srgb8::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap());
-            let c = pool(3).install(|| mip::srgb8::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap());
+            let a = pool(1).install(|| mip::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap());
+            let b = pool(2).install(|| mip::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap());
+            let c = pool(3).install(|| mip::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap());
             assert!(a == b && b == c, "{kernel} {address:?}");
             assert!(a[..] == via_f32_and_png(&src, w, h, 4, &o, dir.path())[1..], "{kernel} {address:?}: f32 path");
         }

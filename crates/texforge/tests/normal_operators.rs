@@ -2,10 +2,9 @@
 //! ramps), the scalar f64 reference against the fast path, tiling, steep
 //! fields, determinism.
 
+use texforge::filter::Address;
 use texforge::image::{Image, srgb};
-use texforge::normal::{
-    self, Address, NormalEncoding, NormalParams, Operator, angle_deg, gradient::normals_impl, normals_reference,
-};
+use texforge::normal::{self, NormalEncoding, NormalParams, Operator, angle_deg, normals_reference};
 
 const ADDRESSES: [Address; 3] = [Address::Wrap, Address::Clamp, Address::Mirror];
 
@@ -27,7 +26,7 @@ fn field(w: u32, h: u32, seed: u32) -> Image {
 }
 
 fn params(op: Operator, address: Address, scale: f64, y_down: bool) -> NormalParams {
-    NormalParams { operator: op, address, scale, y_down }
+    NormalParams { address, scale, y_down, ..NormalParams::new(op) }
 }
 
 fn v64(n: &[f32]) -> [f64; 3] {
@@ -111,30 +110,7 @@ fn fast_path_matches_the_scalar_reference() {
     }
 }
 
-#[test]
-fn wide_vector_path_gives_the_same_bits_as_the_baseline() {
-    let f = field(67, 23, 5);
-    for op in Operator::ALL {
-        for scale in [3.0, 1e22] {
-            let p = params(op, Address::Mirror, scale, false);
-            let (mut a, mut b) = (Image::new(67, 23, 3), Image::new(67, 23, 3));
-            normals_impl(&f, &p, &mut a, true);
-            normals_impl(&f, &p, &mut b, false);
-            assert!(a.data().iter().zip(b.data()).all(|(x, y)| x.to_bits() == y.to_bits()), "{op:?}");
-        }
-        // one spike, steep enough to overflow f32 squares: the block around it
-        // takes the steep path and the rest of the row does not, in both paths
-        let mut spike = Image::new(101, 9, 1);
-        spike.data_mut()[4 * 101 + 40] = 1.0;
-        let p = params(op, Address::Wrap, 1e30, true);
-        let (mut a, mut b) = (Image::new(101, 9, 3), Image::new(101, 9, 3));
-        normals_impl(&spike, &p, &mut a, true);
-        normals_impl(&spike, &p, &mut b, false);
-        assert!(a.data().iter().zip(b.data()).all(|(x, y)| x.to_bits() == y.to_bits()), "{op:?} spike");
-        assert!(a.data().chunks_exact(3).any(|n| n[2] < 1e-10), "{op:?}: the spike is steep");
-        assert!(a.data().chunks_exact(3).filter(|n| n == &[0.0, 0.0, 1.0]).count() > 101 * 9 / 2);
-    }
-}
+// (the AVX2 path against the portable one: a unit test of normal::gradient, on every supported extension)
 
 #[test]
 fn output_is_byte_identical_on_any_thread_count() {

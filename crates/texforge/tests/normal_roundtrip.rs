@@ -4,8 +4,9 @@
 
 use std::f32::consts::TAU;
 
+use texforge::filter::Address;
 use texforge::image::Image;
-use texforge::normal::{self, Address, NormalParams, Operator, Solver, angle_deg};
+use texforge::normal::{self, NormalParams, Operator, Solver, angle_deg};
 
 /// The largest and mean angle (degrees) between two normal images, over
 /// texels at least `margin` texels from the border.
@@ -50,7 +51,7 @@ fn normal_height_normal_returns_the_input_within_half_a_degree_on_smooth_fields(
     ];
     for (address, solver, height) in cases {
         for op in [Operator::Central, Operator::Sobel, Operator::Scharr] {
-            let p = NormalParams { operator: op, address, scale: 1.0, y_down: false };
+            let p = NormalParams { address, scale: 1.0, ..NormalParams::new(op) };
             let n = normal::normals(&height, &p);
             let (h2, report) = normal::to_height(&n, 1.0, solver);
             if let Some(r) = report {
@@ -77,7 +78,7 @@ fn normal_height_normal_returns_the_input_within_half_a_degree_on_smooth_fields(
 #[test]
 fn the_integrated_height_is_the_input_up_to_a_constant() {
     let height = periodic(64, 64);
-    let p = NormalParams { operator: Operator::Central, address: Address::Wrap, scale: 2.5, y_down: false };
+    let p = NormalParams { address: Address::Wrap, scale: 2.5, ..NormalParams::new(Operator::Central) };
     let n = normal::normals(&height, &p);
     let (h2, _) = normal::to_height(&n, 2.5, Solver::FftWrap);
     let offset: f64 =
@@ -94,7 +95,7 @@ fn the_integrated_height_is_the_input_up_to_a_constant() {
 fn multigrid_cg_and_the_mirrored_fft_solve_the_same_problem() {
     for (w, h) in [(1, 1), (1, 7), (9, 1), (2, 2), (31, 45), (128, 96)] {
         let height = open_field(w, h);
-        let p = NormalParams { operator: Operator::Sobel, address: Address::Clamp, scale: 1.0, y_down: false };
+        let p = NormalParams { address: Address::Clamp, scale: 1.0, ..NormalParams::new(Operator::Sobel) };
         let n = normal::normals(&height, &p);
         let (fft, _) = normal::to_height(&n, 1.0, Solver::FftMirror);
         let (cg, report) = normal::to_height(&n, 1.0, Solver::MultigridCg);

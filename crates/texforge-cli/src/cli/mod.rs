@@ -75,6 +75,7 @@ pub fn flag_for(name: &str) -> String {
         "kernel" => "--filter".into(),
         "max_levels" => "--levels".into(),
         "normal_map" => "--normal-map".into(),
+        "scale" => "--strength".into(),
         other => format!("--{}", other.replace('_', "-")),
     }
 }

@@ -6,9 +6,10 @@ use clap::{Args, ValueEnum};
 
 use super::{CliError, ColorArg, InputArgs, OutputArg, Outputs, usage};
 use texforge::Error;
+use texforge::filter::Address;
 use texforge::image::{ColorSpace, Image, Texture};
 use texforge::io::{self, Encoding, FileFormat, PixelFormat};
-use texforge::normal::{self, Address, HeightChannel, MipMode, NormalEncoding, NormalParams, Operator, Solver};
+use texforge::normal::{self, HeightChannel, MipMode, NormalEncoding, NormalParams, Operator, Solver, Units};
 
 #[derive(Debug, Args)]
 pub struct NormalArgs {
@@ -110,12 +111,13 @@ pub enum EncodingArg {
     Rgba32f,
 }
 
-/// A positive finite number, or a usage error naming the option.
-fn positive(input: &Path, name: &str, v: f64) -> Result<f64, CliError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(usage(input, format!("{name} must be a positive number, not {v}")))
+impl From<AddressArg> for Address {
+    fn from(a: AddressArg) -> Address {
+        match a {
+            AddressArg::Wrap => Address::Wrap,
+            AddressArg::Clamp => Address::Clamp,
+            AddressArg::Mirror => Address::Mirror,
+        }
     }
 }
 
@@ -124,15 +126,16 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
     let out = args.out.output.as_path();
     let out_format = super::output_format(out)?;
 
-    let height_range = positive(input, "--height-range", args.height_range)?;
-    if !args.strength.is_finite() {
-        return Err(usage(input, format!("--strength must be a finite number, not {}", args.strength)));
-    }
-    let address = match args.address {
-        AddressArg::Wrap => Address::Wrap,
-        AddressArg::Clamp => Address::Clamp,
-        AddressArg::Mirror => Address::Mirror,
+    let units = Units {
+        strength: args.strength,
+        height_range: args.height_range,
+        texel_size: args.texel_size,
+        size: args.size,
+        roughness: args.mips.then_some(args.roughness),
     };
+    units.check().map_err(|e| CliError::from(e.at(input)))?;
+    let height_range = units.height_range;
+    let address = Address::from(args.address);
     if args.to_height && args.encoding.is_some() {
         return Err(usage(input, "--encoding is for normal maps; --to-height writes one height channel"));
     }
@@ -150,18 +153,10 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
                 "--toksvig writes roughness into the 4th channel: use --encoding rgba8, rgba16f or rgba32f",
             ));
         }
-        if !(0.0..=1.0).contains(&args.roughness) {
-            return Err(usage(input, format!("--roughness must be in [0, 1], got {}", args.roughness)));
-        }
     }
 
     if args.to_height && args.strength == 0.0 {
         return Err(usage(input, "--strength 0 flattens everything: no heights to integrate"));
-    }
-    for (name, v) in [("--texel-size", args.texel_size), ("--size", args.size)] {
-        if let Some(v) = v {
-            positive(input, name, v)?;
-        }
     }
     super::check_output(out)?;
     let mut opts = args.input_args.read_options();
@@ -177,16 +172,10 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
             .into());
     }
     let image = loaded.texture.base();
-    let texel_size = match (args.texel_size, args.size) {
-        (Some(t), _) => positive(input, "--texel-size", t)?,
-        (None, Some(s)) => positive(input, "--size", s)? / image.width() as f64,
-        (None, None) => 1.0,
-    };
-    let scale = normal::gradient_scale(args.strength, height_range, texel_size);
-    if scale.abs() > 1e30 {
-        // --size and the image's width together: known once the file is read
-        return Err(usage(input, format!("strength x height range / texel size = {scale:e} is beyond 1e30")));
-    }
+    // --size and the image's width together: the scale is known once the file is read
+    let scale = units.scale(image.width());
+    let params = NormalParams { address, scale, y_down: args.y_down, ..NormalParams::new(operator(args.operator)) };
+    params.check().map_err(|e| CliError::from(e.at(input)))?;
 
     if args.to_height {
         if scale == 0.0 {
@@ -216,7 +205,6 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
             .at(input)
             .into());
     }
-    let params = NormalParams { operator: operator(args.operator), address, scale, y_down: args.y_down };
     let encoding = encoding.expect("forward pass has an encoding");
     if address == Address::Wrap
         && let Some(seam) = wrap_seam(&height)

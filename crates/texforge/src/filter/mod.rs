@@ -13,9 +13,10 @@
 mod kernel;
 mod pass;
 
-pub use kernel::{KAISER_DEFAULT, Kernel, bessel_i0};
-pub(crate) use pass::{horizontal_dyn, rows_first, rows_per_task, vertical_blocked, vertical_row};
-pub use pass::{resample_2d, resample_cols, resample_rows};
+#[cfg(test)]
+use kernel::bessel_i0;
+pub use kernel::{KAISER_DEFAULT, Kernel};
+pub(crate) use pass::{horizontal_dyn, resample_2d, rows_first, rows_per_task, vertical_blocked, vertical_row};
 
 /// What an index outside [0, n) reads (notes §2, per axis).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -49,6 +50,15 @@ impl Address {
         } as usize)
     }
 
+    /// The source texel that index `i` reads, the border read as the edge
+    /// (for what has no border value: height fields, whose
+    /// `NormalParams::check` refuses it).
+    #[inline]
+    pub(crate) fn index(self, i: i64, n: usize) -> usize {
+        self.map(i, n).unwrap_or_else(|| i.clamp(0, n as i64 - 1) as usize)
+    }
+
+    /// Lower-case name, as the command line spells it.
     pub fn name(self) -> &'static str {
         match self {
             Address::Wrap => "wrap",

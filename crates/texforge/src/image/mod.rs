@@ -260,12 +260,7 @@ impl Image {
         if !self.has_alpha() {
             return out;
         }
-        for px in out.data.chunks_exact_mut(c) {
-            let a = px[c - 1];
-            for v in &mut px[..c - 1] {
-                *v *= a;
-            }
-        }
+        premultiply(&mut out.data, c);
         out.alpha = AlphaMode::Premultiplied;
         out
     }
@@ -278,14 +273,36 @@ impl Image {
         if !self.has_alpha() {
             return out;
         }
-        for px in out.data.chunks_exact_mut(c) {
-            let a = px[c - 1];
-            for v in &mut px[..c - 1] {
-                *v = if a > 0.0 { *v / a } else { 0.0 };
-            }
-        }
+        unpremultiply(&mut out.data, c, false);
         out.alpha = AlphaMode::Straight;
         out
+    }
+}
+
+/// Colour times alpha (the last of `c` channels), texel by texel: the one
+/// premultiplication ([`Image::to_premultiplied`] and the mip chains use it).
+pub(crate) fn premultiply(data: &mut [f32], c: usize) {
+    for px in data.chunks_exact_mut(c) {
+        let a = px[c - 1];
+        for v in &mut px[..c - 1] {
+            *v *= a;
+        }
+    }
+}
+
+/// Colour divided by alpha (0 where alpha is not positive: a transparent
+/// texel has no colour, and noise is never divided by ~0); with
+/// `clamp_alpha`, alpha clamped to [0, 1] too (a filter's ringing means no
+/// coverage outside it). The one division ([`Image::to_straight`] and the mip chains).
+pub(crate) fn unpremultiply(data: &mut [f32], c: usize, clamp_alpha: bool) {
+    for px in data.chunks_exact_mut(c) {
+        let a = px[c - 1];
+        for v in &mut px[..c - 1] {
+            *v = if a > 0.0 { *v / a } else { 0.0 };
+        }
+        if clamp_alpha {
+            px[c - 1] = a.clamp(0.0, 1.0);
+        }
     }
 }
 

@@ -81,8 +81,10 @@ pub struct EncodeU8Table {
     bucket_code: Vec<u8>,
 }
 
-const BUCKET_SHIFT: u32 = 15; // keep exponent + 8 mantissa bits
-const MIN_EXP_BITS: u32 = (127 - 13) << 23; // 2^-13: below it every code is 0
+/// Bucket of an f32: its bit pattern from [`MIN_EXP_BITS`] shifted by this (exponent + 8 mantissa bits).
+pub(crate) const BUCKET_SHIFT: u32 = 15;
+/// The bit pattern of 2^-13: below it every code is 0.
+pub(crate) const MIN_EXP_BITS: u32 = (127 - 13) << 23;
 
 impl EncodeU8Table {
     fn build() -> Self {
@@ -121,7 +123,12 @@ impl EncodeU8Table {
         code
     }
 
-    /// The exact decision thresholds (for tests).
+    /// The code at each bucket's start (the mip path's branch-free encoder shares it).
+    pub(crate) fn bucket_codes(&self) -> &[u8] {
+        &self.bucket_code
+    }
+
+    /// The exact decision thresholds (the smallest f32 of each code).
     pub fn thresholds(&self) -> &[f32; 256] {
         &self.thresholds
     }

@@ -12,15 +12,18 @@
 //! unfinished levels, so neither division nor renormalization compounds.
 
 mod coverage;
-pub mod srgb8;
+mod srgb8;
 
 use crate::{Error, Result};
 use std::borrow::Cow;
 
 use crate::filter::{Address, KAISER_DEFAULT, Kernel, Polyphase, resample_2d};
-use crate::image::{AlphaMode, Image, Levels, Semantic, full_chain_len, level_size};
+use crate::image::{AlphaMode, Image, Levels, Semantic, full_chain_len, level_size, premultiply, unpremultiply};
 
-pub use coverage::{alpha_coverage, coverage_scale};
+pub use crate::simd::CpuExtensions;
+/// The alpha-test coverage of an image (the fraction of texels with alpha > threshold): what `coverage` keeps.
+pub use coverage::alpha_coverage;
+pub use srgb8::build_mip_levels_srgb8;
 
 /// Which level each level is filtered from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -60,6 +63,8 @@ pub struct MipOptions {
     pub normal_map: bool,
     /// With `normal_map`: write the Toksvig roughness into the 4th channel.
     pub toksvig: Option<Toksvig>,
+    /// The CPU extension the kernels use (the detected best by default); the output is the same for every one.
+    pub cpu: CpuExtensions,
 }
 
 impl Default for MipOptions {
@@ -74,6 +79,7 @@ impl Default for MipOptions {
             coverage: None,
             normal_map: false,
             toksvig: None,
+            cpu: CpuExtensions::detect(),
         }
     }
 }
@@ -146,7 +152,7 @@ pub fn mip_level_count(w: u32, h: u32, opts: &MipOptions) -> u32 {
 }
 
 /// Number of rip levels along an axis of n texels (at least 1).
-pub fn rip_axis_count(n: u32, opts: &MipOptions) -> u32 {
+pub(crate) fn rip_axis_count(n: u32, opts: &MipOptions) -> u32 {
     let full = full_chain_len(n, 1).min(opts.max_levels.unwrap_or(u32::MAX));
     ((0..full).take_while(|&l| level_size(n, l) >= opts.min_size).count() as u32).max(1)
 }
@@ -188,14 +194,8 @@ fn prepare<'a>(image: &'a Image, repr: Repr) -> Cow<'a, [f32]> {
     match repr {
         Repr::Plain => Cow::Borrowed(image.data()),
         Repr::Premultiply => {
-            let c = image.channels();
             let mut d = image.data().to_vec();
-            for px in d.chunks_exact_mut(c) {
-                let a = px[c - 1];
-                for v in &mut px[..c - 1] {
-                    *v *= a;
-                }
-            }
+            premultiply(&mut d, image.channels());
             Cow::Owned(d)
         }
         Repr::Normal { channels } => {
@@ -249,15 +249,8 @@ fn finish(
         Repr::Premultiply => {
             let c = like.channels();
             let mut d = data;
-            for px in d.chunks_exact_mut(c) {
-                let a = px[c - 1];
-                for v in &mut px[..c - 1] {
-                    // a fully transparent texel has no colour; never divide noise by ~0
-                    *v = if a > 0.0 { *v / a } else { 0.0 };
-                }
-                // coverage outside [0, 1] (a sharp kernel's ringing) means nothing
-                px[c - 1] = a.clamp(0.0, 1.0);
-            }
+            // transparent texels get no colour; coverage outside [0, 1] (a sharp kernel's ringing) means nothing
+            unpremultiply(&mut d, c, true);
             Image::from_vec(w, h, c as u8, d)
         }
         Repr::Normal { channels } => {
@@ -321,7 +314,7 @@ pub fn build_mip_chain(image: &Image, opts: &MipOptions) -> Result<Vec<Image>> {
         let px = axis(&opts.kernel, sw, lw, opts.address_u);
         let py = axis(&opts.kernel, sh, lh, opts.address_v);
         debug_assert_eq!(src.len(), sw as usize * sh as usize * c);
-        let level = resample_2d(src, c, &px, &py);
+        let level = resample_2d(opts.cpu, src, c, &px, &py);
         out.push(finish(level.clone(), lw, lh, repr, image, opts, target));
         prev = Some((level, lw, lh));
     }
@@ -351,7 +344,7 @@ pub fn build_rip_levels(image: &Image, opts: &MipOptions) -> Result<Levels<Image
             Source::Base => (&base[..], w),
         };
         let px = axis(&opts.kernel, sw, lw, opts.address_u);
-        let row = resample_2d(src, c, &px, &row_identity);
+        let row = resample_2d(opts.cpu, src, c, &px, &row_identity);
         widths.push(Cow::Owned(row));
     }
     let mut levels: Vec<Option<Image>> = vec![None; (xn * yn) as usize];
@@ -368,7 +361,7 @@ pub fn build_rip_levels(image: &Image, opts: &MipOptions) -> Result<Levels<Image
                     _ => (&wide[..], h),
                 };
                 let py = axis(&opts.kernel, sh, lh, opts.address_v);
-                resample_2d(src, c, &col_identity(lw), &py)
+                resample_2d(opts.cpu, src, c, &col_identity(lw), &py)
             };
             let img = if i == 0 && j == 0 && !matches!(repr, Repr::Normal { .. }) {
                 image.clone()

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex64;
 
-use super::Address;
+use crate::filter::Address;
 use crate::image::{Image, Semantic};
 
 /// How to solve the Poisson equation.
@@ -42,7 +42,8 @@ impl Solver {
         match address {
             Address::Wrap => Solver::FftWrap,
             Address::Mirror => Solver::FftMirror,
-            Address::Clamp => Solver::MultigridCg,
+            // (a height field has no border: NormalParams::check refuses it; solved as clamp)
+            Address::Clamp | Address::Border => Solver::MultigridCg,
         }
     }
 }

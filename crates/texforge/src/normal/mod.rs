@@ -6,20 +6,26 @@
 //! normal of a height field h is normalize(-dh/dx, -dh/dy, 1), so with +Y up
 //! and rows growing downwards, -dh/dy = +dh/drow.
 //!
-//! - [`gradient`]: the operators (central, Sobel, Scharr, Prewitt, 5x5 Sobel,
+//! - `gradient`: the operators (central, Sobel, Scharr, Prewitt, 5x5 Sobel,
 //!   multiscale), each normalized so a linear ramp gives its exact slope, as a
 //!   scalar f64 reference and a fast row-based f32 path
-//! - [`integrate`]: normal map -> height field by least squares (Poisson),
+//! - `integrate`: normal map -> height field by least squares (Poisson),
 //!   FFT for wrap and mirror, multigrid-preconditioned conjugate gradients for clamp
 //! - here: the parameters, the height channel, the stored encodings, mip chains
 
-pub mod gradient;
-pub mod integrate;
+mod gradient;
+mod integrate;
 
-pub use gradient::{normals, normals_into, normals_reference};
-pub use integrate::{Solver, slopes_from_normals, to_height};
+/// The scalar f64 reference of [`normals`] (every tap through the address
+/// mode): a real API item, the exact slow path to check fast output against.
+pub use gradient::normals_reference;
+pub use gradient::{normals, normals_into};
+pub use integrate::{CgReport, Solver, to_height};
 
+use crate::filter::Address;
 use crate::image::{AlphaMode, ColorSpace, Image, LUMA_709, Semantic};
+use crate::simd::CpuExtensions;
+use crate::{Error, Result};
 
 /// The gradient estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -70,44 +76,6 @@ impl Operator {
     }
 }
 
-/// How texels outside the image are defined (notes section 2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Address {
-    /// Repeat: a tiling height map gives a tiling normal map.
-    Wrap,
-    /// Clamp to edge.
-    Clamp,
-    /// Mirrored repeat (the edge texel is repeated, as GL_MIRRORED_REPEAT).
-    Mirror,
-}
-
-impl Address {
-    /// The texel index that `i` (any integer) reads in a row of `n` texels.
-    #[inline]
-    pub fn index(self, i: i64, n: usize) -> usize {
-        let n = n as i64;
-        (match self {
-            Address::Wrap => i.rem_euclid(n),
-            Address::Clamp => i.clamp(0, n - 1),
-            Address::Mirror => {
-                let m = i.rem_euclid(2 * n);
-                if m >= n { 2 * n - 1 - m } else { m }
-            }
-        }) as usize
-    }
-}
-
-impl Address {
-    /// The same mode for the [`crate::filter`] resamplers (which also have a border mode).
-    pub fn filter_address(self) -> crate::filter::Address {
-        match self {
-            Address::Wrap => crate::filter::Address::Wrap,
-            Address::Clamp => crate::filter::Address::Clamp,
-            Address::Mirror => crate::filter::Address::Mirror,
-        }
-    }
-}
-
 /// Everything that turns a height field (one channel, in height units) into normals.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NormalParams {
@@ -118,12 +86,94 @@ pub struct NormalParams {
     pub scale: f64,
     /// DirectX convention: tangent +Y points down the image (green flipped).
     pub y_down: bool,
+    /// The CPU extension the kernels use (the detected best by default); the output is the same for every one.
+    pub cpu: CpuExtensions,
 }
+
+/// The largest slope multiplier: beyond it f32 slopes of ordinary height steps overflow.
+pub const MAX_SCALE: f64 = 1e30;
 
 impl NormalParams {
     /// Unit-free defaults: central differences, wrap, slope = height difference per texel.
     pub fn new(operator: Operator) -> Self {
-        NormalParams { operator, address: Address::Wrap, scale: 1.0, y_down: false }
+        NormalParams { operator, address: Address::Wrap, scale: 1.0, y_down: false, cpu: CpuExtensions::detect() }
+    }
+
+    /// Check the parameters: a finite scale of at most [`MAX_SCALE`], and an
+    /// address mode a height field has (no border: a height field has no value outside).
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming `scale` or `address`.
+    pub fn check(&self) -> Result<()> {
+        if !(self.scale.abs() <= MAX_SCALE) {
+            return Err(Error::parameter("scale", "at most 1e30 (strength x height range / texel size)", self.scale));
+        }
+        if self.address == Address::Border {
+            return Err(Error::parameter("address", "wrap, clamp or mirror", "border"));
+        }
+        Ok(())
+    }
+}
+
+/// The physical units of a height map, and the level-0 roughness of Toksvig
+/// chains: what a caller sets before any height is read, checked by
+/// [`Units::check`]; [`Units::scale`] gives [`NormalParams::scale`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Units {
+    /// Multiplies the slope (1: true physical slopes).
+    pub strength: f64,
+    /// World height of a height value of 1.
+    pub height_range: f64,
+    /// World width of one texel (overrides `size`).
+    pub texel_size: Option<f64>,
+    /// World width of the whole map: the texel size is size / width. Neither: 1.
+    pub size: Option<f64>,
+    /// Level-0 roughness for Toksvig mip chains.
+    pub roughness: Option<f32>,
+}
+
+impl Default for Units {
+    fn default() -> Self {
+        Units { strength: 1.0, height_range: 1.0, texel_size: None, size: None, roughness: None }
+    }
+}
+
+impl Units {
+    /// Check every field alone: positive finite lengths, a finite strength, a roughness in [0, 1].
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the field.
+    pub fn check(&self) -> Result<()> {
+        let positive = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(Error::parameter(name, "a positive number", v)) }
+        };
+        positive("height_range", self.height_range)?;
+        if !self.strength.is_finite() {
+            return Err(Error::parameter("strength", "a finite number", self.strength));
+        }
+        if let Some(t) = self.texel_size {
+            positive("texel_size", t)?;
+        }
+        if let Some(s) = self.size {
+            positive("size", s)?;
+        }
+        if let Some(r) = self.roughness
+            && !(0.0..=1.0).contains(&r)
+        {
+            return Err(Error::parameter("roughness", "in [0, 1]", r));
+        }
+        Ok(())
+    }
+
+    /// The slope multiplier for a map `width` texels wide ([`gradient_scale`]
+    /// of the texel size these units give).
+    pub fn scale(&self, width: u32) -> f64 {
+        let texel_size = match (self.texel_size, self.size) {
+            (Some(t), _) => t,
+            (None, Some(s)) => s / width as f64,
+            (None, None) => 1.0,
+        };
+        gradient_scale(self.strength, self.height_range, texel_size)
     }
 }
 
@@ -322,8 +372,9 @@ pub fn normal_mips(
     toksvig: Option<f32>,
 ) -> crate::Result<Vec<NormalLevel>> {
     use crate::mip::{MipOptions, Toksvig, build_mip_chain};
+    p.check()?;
     let base = normals(height, p);
-    let address = p.address.filter_address();
+    let address = p.address;
     let averaged = if mode == MipMode::Average || toksvig.is_some() {
         // unquantized n * 0.5 + 0.5, the mip library's normal-map representation
         let stored = encode(&base, NormalEncoding::Rgb8);
@@ -332,6 +383,7 @@ pub fn normal_mips(
             toksvig: toksvig.map(|r| Toksvig { base_roughness: r }),
             address_u: address,
             address_v: address,
+            cpu: p.cpu,
             ..MipOptions::for_image(&stored)
         };
         Some(build_mip_chain(&stored, &opts)?)
@@ -359,7 +411,8 @@ pub fn normal_mips(
                 .collect())
         }
         MipMode::Height => {
-            let opts = MipOptions { address_u: address, address_v: address, ..MipOptions::for_image(height) };
+            let opts =
+                MipOptions { address_u: address, address_v: address, cpu: p.cpu, ..MipOptions::for_image(height) };
             let chain = build_mip_chain(height, &opts)?;
             Ok(chain
                 .iter()
@@ -397,6 +450,27 @@ pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn checks_name_the_parameter() {
+        let name = |e: Error| match e.cause() {
+            Error::Parameter(p) => p.name,
+            other => panic!("{other}"),
+        };
+        let p = NormalParams::new(Operator::Sobel);
+        assert!(p.check().is_ok());
+        assert_eq!(name(NormalParams { scale: 1e31, ..p }.check().unwrap_err()), "scale");
+        assert_eq!(name(NormalParams { scale: f64::NAN, ..p }.check().unwrap_err()), "scale");
+        assert_eq!(name(NormalParams { address: Address::Border, ..p }.check().unwrap_err()), "address");
+        let u = Units::default();
+        assert!(u.check().is_ok());
+        assert_eq!(name(Units { height_range: 0.0, ..u }.check().unwrap_err()), "height_range");
+        assert_eq!(name(Units { strength: f64::INFINITY, ..u }.check().unwrap_err()), "strength");
+        assert_eq!(name(Units { texel_size: Some(-1.0), ..u }.check().unwrap_err()), "texel_size");
+        assert_eq!(name(Units { size: Some(f64::NAN), ..u }.check().unwrap_err()), "size");
+        assert_eq!(name(Units { roughness: Some(1.5), ..u }.check().unwrap_err()), "roughness");
+        assert_eq!(Units { size: Some(8.0), height_range: 3.0, ..u }.scale(4), 1.5);
+    }
 
     #[test]
     fn address_modes_follow_the_notes() {

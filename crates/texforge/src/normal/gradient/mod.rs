@@ -1,7 +1,8 @@
 //! Gradient operators and the height -> normal step, twice: a scalar f64
 //! reference that reads every tap through the address mode, and the fast
 //! path (padded rows in a ring buffer per band of rows, fixed-size blocks the
-//! compiler vectorizes, rayon over bands) that tests compare with it.
+//! compiler vectorizes (`portable.rs`) or explicit AVX2 (`avx2.rs`), chosen
+//! by [`NormalParams::cpu`], rayon over bands) that tests compare with it.
 //!
 //! Every operator is a list of [`Pair`]s of taps, the same list for both
 //! directions (the operators are symmetric under transposition):
@@ -12,9 +13,14 @@
 //! sum over pairs of 2 * along * w = 1 / norm. Powers of two where the
 //! operator allows it, so ramps come out exact.
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+mod portable;
+
 use rayon::prelude::*;
 
-use super::{Address, NormalParams, Operator};
+use super::{NormalParams, Operator};
+use crate::filter::Address;
 use crate::image::{Image, Semantic};
 
 /// Two taps on opposite sides of the centre, `along` texels away in the
@@ -110,9 +116,9 @@ pub fn normals_reference(height: &Image, p: &NormalParams) -> Image {
 /// What the per-texel finish needs: the factors from the sums to the
 /// tangent-space components.
 #[derive(Debug, Clone, Copy)]
-struct Finish {
-    kx: f32,
-    ky: f32,
+pub(super) struct Finish {
+    pub(super) kx: f32,
+    pub(super) ky: f32,
     /// 1 / (scale * norm): the z component of the unscaled vector in the steep path.
     kz: f32,
     sx_sign: f32,
@@ -136,7 +142,7 @@ impl Finish {
 
     /// Normals of a block of sums (one per texel) into `out` (3 values per texel).
     #[inline(always)]
-    fn block(&self, sx: &[f32; BLOCK], sy: &[f32; BLOCK], out: &mut [f32]) {
+    pub(super) fn block(&self, sx: &[f32; BLOCK], sy: &[f32; BLOCK], out: &mut [f32]) {
         const N: usize = BLOCK;
         let out: &mut [f32; 3 * N] = (&mut out[..3 * N]).try_into().expect("block");
         let (mut nx, mut ny, mut nz) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
@@ -175,73 +181,7 @@ impl Finish {
 }
 
 /// Texels per block in the fast path.
-const BLOCK: usize = 32;
-
-/// One output row from padded rows (each `w + 2r` long, texel x at x + r),
-/// `rows[r + d]` being image row y + d.
-#[inline(always)]
-fn row_general(rows: &[&[f32]], r: usize, pairs: &[Pair], fin: &Finish, out: &mut [f32]) {
-    let w = out.len() / 3;
-    let mut x0 = 0;
-    while x0 < w {
-        let n = BLOCK.min(w - x0);
-        let (mut sx, mut sy) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
-        for q in pairs {
-            let a = q.along;
-            let row = rows[(r as i64 + q.across) as usize];
-            let (plus, minus) = (&row[x0 + r + a..][..n], &row[x0 + r - a..][..n]);
-            for i in 0..n {
-                sx[i] += q.w * (plus[i] - minus[i]);
-            }
-            let col = (x0 as i64 + r as i64 + q.across) as usize;
-            let (plus, minus) = (&rows[r + a][col..][..n], &rows[r - a][col..][..n]);
-            for i in 0..n {
-                sy[i] += q.w * (plus[i] - minus[i]);
-            }
-        }
-        if n == BLOCK {
-            fin.block(&sx, &sy, &mut out[3 * x0..]);
-        } else {
-            let mut tmp = [0.0f32; 3 * BLOCK];
-            fin.block(&sx, &sy, &mut tmp);
-            out[3 * x0..3 * (x0 + n)].copy_from_slice(&tmp[..3 * n]);
-        }
-        x0 += n;
-    }
-}
-
-/// The 3x3 operators fused: smoothing (a0, a1, a0) across, [-1 0 1] along,
-/// all six differences in registers (about twice as fast as term passes).
-#[inline(always)]
-fn row_3x3(rows: &[&[f32]], a0: f32, a1: f32, fin: &Finish, out: &mut [f32]) {
-    let w = out.len() / 3;
-    let (pm, p0, pp) = (rows[0], rows[1], rows[2]);
-    let mut x0 = 0;
-    while x0 < w {
-        let n = BLOCK.min(w - x0);
-        let (mut sx, mut sy) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
-        if n == BLOCK {
-            let m: &[f32; BLOCK + 2] = pm[x0..x0 + BLOCK + 2].try_into().expect("row");
-            let c: &[f32; BLOCK + 2] = p0[x0..x0 + BLOCK + 2].try_into().expect("row");
-            let q: &[f32; BLOCK + 2] = pp[x0..x0 + BLOCK + 2].try_into().expect("row");
-            for i in 0..BLOCK {
-                sx[i] = a0 * (m[i + 2] - m[i]) + a1 * (c[i + 2] - c[i]) + a0 * (q[i + 2] - q[i]);
-                sy[i] = a0 * (q[i] - m[i]) + a1 * (q[i + 1] - m[i + 1]) + a0 * (q[i + 2] - m[i + 2]);
-            }
-            fin.block(&sx, &sy, &mut out[3 * x0..]);
-        } else {
-            for i in 0..n {
-                let j = x0 + i;
-                sx[i] = a0 * (pm[j + 2] - pm[j]) + a1 * (p0[j + 2] - p0[j]) + a0 * (pp[j + 2] - pp[j]);
-                sy[i] = a0 * (pp[j] - pm[j]) + a1 * (pp[j + 1] - pm[j + 1]) + a0 * (pp[j + 2] - pm[j + 2]);
-            }
-            let mut tmp = [0.0f32; 3 * BLOCK];
-            fin.block(&sx, &sy, &mut tmp);
-            out[3 * x0..3 * (x0 + n)].copy_from_slice(&tmp[..3 * n]);
-        }
-        x0 += n;
-    }
-}
+pub(super) const BLOCK: usize = 32;
 
 /// Copy image row `q` (any integer, through the address mode) into `dst`,
 /// padded with `r` addressed texels on each side.
@@ -284,10 +224,10 @@ fn band(height: &Image, p: &NormalParams, pairs: &[Pair], fin: &Finish, y0: usiz
         let rows: Vec<&[f32]> = (-(r as i64)..=r as i64).map(|d| ring[slot(y + d)].as_slice()).collect();
         match three {
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: `wide` is only set by `band_avx2`, which runs only on CPUs with AVX2
+            // SAFETY: `wide` is only set by `avx2::band`, which runs only on CPUs with AVX2
             Some((a0, a1)) if wide => unsafe { avx2::row_3x3(&rows, a0, a1, fin, out_row) },
-            Some((a0, a1)) => row_3x3(&rows, a0, a1, fin, out_row),
-            None => row_general(&rows, r, pairs, fin, out_row),
+            Some((a0, a1)) => portable::row_3x3(&rows, a0, a1, fin, out_row),
+            None => portable::row_general(&rows, r, pairs, fin, out_row),
         }
     }
 }
@@ -304,20 +244,15 @@ pub fn normals(height: &Image, p: &NormalParams) -> Image {
 }
 
 /// [`normals`] into an existing 3-channel image of the same size (no allocation).
+/// The kernels are `p.cpu`'s; every extension gives the same bits (no fused
+/// multiply-add), which a test checks.
 pub fn normals_into(height: &Image, p: &NormalParams, out: &mut Image) {
-    normals_impl(height, p, out, true);
-}
-
-/// [`normals_into`] with the wider vector units used when the CPU has them
-/// (`wide`) or not: both give the same bits (no fused multiply-add), which a
-/// test checks.
-pub fn normals_impl(height: &Image, p: &NormalParams, out: &mut Image, wide: bool) {
     assert_eq!(height.channels(), 1, "height fields have one channel");
     assert_eq!((out.width(), out.height(), out.channels()), (height.width(), height.height(), 3), "output size");
     let (w, h) = (height.width() as usize, height.height() as usize);
     let (pairs, norm) = stencil(p.operator);
     let fin = Finish::new(p, norm);
-    let avx2 = wide && has_avx2();
+    let avx2 = p.cpu.avx2();
     // bands of rows: enough for load balance, few enough that refilling the
     // ring at each band start costs nothing
     let rows_per_band = h.div_ceil(256).max(4);
@@ -325,137 +260,56 @@ pub fn normals_impl(height: &Image, p: &NormalParams, out: &mut Image, wide: boo
         let y0 = b * rows_per_band;
         #[cfg(target_arch = "x86_64")]
         if avx2 {
-            // SAFETY: the CPU has AVX2 (checked at run time just above)
-            unsafe { band_avx2(height, p, &pairs, &fin, y0, chunk) };
+            // SAFETY: `avx2()` says the CPU has AVX2
+            unsafe { avx2::band(height, p, &pairs, &fin, y0, chunk) };
             return;
         }
         band(height, p, &pairs, &fin, y0, chunk, false)
     });
 }
 
-#[cfg(target_arch = "x86_64")]
-fn has_avx2() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-fn has_avx2() -> bool {
-    false
-}
-
-/// [`band`] compiled for AVX2 (8 lanes instead of SSE2's 4). No FMA, so
-/// every operation rounds as in the baseline build.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn band_avx2(height: &Image, p: &NormalParams, pairs: &[Pair], fin: &Finish, y0: usize, out: &mut [f32]) {
-    band(height, p, pairs, fin, y0, out, true)
-}
-
-/// The fused 3x3 row with explicit 256-bit vectors: the same operations in
-/// the same order as [`row_3x3`] and [`Finish::block`] (IEEE sqrt and
-/// division, no FMA), so the same bits; the gain is the xyz interleave done
-/// with shuffles instead of scalar stores.
-#[cfg(target_arch = "x86_64")]
-mod avx2 {
-    use std::arch::x86_64::*;
-
-    use super::{BLOCK, Finish};
-
-    /// Eight texels' (x, y, z) from three vectors into 24 interleaved floats.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn store_xyz(x: __m256, y: __m256, z: __m256, out: &mut [f32; 24]) {
-        let rxy = _mm256_shuffle_ps::<0b10_00_10_00>(x, y); // x0 x2 y0 y2
-        let ryz = _mm256_shuffle_ps::<0b11_01_11_01>(y, z); // y1 y3 z1 z3
-        let rzx = _mm256_shuffle_ps::<0b11_01_10_00>(z, x); // z0 z2 x1 x3
-        let r03 = _mm256_shuffle_ps::<0b10_00_10_00>(rxy, rzx); // x0 y0 z0 x1
-        let r14 = _mm256_shuffle_ps::<0b11_01_10_00>(ryz, rxy); // y1 z1 x2 y2
-        let r25 = _mm256_shuffle_ps::<0b11_01_11_01>(rzx, ryz); // z2 x3 y3 z3
-        let p = out.as_mut_ptr();
-        // SAFETY: `out` holds 24 floats; unaligned stores
-        unsafe {
-            _mm256_storeu_ps(p, _mm256_permute2f128_ps::<0x20>(r03, r14));
-            _mm256_storeu_ps(p.add(8), _mm256_permute2f128_ps::<0x30>(r25, r03));
-            _mm256_storeu_ps(p.add(16), _mm256_permute2f128_ps::<0x31>(r14, r25));
-        }
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn load(s: &[f32], i: usize) -> __m256 {
-        let s: &[f32; 8] = s[i..i + 8].try_into().expect("8 lanes");
-        // SAFETY: 8 floats, unaligned load
-        unsafe { _mm256_loadu_ps(s.as_ptr()) }
-    }
-
-    /// [`super::row_3x3`] for CPUs with AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) fn row_3x3(rows: &[&[f32]], a0: f32, a1: f32, fin: &Finish, out: &mut [f32]) {
-        let w = out.len() / 3;
-        let (pm, p0, pp) = (rows[0], rows[1], rows[2]);
-        let full = w / BLOCK * BLOCK;
-        let (va0, va1) = (_mm256_set1_ps(a0), _mm256_set1_ps(a1));
-        let (kx, ky, one, max) =
-            (_mm256_set1_ps(fin.kx), _mm256_set1_ps(fin.ky), _mm256_set1_ps(1.0), _mm256_set1_ps(f32::MAX));
-        for (bi, out_block) in out[..3 * full].chunks_exact_mut(3 * BLOCK).enumerate() {
-            let x0 = bi * BLOCK;
-            let m = &pm[x0..x0 + BLOCK + 2];
-            let c = &p0[x0..x0 + BLOCK + 2];
-            let q = &pp[x0..x0 + BLOCK + 2];
-            let mut n = [[_mm256_setzero_ps(); 3]; BLOCK / 8];
-            let mut sums = [[_mm256_setzero_ps(); 2]; BLOCK / 8];
-            let mut steep = _mm256_setzero_ps();
-            for (k, (nk, sk)) in n.iter_mut().zip(sums.iter_mut()).enumerate() {
-                let i = 8 * k;
-                let (m0, m1, m2) = (load(m, i), load(m, i + 1), load(m, i + 2));
-                let (c0, c2) = (load(c, i), load(c, i + 2));
-                let (q0, q1, q2) = (load(q, i), load(q, i + 1), load(q, i + 2));
-                // a0 (m2 - m0) + a1 (c2 - c0) + a0 (q2 - q0), left to right
-                let sx = _mm256_add_ps(
-                    _mm256_add_ps(_mm256_mul_ps(va0, _mm256_sub_ps(m2, m0)), _mm256_mul_ps(va1, _mm256_sub_ps(c2, c0))),
-                    _mm256_mul_ps(va0, _mm256_sub_ps(q2, q0)),
-                );
-                let sy = _mm256_add_ps(
-                    _mm256_add_ps(_mm256_mul_ps(va0, _mm256_sub_ps(q0, m0)), _mm256_mul_ps(va1, _mm256_sub_ps(q1, m1))),
-                    _mm256_mul_ps(va0, _mm256_sub_ps(q2, m2)),
-                );
-                let a = _mm256_mul_ps(kx, sx);
-                let b = _mm256_mul_ps(ky, sy);
-                let l2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a, a), _mm256_mul_ps(b, b)), one);
-                let inv = _mm256_div_ps(one, _mm256_sqrt_ps(l2));
-                steep = _mm256_or_ps(steep, _mm256_cmp_ps::<_CMP_GT_OQ>(l2, max));
-                *nk = [_mm256_mul_ps(a, inv), _mm256_mul_ps(b, inv), inv];
-                *sk = [sx, sy];
-            }
-            let out_block: &mut [f32; 3 * BLOCK] = out_block.try_into().expect("block");
-            if _mm256_movemask_ps(steep) != 0 {
-                // the rare steep block: the scalar finish decides for all 32 texels, as in the baseline
-                let (mut sx, mut sy) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
-                for (k, sk) in sums.iter().enumerate() {
-                    // SAFETY: 8 floats at 8 k within a 32-float array
-                    unsafe {
-                        _mm256_storeu_ps(sx.as_mut_ptr().add(8 * k), sk[0]);
-                        _mm256_storeu_ps(sy.as_mut_ptr().add(8 * k), sk[1]);
-                    }
-                }
-                fin.block(&sx, &sy, out_block);
-                continue;
-            }
-            for (nk, dst) in n.iter().zip(out_block.chunks_exact_mut(24)) {
-                store_xyz(nk[0], nk[1], nk[2], dst.try_into().expect("8 texels"));
-            }
-        }
-        if full < w {
-            // the tail, fewer than BLOCK texels: the portable code on the last texels
-            let rows_tail: Vec<&[f32]> = rows.iter().map(|r| &r[full..]).collect();
-            super::row_3x3(&rows_tail, a0, a1, fin, &mut out[3 * full..]);
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::{CpuExtensions, against_portable};
+
+    /// Smooth shape plus texel noise: every operator term matters.
+    fn field(w: u32, h: u32) -> Image {
+        Image::from_fn(w, h, 1, |x, y, _| {
+            let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
+            let noise = (x.wrapping_mul(0x9E37_79B9) ^ y.wrapping_mul(0x85EB_CA6B)) >> 8;
+            0.3 * (6.0 * u).sin() * (4.0 * v + 1.0).cos() + 0.05 * (noise as f32 / (1u32 << 24) as f32)
+        })
+    }
+
+    /// The normals of `height` through `cpu`'s kernels.
+    fn normals_on(cpu: CpuExtensions, height: &Image, p: &NormalParams) -> Image {
+        let mut out = Image::new(height.width(), height.height(), 3);
+        normals_into(height, &NormalParams { cpu, ..*p }, &mut out);
+        out
+    }
+
+    against_portable!(
+        fn wide_vector_path_gives_the_same_bits_as_the_baseline(|cpu| {
+            let f = field(67, 23);
+            let same = |a: &Image, b: &Image| a.data().iter().zip(b.data()).all(|(x, y)| x.to_bits() == y.to_bits());
+            for op in Operator::ALL {
+                for scale in [3.0, 1e22] {
+                    let p = NormalParams { address: Address::Mirror, scale, ..NormalParams::new(op) };
+                    assert!(same(&normals_on(cpu, &f, &p), &normals_on(CpuExtensions::None, &f, &p)), "{op:?}");
+                }
+                // one spike, steep enough to overflow f32 squares: the block around it
+                // takes the steep path and the rest of the row does not, in both paths
+                let mut spike = Image::new(101, 9, 1);
+                spike.data_mut()[4 * 101 + 40] = 1.0;
+                let p = NormalParams { address: Address::Wrap, scale: 1e30, y_down: true, ..NormalParams::new(op) };
+                let a = normals_on(cpu, &spike, &p);
+                assert!(same(&a, &normals_on(CpuExtensions::None, &spike, &p)), "{op:?} spike");
+                assert!(a.data().chunks_exact(3).any(|n| n[2] < 1e-10), "{op:?}: the spike is steep");
+                assert!(a.data().chunks_exact(3).filter(|n| n == &[0.0, 0.0, 1.0]).count() > 101 * 9 / 2);
+            }
+        })
+    );
 
     #[test]
     fn every_operator_has_ramp_response_one() {
