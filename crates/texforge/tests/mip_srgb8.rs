@@ -4,7 +4,7 @@
 use texforge::filter::{Address, KAISER_DEFAULT, Kernel};
 use texforge::image::{ColorSpace, Image, Texture, srgb};
 use texforge::io::{self, Encoding, ReadOptions};
-use texforge::mip::{self, MipOptions, Source};
+use texforge::mip::{self, CpuExtensions, MipOptions, Source};
 
 fn codes(w: u32, h: u32, channels: usize, seed: u64) -> Vec<u8> {
     (0..w as u64 * h as u64 * channels as u64)
@@ -95,12 +95,16 @@ fn fast_path_bytes_equal_the_f32_path() {
             for from in [Source::Previous, Source::Base] {
                 for address in [Address::Mirror, Address::Wrap, Address::Clamp, Address::Border] {
                     let o = MipOptions { kernel, from, address_u: address, address_v: address, ..Default::default() };
-                    let fast = mip::build_mip_levels_srgb8(&src, w, h, c, &o).unwrap();
                     let slow = via_f32_and_png(&src, w, h, c, &o, dir.path());
-                    assert_eq!(fast.len() + 1, slow.len());
                     assert_eq!(slow[0], src, "level 0 is the input");
-                    for (l, (a, b)) in fast.iter().zip(&slow[1..]).enumerate() {
-                        assert!(a == b, "{w}x{h}x{c} {kernel} {from:?} {address:?}: level {} differs", l + 1);
+                    // the fast path on every extension this CPU has (the f32 path on the detected one)
+                    for cpu in CpuExtensions::supported() {
+                        let fast = mip::build_mip_levels_srgb8(&src, w, h, c, &MipOptions { cpu, ..o }).unwrap();
+                        assert_eq!(fast.len() + 1, slow.len());
+                        for (l, (a, b)) in fast.iter().zip(&slow[1..]).enumerate() {
+                            let at = format!("{w}x{h}x{c} {kernel} {from:?} {address:?} {}", cpu.name());
+                            assert!(a == b, "{at}: level {} differs", l + 1);
+                        }
                     }
                 }
             }

@@ -207,6 +207,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         coverage: args.coverage,
         normal_map: args.normal_map,
         toksvig: args.toksvig.then_some(Toksvig { base_roughness: args.roughness }),
+        ..MipOptions::default()
     };
     opts.check().map_err(|e| CliError::from(e.at(input)))?;
     let out_format = match target {
