@@ -105,7 +105,7 @@ impl NormalParams {
     /// # Errors
     /// [`Error::Parameter`] naming `scale` or `address`.
     pub fn check(&self) -> Result<()> {
-        if !(self.scale.abs() <= MAX_SCALE) {
+        if !self.scale.is_finite() || self.scale.abs() > MAX_SCALE {
             return Err(Error::parameter("scale", "at most 1e30 (strength x height range / texel size)", self.scale));
         }
         if self.address == Address::Border {
