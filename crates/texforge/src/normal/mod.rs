@@ -204,7 +204,9 @@ pub fn height_channel(image: &Image, channel: HeightChannel) -> Result<Image, St
         (HeightChannel::Luma, _) => None,
         (HeightChannel::A, 2) => Some(1),
         (HeightChannel::A, 4) => Some(3),
-        (HeightChannel::A, _) => return Err(format!("--channel a: the image has no alpha channel ({c} channel(s))")),
+        (HeightChannel::A, _) => {
+            return Err(format!("height channel a: the image has no alpha channel ({c} channel(s))"));
+        }
         // gray (and gray + alpha): r, g and b are all the gray value
         (_, 1 | 2) => Some(0),
         (HeightChannel::R, _) => Some(0),
