@@ -13,8 +13,9 @@ use glam::{Vec2, Vec3};
 use super::{BenchConfig, Table, on_threads, sig, time_best};
 use texforge::env::{EnvMap, Projection};
 use texforge::image::Image;
-use texforge::lightmap::trace::Tracer;
-use texforge::lightmap::{BakeOptions, Light, MeshLightmap, Resolution, Scene, SceneMesh, Settings, SkySampling, bake};
+use texforge::lightmap::{
+    BakeOptions, Light, MeshLightmap, Resolution, Scene, SceneMesh, Settings, SkySampling, Tracer, bake,
+};
 use texforge::mesh::Mesh;
 
 /// CPU time (user + system) this process has used, from /proc/self/stat
@@ -309,7 +310,8 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     );
     for &n in counts {
         for a in analytic_scenes(res, n) {
-            let (secs, cpu, maps) = on_threads(cfg.threads, || timed(|| bake(&a.scene, &opts, &|_| {})));
+            let (secs, cpu, maps) =
+                on_threads(cfg.threads, || timed(|| bake(&a.scene, &opts, &|_| {}).expect("a valid bench scene")));
             let (rms, max) = errors(&maps[0], &a.reference);
             t.row(vec![
                 a.name.into(),
@@ -325,8 +327,9 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
 
     let room_res = if quick { 12 } else { 48 };
     let ref_samples = if quick { 64 } else { 2048 };
-    let (ref_secs, reference) =
-        on_threads(cfg.threads, || time_best(1, || bake(&room_scene(room_res, ref_samples, 99), &opts, &|_| {})));
+    let (ref_secs, reference) = on_threads(cfg.threads, || {
+        time_best(1, || bake(&room_scene(room_res, ref_samples, 99), &opts, &|_| {}).expect("a valid bench scene"))
+    });
     let reference = &reference[0];
     let mut r = Table::new(
         "Light maps: a room with a window (sky 0.8, sun, two boxes, 3 bounces)",
@@ -351,7 +354,8 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     for &n in room_counts {
         let scene = room_scene(room_res, n, 1);
         for threads in [1, cfg.threads] {
-            let (secs, cpu, maps) = on_threads(threads, || timed(|| bake(&scene, &opts, &|_| {})));
+            let (secs, cpu, maps) =
+                on_threads(threads, || timed(|| bake(&scene, &opts, &|_| {}).expect("a valid bench scene")));
             let (rms, max) = errors_vs(&maps[0], reference);
             let rays = maps[0].stats.rays;
             r.row(vec![
@@ -449,7 +453,8 @@ fn sun_sky_table(cfg: &BenchConfig) -> Table {
             let mut s = scene.clone();
             s.settings.samples = n;
             let opts = BakeOptions { padding: 0, sky_sampling: sampling, ..Default::default() };
-            let (secs, _, maps) = on_threads(cfg.threads, || timed(|| bake(&s, &opts, &|_| {})));
+            let (secs, _, maps) =
+                on_threads(cfg.threads, || timed(|| bake(&s, &opts, &|_| {}).expect("a valid bench scene")));
             let (rms, max) = errors(&maps[0], |_, _| reference);
             let values: Vec<f32> = maps[0].light.data().chunks(3).map(|c| c[0]).collect();
             let above = |k: f64| values.iter().filter(|&&v| v as f64 > k).count();
@@ -490,7 +495,7 @@ fn ray_table(cfg: &BenchConfig) -> Table {
     let t0 = Instant::now();
     let tracer = Tracer::new(&tris);
     let build = t0.elapsed().as_secs_f64();
-    let mut rng = texforge::lightmap::sample::Rng::new(&[5]);
+    let mut rng = QueryRng::new(5);
     let queries: Vec<(Vec3, Vec3)> = (0..rays)
         .map(|_| {
             let o = Vec3::new(rng.f32(), 0.5, rng.f32());
@@ -517,4 +522,24 @@ fn ray_table(cfg: &BenchConfig) -> Table {
         ]);
     }
     t
+}
+
+/// The ray queries' generator: SplitMix64 from one key (the numbers the
+/// baker's own generator gives for the key [5]; the table's rays stay the same).
+struct QueryRng(u64);
+
+impl QueryRng {
+    fn mix(mut z: u64) -> u64 {
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn new(key: u64) -> Self {
+        QueryRng(Self::mix(0x9e37_79b9_7f4a_7c15 ^ key).wrapping_add(0x9e37_79b9_7f4a_7c15))
+    }
+    /// Uniform in [0, 1): 24 random bits.
+    fn f32(&mut self) -> f32 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        (Self::mix(self.0) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+    }
 }

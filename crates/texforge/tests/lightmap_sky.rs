@@ -42,7 +42,7 @@ fn scene(sky_map: Option<Image>, lights: Vec<Light>, res: u32, samples: u32) -> 
 
 fn red(scene: &Scene, sampling: SkySampling) -> Vec<f64> {
     let opts = BakeOptions { padding: 0, sky_sampling: sampling, ..Default::default() };
-    let maps = bake(scene, &opts, &|_| {});
+    let maps = bake(scene, &opts, &|_| {}).unwrap();
     assert!(maps[0].mask.data().iter().all(|&m| m == 1.0));
     maps[0].light.data().chunks(3).map(|c| c[0] as f64).collect()
 }

@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::{CliError, InputArgs, Outputs, format_label, wrote_line};
+use texforge::error::ResultExt;
 use texforge::image::{Image, Texture};
 use texforge::io::atomic;
-use texforge::lightmap::scene::SceneOptions;
-use texforge::lightmap::{self, BakeOptions, Scene, output};
-use texforge::mesh::write;
+use texforge::lightmap::{self, BakeOptions, Scene, SceneOptions};
+use texforge::mesh::{write_glb, write_obj};
 
 #[derive(Debug, Args)]
 pub struct LightmapArgs {
@@ -74,6 +74,8 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
     if args.mesh_out.is_some() && !args.unwrap {
         return Err(CliError::Usage("--mesh-out writes unwrapped meshes: it needs --unwrap".into()));
     }
+    let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch, ..Default::default() };
+    opts.check()?;
     let scene_opts =
         SceneOptions { unwrap: args.unwrap.then_some(args.padding.max(2)), read: args.input.read_options() };
     let scene = Scene::load_with(&args.scene, &scene_opts)?;
@@ -91,7 +93,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 t.push(None);
                 continue;
             };
-            let encoding = output::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
+            let encoding = lightmap::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
             atomic::check_parent(&path).map_err(CliError::arg)?;
             t.push(Some((path, encoding)));
         }
@@ -139,13 +141,12 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
             args.scene.display()
         );
     }
-    let opts = BakeOptions { padding: args.padding, ao: args.ao.is_some(), stitch: args.stitch, ..Default::default() };
-    let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n));
+    let maps = lightmap::bake(&scene, &opts, &|n| bar.inc(n)).at(&args.scene)?;
     bar.finish_and_clear();
     // the light, AO, mask and mesh files of every mesh appear together
     let mut outputs = Outputs::begin();
     let mut write = |path: &Path, image: &Image, meaning: &str, encoding| -> Result<(), CliError> {
-        output::write_map(path, image, meaning, encoding)?;
+        lightmap::write_map(path, image, meaning, encoding)?;
         let tex = Texture::single(image.clone());
         outputs.wrote(wrote_line(path, &format_label(&tex, encoding), &tex));
         Ok(())
@@ -193,8 +194,8 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
         if let Some((p, format)) = mt {
             let mesh = &scene.meshes.iter().find(|m| m.mesh.name == map.name).expect("baked mesh").mesh;
             let (written, what) = match format {
-                MeshFormat::Glb => (write::write_glb(p, mesh)?, "glTF"),
-                MeshFormat::Obj => (write::write_obj(p, mesh)?, "OBJ"),
+                MeshFormat::Glb => (write_glb(p, mesh)?, "glTF"),
+                MeshFormat::Obj => (write_obj(p, mesh)?, "OBJ"),
             };
             let set = if *format == MeshFormat::Glb { "TEXCOORD_1" } else { "light-map UVs as vt" };
             mesh_lines.push(format!("wrote {} ({what}, {} vertices, {set})", p.display(), written.vertices));

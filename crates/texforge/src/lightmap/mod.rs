@@ -14,23 +14,27 @@
 //! row in parallel; every random number comes from a hash of (seed, mesh,
 //! texel, sample), so output is byte-identical on any thread count.
 
-pub mod integrate;
-pub mod output;
-pub mod raster;
-pub mod sample;
-pub mod scene;
-pub mod seams;
-pub mod sky;
-pub mod trace;
+mod integrate;
+mod output;
+mod raster;
+mod sample;
+mod scene;
+mod seams;
+mod sky;
+mod trace;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-pub use scene::{Light, Resolution, Scene, SceneMesh, Settings};
+pub use output::{EXR_ATTRIBUTE, encoding_for, write_map};
+pub use scene::{Light, Resolution, Scene, SceneMesh, SceneOptions, Settings};
 pub use sky::SkySampling;
+/// BVH ray casting, public for the bench's ray-throughput table.
+pub use trace::{Hit, Tracer};
 
+use crate::error::{Error, Result};
 use crate::image::{Image, Semantic};
 use integrate::World;
 use raster::{Coverage, texel_samples};
@@ -52,6 +56,23 @@ pub struct BakeOptions {
     /// How an environment-map sky is sampled (a constant sky is always cosine-sampled).
     pub sky_sampling: SkySampling,
 }
+
+impl BakeOptions {
+    /// Check the parameters before any input is read.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the field (`padding`: at most the largest map side).
+    pub fn check(&self) -> Result<()> {
+        // more passes than a map side has texels change nothing
+        if self.padding > MAX_PADDING {
+            return Err(Error::parameter("padding", format!("at most {MAX_PADDING}"), self.padding));
+        }
+        Ok(())
+    }
+}
+
+/// The most dilation passes: the largest light-map side.
+const MAX_PADDING: u32 = 16384;
 
 impl Default for BakeOptions {
     fn default() -> Self {
@@ -161,7 +182,13 @@ pub fn total_rows(scene: &Scene) -> u64 {
 }
 
 /// Bake every mesh with `bake = true`; `progress(rows)` is called as rows finish.
-pub fn bake(scene: &Scene, opts: &BakeOptions, progress: &(dyn Fn(u64) + Sync)) -> Vec<MeshLightmap> {
+///
+/// # Errors
+/// A scene that breaks one of the baker's invariants ([`Scene::validate`])
+/// or options out of range ([`BakeOptions::check`]), before any work.
+pub fn bake(scene: &Scene, opts: &BakeOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<MeshLightmap>> {
+    opts.check()?;
+    scene.validate()?;
     let world = World::new(scene, opts.sky_sampling);
     let ao_distance = scene.settings.ao_distance.unwrap_or_else(|| {
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
@@ -181,7 +208,7 @@ pub fn bake(scene: &Scene, opts: &BakeOptions, progress: &(dyn Fn(u64) + Sync)) 
         let (w, h) = resolution_of(scene, m);
         out.push(bake_mesh(&world, scene, mi, w, h, ao_distance, opts, progress));
     }
-    out
+    Ok(out)
 }
 
 struct TexelResult {
@@ -313,7 +340,7 @@ fn bake_mesh(
 /// `passes` rounds of dilation: each texel not yet valid that has a valid
 /// 8-neighbour takes their mean (in a fixed order) and becomes valid for the
 /// next round. Returns how many texels were filled.
-pub fn dilate(images: &mut [&mut Image], valid: &mut [bool], passes: u32) -> u64 {
+pub(crate) fn dilate(images: &mut [&mut Image], valid: &mut [bool], passes: u32) -> u64 {
     let (w, h) = (images[0].width() as i64, images[0].height() as i64);
     let mut filled = 0;
     for _ in 0..passes {

@@ -5,7 +5,7 @@
 //! Texel (x, y) is the square [x, x + 1] x [y, y + 1] in pixel coordinates
 //! (u W, v H): texel centres at +0.5, row 0 at the top (v = 0).
 
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 
 use super::sample::{Rng, stratum};
 use super::trace::inset;
@@ -70,7 +70,6 @@ pub fn barycentric(t: &[Vec2; 3], p: Vec2) -> Option<[f32; 3]> {
 #[derive(Debug, Clone)]
 pub struct Coverage {
     pub width: u32,
-    pub height: u32,
     /// Triangles of texel i are `tris[offsets[i]..offsets[i + 1]]`, ascending.
     pub offsets: Vec<u32>,
     pub tris: Vec<u32>,
@@ -107,7 +106,7 @@ impl Coverage {
         for i in 1..offsets.len() {
             offsets[i] += offsets[i - 1];
         }
-        Coverage { width, height, offsets, tris: pairs.into_iter().map(|(_, t)| t).collect() }
+        Coverage { width, offsets, tris: pairs.into_iter().map(|(_, t)| t).collect() }
     }
 
     pub fn texel(&self, x: u32, y: u32) -> &[u32] {
@@ -200,11 +199,6 @@ pub fn texel_samples(
         }
     }
     (points, overlap)
-}
-
-/// Interpolate a per-vertex attribute.
-pub fn lerp3(v: &[Vec3; 3], b: [f32; 3]) -> Vec3 {
-    v[0] * b[0] + v[1] * b[1] + v[2] * b[2]
 }
 
 #[cfg(test)]

@@ -7,15 +7,19 @@
 //! side (both formats' convention); a transform with a negative determinant
 //! swaps the winding back so fronts stay fronts.
 
-pub mod material;
-pub mod unwrap;
-pub mod write;
+pub(crate) mod material;
+pub(crate) mod unwrap;
+mod write;
+
+pub use material::{FileMaterials, Material, TextureRef, Wrap};
+pub use unwrap::{UnwrapOptions, UnwrapReport, unwrap};
+pub use write::{Written, write_glb, write_obj};
 
 use std::path::Path;
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, ResultExt};
 
 /// Which UV set of the file is the light-map set.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -77,34 +81,34 @@ impl Mesh {
         }
     }
 
-    /// Check the indices and that every position, normal and UV is finite;
-    /// `path` names the file in errors, the message names the mesh and index.
-    pub fn validate(&self, path: &Path) -> Result<()> {
+    /// Check the indices and that every position, normal and UV is finite
+    /// (the message names the mesh and the index).
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] for the first bad attribute or index.
+    pub fn validate(&self) -> Result<()> {
         let n = self.positions.len();
         if (self.uvs.len() != n && !self.uvs.is_empty())
             || self.normals.as_ref().is_some_and(|v| v.len() != n)
             || self.material_uvs.as_ref().is_some_and(|v| v.len() != n)
         {
-            return Err(Error::invalid(format!("mesh '{}': attribute counts differ", self.name)).at(path));
+            return Err(Error::invalid(format!("mesh '{}': attribute counts differ", self.name)));
         }
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
             let p = self.positions[i];
             return Err(Error::invalid(format!(
                 "mesh '{}': vertex {i} has a non-finite position ({}, {}, {})",
                 self.name, p.x, p.y, p.z
-            ))
-            .at(path));
+            )));
         }
         if let Some(i) = self.uvs.iter().position(|p| !p.is_finite()) {
-            return Err(Error::invalid(format!("mesh '{}': vertex {i} has a non-finite UV", self.name)).at(path));
+            return Err(Error::invalid(format!("mesh '{}': vertex {i} has a non-finite UV", self.name)));
         }
         if let Some(i) = self.normals.iter().flatten().position(|p| !p.is_finite()) {
-            return Err(Error::invalid(format!("mesh '{}': vertex {i} has a non-finite normal", self.name)).at(path));
+            return Err(Error::invalid(format!("mesh '{}': vertex {i} has a non-finite normal", self.name)));
         }
         if let Some((t, _)) = self.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&i| i as usize >= n)) {
-            return Err(
-                Error::invalid(format!("mesh '{}': triangle {t} indexes past the {n} vertices", self.name)).at(path)
-            );
+            return Err(Error::invalid(format!("mesh '{}': triangle {t} indexes past the {n} vertices", self.name)));
         }
         Ok(())
     }
@@ -157,6 +161,10 @@ impl Mesh {
 
 /// Load the mesh file at `path` (.obj, .gltf, .glb) as one mesh named `name`
 /// (all objects / primitives of the file merged), transformed and validated.
+///
+/// # Errors
+/// What is wrong with the file, at its path (a glTF buffer or image file it
+/// names, at that file's path).
 pub fn load(path: &Path, name: &str, opts: &LoadOptions) -> Result<Mesh> {
     let needs = material::Needs { base: false, emissive: false };
     Ok(load_with_materials(path, name, opts, needs, &crate::io::ReadOptions::default())?.0)
@@ -164,7 +172,17 @@ pub fn load(path: &Path, name: &str, opts: &LoadOptions) -> Result<Mesh> {
 
 /// [`load`], with the glTF file's materials (None for OBJ: its materials
 /// come from the scene); `needs` says which textures to read, with `read`.
-pub fn load_with_materials(
+pub(crate) fn load_with_materials(
+    path: &Path,
+    name: &str,
+    opts: &LoadOptions,
+    needs: material::Needs,
+    read: &crate::io::ReadOptions,
+) -> Result<(Mesh, Option<material::FileMaterials>)> {
+    load_file(path, name, opts, needs, read).at(path)
+}
+
+fn load_file(
     path: &Path,
     name: &str,
     opts: &LoadOptions,
@@ -178,12 +196,12 @@ pub fn load_with_materials(
             let (m, f) = load_gltf(path, name, &opts.uv_set, opts.allow_missing_uvs, needs, read)?;
             (m, Some(f))
         }
-        _ => return Err(Error::unsupported("mesh files must be .obj, .gltf or .glb").at(path)),
+        _ => return Err(Error::unsupported("mesh files must be .obj, .gltf or .glb")),
     };
     // refuse bad input before the transform can hide it (or create it: overflow)
-    mesh.validate(path)?;
+    mesh.validate()?;
     mesh.transform(opts.transform);
-    mesh.validate(path)?;
+    mesh.validate()?;
     Ok((mesh, materials))
 }
 
@@ -191,14 +209,14 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
     if let UvSet::Index(i) = uv_set
         && *i != 0
     {
-        return Err(Error::invalid(format!("mesh '{name}': OBJ files hold one UV set (0), not {i}")).at(path));
+        return Err(Error::invalid(format!("mesh '{name}': OBJ files hold one UV set (0), not {i}")));
     }
-    let file = std::fs::File::open(path).map_err(|e| Error::Io(e).at(path))?;
+    let file = std::fs::File::open(path)?;
     let mut reader = std::io::BufReader::new(file);
     let opts = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
     // materials come from the scene file, so .mtl files are never opened
     let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
-        .map_err(|e| Error::decode(format!("OBJ: {e}")).at(path))?;
+        .map_err(|e| Error::decode(format!("OBJ: {e}")))?;
     let mut mesh = Mesh::empty_for_loading(name);
     let mut missing = false;
     for model in &models {
@@ -209,11 +227,7 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
         }
         if m.texcoords.len() != count * 2 {
             if !allow_missing {
-                return Err(no_uvs(
-                    path,
-                    name,
-                    &format!("OBJ object '{}' has no texture coordinates (vt)", model.name),
-                ));
+                return Err(no_uvs(name, &format!("OBJ object '{}' has no texture coordinates (vt)", model.name)));
             }
             missing = true;
         }
@@ -232,7 +246,7 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
         mesh.triangles.extend(m.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
     }
     if mesh.triangles.is_empty() {
-        return Err(Error::invalid(format!("mesh '{name}': the OBJ file holds no triangles")).at(path));
+        return Err(Error::invalid(format!("mesh '{name}': the OBJ file holds no triangles")));
     }
     if missing {
         mesh.uvs.clear(); // some object lacked UVs: the whole mesh gets unwrapped
@@ -242,8 +256,8 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
     Ok(mesh)
 }
 
-fn no_uvs(path: &Path, name: &str, what: &str) -> Error {
-    Error::invalid(format!("mesh '{name}' has no light-map UVs: {what} (bake with --unwrap to generate them)")).at(path)
+fn no_uvs(name: &str, what: &str) -> Error {
+    Error::invalid(format!("mesh '{name}' has no light-map UVs: {what} (bake with --unwrap to generate them)"))
 }
 
 /// Node instances a glTF scene may expand to (nodes shared by several parents multiply).
@@ -257,11 +271,11 @@ fn load_gltf(
     needs: material::Needs,
     read: &crate::io::ReadOptions,
 ) -> Result<(Mesh, material::FileMaterials)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::Io(e).at(path))?;
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::decode(format!("glTF: {e}")).at(path))?;
+    let bytes = std::fs::read(path)?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::decode(format!("glTF: {e}")))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
-        .map_err(|e| Error::decode(format!("glTF buffers: {e}")).at(path))?;
+        .map_err(|e| Error::decode(format!("glTF buffers: {e}")))?;
     let set = match uv_set {
         UvSet::Default => 1,
         UvSet::Index(i) => *i,
@@ -286,15 +300,13 @@ fn load_gltf(
                 return Err(Error::invalid(format!(
                     "mesh '{name}': glTF node {} is its own ancestor (a cycle in the node hierarchy)",
                     node.index()
-                ))
-                .at(path));
+                )));
             }
             visits += 1;
             if visits > MAX_NODE_VISITS {
                 return Err(Error::invalid(format!(
                     "mesh '{name}': the glTF node hierarchy expands to over {MAX_NODE_VISITS} node instances"
-                ))
-                .at(path));
+                )));
             }
             path_nodes.push(node.index());
             let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
@@ -312,12 +324,12 @@ fn load_gltf(
         for (pi, prim) in gmesh.primitives().enumerate() {
             let what = format!("glTF mesh {} primitive {pi}", gmesh.name().unwrap_or(&gmesh.index().to_string()));
             if prim.mode() != gltf::mesh::Mode::Triangles {
-                return Err(Error::unsupported(format!("mesh '{name}': {what} is not a triangle list")).at(path));
+                return Err(Error::unsupported(format!("mesh '{name}': {what} is not a triangle list")));
             }
             let reader = prim.reader(|b| Some(&buffers[b.index()]));
             let positions: Vec<Vec3> = reader
                 .read_positions()
-                .ok_or_else(|| Error::invalid(format!("mesh '{name}': {what} has no POSITION")).at(path))?
+                .ok_or_else(|| Error::invalid(format!("mesh '{name}': {what} has no POSITION")))?
                 .map(Vec3::from)
                 .collect();
             let uvs: Vec<Vec2> = match reader.read_tex_coords(set) {
@@ -332,11 +344,11 @@ fn load_gltf(
                     } else {
                         ""
                     };
-                    return Err(no_uvs(path, name, &format!("{what} has no TEXCOORD_{set}{hint}")));
+                    return Err(no_uvs(name, &format!("{what} has no TEXCOORD_{set}{hint}")));
                 }
             };
             if uvs.len() != positions.len() {
-                return Err(Error::invalid(format!("mesh '{name}': {what}: TEXCOORD count differs")).at(path));
+                return Err(Error::invalid(format!("mesh '{name}': {what}: TEXCOORD count differs")));
             }
             let normals: Option<Vec<Vec3>> = reader.read_normals().map(|n| n.map(Vec3::from).collect());
             let indices: Vec<u32> = match reader.read_indices() {
@@ -357,7 +369,7 @@ fn load_gltf(
                 uvs,
             };
             // validate before the node transform (bad indices, NaN in the file)
-            part.validate(path).map_err(|e| match e.cause() {
+            part.validate().map_err(|e| match e.cause() {
                 Error::InvalidInput(_) => e.map_message(|m| format!("{m} (in {what}, before merging)")),
                 _ => e,
             })?;
@@ -381,7 +393,7 @@ fn load_gltf(
         }
     }
     if mesh.triangles.is_empty() {
-        return Err(Error::invalid(format!("mesh '{name}': the glTF file holds no triangles")).at(path));
+        return Err(Error::invalid(format!("mesh '{name}': the glTF file holds no triangles")));
     }
     if missing {
         mesh.uvs.clear();
@@ -431,7 +443,7 @@ mod tests {
     fn non_finite_vertex_is_named() {
         let mut m = quad();
         m.positions[3].y = f32::NAN;
-        let e = m.validate(Path::new("x.obj")).unwrap_err().to_string();
+        let e = m.validate().unwrap_err().to_string();
         assert!(e.contains("mesh 'q': vertex 3 has a non-finite position"), "{e}");
     }
 
