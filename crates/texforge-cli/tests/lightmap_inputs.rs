@@ -274,3 +274,16 @@ fn sky_of_unknown_shape_names_the_scene_key() {
     assert!(err.contains("sky.png") && err.contains("layout = ") && err.contains("[sky]"), "{err}");
     assert!(!err.contains("--from"), "{err}");
 }
+
+#[test]
+fn padding_out_of_range_is_a_usage_error_before_reading() {
+    let dir = tempfile::tempdir().unwrap();
+    // the scene does not exist: the parameter is checked first
+    let sp = p(dir.path(), "missing.toml");
+    let out = p(dir.path(), "out.exr");
+    let r = texforge(&["lightmap", s(&sp), "-o", s(&out), "--padding", "16385", "--quiet"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("--padding must be at most 16384, got 16385"), "{err}");
+    assert!(!err.contains("missing.toml"), "{err}");
+}
