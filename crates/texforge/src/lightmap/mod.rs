@@ -1,9 +1,12 @@
 //! Light-map baking for static meshes.
 //!
-//! - `scene`: the scene file (meshes, materials, lights, sky, settings)
+//! - `scene`: the scene model (meshes, materials, lights, sky, settings);
+//!   `scene/file` its TOML format, `scene/load` resolving the files it names,
+//!   `scene/validate` the invariants the baker relies on ([`Scene::validate`],
+//!   called by the loader and by [`bake`])
 //! - `raster`: UV-space coverage and sample points per texel
 //! - `seams`: least-squares seam stitching between charts that meet in 3D
-//! - `trace`: BVH ray casting with error-bounded ray origins
+//! - `trace`: BVH ray casting with error-bounded ray origins ([`Tracer`])
 //! - `integrate`: direct light, sky, emitters, diffuse bounces
 //! - `sky`: importance sampling of an environment-map sky
 //! - `output`: writing maps (EXR with a metadata attribute)

@@ -145,10 +145,10 @@ pub(super) fn read(
         emissive_texture: None,
     };
     if !out.base_color.is_finite() || out.base_color.min_element() < 0.0 || out.base_color.max_element() > 1.0 {
-        return Err(Error::invalid(format!("{what}: baseColorFactor must be in [0, 1]")).at(path));
+        return Err(Error::invalid(format!("{what}: baseColorFactor must be in [0, 1]")));
     }
     if !out.emissive.is_finite() || out.emissive.min_element() < 0.0 {
-        return Err(Error::invalid(format!("{what}: emissiveFactor must be finite and >= 0")).at(path));
+        return Err(Error::invalid(format!("{what}: emissiveFactor must be finite and >= 0")));
     }
     if needs.base
         && let Some(info) = pbr.base_color_texture()
@@ -176,7 +176,7 @@ fn texture(
     if set != 0 {
         return Err(Error::unsupported(format!(
                 "{what} uses TEXCOORD_{set}; material textures are read at TEXCOORD_0 (set albedo / emission in the scene to bake without it)"
-            )).at(path));
+            )));
     }
     let tex = info.texture();
     let sampler = tex.sampler();
@@ -196,7 +196,7 @@ fn texture(
         }
     };
     if transform.iter().any(|v| !v.is_finite()) {
-        return Err(Error::invalid(format!("{what}: KHR_texture_transform is not finite")).at(path));
+        return Err(Error::invalid(format!("{what}: KHR_texture_transform is not finite")));
     }
     let image = image(path, buffers, &tex.source(), what, read)?;
     let rgb = Image::from_fn(image.width(), image.height(), 3, |x, y, c| {
@@ -227,7 +227,7 @@ fn image(
         gltf::image::Source::View { view, .. } => {
             let data = &buffers[view.buffer().index()];
             data.get(view.offset()..view.offset() + view.length())
-                .ok_or_else(|| Error::invalid(format!("{what}: the image's buffer view is out of range")).at(path))?
+                .ok_or_else(|| Error::invalid(format!("{what}: the image's buffer view is out of range")))?
                 .to_vec()
         }
         gltf::image::Source::Uri { uri, .. } => match uri.strip_prefix("data:") {
@@ -235,10 +235,10 @@ fn image(
                 let b64 = rest
                     .split_once(";base64,")
                     .map(|(_, d)| d)
-                    .ok_or_else(|| Error::unsupported(format!("{what}: only base64 data URIs are read")).at(path))?;
+                    .ok_or_else(|| Error::unsupported(format!("{what}: only base64 data URIs are read")))?;
                 base64::engine::general_purpose::STANDARD
                     .decode(b64)
-                    .map_err(|e| Error::decode(format!("{what}: bad base64 in the data URI: {e}")).at(path))?
+                    .map_err(|e| Error::decode(format!("{what}: bad base64 in the data URI: {e}")))?
             }
             None => {
                 let file = base.join(uri);
@@ -247,7 +247,7 @@ fn image(
         },
     };
     if crate::io::FileFormat::sniff(&bytes).is_none() {
-        return Err(Error::unsupported(format!("{what}: the embedded image is neither PNG nor JPEG")).at(path));
+        return Err(Error::unsupported(format!("{what}: the embedded image is neither PNG nor JPEG")));
     }
     Ok(crate::io::read_bytes(path, &bytes, read).map_err(rename)?.texture.base().clone())
 }

@@ -42,6 +42,7 @@ pub enum Light {
 /// A mesh in the scene, with its material and bake choices.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneMesh {
+    /// The geometry; its name names the light-map files.
     pub mesh: Mesh,
     /// Diffuse reflectance, each channel in [0, 1].
     pub albedo: Vec3,
@@ -87,6 +88,7 @@ pub struct Settings {
     pub bounces: u32,
     /// Ambient-occlusion ray length; None: a tenth of the scene's bounding-box diagonal.
     pub ao_distance: Option<f32>,
+    /// Seeds every random number (same seed, same bytes).
     pub seed: u64,
 }
 
@@ -108,12 +110,15 @@ impl Default for Settings {
 /// Everything the baker needs.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
+    /// What is baked, occludes, bounces and emits.
     pub meshes: Vec<SceneMesh>,
+    /// Lights that are not geometry.
     pub lights: Vec<Light>,
     /// Sky radiance for rays that leave the scene: constant, or the scale of `sky_map`.
     pub sky: Vec3,
     /// An environment map (a KTX2 cube map or any single-image layout of `env`) for the sky, times `sky`.
     pub sky_map: Option<crate::env::EnvMap>,
+    /// How to bake.
     pub settings: Settings,
 }
 
