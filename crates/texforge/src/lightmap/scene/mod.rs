@@ -1,0 +1,227 @@
+//! The light-map scene: meshes with materials, lights, a sky and bake
+//! settings, read from a TOML file (serde, unknown keys refused with their
+//! name and line) or built in code.
+//!
+//! Units: positions in scene units; point and spot intensity in W/sr;
+//! directional irradiance in W/m^2 on a surface facing the light; rectangle
+//! lights, emissive meshes and the sky in radiance, W/(m^2 sr). Colours are
+//! `[r, g, b]` or one number for grey.
+
+mod file;
+mod load;
+mod validate;
+
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+
+use crate::error::{Result, ResultExt};
+use crate::image::Image;
+use crate::mesh::Mesh;
+use crate::mesh::material::{self, FileMaterials, Wrap};
+use crate::mesh::unwrap::UnwrapReport;
+
+/// A light source that is not geometry (rectangle lights do not cast
+/// shadows or block rays; make a visible lamp an emissive mesh).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Light {
+    /// Isotropic point light of `intensity` W/sr.
+    Point { position: Vec3, intensity: Vec3 },
+    /// Point light aimed along `direction` (unit): full intensity within
+    /// `inner` radians of the axis, smoothstep falloff in cos to 0 at `outer`.
+    Spot { position: Vec3, direction: Vec3, intensity: Vec3, inner: f32, outer: f32 },
+    /// Parallel light travelling along `direction` (unit), with `irradiance`
+    /// on a surface facing it.
+    Directional { direction: Vec3, irradiance: Vec3 },
+    /// Parallelogram `corner + s edge_u + t edge_v` (s, t in [0, 1]) of
+    /// constant `radiance`, emitting on the side of `edge_u x edge_v`
+    /// (both sides when `two_sided`).
+    Rect { corner: Vec3, edge_u: Vec3, edge_v: Vec3, radiance: Vec3, two_sided: bool },
+}
+
+/// A mesh in the scene, with its material and bake choices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneMesh {
+    /// The geometry; its name names the light-map files.
+    pub mesh: Mesh,
+    /// Diffuse reflectance, each channel in [0, 1].
+    pub albedo: Vec3,
+    /// Diffuse reflectance from a colour texture at the material UVs (linear,
+    /// repeat, bilinear), instead of `albedo`.
+    pub albedo_texture: Option<Image>,
+    /// Emitted radiance from the front side (both sides when `two_sided`).
+    pub emission: Vec3,
+    /// Both sides are fronts (thin walls, leaves); otherwise back faces are
+    /// black and mark light-map texels that see them as invalid.
+    pub two_sided: bool,
+    /// Whether this mesh gets a light map (otherwise it only occludes / bounces / emits).
+    pub bake: bool,
+    /// Light-map width x height; None: from the settings.
+    pub resolution: Option<(u32, u32)>,
+    /// Set when the light-map UVs were generated ([`SceneOptions::unwrap`]).
+    pub unwrapped: Option<UnwrapReport>,
+    /// The mesh file's own materials per triangle (glTF), with the scene's
+    /// `albedo` / `emission` already put in their place where given; None:
+    /// `albedo`, `albedo_texture` and `emission` above hold for every triangle.
+    pub materials: Option<FileMaterials>,
+}
+
+/// Choices made when loading a scene file.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SceneOptions {
+    /// Generate light-map UVs for meshes without them, with this many texels
+    /// between charts (None: such meshes are an error).
+    pub unwrap: Option<u32>,
+    /// How texture inputs (the sky, albedo and emission textures) are read:
+    /// limits, NaN / Inf policy, colour-space override.
+    pub read: crate::io::ReadOptions,
+}
+
+/// How to bake.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Light-map size for meshes without their own resolution.
+    pub resolution: Resolution,
+    /// Sample points (and hemisphere rays) per texel.
+    pub samples: u32,
+    /// Indirect bounces after the direct light (0: direct only).
+    pub bounces: u32,
+    /// Ambient-occlusion ray length; None: a tenth of the scene's bounding-box diagonal.
+    pub ao_distance: Option<f32>,
+    /// Seeds every random number (same seed, same bytes).
+    pub seed: u64,
+}
+
+/// The size of a light map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Resolution {
+    /// A fixed width x height.
+    Fixed(u32, u32),
+    /// Square, sized so that one world unit spans about this many texels.
+    TexelsPerUnit(f32),
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings { resolution: Resolution::Fixed(128, 128), samples: 256, bounces: 2, ao_distance: None, seed: 0 }
+    }
+}
+
+/// Everything the baker needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Scene {
+    /// What is baked, occludes, bounces and emits.
+    pub meshes: Vec<SceneMesh>,
+    /// Lights that are not geometry.
+    pub lights: Vec<Light>,
+    /// Sky radiance for rays that leave the scene: constant, or the scale of `sky_map`.
+    pub sky: Vec3,
+    /// An environment map (a KTX2 cube map or any single-image layout of `env`) for the sky, times `sky`.
+    pub sky_map: Option<crate::env::EnvMap>,
+    /// How to bake.
+    pub settings: Settings,
+}
+
+impl SceneMesh {
+    /// A mesh with grey albedo 0.5, no emission, one-sided, baked.
+    pub fn new(mesh: Mesh) -> Self {
+        SceneMesh {
+            mesh,
+            albedo: Vec3::splat(0.5),
+            albedo_texture: None,
+            emission: Vec3::ZERO,
+            two_sided: false,
+            bake: true,
+            resolution: None,
+            unwrapped: None,
+            materials: None,
+        }
+    }
+
+    fn material_uv(&self, t: usize, b: [f32; 3]) -> Vec2 {
+        let Some(uv) = &self.mesh.material_uvs else { return Vec2::ZERO };
+        let [p, q, r] = self.mesh.triangles[t].map(|i| uv[i as usize]);
+        p * b[0] + q * b[1] + r * b[2]
+    }
+
+    /// Diffuse albedo at barycentrics `b` of triangle `t` of this mesh: the
+    /// scene's `albedo_texture` (repeat, bilinear), else the file's material,
+    /// else `albedo`.
+    pub fn albedo_at(&self, t: usize, b: [f32; 3]) -> Vec3 {
+        if let Some(tex) = &self.albedo_texture {
+            return material::sample(tex, [Wrap::Repeat; 2], false, self.material_uv(t, b));
+        }
+        match &self.materials {
+            Some(f) => f.materials[f.of_triangle[t] as usize].albedo(self.material_uv(t, b)),
+            None => self.albedo,
+        }
+    }
+
+    /// Emitted radiance at barycentrics `b` of triangle `t`: the file's material
+    /// where the scene gives no `emission`, else `emission`.
+    pub fn emission_at(&self, t: usize, b: [f32; 3]) -> Vec3 {
+        match &self.materials {
+            Some(f) => f.materials[f.of_triangle[t] as usize].emission(self.material_uv(t, b)),
+            None => self.emission,
+        }
+    }
+}
+
+impl Scene {
+    /// Read and resolve a scene file; mesh paths are relative to its folder.
+    ///
+    /// # Errors
+    /// What is wrong with the file, at its path; a mesh or texture file it
+    /// names that cannot be read, at that file's path.
+    pub fn load(path: &Path) -> Result<Scene> {
+        Scene::load_with(path, &SceneOptions::default())
+    }
+
+    /// [`Scene::load`] with options.
+    ///
+    /// # Errors
+    /// As [`Scene::load`].
+    pub fn load_with(path: &Path, opts: &SceneOptions) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).at(path)?;
+        Scene::parse_with(&text, path, opts)
+    }
+
+    /// Parse scene TOML `text` as the file at `path`: it anchors relative
+    /// mesh paths and names the scene in errors.
+    ///
+    /// # Errors
+    /// As [`Scene::load`].
+    pub fn parse(text: &str, path: &Path) -> Result<Scene> {
+        Scene::parse_with(text, path, &SceneOptions::default())
+    }
+
+    /// [`Scene::parse`] with options.
+    ///
+    /// # Errors
+    /// As [`Scene::load`].
+    pub fn parse_with(text: &str, path: &Path, opts: &SceneOptions) -> Result<Scene> {
+        let base = path.parent().unwrap_or(Path::new(""));
+        load::resolve(text, base, opts).at(path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_key_names_key_and_line() {
+        let text =
+            "[settings]\nsamples = 4\n\n[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 1\ncolour = 2\n";
+        let e = Scene::parse(text, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("line 8") && e.contains("colour"), "{e}");
+        let e = Scene::parse("[settings]\nsampels = 4\n", Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("sampels"), "{e}");
+    }
+
+    #[test]
+    fn no_mesh_is_an_error() {
+        let e = Scene::parse("[sky]\nradiance = 1\n", Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("no [[mesh]]"), "{e}");
+    }
+}
