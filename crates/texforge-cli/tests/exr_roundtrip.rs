@@ -8,8 +8,14 @@ use std::process::Command;
 
 use exr::prelude as x;
 use texforge::Error;
+use texforge::error::ResultExt;
 use texforge::image::{AlphaMode, ColorSpace, Image, Levels, Semantic, Texture};
 use texforge::io::{self, Encoding, Limits, Loaded, NonFinite, ReadOptions};
+
+/// Our OpenEXR reader on bytes in memory, the path added the way `io::read` adds it.
+fn exr_read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> texforge::error::Result<Loaded> {
+    io::Reader::new(std::io::Cursor::new(bytes)).with_format(io::FileFormat::Exr).read(opts).at(path)
+}
 
 fn allow() -> ReadOptions {
     ReadOptions { nonfinite: NonFinite::Allow, ..ReadOptions::default() }
@@ -600,7 +606,7 @@ fn every_truncation_and_every_bit_flip_fail_cleanly() {
     // the reader on the bytes in memory (io::read adds only the file read): fast enough for every case
     let bad = dir.path().join("bad.exr");
     for len in 0..bytes.len() {
-        let err = io::exr::read(&bad, &bytes[..len], &allow()).expect_err("a truncated file must not decode");
+        let err = exr_read(&bad, &bytes[..len], &allow()).expect_err("a truncated file must not decode");
         assert!(matches!(err.cause(), Error::Decode { .. }), "truncated to {len}: {err}");
         assert!(err.to_string().starts_with(&bad.display().to_string()), "{err}");
     }
@@ -609,7 +615,7 @@ fn every_truncation_and_every_bit_flip_fail_cleanly() {
     for i in 0..bytes.len() * 8 {
         let mut b = bytes.clone();
         b[i / 8] ^= 1 << (i % 8);
-        match io::exr::read(&bad, &b, &allow()) {
+        match exr_read(&bad, &b, &allow()) {
             Ok(_) => ok += 1,
             Err(e) => assert!(e.to_string().starts_with(&bad.display().to_string()), "{e}"),
         }
@@ -803,14 +809,14 @@ fn random_damage_to_every_compression_never_panics() {
                 x::Layer::new((w, h), x::LayerAttributes::default(), encoding, x::AnyChannels::sort(channels.into()));
             let mut bytes = Vec::new();
             x::Image::from_layer(layer).write().to_buffered(std::io::Cursor::new(&mut bytes)).unwrap();
-            assert!(io::exr::read(&path, &bytes, &allow()).is_ok(), "{compression:?} {blocks:?} reads");
+            assert!(exr_read(&path, &bytes, &allow()).is_ok(), "{compression:?} {blocks:?} reads");
             for _ in 0..400 {
                 let mut b = bytes.clone();
                 for _ in 0..1 + next() % 6 {
                     let i = next() as usize % b.len();
                     b[i] = next() as u8;
                 }
-                if let Err(e) = io::exr::read(&path, &b, &allow()) {
+                if let Err(e) = exr_read(&path, &b, &allow()) {
                     let msg = e.to_string();
                     assert!(msg.starts_with(&path.display().to_string()) && !msg.contains('\n'), "{msg}");
                 }

@@ -147,3 +147,146 @@ fn jpeg_of_a_flat_colour_decodes_to_that_colour() {
         assert!(got.abs_diff(code) <= 2, "{got} vs {code}");
     }
 }
+
+// --- Reader, read_bytes, encode: one decoder behind every entry point ----------
+
+/// One small file of each format, as (file name, bytes): texforge writes PNG,
+/// OpenEXR and KTX2, the image crate TGA, HDR and JPEG.
+fn one_of_each(dir: &Path) -> Vec<(&'static str, Vec<u8>, io::FileFormat)> {
+    use io::FileFormat as F;
+    let raw = codes(6 * 4 * 4, 21);
+    let img = image_from_codes(6, 4, 4, 8, ColorSpace::Srgb, &raw);
+    let t = Texture::single(img);
+    let mut files = vec![
+        ("a.png", io::encode(&t, Encoding::Png { bits: 8 }).unwrap(), F::Png),
+        ("a.exr", io::encode(&t, Encoding::Exr { half: true }).unwrap(), F::Exr),
+        ("a.ktx2", io::encode(&t, Encoding::Ktx2(io::PixelFormat::R8G8B8A8_SRGB)).unwrap(), F::Ktx2),
+    ];
+    let rgba: Vec<u8> = raw.iter().map(|&c| c as u8).collect();
+    let by_image_crate = [
+        ("a.tga", image::DynamicImage::ImageRgba8(image::RgbaImage::from_raw(6, 4, rgba).unwrap()), F::Tga),
+        (
+            "a.hdr",
+            image::DynamicImage::ImageRgb32F(
+                image::Rgb32FImage::from_raw(2, 1, vec![0.5, 1.0, 2.0, 4.0, 0.25, 8.0]).unwrap(),
+            ),
+            F::Hdr,
+        ),
+        (
+            "a.jpg",
+            image::DynamicImage::ImageRgb8(image::RgbImage::from_pixel(8, 8, image::Rgb([200, 100, 50]))),
+            F::Jpeg,
+        ),
+    ];
+    for (name, dynamic, format) in by_image_crate {
+        let p = dir.join(name);
+        write_with_image_crate(&p, &dynamic);
+        files.push((name, std::fs::read(&p).unwrap(), format));
+    }
+    files
+}
+
+#[test]
+fn read_read_bytes_and_reader_decode_the_same_bytes_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = ReadOptions::default();
+    for (name, bytes, format) in one_of_each(dir.path()) {
+        let p = dir.path().join(name);
+        std::fs::write(&p, &bytes).unwrap();
+        let from_file = io::read(&p, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let from_reader = io::Reader::new(std::io::Cursor::new(&bytes)).with_format(format).read(&opts).unwrap();
+        assert_eq!(from_file.texture, from_reader.texture, "{name}");
+        assert_eq!(from_file.source, from_reader.source, "{name}");
+        assert_eq!(from_file.source.format, format, "{name}");
+        if format != io::FileFormat::Tga {
+            let from_bytes = io::read_bytes(&bytes, &opts).unwrap();
+            assert_eq!(from_file.texture, from_bytes.texture, "{name}");
+            assert_eq!(from_file.source, from_bytes.source, "{name}");
+            let guessed = io::Reader::new(std::io::Cursor::new(&bytes)).with_guessed_format().unwrap();
+            assert_eq!(guessed.format(), Some(format), "{name}");
+            assert_eq!(guessed.read(&opts).unwrap().texture, from_file.texture, "{name}");
+        }
+    }
+}
+
+#[test]
+fn formats_are_guessed_from_magic_bytes_and_the_position_is_kept() {
+    use std::io::{Cursor, Read, Seek, SeekFrom};
+    let dir = tempfile::tempdir().unwrap();
+    for (name, bytes, format) in one_of_each(dir.path()) {
+        // the reader starts mid-stream (a file inside a larger one): guessing reads from there and rewinds
+        let mut data = b"prefix".to_vec();
+        data.extend_from_slice(&bytes);
+        let mut cursor = Cursor::new(data);
+        cursor.seek(SeekFrom::Start(6)).unwrap();
+        let reader = io::Reader::new(cursor).with_guessed_format().unwrap();
+        let expected = if format == io::FileFormat::Tga { None } else { Some(format) };
+        assert_eq!(reader.format(), expected, "{name}");
+        // TGA has no magic number: a stated format stays when guessing finds none
+        let mut cursor = Cursor::new(bytes.clone());
+        let kept = io::Reader::new(&mut cursor).with_format(io::FileFormat::Tga).with_guessed_format().unwrap();
+        assert_eq!(kept.format(), Some(format), "{name}");
+        drop(kept);
+        let mut rest = vec![];
+        cursor.read_to_end(&mut rest).unwrap();
+        assert_eq!(rest, bytes, "{name}: the position is restored");
+    }
+}
+
+#[test]
+fn an_unknown_format_is_a_clear_error_without_a_path() {
+    use texforge::Error;
+    let opts = ReadOptions::default();
+    let garbage = b"definitely not an image".to_vec();
+    let e = io::read_bytes(&garbage, &opts).unwrap_err();
+    assert!(matches!(e, Error::Unsupported(_)), "{e:?}");
+    assert!(e.to_string().contains("unknown format") && e.to_string().contains("no format was given"), "{e}");
+    assert!(e.path().is_none(), "errors on memory name no file: {e}");
+    // a stated format whose magic number is missing
+    let e = io::Reader::new(std::io::Cursor::new(&garbage)).with_format(io::FileFormat::Png).read(&opts).unwrap_err();
+    assert!(matches!(e, Error::Decode(_)) && e.to_string().contains("not a PNG file"), "{e}");
+    // empty input
+    let e = io::read_bytes(&[], &opts).unwrap_err();
+    assert!(matches!(e, Error::Decode(_)) && e.to_string().contains("empty"), "{e}");
+    // from a file, the same errors name it
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("x.png");
+    std::fs::write(&p, &garbage).unwrap();
+    let e = io::read(&p, &opts).unwrap_err();
+    assert_eq!(e.path(), Some(p.as_path()));
+    assert!(matches!(e.cause(), Error::Decode(_)) && e.to_string().contains("not a PNG file"), "{e}");
+    let p = dir.path().join("x.bin");
+    std::fs::write(&p, &garbage).unwrap();
+    let e = io::read(&p, &opts).unwrap_err();
+    assert!(matches!(e.cause(), Error::Unsupported(_)) && e.to_string().contains("unknown extension"), "{e}");
+}
+
+#[test]
+fn the_encoding_alone_picks_the_codec_and_write_checks_the_extension() {
+    use texforge::Error;
+    let dir = tempfile::tempdir().unwrap();
+    let raw = codes(5 * 3 * 3, 4);
+    let t = Texture::single(image_from_codes(5, 3, 3, 16, ColorSpace::Linear, &raw));
+    for (name, encoding) in [
+        ("o.png", Encoding::Png { bits: 16 }),
+        ("o.exr", Encoding::Exr { half: false }),
+        ("o.ktx2", Encoding::Ktx2(io::PixelFormat::R16G16B16A16_UNORM)),
+    ] {
+        let p = dir.path().join(name);
+        io::write(&p, &t, encoding).unwrap();
+        let bytes = io::encode(&t, encoding).unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), bytes, "{name}: write and encode give the same bytes");
+        let mut cursor = std::io::Cursor::new(Vec::new());
+        io::write_to(&mut cursor, &t, encoding).unwrap();
+        assert_eq!(cursor.into_inner(), bytes, "{name}");
+        assert_eq!(io::FileFormat::sniff(&bytes), Some(encoding.file_format()), "{name}");
+        // an extension that names another format is refused, and nothing is written
+        let wrong = dir.path().join(format!("wrong-{name}.tga"));
+        let e = io::write(&wrong, &t, encoding).unwrap_err();
+        assert!(matches!(e.cause(), Error::Unsupported(_)) && e.path() == Some(wrong.as_path()), "{e}");
+        assert!(!wrong.exists());
+    }
+    // encoder errors name no file; write adds the path
+    let e = io::encode(&Texture::mip(vec![t.base().clone(), t.base().clone()]), Encoding::Png { bits: 8 }).unwrap_err();
+    assert!(e.path().is_none() && matches!(e, Error::Unsupported(_)), "{e}");
+}

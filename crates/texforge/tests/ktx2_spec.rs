@@ -3,12 +3,17 @@
 //! and checked rule by rule, read back through the `ktx2` crate's Reader and
 //! through ours, and written again.
 
-use std::path::Path;
+use std::io::Cursor;
 
 use texforge::Error;
+use texforge::error::ResultExt;
 use texforge::image::{AlphaMode, ColorSpace, Image, Levels, Semantic, Texture, full_chain_len, level_size};
-use texforge::io::ktx2 as tfk;
-use texforge::io::{PixelFormat, ReadOptions};
+use texforge::io::{self, Encoding, FileFormat, Loaded, PixelFormat, ReadOptions};
+
+/// Our reader on bytes in memory, as KTX2, the path added the way `io::read` adds it.
+fn tfk_read(path: &str, bytes: &[u8], opts: &ReadOptions) -> texforge::error::Result<Loaded> {
+    io::Reader::new(Cursor::new(bytes)).with_format(FileFormat::Ktx2).read(opts).at(path)
+}
 
 // ---------------------------------------------------------------------------
 // Independent facts about the formats (Vulkan spec values, KTX2 typeSize rules)
@@ -419,11 +424,11 @@ fn expect_for(f: PixelFormat, t: &Texture) -> Expect {
 }
 
 fn write(t: &Texture, f: PixelFormat) -> Vec<u8> {
-    tfk::write(Path::new("test.ktx2"), t, f, &[]).unwrap_or_else(|e| panic!("{f:?}: {e}"))
+    io::encode(t, Encoding::Ktx2(f)).unwrap_or_else(|e| panic!("{f:?}: {e}"))
 }
 
-fn read(bytes: &[u8]) -> texforge::io::Loaded {
-    tfk::read(Path::new("test.ktx2"), bytes, &ReadOptions::default()).unwrap()
+fn read(bytes: &[u8]) -> Loaded {
+    tfk_read("test.ktx2", bytes, &ReadOptions::default()).unwrap()
 }
 
 /// Write, check the rules and the stored bytes, read back through the crate and
@@ -464,10 +469,10 @@ fn full_round_trip(f: PixelFormat, t: &Texture, stored: &[Vec<u8>]) {
 fn format_table_matches_the_ktx2_crate() {
     for f in PixelFormat::ALL {
         let info = fmt(f);
-        assert_eq!(tfk::vk_format(f).value(), info.vk, "{f:?}");
+        assert_eq!(f.vk_value(), info.vk, "{f:?}");
         assert_eq!(format!("{:?}", ktx2::Format::new(info.vk).unwrap()), format!("{f:?}"));
-        assert_eq!(tfk::texel_block_size(f), info.block);
-        assert_eq!(tfk::level_alignment(f), lcm4(info.block));
+        assert_eq!(f.texel_block_size(), info.block);
+        assert_eq!(f.level_alignment(), lcm4(info.block));
         assert_eq!(f.channels(), info.channels);
     }
 }
@@ -590,17 +595,17 @@ fn rgb9e5_matches_the_reference_encoder_and_decoder() {
     }
     let texels: Vec<[f32; 3]> = values.chunks(3).filter(|c| c.len() == 3).map(|c| [c[0], c[1], c[2]]).collect();
     for rgb in &texels {
-        assert_eq!(tfk::encode_rgb9e5(*rgb), rgb9e5_reference(*rgb), "{rgb:?}");
+        assert_eq!(io::encode_rgb9e5(*rgb), rgb9e5_reference(*rgb), "{rgb:?}");
     }
     // and on arbitrary f32 bit patterns (NaN, Inf, subnormals, negatives), and
     // on values within 2^-16 .. 2^17 from random mantissa bits
     for _ in 0..100_000 {
         let r = rng.next();
         let raw = [r as u32, (r >> 32) as u32, rng.next() as u32].map(f32::from_bits);
-        assert_eq!(tfk::encode_rgb9e5(raw), rgb9e5_reference(raw), "{raw:?}");
+        assert_eq!(io::encode_rgb9e5(raw), rgb9e5_reference(raw), "{raw:?}");
         let near = [0, 1, 2]
             .map(|k| f32::from_bits((((r >> (8 * k)) % 33) as u32 + 111) << 23 | (rng.next() as u32 & 0x7f_ffff)));
-        assert_eq!(tfk::encode_rgb9e5(near), rgb9e5_reference(near), "{near:?}");
+        assert_eq!(io::encode_rgb9e5(near), rgb9e5_reference(near), "{near:?}");
     }
     // through a file: stored codes are the reference's, read values are the spec decode
     let w = texels.len() as u32;
@@ -608,7 +613,7 @@ fn rgb9e5_matches_the_reference_encoder_and_decoder() {
     let t = Texture::single(img);
     let bytes = write(&t, PixelFormat::E5B9G9R9_UFLOAT_PACK32);
     let off = check_spec(&bytes, &expect_for(PixelFormat::E5B9G9R9_UFLOAT_PACK32, &t))[0].0;
-    let loaded = tfk::read(Path::new("t.ktx2"), &bytes, &ReadOptions::default()).unwrap();
+    let loaded = tfk_read("t.ktx2", &bytes, &ReadOptions::default()).unwrap();
     for (i, rgb) in texels.iter().enumerate() {
         let code = u32_at(&bytes, off + 4 * i);
         assert_eq!(code, rgb9e5_reference(*rgb));
@@ -659,7 +664,7 @@ fn premultiplied_alpha_sets_the_dfd_flag() {
 }
 
 fn write_err(t: &Texture, f: PixelFormat) -> Error {
-    tfk::write(Path::new("bad.ktx2"), t, f, &[]).expect_err("must be refused")
+    io::encode(t, Encoding::Ktx2(f)).expect_err("must be refused")
 }
 
 #[test]
@@ -675,7 +680,13 @@ fn writer_refuses_what_ktx2_cannot_hold() {
     };
     let e = write_err(&rip, f);
     assert!(matches!(e.cause(), Error::Unsupported { .. }), "{e}");
-    assert!(e.to_string().contains("OpenEXR") && e.to_string().contains("bad.ktx2"), "{e}");
+    assert!(e.to_string().contains("OpenEXR") && e.path().is_none(), "{e}");
+    // the encoder names no file; writing one names it
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ktx2");
+    let e = io::write(&bad, &rip, Encoding::Ktx2(f)).expect_err("must be refused");
+    assert!(e.to_string().starts_with(&format!("{}: ", bad.display())) && e.to_string().contains("OpenEXR"), "{e}");
+    assert!(!bad.exists());
     // a non-square cube
     let cube = Texture { faces: 6, layers: 1, is_array: false, levels: Levels::Singular(vec![img(4, 2); 6]) };
     assert!(write_err(&cube, f).to_string().contains("square"));
@@ -710,7 +721,7 @@ fn reader_refuses_bad_files_with_errors() {
     let (t, _) = make_texture(PixelFormat::R8G8B8A8_SRGB, (6, 6), 3, 6, 1, false, 11);
     let good = write(&t, PixelFormat::R8G8B8A8_SRGB);
     let opts = ReadOptions::default();
-    let err = |b: &[u8]| tfk::read(Path::new("in.ktx2"), b, &opts).expect_err("refused");
+    let err = |b: &[u8]| tfk_read("in.ktx2", b, &opts).expect_err("refused");
     // supercompressed (zstd = 2), with the vkFormat named
     let e = err(&patched(&good, 44, 2));
     assert!(matches!(e.cause(), Error::Unsupported { .. }) && e.to_string().contains("supercompression"), "{e}");
@@ -736,7 +747,7 @@ fn reader_refuses_bad_files_with_errors() {
         assert!(matches!(err(&good[..n]).into_cause(), Error::Decode { .. }), "prefix {n}");
     }
     // the file itself is fine
-    assert!(tfk::read(Path::new("in.ktx2"), &good, &opts).is_ok());
+    assert!(tfk_read("in.ktx2", &good, &opts).is_ok());
 }
 
 #[test]
@@ -748,15 +759,12 @@ fn reader_checks_limits_before_decoding() {
     let total = 3 * texels * 4;
     let mut opts = ReadOptions::default();
     opts.limits.max_bytes = total - 1;
-    let e = tfk::read(Path::new("in.ktx2"), &bytes, &opts).expect_err("over the limit");
+    let e = tfk_read("in.ktx2", &bytes, &opts).expect_err("over the limit");
     assert!(matches!(e.cause(), Error::Limits { .. }), "{e}");
     opts.limits.max_bytes = total;
-    assert!(tfk::read(Path::new("in.ktx2"), &bytes, &opts).is_ok());
+    assert!(tfk_read("in.ktx2", &bytes, &opts).is_ok());
     opts.limits.max_side = 63;
-    assert!(matches!(
-        tfk::read(Path::new("in.ktx2"), &bytes, &opts).map_err(Error::into_cause),
-        Err(Error::Limits { .. })
-    ));
+    assert!(matches!(tfk_read("in.ktx2", &bytes, &opts).map_err(Error::into_cause), Err(Error::Limits { .. })));
 }
 
 #[test]
@@ -765,7 +773,7 @@ fn srgb_override_on_read() {
     let (t, stored) = make_texture(PixelFormat::R8G8B8A8_SRGB, (4, 4), 1, 1, 1, false, 13);
     let bytes = write(&t, PixelFormat::R8G8B8A8_SRGB);
     let opts = ReadOptions { assume: Some(ColorSpace::Linear), ..Default::default() };
-    let loaded = tfk::read(Path::new("in.ktx2"), &bytes, &opts).unwrap();
+    let loaded = tfk_read("in.ktx2", &bytes, &opts).unwrap();
     assert_eq!(loaded.source.color_space, ColorSpace::Linear);
     let codes: Vec<f32> = stored[0].iter().map(|&c| c as f32 / 255.0).collect();
     assert_eq!(loaded.texture.base().data(), &codes[..]);

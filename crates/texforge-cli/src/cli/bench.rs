@@ -55,7 +55,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         print!("{md}");
     }
     if let Some(path) = &args.write {
-        texforge::io::atomic::write_bytes(path, md.as_bytes())?;
+        texforge::io::write_file(path, md.as_bytes())?;
     }
     Ok(())
 }

@@ -245,7 +245,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     }
     if let (Some(path), Some(json)) = (&args.irradiance, irradiance) {
         let text = serde_json::to_string_pretty(&json).expect("json") + "\n";
-        io::atomic::write_bytes(path, text.as_bytes())?;
+        io::write_file(path, text.as_bytes())?;
         outputs.wrote(format!("wrote {} (JSON, 9 SH coefficients x {} channel(s))", path.display(), map.channels()));
     }
     outputs.finish()

@@ -119,7 +119,7 @@ pub struct HeaderReport {
     pub file: String,
     pub format: io::FileFormat,
     #[serde(flatten)]
-    pub header: io::ktx2::HeaderSummary,
+    pub header: io::Ktx2HeaderSummary,
     pub decoded: bool,
     /// Why the texels were not decoded.
     pub reason: String,
@@ -131,7 +131,7 @@ fn header_report(args: &InfoArgs, err: &CliError) -> Option<HeaderReport> {
     let CliError::Job(e) = err else { return None };
     let texforge::Error::Unsupported(reason) = e.cause() else { return None };
     let bytes = std::fs::read(&args.file).ok()?;
-    let header = io::ktx2::header_summary(&bytes)?;
+    let header = io::ktx2_header_summary(&bytes)?;
     Some(HeaderReport {
         file: args.file.display().to_string(),
         format: io::FileFormat::Ktx2,

@@ -8,7 +8,7 @@ use clap::Args;
 
 use super::{CliError, InputArgs, Outputs, format_label, wrote_line};
 use texforge::image::{Image, Texture};
-use texforge::io::atomic;
+use texforge::io::check_parent;
 use texforge::lightmap::scene::SceneOptions;
 use texforge::lightmap::{self, BakeOptions, Scene, output};
 use texforge::mesh::write;
@@ -92,7 +92,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 continue;
             };
             let encoding = output::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
-            atomic::check_parent(&path).map_err(CliError::arg)?;
+            check_parent(&path).map_err(CliError::arg)?;
             t.push(Some((path, encoding)));
         }
         targets.push(t);
@@ -119,7 +119,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 )));
             }
         };
-        atomic::check_parent(&path).map_err(CliError::arg)?;
+        check_parent(&path).map_err(CliError::arg)?;
         mesh_targets.push(Some((path, format)));
     }
     let quiet = super::quiet();

@@ -151,7 +151,7 @@ pub(crate) fn output_format(path: &Path) -> Result<FileFormat, CliError> {
 
 /// The output's folder must exist: checked before the work (exit 2 otherwise).
 pub(crate) fn check_output(path: &Path) -> Result<(), CliError> {
-    io::atomic::check_parent(path).map_err(CliError::arg)
+    io::check_parent(path).map_err(CliError::arg)
 }
 
 /// How one written file is described: `PNG 8-bit RGB`, `OpenEXR half RGBA`,
@@ -199,15 +199,15 @@ pub fn wrote_line(path: &Path, format: &str, texture: &Texture) -> String {
 }
 
 /// The outputs of one command, written as one set (see
-/// [`io::atomic::OutputSet`]) and reported once they are all in place.
+/// [`io::OutputSet`]) and reported once they are all in place.
 pub(crate) struct Outputs {
-    set: Option<io::atomic::OutputSet>,
+    set: Option<io::OutputSet>,
     lines: Vec<String>,
 }
 
 impl Outputs {
     pub fn begin() -> Outputs {
-        Outputs { set: Some(io::atomic::OutputSet::begin()), lines: vec![] }
+        Outputs { set: Some(io::OutputSet::begin()), lines: vec![] }
     }
 
     /// Write one texture of the set.

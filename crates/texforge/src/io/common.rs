@@ -20,7 +20,6 @@
 //! every texel their header promises.
 
 use std::io::Cursor;
-use std::path::Path;
 
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
 
@@ -38,7 +37,7 @@ fn image_format(format: FileFormat) -> ImageFormat {
     }
 }
 
-fn decode_error(path: &Path, format: FileFormat, opts: &ReadOptions, e: image::ImageError) -> Error {
+fn decode_error(format: FileFormat, opts: &ReadOptions, e: image::ImageError) -> Error {
     match e {
         image::ImageError::Limits(l) => Error::limits(
             Limit::MaxBytes(opts.limits.max_bytes),
@@ -47,18 +46,17 @@ fn decode_error(path: &Path, format: FileFormat, opts: &ReadOptions, e: image::I
                 format.name(),
                 opts.limits.max_bytes
             ),
-        )
-        .at(path),
-        e => Error::decode(format!("{} decoder: {e}", format.name())).at(path),
+        ),
+        e => Error::decode(format!("{} decoder: {e}", format.name())),
     }
 }
 
-pub(super) fn read(path: &Path, bytes: &[u8], format: FileFormat, opts: &ReadOptions) -> Result<Loaded> {
+pub(super) fn read(bytes: &[u8], format: FileFormat, opts: &ReadOptions) -> Result<Loaded> {
     if format == FileFormat::Png {
-        return read_png(path, bytes, opts);
+        return read_png(bytes, opts);
     }
     if format == FileFormat::Jpeg {
-        check_jpeg_complete(path, bytes)?;
+        check_jpeg_complete(bytes)?;
     }
     let mut reader = ImageReader::with_format(Cursor::new(bytes), image_format(format));
     // Our own check below names the limit that was hit; the decoder's own
@@ -67,14 +65,14 @@ pub(super) fn read(path: &Path, bytes: &[u8], format: FileFormat, opts: &ReadOpt
     limits.max_alloc = Some(opts.limits.max_bytes);
     reader.limits(limits);
     // dimensions first: refuse absurd sizes before any pixel is decoded
-    let decoder = reader.into_decoder().map_err(|e| decode_error(path, format, opts, e))?;
+    let decoder = reader.into_decoder().map_err(|e| decode_error(format, opts, e))?;
     let (w, h) = decoder.dimensions();
     let channels = decoder.color_type().channel_count() as u64;
-    opts.limits.check(path, w as u64, h as u64, w as u64 * h as u64 * channels * 4)?;
+    opts.limits.check(w as u64, h as u64, w as u64 * h as u64 * channels * 4)?;
     if format == FileFormat::Tga {
-        check_tga_complete(path, bytes)?;
+        check_tga_complete(bytes)?;
     }
-    let dynamic = DynamicImage::from_decoder(decoder).map_err(|e| decode_error(path, format, opts, e))?;
+    let dynamic = DynamicImage::from_decoder(decoder).map_err(|e| decode_error(format, opts, e))?;
 
     let float = matches!(dynamic, DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_));
     let implied = if float { ColorSpace::Linear } else { ColorSpace::Srgb };
@@ -91,21 +89,21 @@ pub(super) fn read(path: &Path, bytes: &[u8], format: FileFormat, opts: &ReadOpt
 /// cut-off scan with grey and report success. Inside entropy-coded data every
 /// 0xFF is followed by 0x00 or a restart marker, so FF D9 after the last SOS
 /// (FF DA) is the end of the image.
-fn check_jpeg_complete(path: &Path, bytes: &[u8]) -> Result<()> {
+fn check_jpeg_complete(bytes: &[u8]) -> Result<()> {
     let last_sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
     let complete = last_sos.is_some_and(|i| bytes[i..].windows(2).any(|w| w == [0xFF, 0xD9]));
     if complete {
         Ok(())
     } else {
-        Err(Error::decode("JPEG truncated or corrupt: no end-of-image marker after the last scan").at(path))
+        Err(Error::decode("JPEG truncated or corrupt: no end-of-image marker after the last scan"))
     }
 }
 
 /// An uncompressed TGA must hold every texel its header promises (the
 /// decoder pads a short file); RLE files are checked by the decoder.
-fn check_tga_complete(path: &Path, bytes: &[u8]) -> Result<()> {
+fn check_tga_complete(bytes: &[u8]) -> Result<()> {
     if bytes.len() < 18 {
-        return Err(Error::decode("TGA truncated: shorter than its 18-byte header").at(path));
+        return Err(Error::decode("TGA truncated: shorter than its 18-byte header"));
     }
     let image_type = bytes[2];
     if !matches!(image_type, 1..=3) {
@@ -126,8 +124,7 @@ fn check_tga_complete(path: &Path, bytes: &[u8]) -> Result<()> {
         return Err(Error::decode(format!(
             "TGA truncated: {w}x{h} texels of {bits} bits need {needed} bytes, the file has {}",
             bytes.len()
-        ))
-        .at(path));
+        )));
     }
     Ok(())
 }
@@ -171,21 +168,20 @@ fn png_transfer(info: &png::Info) -> (Transfer, String) {
     (Transfer::Srgb, "no colour chunk (sRGB, as PNG specifies)".into())
 }
 
-fn png_error(path: &Path, opts: &ReadOptions, e: png::DecodingError) -> Error {
+fn png_error(opts: &ReadOptions, e: png::DecodingError) -> Error {
     match e {
         png::DecodingError::LimitsExceeded => Error::limits(
             Limit::MaxBytes(opts.limits.max_bytes),
             format!("the PNG decoder's buffers exceed the limit of {} bytes", opts.limits.max_bytes),
-        )
-        .at(path),
+        ),
         png::DecodingError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
-            Error::decode("PNG truncated: the file ends before its IEND chunk").at(path)
+            Error::decode("PNG truncated: the file ends before its IEND chunk")
         }
-        e => Error::decode(format!("PNG decoder: {e}")).at(path),
+        e => Error::decode(format!("PNG decoder: {e}")),
     }
 }
 
-fn read_png(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
+fn read_png(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     // The IHDR chunk comes first (8-byte signature, length, "IHDR", width,
     // height, depth, colour type): check its size before the decoder sizes any buffer.
     if bytes.len() >= 26 && &bytes[12..16] == b"IHDR" {
@@ -197,22 +193,22 @@ fn read_png(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             2 => 3,
             _ => 4,
         };
-        opts.limits.check(path, w, h, w * h * channels * 4)?;
+        opts.limits.check(w, h, w * h * channels * 4)?;
     }
     let max_alloc = usize::try_from(opts.limits.max_bytes).unwrap_or(usize::MAX);
     let mut decoder = png::Decoder::new_with_limits(Cursor::new(bytes), png::Limits { bytes: max_alloc });
     // palette -> RGB(A), tRNS -> alpha, 1/2/4-bit gray -> 8-bit; 16 bits stay 16
     decoder.set_transformations(png::Transformations::EXPAND);
-    let mut reader = decoder.read_info().map_err(|e| png_error(path, opts, e))?;
+    let mut reader = decoder.read_info().map_err(|e| png_error(opts, e))?;
     let (w, h) = (reader.info().width, reader.info().height);
     let (colour_type, depth) = reader.output_color_type();
     let channels = colour_type.samples();
-    opts.limits.check(path, w as u64, h as u64, w as u64 * h as u64 * channels as u64 * 4)?;
+    opts.limits.check(w as u64, h as u64, w as u64 * h as u64 * channels as u64 * 4)?;
     let (transfer, found) = png_transfer(reader.info());
-    let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine").at(path))?;
+    let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine"))?;
     let mut buf = vec![0u8; size];
-    reader.next_frame(&mut buf).map_err(|e| png_error(path, opts, e))?;
-    reader.finish().map_err(|e| png_error(path, opts, e))?;
+    reader.next_frame(&mut buf).map_err(|e| png_error(opts, e))?;
+    reader.finish().map_err(|e| png_error(opts, e))?;
 
     let transfer = match opts.assume {
         Some(ColorSpace::Srgb) => Transfer::Srgb,
@@ -332,13 +328,12 @@ fn straight(image: &Image) -> std::borrow::Cow<'_, Image> {
 
 /// Encode the single image of `texture` as an 8- or 16-bit PNG: colour with
 /// the sRGB curve and the sRGB chunk, linear data as plain codes with gAMA 1.0.
-pub(super) fn encode_png(path: &Path, texture: &Texture, bits: u8) -> Result<Vec<u8>> {
+pub(super) fn encode_png(texture: &Texture, bits: u8) -> Result<Vec<u8>> {
     let count = texture.images().count();
     if count != 1 {
         return Err(Error::unsupported(format!(
             "PNG holds one image, this texture has {count} (use KTX2 or EXR, or a {{level}} pattern)"
-        ))
-        .at(path));
+        )));
     }
     let image = texture.base();
     let (w, h, c) = (image.width(), image.height(), image.channels());
@@ -368,7 +363,7 @@ pub(super) fn encode_png(path: &Path, texture: &Texture, bits: u8) -> Result<Vec
                 .collect();
             (raw, png::BitDepth::Sixteen)
         }
-        other => return Err(Error::unsupported(format!("PNG has 8 or 16 bits per channel, not {other}")).at(path)),
+        other => return Err(Error::unsupported(format!("PNG has 8 or 16 bits per channel, not {other}"))),
     };
     let mut out = Vec::new();
     let mut encoder = png::Encoder::new(&mut out, w, h);
@@ -384,8 +379,8 @@ pub(super) fn encode_png(path: &Path, texture: &Texture, bits: u8) -> Result<Vec
     } else {
         encoder.set_source_gamma(png::ScaledFloat::from_scaled(100_000));
     }
-    let mut writer = encoder.write_header().map_err(|e| Error::encode(e).at(path))?;
-    writer.write_image_data(&raw).map_err(|e| Error::encode(e).at(path))?;
-    writer.finish().map_err(|e| Error::encode(e).at(path))?;
+    let mut writer = encoder.write_header().map_err(|e| Error::encode(e))?;
+    writer.write_image_data(&raw).map_err(|e| Error::encode(e))?;
+    writer.finish().map_err(|e| Error::encode(e))?;
     Ok(out)
 }

@@ -74,9 +74,8 @@
 //!   cores), or sequentially when texforge runs on one thread (`--threads 1`).
 
 use std::cell::Cell;
-use std::io::Cursor;
+use std::io::{Cursor, Seek, Write};
 use std::panic::{self, AssertUnwindSafe};
-use std::path::Path;
 use std::sync::Once;
 
 use exr::block::UncompressedBlock;
@@ -95,9 +94,6 @@ use super::{FileFormat, Loaded, ReadOptions, SourceInfo};
 use crate::error::{Error, Result};
 use crate::image::{AlphaMode, ColorSpace, Image, Levels, Semantic, Texture, full_chain_len, level_size};
 
-/// Largest half value; finite values beyond it saturate here when written as half.
-const HALF_MAX: f32 = 65504.0;
-
 /// Every integer up to 2^24 converts to f32 exactly; larger u32 samples are refused.
 const F32_EXACT_INT: u32 = 1 << 24;
 
@@ -109,19 +105,18 @@ const BLOCKS_PER_THREAD: usize = 4;
 // Reading
 // ---------------------------------------------------------------------------
 
-/// Decode an OpenEXR file held in `bytes` (`path` names it in errors). See the
+/// Decode an OpenEXR file held in `bytes`. See the
 /// module documentation for the layer, channel, alpha and level rules.
-pub fn read(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
+pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     if bytes.is_empty() {
-        return Err(Error::decode("file is empty").at(path));
+        return Err(Error::decode("file is empty"));
     }
-    match quietly(|| decode(path, bytes, opts)) {
+    match quietly(|| decode(bytes, opts)) {
         Ok(result) => result,
         Err(payload) => Err(Error::decode(format!(
             "malformed OpenEXR data (the exr decoder panicked: {})",
             panic_message(&*payload)
-        ))
-        .at(path)),
+        ))),
     }
 }
 
@@ -289,13 +284,13 @@ fn sizes_text(sizes: &[(usize, usize)]) -> String {
     if sizes.len() > 6 { format!("{}, ...", shown.join(", ")) } else { shown.join(", ") }
 }
 
-fn exr_error(path: &Path, e: exr::error::Error) -> Error {
+fn exr_error(e: exr::error::Error) -> Error {
     match e {
-        exr::error::Error::NotSupported(what) => Error::unsupported(format!("OpenEXR feature: {what}")).at(path),
+        exr::error::Error::NotSupported(what) => Error::unsupported(format!("OpenEXR feature: {what}")),
         exr::error::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-            Error::decode("truncated OpenEXR file (unexpected end of data)").at(path)
+            Error::decode("truncated OpenEXR file (unexpected end of data)")
         }
-        other => Error::decode(format!("OpenEXR: {other}")).at(path),
+        other => Error::decode(format!("OpenEXR: {other}")),
     }
 }
 
@@ -307,67 +302,62 @@ fn type_name(t: SampleType) -> &'static str {
     }
 }
 
-fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
-    let reader = exr::block::read(Cursor::new(bytes), false).map_err(|e| exr_error(path, e))?;
+fn decode(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
+    let reader = exr::block::read(Cursor::new(bytes), false).map_err(|e| exr_error(e))?;
     let headers = reader.headers().to_vec();
     let layers = layers_of(&headers);
     if layers.is_empty() {
-        return Err(Error::decode("OpenEXR file has no channels").at(path));
+        return Err(Error::decode("OpenEXR file has no channels"));
     }
-    let chosen = &layers[choose_layer(&layers).map_err(|m| Error::unsupported(m).at(path))?];
+    let chosen = &layers[choose_layer(&layers).map_err(|m| Error::unsupported(m))?];
     if chosen.find("RY").is_some() || chosen.find("BY").is_some() {
         // taking Y alone would silently drop the colour
-        return Err(
-            Error::unsupported(format!("layer {}: luminance/chroma (Y, RY, BY) images", chosen.describe())).at(path)
-        );
+        return Err(Error::unsupported(format!("layer {}: luminance/chroma (Y, RY, BY) images", chosen.describe())));
     }
     let map = map_channels(chosen).ok_or_else(|| {
         Error::unsupported(format!(
             "layer {}: texforge reads R,G,B(,A), Y(,A), R,G, or a single channel",
             chosen.describe()
         ))
-        .at(path)
     })?;
     let part = chosen.part;
     let header = &headers[part];
     if header.deep {
-        return Err(Error::unsupported("deep OpenEXR data (several samples per texel)").at(path));
+        return Err(Error::unsupported("deep OpenEXR data (several samples per texel)"));
     }
     if let Some(c) = header.channels.list.iter().find(|c| c.sampling != Vec2(1, 1)) {
         return Err(Error::unsupported(format!(
             "channel '{}' is subsampled {}x{} (luminance/chroma images)",
             c.name, c.sampling.0, c.sampling.1
-        ))
-        .at(path));
+        )));
     }
 
     // sizes and limits, from the header only
     let (w, h) = (header.layer_size.0 as u64, header.layer_size.1 as u64);
-    opts.limits.check(path, w, h, 0)?;
+    opts.limits.check(w, h, 0)?;
     let geo = geometry(header);
     let texels: u64 = geo.sizes.iter().map(|&(w, h)| w as u64 * h as u64).sum();
-    opts.limits.check(path, w, h, texels * map.sources.len() as u64 * 4)?;
+    opts.limits.check(w, h, texels * map.sources.len() as u64 * 4)?;
     let native: u64 =
         header.channels.list.iter().map(|c| c.sample_type.bytes_per_sample() as u64).sum::<u64>() * texels;
-    opts.limits.check(path, w, h, native)?;
+    opts.limits.check(w, h, native)?;
     if geo.round_up && geo.sizes != round_down_sizes(&geo, w as usize, h as usize) {
         return Err(Error::unsupported(format!(
             "ROUND_UP levels ({}) differ from texforge's ROUND_DOWN levels ({})",
             sizes_text(&geo.sizes),
             sizes_text(&round_down_sizes(&geo, w as usize, h as usize))
-        ))
-        .at(path));
+        )));
     }
 
     // decompress the chosen part's blocks in parallel batches, insert them in file order
     let spec = exr::prelude::read().no_deep_data().all_resolution_levels().all_channels();
-    let mut collector = spec.create_channels_reader(header).map_err(|e| exr_error(path, e))?;
-    let mut chunks = reader.filter_chunks(false, |_, _, block| block.layer == part).map_err(|e| exr_error(path, e))?;
+    let mut collector = spec.create_channels_reader(header).map_err(|e| exr_error(e))?;
+    let mut chunks = reader.filter_chunks(false, |_, _, block| block.layer == part).map_err(|e| exr_error(e))?;
     let meta = chunks.meta_data().clone();
     let batch_len = BLOCKS_PER_THREAD * rayon::current_num_threads().max(1);
     loop {
         let batch: Vec<Chunk> =
-            chunks.by_ref().take(batch_len).collect::<exr::error::Result<_>>().map_err(|e| exr_error(path, e))?;
+            chunks.by_ref().take(batch_len).collect::<exr::error::Result<_>>().map_err(|e| exr_error(e))?;
         if batch.is_empty() {
             break;
         }
@@ -376,8 +366,8 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             .map(|chunk| quiet_thread(|| UncompressedBlock::decompress_chunk(chunk, &meta, false)))
             .collect();
         for block in blocks {
-            let block = block.map_err(|e| exr_error(path, e))?;
-            collector.read_block(header, block).map_err(|e| exr_error(path, e))?;
+            let block = block.map_err(|e| exr_error(e))?;
+            collector.read_block(header, block).map_err(|e| exr_error(e))?;
         }
     }
     let channels = collector.into_channels();
@@ -389,10 +379,11 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             None => None,
             Some(i) => {
                 let name = &header.channels.list[*i].name;
-                let channel =
-                    channels.list.iter().find(|c| &c.name == name).ok_or_else(|| {
-                        Error::decode(format!("channel '{name}' missing from the decoded data")).at(path)
-                    })?;
+                let channel = channels
+                    .list
+                    .iter()
+                    .find(|c| &c.name == name)
+                    .ok_or_else(|| Error::decode(format!("channel '{name}' missing from the decoded data")))?;
                 Some(channel.sample_data.levels_as_slice())
             }
         });
@@ -407,14 +398,12 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                 planes.push(None);
                 continue;
             };
-            let samples =
-                levels.get(level).ok_or_else(|| Error::decode(format!("level {level} is missing")).at(path))?;
+            let samples = levels.get(level).ok_or_else(|| Error::decode(format!("level {level} is missing")))?;
             if samples.len() != n {
                 return Err(Error::decode(format!(
                     "level {level} holds {} samples, its size {lw}x{lh} needs {n}",
                     samples.len()
-                ))
-                .at(path));
+                )));
             }
             if let FlatSamples::U32(v) = samples
                 && let Some(&big) = v.iter().find(|&&s| s > F32_EXACT_INT)
@@ -422,8 +411,7 @@ fn decode(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                 let name = &header.channels.list[map.sources[ch].expect("source")].name;
                 return Err(Error::unsupported(format!(
                     "uint channel '{name}' holds {big}, above 2^24: f32 cannot hold it exactly"
-                ))
-                .at(path));
+                )));
             }
             planes.push(Some(samples));
         }
@@ -560,44 +548,43 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 // Writing
 // ---------------------------------------------------------------------------
 
-/// Encode `texture` as OpenEXR into the file `tmp` (`path` names the target in
-/// errors). See the module documentation for the rules.
-/// `metadata` pairs become text attributes of the layer.
-pub fn write(path: &Path, tmp: &Path, texture: &Texture, half: bool, metadata: &[(&str, &str)]) -> Result<()> {
-    let image = build(path, texture, half, metadata)?;
+/// Encode `texture` as OpenEXR into `w`. See the module documentation for the
+/// rules. `metadata` pairs become text attributes of the layer.
+pub(crate) fn write_to<W: Write + Seek>(w: W, texture: &Texture, half: bool, metadata: &[(&str, &str)]) -> Result<()> {
+    let image = build(texture, half, metadata)?;
     let writer = image.write();
     let writer = if rayon::current_num_threads() == 1 { writer.non_parallel() } else { writer };
-    writer.to_file(tmp).map_err(|e| match e {
-        exr::error::Error::Io(io) => Error::Io(io).at(path),
-        other => Error::encode(format!("OpenEXR: {other}")).at(path),
+    writer.to_buffered(w).map_err(|e| match e {
+        exr::error::Error::Io(io) => Error::Io(io),
+        other => Error::encode(format!("OpenEXR: {other}")),
     })
 }
 
 type ExrImage = exr::image::Image<Layer<AnyChannels<exr::image::Levels<FlatSamples>>>>;
 
 /// Check the texture's structure and lay it out as exr channels and levels.
-fn build(path: &Path, texture: &Texture, half: bool, metadata: &[(&str, &str)]) -> Result<ExrImage> {
+fn build(texture: &Texture, half: bool, metadata: &[(&str, &str)]) -> Result<ExrImage> {
     if texture.faces != 1 || texture.layers != 1 {
         return Err(Error::unsupported(format!(
-                "OpenEXR holds one 2D image and its levels, this texture has {} face(s) x {} layer(s): write cube maps and arrays as KTX2 (.ktx2)",
-                texture.faces, texture.layers
-            )).at(path));
+            "OpenEXR holds one 2D image and its levels, this texture has {} face(s) x {} layer(s): write cube maps and arrays as KTX2 (.ktx2)",
+            texture.faces, texture.layers
+        )));
     }
     let levels = texture.levels.as_slice();
     if levels.is_empty() {
-        return Err(Error::invalid("texture has no levels").at(path));
+        return Err(Error::invalid("texture has no levels"));
     }
     if let Some((l, level)) = levels.iter().enumerate().find(|(_, level)| level.len() != 1) {
-        return Err(Error::invalid(format!("level {l} holds {} images, one expected", level.len())).at(path));
+        return Err(Error::invalid(format!("level {l} holds {} images, one expected", level.len())));
     }
     let images: Vec<&Image> = levels.iter().map(|level| &level[0]).collect();
     let base = images[0];
     let (w, h, c) = (base.width(), base.height(), base.channels());
     if w == 0 || h == 0 {
-        return Err(Error::invalid(format!("image is {w}x{h}: zero-sized images hold no texels")).at(path));
+        return Err(Error::invalid(format!("image is {w}x{h}: zero-sized images hold no texels")));
     }
     if let Some((l, img)) = images.iter().enumerate().find(|(_, img)| img.channels() != c) {
-        return Err(Error::invalid(format!("level {l} has {} channels, the base level {c}", img.channels())).at(path));
+        return Err(Error::invalid(format!("level {l} has {} channels, the base level {c}", img.channels())));
     }
 
     // the level structure OpenEXR implies for this size (ROUND_DOWN, full chains)
@@ -607,9 +594,9 @@ fn build(path: &Path, texture: &Texture, half: bool, metadata: &[(&str, &str)]) 
             let n = full_chain_len(w, h);
             if levels.len() != n as usize {
                 return Err(Error::unsupported(format!(
-                        "OpenEXR MIPMAP files hold the full chain ({n} levels for {w}x{h}), this texture has {}: write the full chain, or KTX2 for a partial one",
-                        levels.len()
-                    )).at(path));
+                    "OpenEXR MIPMAP files hold the full chain ({n} levels for {w}x{h}), this texture has {}: write the full chain, or KTX2 for a partial one",
+                    levels.len()
+                )));
             }
             ((0..n).map(|l| (level_size(w, l), level_size(h, l))).collect(), 1, n as usize)
         }
@@ -617,9 +604,9 @@ fn build(path: &Path, texture: &Texture, half: bool, metadata: &[(&str, &str)]) 
             let (nx, ny) = (full_chain_len(w, 1) as usize, full_chain_len(1, h) as usize);
             if (*x_count, *y_count) != (nx, ny) || levels.len() != nx * ny {
                 return Err(Error::unsupported(format!(
-                        "OpenEXR RIPMAP files hold all {nx} x {ny} levels for {w}x{h}, this texture has {x_count} x {y_count} ({} images)",
-                        levels.len()
-                    )).at(path));
+                    "OpenEXR RIPMAP files hold all {nx} x {ny} levels for {w}x{h}, this texture has {x_count} x {y_count} ({} images)",
+                    levels.len()
+                )));
             }
             let sizes = (0..ny as u32)
                 .flat_map(|j| (0..nx as u32).map(move |i| (level_size(w, i), level_size(h, j))))
@@ -633,8 +620,7 @@ fn build(path: &Path, texture: &Texture, half: bool, metadata: &[(&str, &str)]) 
                 "level {l} is {}x{}, expected {ew}x{eh} (max(1, size >> level))",
                 img.width(),
                 img.height()
-            ))
-            .at(path));
+            )));
         }
     }
 
@@ -695,7 +681,7 @@ fn channel_samples(img: &Image, ch: usize, premultiply: bool, half: bool) -> Fla
 
 /// f32 -> half, saturating finite values at +-65504 instead of overflowing to infinity.
 fn to_half(v: f32) -> f16 {
-    f16::from_f32(if v.is_finite() { v.clamp(-HALF_MAX, HALF_MAX) } else { v })
+    f16::from_bits(super::half_saturating(v))
 }
 
 #[cfg(test)]

@@ -1,20 +1,46 @@
 //! Reading and writing files. Pixels are decoded here, once, into linear f32
 //! [`Image`]s and encoded here again; nothing else in the crate touches bytes.
 //!
-//! - `common`: PNG, JPEG, TGA, Radiance HDR through the `image` crate
+//! - `reader`: [`Reader`] on any `BufRead + Seek`, [`read`] (a file), [`read_bytes`] (memory)
+//! - `writer`: [`encode`] / [`write_to`] by the [`Encoding`] alone, [`write`] (a file, atomically)
+//! - `common`: PNG, JPEG, TGA, Radiance HDR through the `image` and `png` crates
 //! - `exr`: OpenEXR through `exr` (single, mip and rip levels)
 //! - `ktx2`: KTX 2.0, read with the `ktx2` crate, written by us on its types
-//! - `atomic`: write to a temporary file beside the target, then rename
+//! - `atomic`: write to a temporary file beside the target, then rename ([`OutputSet`] for several)
+//!
+//! The decoders and encoders work on memory and name no file; [`read`] and
+//! [`write`] wrap their errors in [`Error::At`] with the path.
 
-pub mod atomic;
+pub(crate) mod atomic;
 mod common;
-pub mod exr;
-pub mod ktx2;
+mod exr;
+mod ktx2;
+mod reader;
+mod writer;
+
+pub use atomic::{OutputSet, check_parent, write_bytes as write_file};
+pub use ktx2::{
+    HeaderSummary as Ktx2HeaderSummary, decode_rgb9e5, encode_rgb9e5, header_summary as ktx2_header_summary,
+};
+pub use reader::{Reader, read, read_bytes};
+pub use writer::{encode, write, write_to, write_to_with_metadata, write_with_metadata};
 
 use std::path::Path;
 
 use crate::error::{Error, Limit, Result};
 use crate::image::{ColorSpace, Image, Semantic, Texture};
+
+/// The largest finite half value.
+const HALF_MAX: f32 = 65504.0;
+
+/// f32 -> IEEE half bits, round to nearest even; finite values beyond the
+/// half range saturate to +-65504 instead of overflowing to infinity (an
+/// asset pipeline should not turn a bright texel into Inf). Inf and NaN stay.
+/// Shared by the KTX2 and OpenEXR writers.
+pub(crate) fn half_saturating(v: f32) -> u16 {
+    let v = if v.is_finite() { v.clamp(-HALF_MAX, HALF_MAX) } else { v };
+    half::f16::from_f32(v).to_bits()
+}
 
 /// The container formats texforge knows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -103,23 +129,21 @@ impl Default for Limits {
 impl Limits {
     /// Refuse an image of w x h x channels before decoding it; `total_bytes`
     /// is the decoded f32 size of everything the file holds.
-    pub fn check(&self, path: &Path, w: u64, h: u64, total_bytes: u64) -> Result<()> {
+    pub fn check(&self, w: u64, h: u64, total_bytes: u64) -> Result<()> {
         if w == 0 || h == 0 {
-            return Err(Error::invalid(format!("image is {w}x{h}: zero-sized images hold no texels")).at(path));
+            return Err(Error::invalid(format!("image is {w}x{h}: zero-sized images hold no texels")));
         }
         if w > self.max_side as u64 || h > self.max_side as u64 {
             return Err(Error::limits(
                 Limit::MaxSide(self.max_side),
                 format!("{w}x{h} exceeds the limit of {} texels per side", self.max_side),
-            )
-            .at(path));
+            ));
         }
         if w * h > self.max_pixels {
             return Err(Error::limits(
                 Limit::MaxPixels(self.max_pixels),
                 format!("{w}x{h} = {} texels exceeds the limit of {} texels", w * h, self.max_pixels),
-            )
-            .at(path));
+            ));
         }
         if total_bytes > self.max_bytes {
             return Err(Error::limits(
@@ -130,8 +154,7 @@ impl Limits {
                     human_bytes(self.max_bytes),
                     self.max_bytes
                 ),
-            )
-            .at(path));
+            ));
         }
         Ok(())
     }
@@ -198,103 +221,6 @@ pub struct Loaded {
     pub source: SourceInfo,
 }
 
-/// Read any supported file; the format comes from the content where it has a
-/// magic number, else from the extension.
-pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
-    let bytes = std::fs::read(path).map_err(|e| Error::Io(e).at(path))?;
-    read_bytes(path, &bytes, opts)
-}
-
-/// Read a file's bytes already in memory (an image embedded in a glTF, say);
-/// `path` names them in errors and gives the extension for formats without a
-/// magic number.
-pub fn read_bytes(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
-    if bytes.is_empty() {
-        return Err(Error::decode("file is empty").at(path));
-    }
-    let format = match FileFormat::sniff(bytes) {
-        Some(f) => f,
-        None => match FileFormat::from_path(path)? {
-            FileFormat::Tga => FileFormat::Tga,
-            other => return Err(Error::decode(format!("not a {} file (wrong signature)", other.name())).at(path)),
-        },
-    };
-    let mut loaded = match format {
-        FileFormat::Png | FileFormat::Jpeg | FileFormat::Tga | FileFormat::Hdr => {
-            common::read(path, bytes, format, opts)?
-        }
-        FileFormat::Exr => exr::read(path, bytes, opts)?,
-        FileFormat::Ktx2 => ktx2::read(path, bytes, opts)?,
-    };
-    apply_nonfinite(path, &mut loaded.texture, opts.nonfinite)?;
-    Ok(loaded)
-}
-
-/// Check or repair NaN / Inf according to the policy.
-fn apply_nonfinite(path: &Path, texture: &mut Texture, policy: NonFinite) -> Result<()> {
-    match policy {
-        NonFinite::Allow => Ok(()),
-        NonFinite::Refuse => {
-            let mut total = 0;
-            let mut first = None;
-            for (i, img) in texture.images().enumerate() {
-                let (n, pos) = img.nonfinite();
-                total += n;
-                if first.is_none() {
-                    first = pos.map(|p| (i, p));
-                }
-            }
-            match first {
-                None => Ok(()),
-                Some((i, (x, y, c))) => {
-                    let which = if texture.images().count() > 1 { format!(" of image {i}") } else { String::new() };
-                    Err(Error::invalid(format!(
-                            "{total} non-finite value(s) (NaN or Inf), first at texel ({x}, {y}) channel {c}{which}; use --nonfinite clamp|zero to repair"
-                        )).at(path))
-                }
-            }
-        }
-        NonFinite::Zero => {
-            for v in texture.images_mut().flat_map(|img| img.data_mut().iter_mut()) {
-                if !v.is_finite() {
-                    *v = 0.0;
-                }
-            }
-            Ok(())
-        }
-        NonFinite::Clamp => {
-            // the channel's own finite range over every image, so that a filter
-            // run afterwards sees no value beyond what the file holds (f32::MAX
-            // would ring to -65504 in half, or overflow to Inf)
-            let channels = texture.base().channels();
-            let mut range = vec![None::<(f32, f32)>; channels];
-            for img in texture.images() {
-                for (r, ir) in range.iter_mut().zip(img.channel_ranges()) {
-                    if let Some((lo, hi)) = ir {
-                        *r = Some(r.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
-                    }
-                }
-            }
-            for img in texture.images_mut() {
-                let c = img.channels();
-                for (i, v) in img.data_mut().iter_mut().enumerate() {
-                    if !v.is_finite() {
-                        let (lo, hi) = range.get(i % c).copied().flatten().unwrap_or((0.0, 0.0));
-                        *v = if v.is_nan() {
-                            0.0
-                        } else if *v > 0.0 {
-                            hi
-                        } else {
-                            lo
-                        };
-                    }
-                }
-            }
-            Ok(())
-        }
-    }
-}
-
 /// Texel formats of the KTX2 writer (Vulkan names) that texforge writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[allow(non_camel_case_types)]
@@ -349,37 +275,6 @@ impl Encoding {
             FileFormat::Ktx2 => Some(Encoding::Ktx2(ktx2::default_format(image, source))),
             _ => None,
         }
-    }
-}
-
-/// Write a texture to `path` in `encoding`, atomically (temporary file, then rename).
-pub fn write(path: &Path, texture: &Texture, encoding: Encoding) -> Result<()> {
-    write_with_metadata(path, texture, encoding, &[])
-}
-
-/// [`write`], with (key, value) text metadata stored where the format has a
-/// place for it: OpenEXR text attributes, KTX2 key/value pairs (keys must not
-/// start with "KTX"). PNG output does not store it.
-pub fn write_with_metadata(
-    path: &Path,
-    texture: &Texture,
-    encoding: Encoding,
-    metadata: &[(&str, &str)],
-) -> Result<()> {
-    let format = FileFormat::from_path(path)?;
-    match (format, encoding) {
-        (FileFormat::Png, Encoding::Png { bits }) => {
-            let bytes = common::encode_png(path, texture, bits)?;
-            atomic::write_bytes(path, &bytes)
-        }
-        (FileFormat::Exr, Encoding::Exr { half }) => {
-            atomic::write_with(path, |tmp| exr::write(path, tmp, texture, half, metadata))
-        }
-        (FileFormat::Ktx2, Encoding::Ktx2(pf)) => {
-            let bytes = ktx2::write(path, texture, pf, metadata)?;
-            atomic::write_bytes(path, &bytes)
-        }
-        (f, e) => Err(Error::unsupported(format!("cannot write {e:?} into a {} file", f.name())).at(path)),
     }
 }
 

@@ -249,7 +249,7 @@ fn image(
     if crate::io::FileFormat::sniff(&bytes).is_none() {
         return Err(Error::unsupported(format!("{what}: the embedded image is neither PNG nor JPEG")).at(path));
     }
-    Ok(crate::io::read_bytes(path, &bytes, read).map_err(rename)?.texture.base().clone())
+    Ok(crate::io::read_bytes(&bytes, read).map_err(rename)?.texture.base().clone())
 }
 
 #[cfg(test)]

@@ -1,0 +1,199 @@
+//! KTX 2.0: read through the `ktx2` crate's `Reader`, written by us on the
+//! crate's header, level-index and DFD types (the crate only reads).
+//!
+//! File layout written (KTX 2.0 specification, section 3): the 80-byte header,
+//! the level index (24 bytes a level), the Data Format Descriptor (its u32
+//! total size, then one Basic block from the crate's builder), the key/value
+//! data (`KTXorientation` = "rd", `KTXwriter` = "texforge <version>", sorted by
+//! key, NUL-terminated values, each entry padded to 4), no supercompression
+//! global data, then the levels smallest first, each starting at a multiple of
+//! lcm(texel block size, 4), zero padding between. Inside a level: layer, face,
+//! row, texel, tightly packed, little-endian.
+//!
+//! - `format`: texel formats and sample codecs; `read`: the reader and the
+//!   header summary; `write`: the writer.
+//!
+//! Samples: the image holds linear light; `*_SRGB` formats encode colour
+//! channels with the sRGB curve (alpha stays linear), UNORM rounds to nearest
+//! with clamping, half saturates finite values to +-65504, E5B9G9R9 follows the
+//! shared-exponent formula of the Vulkan / OpenGL specifications.
+//!
+//! Reading: every level, face and layer of those formats, after checking the
+//! header against the limits; sRGB formats decode to linear; a 2D file whose
+//! `KTXorientation` is not "rd" is flipped into it. Supercompressed,
+//! block-compressed, 3D and other formats are refused as unsupported.
+
+mod format;
+mod read;
+mod write;
+
+pub(crate) use format::default_format;
+pub use format::{decode_rgb9e5, encode_rgb9e5};
+pub(crate) use read::read;
+pub use read::{HeaderSummary, header_summary};
+pub(crate) use write::write;
+
+/// The value of the `KTXwriter` key.
+pub(crate) const WRITER: &str = concat!("texforge ", env!("CARGO_PKG_VERSION"));
+
+/// The value of the `KTXorientation` key: row 0 at the top, x to the right.
+pub(crate) const ORIENTATION: &str = "rd";
+
+#[cfg(test)]
+mod tests {
+    use super::format::*;
+    use super::read::*;
+    use super::write::*;
+    use super::*;
+    use crate::error::Error;
+    use crate::image::{Image, Texture};
+    use crate::io::Limits;
+    use crate::io::{PixelFormat, ReadOptions, half_saturating};
+
+    /// The spec's decode, in f64, written out separately: m * 2^(e - 15 - 9).
+    fn rgb9e5_f64(p: u32) -> [f64; 3] {
+        let e = (p >> 27) as i32;
+        [p & 0x1ff, (p >> 9) & 0x1ff, (p >> 18) & 0x1ff].map(|m| m as f64 * 2f64.powi(e - 24))
+    }
+
+    #[test]
+    fn rgb9e5_known_values() {
+        // 1.0: exponent 16 (2^(16-24) * 256 = 1), mantissa 256
+        assert_eq!(encode_rgb9e5([1.0, 0.0, 0.0]), 256 | (16 << 27));
+        assert_eq!(decode_rgb9e5(256 | (16 << 27)), [1.0, 0.0, 0.0]);
+        // negatives and NaN -> 0, +Inf and huge -> sharedexp_max = 511 * 2^7 = 65408
+        assert_eq!(encode_rgb9e5([-1.0, f32::NAN, 0.0]), 0);
+        let max = encode_rgb9e5([f32::INFINITY, 1e30, 65408.0]);
+        assert_eq!(rgb9e5_f64(max), [65408.0; 3]);
+        // the exponent bump: 511.75 * 2^-8 rounds to mantissa 512 at exponent 16, so it takes 17
+        let v = (511.75 / 256.0) as f32;
+        let p = encode_rgb9e5([v, 0.0, 0.0]);
+        assert_eq!(p >> 27, 17);
+        assert_eq!(p & 0x1ff, 256);
+        assert_eq!(rgb9e5_f64(p)[0], 2.0);
+        // just below the bump threshold stays at exponent 16, mantissa 511
+        let p = encode_rgb9e5([(511.25 / 256.0) as f32, 0.0, 0.0]);
+        assert_eq!((p >> 27, p & 0x1ff), (16, 511));
+        // tiny values share the smallest exponent: 2^-24 is mantissa 1 at exponent 0
+        assert_eq!(encode_rgb9e5([2f32.powi(-24), 0.0, 0.0]), 1);
+        assert_eq!(encode_rgb9e5([2f32.powi(-26), 0.0, 0.0]), 0);
+    }
+
+    #[test]
+    fn rgb9e5_decode_is_exact_and_canonical_codes_round_trip() {
+        for e in 0..32u32 {
+            for m in [0u32, 1, 17, 255, 256, 300, 511] {
+                for (g, b) in [(0u32, 0u32), (m / 2, m / 3), (m, m)] {
+                    let p = m | (g << 9) | (b << 18) | (e << 27);
+                    let d = decode_rgb9e5(p);
+                    assert_eq!(d.map(f64::from), rgb9e5_f64(p), "decode {p:#x}");
+                    // the encoder picks the smallest exponent whose mantissas fit, so a
+                    // code round-trips when its largest mantissa is >= 256 (or exponent 0)
+                    let canonical = e == 0 || m.max(g).max(b) >= 256;
+                    if canonical && m > 0 {
+                        assert_eq!(encode_rgb9e5(d), p, "encode(decode({p:#x}))");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn half_saturates_finite_values() {
+        assert_eq!(half::f16::from_bits(half_saturating(1e6)).to_f32(), 65504.0);
+        assert_eq!(half::f16::from_bits(half_saturating(-70000.0)).to_f32(), -65504.0);
+        assert_eq!(half::f16::from_bits(half_saturating(65519.0)).to_f32(), 65504.0);
+        assert!(half::f16::from_bits(half_saturating(f32::INFINITY)).to_f32().is_infinite());
+        assert!(half::f16::from_bits(half_saturating(f32::NAN)).to_f32().is_nan());
+        assert_eq!(half_saturating(0.5), 0x3800);
+    }
+
+    #[test]
+    fn alignment_is_lcm_of_block_and_4() {
+        assert_eq!(level_alignment(PixelFormat::R8_UNORM), 4);
+        assert_eq!(level_alignment(PixelFormat::R8G8B8_UNORM), 12);
+        assert_eq!(level_alignment(PixelFormat::R16G16B16A16_SFLOAT), 8);
+        assert_eq!(level_alignment(PixelFormat::R32G32B32A32_SFLOAT), 16);
+        assert_eq!(level_alignment(PixelFormat::E5B9G9R9_UFLOAT_PACK32), 4);
+    }
+
+    #[test]
+    fn key_value_data_is_sorted_padded_and_nul_terminated() {
+        let kvd = key_value_data(&[("texforgeLightmap", "irradiance / pi"), ("Author", "x")]);
+        assert_eq!(kvd.len() % 4, 0);
+        let pairs: Vec<(String, Vec<u8>)> =
+            ktx2::KeyValueDataIterator::new(&kvd).map(|(k, v)| (k.to_string(), v.to_vec())).collect();
+        // byte order: upper case sorts before lower case
+        assert_eq!(pairs[0], ("Author".to_string(), b"x\0".to_vec()));
+        assert_eq!(pairs[1], ("KTXorientation".to_string(), b"rd\0".to_vec()));
+        assert_eq!(pairs[2], ("KTXwriter".to_string(), format!("{WRITER}\0").into_bytes()));
+        assert_eq!(pairs[3], ("texforgeLightmap".to_string(), b"irradiance / pi\0".to_vec()));
+    }
+
+    #[test]
+    fn reserved_metadata_keys_are_refused() {
+        let t = Texture::single(Image::new(2, 2, 4));
+        let err = write(&t, PixelFormat::R8G8B8A8_UNORM, &[("KTXmine", "v")]).unwrap_err();
+        assert!(err.to_string().contains("'KTXmine' is reserved"), "{err}");
+    }
+
+    fn sample_file() -> Vec<u8> {
+        let levels = (0..3).map(|l| Image::from_fn(4 >> l, 4 >> l, 4, |x, y, c| (x + y + c as u32) as f32 / 10.0));
+        write(&Texture::mip(levels.collect()), PixelFormat::R8G8B8A8_UNORM, &[]).unwrap()
+    }
+
+    #[test]
+    fn every_truncation_is_an_error_not_a_panic() {
+        let bytes = sample_file();
+        let opts = ReadOptions::default();
+        assert!(read(&bytes, &opts).is_ok());
+        for n in 0..bytes.len() {
+            let r = read(&bytes[..n], &opts);
+            assert!(r.is_err(), "prefix of {n} of {} bytes was accepted", bytes.len());
+        }
+    }
+
+    #[test]
+    fn corrupted_bytes_never_panic() {
+        let bytes = sample_file();
+        let opts = ReadOptions::default();
+        // every single byte of the header, index, DFD and KVD set to each of a few values
+        let meta_end = u32::from_le_bytes(bytes[56..60].try_into().unwrap()) as usize
+            + u32::from_le_bytes(bytes[60..64].try_into().unwrap()) as usize;
+        for i in 0..meta_end {
+            for v in [0u8, 1, 3, 6, 0x7f, 0x80, 0xfe, 0xff] {
+                let mut b = bytes.clone();
+                b[i] = v;
+                let _ = read(&b, &opts);
+            }
+        }
+        // deterministic xorshift; corrupt 1-3 bytes of the header, index or DFD at a time
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        for _ in 0..3000 {
+            let mut b = bytes.clone();
+            for _ in 0..1 + next() % 3 {
+                let i = (next() % bytes.len() as u64) as usize;
+                b[i] = next() as u8;
+            }
+            let _ = read(&b, &opts);
+        }
+    }
+
+    #[test]
+    fn limits_are_checked_from_the_header() {
+        let bytes = sample_file();
+        // 4x4 + 2x2 + 1x1 texels x 4 channels x 4 bytes = 336 bytes decoded
+        let mut opts = ReadOptions { limits: Limits { max_bytes: 335, ..Limits::default() }, ..Default::default() };
+        assert!(matches!(read(&bytes, &opts).map_err(Error::into_cause), Err(Error::Limits { .. })));
+        opts.limits.max_bytes = 336;
+        assert!(read(&bytes, &opts).is_ok());
+        opts.limits = Limits { max_side: 3, ..Limits::default() };
+        assert!(matches!(read(&bytes, &opts).map_err(Error::into_cause), Err(Error::Limits { .. })));
+    }
+}

@@ -1,0 +1,189 @@
+//! The KTX2 writer: checks that the texture fits the container, then lays out
+//! header, level index, DFD, key/value data and the levels (smallest first).
+
+use std::borrow::Cow;
+
+use ktx2::dfd::{Basic, Block};
+use ktx2::{Header, Index, LevelIndex};
+use rayon::prelude::*;
+
+use super::format::{PARALLEL_SAMPLES, encode_row, level_alignment, samples, texel_block_size, vk_format};
+use super::{ORIENTATION, WRITER};
+use crate::error::{Error, Result};
+use crate::image::{AlphaMode, Image, Levels, Texture, full_chain_len, level_size};
+use crate::io::PixelFormat;
+
+/// The shape of a texture that KTX2 can hold, checked before encoding.
+struct Shape<'a> {
+    width: u32,
+    height: u32,
+    levels: &'a [Vec<Image>],
+}
+
+fn check_shape(texture: &Texture) -> Result<Shape<'_>> {
+    let levels = match &texture.levels {
+        Levels::Rip { .. } => {
+            return Err(Error::unsupported(
+                "KTX2 has no rip levels (each mip level halves both sides); write OpenEXR (.exr), which holds rip maps",
+            ));
+        }
+        levels => levels.as_slice(),
+    };
+    if texture.faces != 1 && texture.faces != 6 {
+        return Err(Error::invalid(format!("a KTX2 texture has 1 face or 6 (a cube map), not {}", texture.faces)));
+    }
+    if texture.layers == 0 {
+        return Err(Error::invalid("texture has 0 layers"));
+    }
+    let per_level = texture.faces as usize * texture.layers as usize;
+    let Some(base) = levels.first().and_then(|l| l.first()) else {
+        return Err(Error::invalid("texture has no images"));
+    };
+    let (width, height) = (base.width(), base.height());
+    if width == 0 || height == 0 {
+        return Err(Error::invalid(format!("image is {width}x{height}: zero-sized images hold no texels")));
+    }
+    if texture.is_cube() && width != height {
+        return Err(Error::invalid(format!("cube map faces must be square, level 0 is {width}x{height}")));
+    }
+    let max_levels = full_chain_len(width, height) as usize;
+    if levels.len() > max_levels {
+        return Err(Error::invalid(format!(
+            "{} levels, but a {width}x{height} mip chain has at most {max_levels}",
+            levels.len()
+        )));
+    }
+    for (l, level) in levels.iter().enumerate() {
+        if level.len() != per_level {
+            return Err(Error::invalid(format!(
+                "level {l} holds {} images, expected {} layer(s) x {} face(s) = {per_level}",
+                level.len(),
+                texture.layers,
+                texture.faces
+            )));
+        }
+        let (w, h) = (level_size(width, l as u32), level_size(height, l as u32));
+        for (i, img) in level.iter().enumerate() {
+            if (img.width(), img.height()) != (w, h) {
+                let (layer, face) = (i / texture.faces as usize, i % texture.faces as usize);
+                return Err(Error::invalid(format!(
+                    "level {l} layer {layer} face {face} is {}x{}, expected {w}x{h} (max(1, n >> {l}) of {width}x{height})",
+                    img.width(),
+                    img.height()
+                )));
+            }
+        }
+    }
+    Ok(Shape { width, height, levels })
+}
+
+/// The key/value data: entries sorted by key (byte order), each
+/// `u32 length, key NUL value NUL`, padded to a multiple of 4 with zeros.
+/// `metadata` adds the caller's own pairs (keys starting with "KTX" are
+/// reserved by the specification, so they are refused before this point).
+pub(super) fn key_value_data(metadata: &[(&str, &str)]) -> Vec<u8> {
+    let mut entries = vec![("KTXorientation", ORIENTATION), ("KTXwriter", WRITER)];
+    entries.extend_from_slice(metadata);
+    entries.sort_by(|a, b| a.0.as_bytes().cmp(b.0.as_bytes()));
+    let mut out = Vec::new();
+    for (key, value) in entries {
+        let len = key.len() + 1 + value.len() + 1;
+        out.extend_from_slice(&(len as u32).to_le_bytes());
+        out.extend_from_slice(key.as_bytes());
+        out.push(0);
+        out.extend_from_slice(value.as_bytes());
+        out.push(0);
+        out.resize(out.len().next_multiple_of(4), 0);
+    }
+    out
+}
+
+/// Encode `texture` as KTX2 in `format`.
+/// `metadata` pairs go into the key/value data (keys must not start with "KTX").
+pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
+    if let Some((key, _)) = metadata.iter().find(|(k, _)| k.starts_with("KTX") || k.is_empty() || k.contains('\0')) {
+        return Err(Error::invalid(format!(
+            "metadata key '{key}' is reserved or malformed (KTX2 reserves keys starting with 'KTX')"
+        )));
+    }
+    let shape = check_shape(texture)?;
+    let vk = vk_format(format);
+    let kind = samples(format);
+    let channels = format.channels();
+    let block = texel_block_size(format);
+    let align = level_alignment(format);
+    let level_count = shape.levels.len();
+
+    let premultiplied = channels == 4 && texture.base().alpha == AlphaMode::Premultiplied;
+    let (basic, type_size) = Basic::from_format_with(vk, premultiplied, None, None, None)
+        .map_err(|e| Error::encode(format!("data format descriptor for {}: {e}", format.vk_name())))?;
+    let dfd_block = Block::Basic(basic).to_vec();
+    let dfd_len = 4 + dfd_block.len();
+    let kvd = key_value_data(metadata);
+
+    // Section offsets: header, level index, DFD, KVD (all 4-aligned by size).
+    let dfd_offset = Header::LENGTH + level_count * LevelIndex::LENGTH;
+    let kvd_offset = dfd_offset + dfd_len;
+    let images_per_level = texture.faces as u64 * texture.layers as u64;
+    let level_bytes = |l: usize| {
+        let (w, h) = (level_size(shape.width, l as u32) as u64, level_size(shape.height, l as u32) as u64);
+        w * h * block as u64 * images_per_level
+    };
+    // Levels go into the file smallest first, each at a multiple of `align`.
+    let mut index = vec![LevelIndex { byte_offset: 0, byte_length: 0, uncompressed_byte_length: 0 }; level_count];
+    let mut end = (kvd_offset + kvd.len()) as u64;
+    for l in (0..level_count).rev() {
+        end = end.next_multiple_of(align as u64);
+        let len = level_bytes(l);
+        index[l] = LevelIndex { byte_offset: end, byte_length: len, uncompressed_byte_length: len };
+        end += len;
+    }
+    let total = usize::try_from(end).map_err(|_| Error::encode("texture too large for this machine"))?;
+
+    let header = Header {
+        format: Some(vk),
+        type_size,
+        pixel_width: shape.width,
+        pixel_height: shape.height,
+        pixel_depth: 0,
+        layer_count: if texture.is_array || texture.layers > 1 { texture.layers } else { 0 },
+        face_count: texture.faces,
+        level_count: level_count as u32,
+        supercompression_scheme: None,
+        index: Index {
+            dfd_byte_offset: dfd_offset as u32,
+            dfd_byte_length: dfd_len as u32,
+            kvd_byte_offset: kvd_offset as u32,
+            kvd_byte_length: kvd.len() as u32,
+            sgd_byte_offset: 0,
+            sgd_byte_length: 0,
+        },
+    };
+
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(&header.as_bytes());
+    for entry in &index {
+        out.extend_from_slice(&entry.as_bytes());
+    }
+    out.extend_from_slice(&(dfd_len as u32).to_le_bytes());
+    out.extend_from_slice(&dfd_block);
+    out.extend_from_slice(&kvd);
+    for l in (0..level_count).rev() {
+        out.resize(index[l].byte_offset as usize, 0); // zero mip padding
+        for img in &shape.levels[l] {
+            let img: Cow<'_, Image> =
+                if img.channels() == channels { Cow::Borrowed(img) } else { Cow::Owned(img.to_channels(channels)) };
+            let start = out.len();
+            let row_bytes = img.width() as usize * block;
+            out.resize(start + row_bytes * img.height() as usize, 0);
+            let encode = |(y, row): (usize, &mut [u8])| encode_row(img.row(y as u32), channels, kind, row);
+            if img.texel_count() * channels < PARALLEL_SAMPLES {
+                out[start..].chunks_mut(row_bytes).enumerate().for_each(encode);
+            } else {
+                out[start..].par_chunks_mut(row_bytes).enumerate().for_each(encode);
+            }
+        }
+    }
+    debug_assert_eq!(out.len(), total);
+    Ok(out)
+}

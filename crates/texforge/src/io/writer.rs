@@ -1,0 +1,101 @@
+//! Writing: the codec is chosen by the [`Encoding`] alone ([`encode`],
+//! [`write_to`]); [`write`] puts the bytes in a file atomically and checks
+//! only that the file's extension names the same format.
+
+use std::io::{Cursor, Seek, Write};
+use std::path::Path;
+
+use super::{Encoding, FileFormat, atomic, common, exr, ktx2};
+use crate::error::{Error, Result, ResultExt};
+use crate::image::Texture;
+
+impl Encoding {
+    /// The container format this encoding writes.
+    #[must_use]
+    pub fn file_format(self) -> FileFormat {
+        match self {
+            Encoding::Png { .. } => FileFormat::Png,
+            Encoding::Exr { .. } => FileFormat::Exr,
+            Encoding::Ktx2(_) => FileFormat::Ktx2,
+        }
+    }
+}
+
+/// Encode `texture` in `encoding` into `w`, with (key, value) text metadata
+/// stored where the format has a place for it: OpenEXR text attributes, KTX2
+/// key/value pairs (keys must not start with "KTX"). PNG does not store it.
+///
+/// # Errors
+/// [`Error::Unsupported`] / [`Error::InvalidInput`] when the texture does not
+/// fit the format (levels, faces, channels), [`Error::Encode`] from the codec,
+/// [`Error::Io`] from `w`.
+pub fn write_to_with_metadata<W: Write + Seek>(
+    mut w: W,
+    texture: &Texture,
+    encoding: Encoding,
+    metadata: &[(&str, &str)],
+) -> Result<()> {
+    match encoding {
+        Encoding::Png { bits } => w.write_all(&common::encode_png(texture, bits)?)?,
+        Encoding::Exr { half } => exr::write_to(&mut w, texture, half, metadata)?,
+        Encoding::Ktx2(pf) => w.write_all(&ktx2::write(texture, pf, metadata)?)?,
+    }
+    Ok(())
+}
+
+/// Encode `texture` in `encoding` into `w`; the encoding alone picks the codec.
+///
+/// # Errors
+/// As [`write_to_with_metadata`].
+pub fn write_to<W: Write + Seek>(w: W, texture: &Texture, encoding: Encoding) -> Result<()> {
+    write_to_with_metadata(w, texture, encoding, &[])
+}
+
+/// The file bytes of `texture` in `encoding`.
+///
+/// # Errors
+/// As [`write_to_with_metadata`].
+pub fn encode(texture: &Texture, encoding: Encoding) -> Result<Vec<u8>> {
+    let mut out = Cursor::new(Vec::new());
+    write_to(&mut out, texture, encoding)?;
+    Ok(out.into_inner())
+}
+
+/// Write a texture to `path` in `encoding`, atomically (temporary file, then rename).
+///
+/// # Errors
+/// As [`write_with_metadata`].
+pub fn write(path: &Path, texture: &Texture, encoding: Encoding) -> Result<()> {
+    write_with_metadata(path, texture, encoding, &[])
+}
+
+/// [`write`], with (key, value) text metadata (see [`write_to_with_metadata`]).
+///
+/// # Errors
+/// [`Error::Unsupported`] when the extension of `path` names another format
+/// than `encoding`; any error of [`write_to_with_metadata`] or of the file
+/// system. All are about `path` ([`Error::At`]).
+pub fn write_with_metadata(
+    path: &Path,
+    texture: &Texture,
+    encoding: Encoding,
+    metadata: &[(&str, &str)],
+) -> Result<()> {
+    let format = FileFormat::from_path(path)?;
+    if format != encoding.file_format() {
+        return Err(Error::unsupported(format!("cannot write {encoding:?} into a {} file", format.name())).at(path));
+    }
+    // PNG and KTX2 encode in memory, so a failed encode never creates the temporary file
+    match encoding {
+        Encoding::Exr { .. } => atomic::write_with(path, |tmp| {
+            let mut file = std::io::BufWriter::new(std::fs::File::create(tmp).at(path)?);
+            write_to_with_metadata(&mut file, texture, encoding, metadata).at(path)?;
+            file.flush().at(path)
+        }),
+        _ => {
+            let mut bytes = Cursor::new(Vec::new());
+            write_to_with_metadata(&mut bytes, texture, encoding, metadata).at(path)?;
+            atomic::write_bytes(path, bytes.get_ref())
+        }
+    }
+}
