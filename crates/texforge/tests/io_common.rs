@@ -226,7 +226,6 @@ fn formats_are_guessed_from_magic_bytes_and_the_position_is_kept() {
         let mut cursor = Cursor::new(bytes.clone());
         let kept = io::Reader::new(&mut cursor).with_format(io::FileFormat::Tga).with_guessed_format().unwrap();
         assert_eq!(kept.format(), Some(format), "{name}");
-        drop(kept);
         let mut rest = vec![];
         cursor.read_to_end(&mut rest).unwrap();
         assert_eq!(rest, bytes, "{name}: the position is restored");

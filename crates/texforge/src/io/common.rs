@@ -379,8 +379,8 @@ pub(super) fn encode_png(texture: &Texture, bits: u8) -> Result<Vec<u8>> {
     } else {
         encoder.set_source_gamma(png::ScaledFloat::from_scaled(100_000));
     }
-    let mut writer = encoder.write_header().map_err(|e| Error::encode(e))?;
-    writer.write_image_data(&raw).map_err(|e| Error::encode(e))?;
-    writer.finish().map_err(|e| Error::encode(e))?;
+    let mut writer = encoder.write_header().map_err(Error::encode)?;
+    writer.write_image_data(&raw).map_err(Error::encode)?;
+    writer.finish().map_err(Error::encode)?;
     Ok(out)
 }

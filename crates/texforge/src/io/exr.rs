@@ -303,13 +303,13 @@ fn type_name(t: SampleType) -> &'static str {
 }
 
 fn decode(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
-    let reader = exr::block::read(Cursor::new(bytes), false).map_err(|e| exr_error(e))?;
+    let reader = exr::block::read(Cursor::new(bytes), false).map_err(exr_error)?;
     let headers = reader.headers().to_vec();
     let layers = layers_of(&headers);
     if layers.is_empty() {
         return Err(Error::decode("OpenEXR file has no channels"));
     }
-    let chosen = &layers[choose_layer(&layers).map_err(|m| Error::unsupported(m))?];
+    let chosen = &layers[choose_layer(&layers).map_err(Error::unsupported)?];
     if chosen.find("RY").is_some() || chosen.find("BY").is_some() {
         // taking Y alone would silently drop the colour
         return Err(Error::unsupported(format!("layer {}: luminance/chroma (Y, RY, BY) images", chosen.describe())));
@@ -351,13 +351,13 @@ fn decode(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
 
     // decompress the chosen part's blocks in parallel batches, insert them in file order
     let spec = exr::prelude::read().no_deep_data().all_resolution_levels().all_channels();
-    let mut collector = spec.create_channels_reader(header).map_err(|e| exr_error(e))?;
-    let mut chunks = reader.filter_chunks(false, |_, _, block| block.layer == part).map_err(|e| exr_error(e))?;
+    let mut collector = spec.create_channels_reader(header).map_err(exr_error)?;
+    let mut chunks = reader.filter_chunks(false, |_, _, block| block.layer == part).map_err(exr_error)?;
     let meta = chunks.meta_data().clone();
     let batch_len = BLOCKS_PER_THREAD * rayon::current_num_threads().max(1);
     loop {
         let batch: Vec<Chunk> =
-            chunks.by_ref().take(batch_len).collect::<exr::error::Result<_>>().map_err(|e| exr_error(e))?;
+            chunks.by_ref().take(batch_len).collect::<exr::error::Result<_>>().map_err(exr_error)?;
         if batch.is_empty() {
             break;
         }
@@ -366,8 +366,8 @@ fn decode(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             .map(|chunk| quiet_thread(|| UncompressedBlock::decompress_chunk(chunk, &meta, false)))
             .collect();
         for block in blocks {
-            let block = block.map_err(|e| exr_error(e))?;
-            collector.read_block(header, block).map_err(|e| exr_error(e))?;
+            let block = block.map_err(exr_error)?;
+            collector.read_block(header, block).map_err(exr_error)?;
         }
     }
     let channels = collector.into_channels();
