@@ -9,7 +9,7 @@ use clap::Args;
 use super::{CliError, InputArgs, Outputs, format_label, wrote_line};
 use texforge::error::ResultExt;
 use texforge::image::{Image, Texture};
-use texforge::io::atomic;
+use texforge::io::check_parent;
 use texforge::lightmap::{self, BakeOptions, Scene, SceneOptions};
 use texforge::mesh::{write_glb, write_obj};
 
@@ -94,7 +94,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 continue;
             };
             let encoding = lightmap::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
-            atomic::check_parent(&path).map_err(CliError::arg)?;
+            check_parent(&path).map_err(CliError::arg)?;
             t.push(Some((path, encoding)));
         }
         targets.push(t);
@@ -121,7 +121,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 )));
             }
         };
-        atomic::check_parent(&path).map_err(CliError::arg)?;
+        check_parent(&path).map_err(CliError::arg)?;
         mesh_targets.push(Some((path, format)));
     }
     let quiet = super::quiet();
