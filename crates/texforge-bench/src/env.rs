@@ -14,9 +14,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::{BenchConfig, Table, on_threads, sig, time_best};
-use texforge::env::dir::{Face, cube_coords, cube_dir, cube_texel_solid_angle, equirect_texel_solid_angle};
-use texforge::env::resample::{self, Sampling, Source};
-use texforge::env::{CubeMap, Projection, mips};
+use texforge::env::{Face, cube_coords, cube_dir, cube_texel_solid_angle, equirect_texel_solid_angle};
+use texforge::env::{self as resample, Sampling, Source};
+use texforge::env::{self as mips, CubeMap, Projection};
 use texforge::image::Image;
 
 /// The analytic environment.
@@ -359,7 +359,7 @@ fn latlong_errors(out: &Image, reference: &[f64], sky: &Sky) -> Errors {
     let vals = out.data().chunks_exact(3).map(|t| t[0] as f64);
     let omega = (0..w * h).map(|k| {
         let (x, y) = (k % w, k / w);
-        let c = texforge::env::dir::latlong_dir((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32).as_dvec3();
+        let c = texforge::env::latlong_dir((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32).as_dvec3();
         (equirect_texel_solid_angle(w, h, y), !sky.near_sun(c, (4.0 * PI / h as f64).min(0.2)))
     });
     errors(vals, reference, omega)

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use texforge::env::dir::{cube_texel_solid_angle, equirect_texel_solid_angle, latlong_dir};
+use texforge::env::{cube_texel_solid_angle, equirect_texel_solid_angle, latlong_dir};
 use texforge::image::{ColorSpace, Image, Levels, Texture};
 use texforge::io::{self, Encoding, ReadOptions};
 

@@ -2,7 +2,7 @@
 //! seams, cube ties, and exact texel solid angles.
 
 use glam::Vec3;
-use texforge::env::dir::*;
+use texforge::env::*;
 
 fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
     (a - b).length() <= tol

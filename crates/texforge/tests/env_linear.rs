@@ -5,9 +5,9 @@
 //! solid angles, and no light beyond the texels a footprint overlaps.
 
 use glam::Vec3;
-use texforge::env::dir::*;
-use texforge::env::resample::{self, Sampling, Source};
-use texforge::env::{CubeMap, EnvMap, Layout};
+use texforge::env;
+use texforge::env::*;
+
 use texforge::image::Image;
 
 const LINEAR: Sampling = Sampling::Linear { scale: 1.0, max: 32 };
@@ -72,7 +72,7 @@ fn whole_texels(sampling: Sampling, cube_tolerance: f64) {
     let (w, h, k) = (256u32, 128u32, 4u32);
     let ll = Image::from_fn(w, h, 1, |x, y, _| value((y * w + x) as u64));
     let src = Source::panorama(&ll, Projection::LatLong);
-    let out = resample::to_panorama(&src, Projection::LatLong, w / k, h / k, sampling);
+    let out = env::to_panorama(&src, Projection::LatLong, w / k, h / k, sampling);
     let mut worst = 0.0f64;
     for oy in 0..h / k {
         for ox in 0..w / k {
@@ -94,7 +94,7 @@ fn whole_texels(sampling: Sampling, cube_tolerance: f64) {
     // each axis; its cross term is left out, an error of about (2 / n)^2 a b / 10
     let n = 64u32;
     let cube = CubeMap::from_fn(n, 1, |f, x, y, _| value(((f.index() as u32 * n + y) * n + x) as u64));
-    let out = resample::to_cube(&Source::cube(&cube), n / k, sampling);
+    let out = env::to_cube(&Source::cube(&cube), n / k, sampling);
     let mut worst = 0.0f64;
     for f in Face::ALL {
         for oy in 0..n / k {
@@ -130,7 +130,7 @@ fn no_light_reaches_texels_that_do_not_overlap_it() {
             b > r.start as f32 - 0.5 && a < r.end as f32 + 0.5
         };
         for sampling in [LINEAR, AREA] {
-            let out = resample::to_panorama(&src, Projection::LatLong, ow, oh, sampling);
+            let out = env::to_panorama(&src, Projection::LatLong, ow, oh, sampling);
             let mut leaks = 0;
             for y in 0..oh {
                 for x in 0..ow {
@@ -171,7 +171,7 @@ fn a_suns_rim_gives_no_light_to_the_texels_beside_it() {
     let src = Source::panorama(&ll, Projection::LatLong);
     let n = 32u32; // 4 source texels per face texel at the face centre
     let excess = |s: Sampling| {
-        let cube = resample::to_cube(&src, n, s);
+        let cube = env::to_cube(&src, n, s);
         let mut worst = 0.0f32;
         for f in Face::ALL {
             for y in 0..n {

@@ -2,9 +2,8 @@
 //! cases, checked against closed forms computed here.
 
 use glam::{DVec3, Vec3};
-use texforge::env::dir::*;
-use texforge::env::resample::{self, Sampling, Source};
-use texforge::env::{BorderedCube, CubeMap, EnvMap, Layout, mips, sh};
+use texforge::env;
+use texforge::env::*;
 use texforge::image::Image;
 
 fn latlong_of(w: u32, h: u32, f: impl Fn(Vec3) -> f32) -> Image {
@@ -59,7 +58,7 @@ fn latlong_to_cube_integrates_a_smooth_sky() {
     // a linear function's average over a texel is its value at the texel's
     // solid-angle centroid, which is within a fraction of a texel of its centre
     let ll = latlong_of(256, 128, linear);
-    let cube = resample::to_cube(&Source::panorama(&ll, Projection::LatLong), 16, Sampling::default());
+    let cube = env::to_cube(&Source::panorama(&ll, Projection::LatLong), 16, Sampling::default());
     for f in Face::ALL {
         for y in 0..16 {
             for x in 0..16 {
@@ -69,7 +68,7 @@ fn latlong_to_cube_integrates_a_smooth_sky() {
             }
         }
     }
-    let back = resample::to_panorama(&Source::cube(&cube), Projection::LatLong, 64, 32, Sampling::default());
+    let back = env::to_panorama(&Source::cube(&cube), Projection::LatLong, 64, 32, Sampling::default());
     for y in 0..32 {
         for x in 0..64 {
             let d = latlong_dir((x as f32 + 0.5) / 64.0, (y as f32 + 0.5) / 32.0);
@@ -121,10 +120,10 @@ fn minification_does_not_alias_and_point_sampling_does() {
     // a one-texel checkerboard averages to 0.5 over every footprint
     let ll = Image::from_fn(512, 256, 1, |x, y, _| ((x + y) % 2) as f32);
     let src = Source::panorama(&ll, Projection::LatLong);
-    let cube = resample::to_cube(&src, 8, Sampling::default());
+    let cube = env::to_cube(&src, 8, Sampling::default());
     let worst = cube.faces().iter().flat_map(|f| f.data()).map(|v| (v - 0.5).abs()).fold(0.0f32, f32::max);
     assert!(worst < 0.05, "footprint integration left {worst}");
-    let point = resample::to_cube(&src, 8, Sampling::Point);
+    let point = env::to_cube(&src, 8, Sampling::Point);
     let worst_point = point.faces().iter().flat_map(|f| f.data()).map(|v| (v - 0.5).abs()).fold(0.0f32, f32::max);
     assert!(worst_point > 0.2, "point sampling {worst_point}");
 }
@@ -176,7 +175,7 @@ fn a_bright_sun_keeps_its_energy_and_never_rings_below_the_sky() {
     let cube = src.convert(Layout::Cube, 32, Sampling::default());
     let EnvMap::Cube(c) = &cube else { unreachable!() };
     let ec = cube_energy(c);
-    for level in mips::cube_mips(c) {
+    for level in env::cube_mips(c) {
         let min = level.faces().iter().flat_map(|f| f.data()).copied().fold(f32::MAX, f32::min);
         assert!(min >= sky * (1.0 - 1e-5), "mip {}: {min}", level.size());
         assert!(((cube_energy(&level) - ec) / ec).abs() < 0.02, "mip {}", level.size());
@@ -188,7 +187,7 @@ fn cube_mips_have_no_seams_at_any_level() {
     // a smooth but curved sky: at every level the jump across an edge is no
     // larger than the largest jump between neighbours inside a face
     let f = |d: Vec3| 2.0 + d.x * d.y + 0.7 * d.z * d.z - 0.5 * d.y;
-    let chain = mips::cube_mips(&cube_of(64, f));
+    let chain = env::cube_mips(&cube_of(64, f));
     assert_eq!(chain.len(), 7);
     for c in &chain[1..] {
         let n = c.size();
@@ -225,7 +224,7 @@ fn cube_mips_have_no_seams_at_any_level() {
 fn latlong_mips_are_weighted_by_solid_angle() {
     let ll = latlong_of(64, 32, linear);
     let e0 = latlong_energy(&ll);
-    let chain = mips::equirect_mips(&ll);
+    let chain = env::equirect_mips(&ll);
     assert_eq!(chain.iter().map(|i| (i.width(), i.height())).collect::<Vec<_>>().last(), Some(&(1, 1)));
     for level in &chain {
         let e = latlong_energy(level);
@@ -238,8 +237,8 @@ fn latlong_mips_are_weighted_by_solid_angle() {
 #[test]
 fn one_texel_faces_and_two_by_one_latlong() {
     let cube = CubeMap::from_fn(1, 1, |f, _, _, _| (f.index() + 1) as f32);
-    assert_eq!(mips::cube_mips(&cube).len(), 1);
-    let ll = resample::to_panorama(&Source::cube(&cube), Projection::LatLong, 8, 4, Sampling::default());
+    assert_eq!(env::cube_mips(&cube).len(), 1);
+    let ll = env::to_panorama(&Source::cube(&cube), Projection::LatLong, 8, 4, Sampling::default());
     assert!(ll.data().iter().all(|&v| (1.0..=6.0).contains(&v)));
     // the texel looking (nearly) along +Z is closest to +Z's value
     let v = ll.texel(4, 1)[0];
@@ -249,7 +248,7 @@ fn one_texel_faces_and_two_by_one_latlong() {
 
     // 2x1: the west half (u < 0.5, -X side) and the east half (+X side)
     let ll = Image::from_vec(2, 1, 1, vec![1.0, 3.0]);
-    let c = resample::to_cube(&Source::panorama(&ll, Projection::LatLong), 4, Sampling::default());
+    let c = env::to_cube(&Source::panorama(&ll, Projection::LatLong), 4, Sampling::default());
     let px = c.face(Face::PosX).data();
     let nx = c.face(Face::NegX).data();
     assert!(px.iter().all(|&v| v > 2.0), "{px:?}");
@@ -266,10 +265,7 @@ fn output_is_identical_on_any_thread_count() {
     let src = Source::panorama(&ll, Projection::LatLong);
     let on = |n: usize| {
         rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(|| {
-            (
-                resample::to_cube(&src, 13, Sampling::default()),
-                mips::cube_mips(&resample::to_cube(&src, 16, Sampling::default())),
-            )
+            (env::to_cube(&src, 13, Sampling::default()), env::cube_mips(&env::to_cube(&src, 16, Sampling::default())))
         })
     };
     assert_eq!(on(1), on(3));
@@ -283,10 +279,10 @@ fn irradiance_of_one_plus_y_is_pi_plus_two_thirds_pi_ny() {
         EnvMap::Cube(cube_of(32, f)),
     ];
     for map in &maps {
-        let e = sh::sh9_irradiance(&sh::sh9_radiance(map));
+        let e = env::sh9_irradiance(&env::sh9_radiance(map));
         for n in [DVec3::Y, DVec3::NEG_Y, DVec3::X, DVec3::new(0.3, 0.5, -0.2).normalize()] {
             let want = std::f64::consts::PI + 2.0 * std::f64::consts::PI / 3.0 * n.y;
-            let got = sh::eval_sh9(&e[0], n);
+            let got = env::eval_sh9(&e[0], n);
             assert!((got - want).abs() < 2e-3, "{n}: {got} vs {want}");
         }
     }
@@ -319,7 +315,7 @@ fn straight_alpha_is_filtered_premultiplied() {
         }
     }
     assert!(partial > 0, "no texel straddles the alpha edge");
-    for level in src.mips(std::path::Path::new("x")).unwrap() {
+    for level in src.mips().unwrap() {
         let EnvMap::Panorama { image, .. } = level else { unreachable!() };
         for t in image.data().chunks_exact(4) {
             assert!(t[3] == 0.0 || t[0].abs() < 1e-6, "{t:?}");

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::{CliError, FACE_TOKEN, FaceNames, InputArgs, OutputArg, Outputs, fill, has_token, usage};
-use texforge::env::{self, CubeMap, EnvMap, Face, Layout, Net, Projection, Sampling};
-use texforge::error::Error;
+use texforge::env::{self, ConvertOptions, CubeMap, EnvMap, Face, Layout, Net, Projection, Sampling};
+use texforge::error::{Error, ResultExt};
 use texforge::io::{self, Encoding, FileFormat, Loaded};
 
 fn parse_layout(s: &str) -> Result<Layout, String> {
@@ -179,12 +179,17 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
             "--to cube writes a KTX2 cube map (.ktx2); for one image use hcross, vcross, hstrip or vstrip",
         ));
     }
-    if args.mips && args.to == Layout::Panorama(Projection::Sphere) {
+    if args.mips && !args.to.has_mips() {
         return Err(usage(out, "--mips of a sphere map: write --to cube or --to latlong with --mips"));
     }
-    if args.size == Some(0) {
-        return Err(usage(out, "--size must be at least 1"));
-    }
+    let sampling = match args.sampling {
+        SamplingArg::Area => Sampling::default(),
+        SamplingArg::Footprint => Sampling::Footprint { scale: 1.0, max: 32 },
+        SamplingArg::Linear => Sampling::Linear { scale: 1.0, max: 32 },
+        SamplingArg::Point => Sampling::Point,
+    };
+    let convert = ConvertOptions { to: args.to, size: args.size, sampling };
+    convert.check()?;
     let encoding =
         args.format.as_deref().map(|f| Encoding::parse(f, out_format)).transpose().map_err(|e| usage(out, e))?;
     if let Some(n) = args.size {
@@ -202,18 +207,12 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     let opts = args.input_args.read_options();
     let (map, source) = read_map(&args, &opts)?;
 
-    let size = args.size.unwrap_or_else(|| map.default_size(args.to));
+    let size = convert.size_for(&map);
     check_output_size(&args, size, map.channels(), args.size.is_none())?;
     check_png_chain(&args, size)?;
-    let sampling = match args.sampling {
-        SamplingArg::Area => Sampling::default(),
-        SamplingArg::Footprint => Sampling::Footprint { scale: 1.0, max: 32 },
-        SamplingArg::Linear => Sampling::Linear { scale: 1.0, max: 32 },
-        SamplingArg::Point => Sampling::Point,
-    };
     let converted = map.convert(args.to, size, sampling);
-    let levels = if args.mips { converted.mips(out)? } else { vec![converted] };
-    let irradiance = args.irradiance.as_ref().map(|_| env::sh::irradiance_json(&map));
+    let levels = if args.mips { converted.mips().at(out)? } else { vec![converted] };
+    let irradiance = args.irradiance.as_ref().map(|_| env::irradiance_json(&map));
 
     // one texture per face (--to faces) and per level ({level}), each with its path
     let per_level: Vec<(Option<usize>, &[EnvMap])> = if level_pattern {
@@ -336,8 +335,10 @@ fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::Sourc
                 }
                 faces.push(loaded.texture.base().clone());
             }
-            let names: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-            Ok((EnvMap::Cube(CubeMap::new(faces, &names)?), widest.expect("six faces")))
+            if let Some((i, e)) = CubeMap::faulty_face(&faces) {
+                return Err(e.at(&inputs[i]).into());
+            }
+            Ok((EnvMap::Cube(CubeMap::new(faces)?), widest.expect("six faces")))
         }
         1 => {
             let path = &inputs[0];
@@ -352,7 +353,30 @@ fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::Sourc
                     path.display()
                 ));
             }
-            Ok((EnvMap::from_texture(&texture, args.from, args.force, path)?, source))
+            // the library's refusals, with the flags that answer them
+            if !texture.is_cube() {
+                match args.from {
+                    None if Layout::detect(w, h).is_none() => {
+                        return Err(Error::invalid(format!(
+                            "cannot tell the layout of a {w}x{h} image ({}): name it with --from",
+                            Layout::SHAPES
+                        ))
+                        .at(path)
+                        .into());
+                    }
+                    Some(from @ Layout::Panorama(p)) if !args.force && !from.fits(w, h) => {
+                        let want = if p == Projection::Sphere { "square" } else { "2:1 (twice as wide as tall)" };
+                        return Err(Error::invalid(format!(
+                            "{w}x{h} is not {want}, as a {} map must be (--force uses it as it is)",
+                            from.name()
+                        ))
+                        .at(path)
+                        .into());
+                    }
+                    _ => {}
+                }
+            }
+            Ok((EnvMap::from_texture(&texture, args.from, args.force).at(path)?, source))
         }
         n => Err(Error::invalid(format!(
             "got {n} input files: give one map, or six faces in the order +X -X +Y -Y +Z -Z (or a path with {{face}})"

@@ -2,8 +2,6 @@
 //! (crosses and strips), and the bordered copy that makes bilinear lookups
 //! seamless across face edges.
 
-use std::path::Path;
-
 use glam::Vec3;
 
 use super::dir::{Face, cube_coords};
@@ -17,50 +15,67 @@ pub struct CubeMap {
 }
 
 impl CubeMap {
-    /// Check and wrap six faces; `names` name each face's file in errors
-    /// (one name for all when the faces come from one file).
-    pub fn new(faces: Vec<Image>, names: &[&Path]) -> Result<Self> {
-        let name = |i: usize| names.get(i).or(names.first()).copied().unwrap_or(Path::new("<cube>"));
+    /// Check and wrap six faces (see [`CubeMap::faulty_face`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] unless there are six square faces of one size and channel count.
+    pub fn new(faces: Vec<Image>) -> Result<Self> {
+        match Self::faulty_face(&faces) {
+            Some((_, e)) => Err(e),
+            None => Ok(CubeMap { faces }),
+        }
+    }
+
+    /// The first face that breaks a cube's rules (six faces, square, the size
+    /// and channel count of +X), and why: faces read from six files are
+    /// refused naming that face's file.
+    pub fn faulty_face(faces: &[Image]) -> Option<(usize, Error)> {
         if faces.len() != 6 {
-            return Err(Error::invalid(format!("a cube map needs 6 faces, got {}", faces.len())).at(name(0)));
+            return Some((0, Error::invalid(format!("a cube map needs 6 faces, got {}", faces.len()))));
         }
         for (i, f) in faces.iter().enumerate() {
             if f.width() != f.height() {
-                return Err(Error::invalid(format!(
-                    "face {} is {}x{}: cube faces must be square",
-                    Face::from_index(i).label(),
-                    f.width(),
-                    f.height()
-                ))
-                .at(name(i)));
+                return Some((
+                    i,
+                    Error::invalid(format!(
+                        "face {} is {}x{}: cube faces must be square",
+                        Face::from_index(i).label(),
+                        f.width(),
+                        f.height()
+                    )),
+                ));
             }
         }
         let (n, c) = (faces[0].width(), faces[0].channels());
         for (i, f) in faces.iter().enumerate() {
             if f.width() != n {
-                return Err(Error::invalid(format!(
-                    "face {} is {}x{} but face +X is {n}x{n}: all six faces must be the same size",
-                    Face::from_index(i).label(),
-                    f.width(),
-                    f.height()
-                ))
-                .at(name(i)));
+                return Some((
+                    i,
+                    Error::invalid(format!(
+                        "face {} is {}x{} but face +X is {n}x{n}: all six faces must be the same size",
+                        Face::from_index(i).label(),
+                        f.width(),
+                        f.height()
+                    )),
+                ));
             }
             if f.channels() != c {
-                return Err(Error::invalid(format!(
-                    "face {} has {} channels but face +X has {c}",
-                    Face::from_index(i).label(),
-                    f.channels()
-                ))
-                .at(name(i)));
+                return Some((
+                    i,
+                    Error::invalid(format!(
+                        "face {} has {} channels but face +X has {c}",
+                        Face::from_index(i).label(),
+                        f.channels()
+                    )),
+                ));
             }
         }
-        Ok(CubeMap { faces })
+        None
     }
 
     /// Six faces known to be valid (a programming error otherwise).
     pub(crate) fn from_faces(faces: Vec<Image>) -> Self {
-        Self::new(faces, &[]).expect("valid cube faces")
+        Self::new(faces).expect("valid cube faces")
     }
 
     /// A cube whose face `f` texel (x, y) channel c is `g(f, x, y, c)`.
@@ -165,7 +180,7 @@ pub fn to_net(cube: &CubeMap, net: Net) -> Image {
 /// Cut the six faces out of `image` laid out as `net`. The cells that hold no
 /// face must be blank (every texel the same value, and the same in every such
 /// cell), so a net of another arrangement is refused rather than misread.
-pub fn from_net(image: &Image, net: Net, path: &Path) -> Result<CubeMap> {
+pub fn from_net(image: &Image, net: Net) -> Result<CubeMap> {
     let (cols, rows) = net.cells();
     let n = net.face_size(image.width(), image.height()).ok_or_else(|| {
         Error::invalid(format!(
@@ -176,7 +191,6 @@ pub fn from_net(image: &Image, net: Net, path: &Path) -> Result<CubeMap> {
             cols * 256,
             rows * 256
         ))
-        .at(path)
     })?;
     let placement = net.placement();
     let mut background: Option<Vec<f32>> = None;
@@ -202,8 +216,7 @@ pub fn from_net(image: &Image, net: Net, path: &Path) -> Result<CubeMap> {
                                 net.name(),
                                 net.name(),
                                 faces.join(", ")
-                            ))
-                            .at(path));
+                            )));
                         }
                     }
                 }

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 
 use super::cube::BorderedCube;
 use super::dir::{Projection, cube_coords};
-use super::resample::floor_i32;
+use super::source::floor_i32;
 use crate::image::Image;
 
 /// The most texels one box spans per axis; wider boxes are shrunk to this

@@ -12,19 +12,30 @@
 //! - [`mips`]: solid-angle-weighted cube and lat-long mip chains
 //! - [`sh`]: 9 SH radiance / irradiance coefficients
 
-pub mod cube;
-pub mod dir;
-pub mod linear;
-pub mod mips;
-pub mod remap;
-pub mod resample;
-pub mod sh;
-
-use std::path::Path;
+mod area;
+mod boxes;
+mod cube;
+mod dir;
+mod interfaces;
+mod linear;
+mod lookups;
+mod mips;
+mod polygon;
+mod remap;
+mod resample;
+mod sh;
+mod source;
+mod target;
 
 pub use cube::{BorderedCube, CubeMap, Net, from_net, to_net};
-pub use dir::{Face, Projection};
-pub use resample::{Sampling, Source};
+pub use dir::{
+    Face, Projection, atan2_fast, blinn_newell_dir, blinn_newell_uv, cube_coords, cube_dir, cube_texel_solid_angle,
+    equirect_texel_solid_angle, latlong_dir, latlong_uv, sphere_dir, sphere_uv,
+};
+pub use mips::{cube_mips, equirect_mips};
+pub use resample::{Sampling, mean_samples, to_cube, to_panorama};
+pub use sh::{SH9_ORDER, cosine_lobe, eval_sh9, irradiance_json, sh9_basis, sh9_irradiance, sh9_radiance};
+pub use source::Source;
 
 use crate::error::{Error, Result};
 use crate::image::{AlphaMode, Image, Levels, Texture};
@@ -73,8 +84,27 @@ impl Layout {
         !matches!(self, Layout::Panorama(_))
     }
 
+    /// The shapes [`detect`](Self::detect) reads, for messages.
+    pub const SHAPES: &'static str = "2:1 latlong, 4:3 hcross, 3:4 vcross, 6:1 hstrip, 1:6 vstrip, 1:1 sphere";
+
+    /// False where a single w x h image cannot be a panorama of this layout
+    /// without forcing: lat-long and Blinn-Newell are 2:1, the sphere map is
+    /// square (any other layout: true; nets check their own cells).
+    pub fn fits(self, w: u32, h: u32) -> bool {
+        match self {
+            Layout::Panorama(Projection::Sphere) => w == h,
+            Layout::Panorama(_) => w as u64 == 2 * h as u64,
+            _ => true,
+        }
+    }
+
+    /// False for the layout whose maps have no mip chain (the sphere map).
+    pub fn has_mips(self) -> bool {
+        self != Layout::Panorama(Projection::Sphere)
+    }
+
     /// The layout a single image of w x h has by its shape: 2:1 lat-long
-    /// (Blinn-Newell is 2:1 too: name it with --from), 6:1 / 1:6 strips,
+    /// (Blinn-Newell is 2:1 too: the caller names it), 6:1 / 1:6 strips,
     /// 4:3 / 3:4 crosses, 1:1 sphere map.
     pub fn detect(w: u32, h: u32) -> Option<Layout> {
         let (w, h) = (w as u64, h as u64);
@@ -107,57 +137,58 @@ pub enum EnvMap {
 
 impl EnvMap {
     /// Read one image as `layout` (a net or a panorama). A lat-long or
-    /// Blinn-Newell map must be 2:1 and a sphere map square unless `force`.
-    pub fn from_image(image: Image, layout: Layout, force: bool, path: &Path) -> Result<EnvMap> {
+    /// Blinn-Newell map must be 2:1 and a sphere map square unless `force`
+    /// (see [`Layout::fits`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] when the image is not of the layout's shape, or
+    /// `layout` is one that a single image cannot hold.
+    pub fn from_image(image: Image, layout: Layout, force: bool) -> Result<EnvMap> {
         let (w, h) = (image.width(), image.height());
         match layout {
-            Layout::Net(net) => Ok(EnvMap::Cube(from_net(&image, net, path)?)),
+            Layout::Net(net) => Ok(EnvMap::Cube(from_net(&image, net)?)),
             Layout::Panorama(p) => {
-                let (ok, want) = match p {
-                    Projection::Sphere => (w == h, "square"),
-                    _ => (w as u64 == 2 * h as u64, "2:1 (twice as wide as tall)"),
-                };
-                if !ok && !force {
+                if !force && !layout.fits(w, h) {
+                    let want = if p == Projection::Sphere { "square" } else { "2:1 (twice as wide as tall)" };
                     return Err(Error::invalid(format!(
-                        "{w}x{h} is not {want}, as a {} map must be (--force uses it as it is)",
+                        "{w}x{h} is not {want}, as a {} map must be (forced, it is used as it is)",
                         layout.name()
-                    ))
-                    .at(path));
+                    )));
                 }
                 Ok(EnvMap::Panorama { projection: p, image })
             }
             Layout::Cube | Layout::Faces => Err(Error::invalid(format!(
                 "a single {w}x{h} image is not a {} (give a KTX2 cube map or six face files)",
                 layout.name()
-            ))
-            .at(path)),
+            ))),
         }
     }
 
     /// The map one file holds: a KTX2 cube map (faceCount 6) as a cube, any
-    /// other image as `layout`, or as the layout its shape implies.
-    pub fn from_texture(texture: &Texture, layout: Option<Layout>, force: bool, path: &Path) -> Result<EnvMap> {
+    /// other image as `layout`, or as the layout its shape implies
+    /// ([`Layout::detect`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] when the texture is not of `layout`, or its
+    /// layout cannot be told from its shape.
+    pub fn from_texture(texture: &Texture, layout: Option<Layout>, force: bool) -> Result<EnvMap> {
         if texture.is_cube() {
             if let Some(from) = layout
                 && from != Layout::Cube
             {
-                return Err(Error::invalid(format!("is a cube map, not a {}", from.name())).at(path));
+                return Err(Error::invalid(format!("is a cube map, not a {}", from.name())));
             }
             let faces = texture.levels.base()[..6].to_vec();
-            return Ok(EnvMap::Cube(CubeMap::new(faces, &[path])?));
+            return Ok(EnvMap::Cube(CubeMap::new(faces)?));
         }
         let image = texture.base().clone();
         let (w, h) = (image.width(), image.height());
         let layout = match layout {
-            Some(Layout::Cube) => return Err(Error::invalid("is not a cube map (KTX2 with faceCount 6)").at(path)),
+            Some(Layout::Cube) => return Err(Error::invalid("is not a cube map (KTX2 with faceCount 6)")),
             Some(l) => l,
-            None => Layout::detect(w, h).ok_or_else(|| {
-                Error::invalid(format!(
-                        "cannot tell the layout of a {w}x{h} image (2:1 latlong, 4:3 hcross, 3:4 vcross, 6:1 hstrip, 1:6 vstrip, 1:1 sphere): name it with --from"
-                    )).at(path)
-            })?,
+            None => Layout::detect(w, h).ok_or_else(|| Error::invalid(undetected(w, h, "name the layout")))?,
         };
-        EnvMap::from_image(image, layout, force, path)
+        EnvMap::from_image(image, layout, force)
     }
 
     pub fn channels(&self) -> usize {
@@ -249,21 +280,61 @@ impl EnvMap {
 
     /// The mip chain of this map (level 0 first): solid-angle weighted,
     /// seamless across cube edges, cos(latitude) weighted on lat-long maps.
-    pub fn mips(&self, path: &Path) -> Result<Vec<EnvMap>> {
+    ///
+    /// # Errors
+    /// [`Error::Unsupported`] for a sphere map (see [`Layout::has_mips`]).
+    pub fn mips(&self) -> Result<Vec<EnvMap>> {
         if self.straight_alpha() {
-            let levels = self.map_images(Image::to_premultiplied).mips(path)?;
+            let levels = self.map_images(Image::to_premultiplied).mips()?;
             return Ok(levels.into_iter().map(|l| l.map_images(Image::to_straight)).collect());
         }
         Ok(match self {
             EnvMap::Cube(c) => mips::cube_mips(c).into_iter().map(EnvMap::Cube).collect(),
-            EnvMap::Panorama { projection: Projection::Sphere, .. } => {
-                return Err(Error::unsupported("--mips of a sphere map (convert to a cube or latlong first)").at(path));
+            EnvMap::Panorama { projection, .. } if !Layout::Panorama(*projection).has_mips() => {
+                return Err(Error::unsupported("mips of a sphere map (convert to a cube or latlong first)"));
             }
             EnvMap::Panorama { projection, image } => mips::equirect_mips(image)
                 .into_iter()
                 .map(|image| EnvMap::Panorama { projection: *projection, image })
                 .collect(),
         })
+    }
+}
+
+/// Why an image's layout is unknown, with `fix` (how the caller names it).
+fn undetected(w: u32, h: u32, fix: &str) -> String {
+    format!("cannot tell the layout of a {w}x{h} image ({}): {fix}", Layout::SHAPES)
+}
+
+/// What a conversion makes: the layout, its size (None: the source's
+/// density, [`EnvMap::default_size`]) and the sampling, checked before any
+/// map is read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConvertOptions {
+    /// The output layout.
+    pub to: Layout,
+    /// Face size (cube layouts), height (lat-long, Blinn-Newell) or diameter (sphere map).
+    pub size: Option<u32>,
+    /// How each output texel samples the source.
+    pub sampling: Sampling,
+}
+
+impl ConvertOptions {
+    /// The options' ranges: a size of at least 1, a sampling scale above 0
+    /// and at least one sample.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the field out of range.
+    pub fn check(&self) -> Result<()> {
+        if self.size == Some(0) {
+            return Err(Error::parameter("size", "at least 1", 0));
+        }
+        self.sampling.check()
+    }
+
+    /// The size for `map`: the one given, else the map's own density.
+    pub fn size_for(&self, map: &EnvMap) -> u32 {
+        self.size.unwrap_or_else(|| map.default_size(self.to))
     }
 }
 

@@ -43,7 +43,7 @@ pub struct World<'a> {
     pub lights: Vec<Light>,
     pub sky: Vec3,
     /// The sky's environment map, scaled by `sky`.
-    pub sky_map: Option<crate::env::resample::Source<'a>>,
+    pub sky_map: Option<crate::env::Source<'a>>,
     /// Importance sampling of `sky_map` (None: cosine rays only).
     pub sky_distribution: Option<SkyDistribution>,
     pub bounces: u32,

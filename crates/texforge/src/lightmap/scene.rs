@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
 use serde::Deserialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, ResultExt};
 use crate::image::Image;
 use crate::mesh::material::{self, FileMaterials, Needs, Wrap};
 use crate::mesh::unwrap::{UnwrapOptions, UnwrapReport, unwrap_ordered};
@@ -642,7 +642,7 @@ impl SceneFile {
                             ))
                             .at(&file));
                         }
-                        Some(crate::env::EnvMap::from_texture(&loaded.texture, layout, false, &file)?)
+                        Some(crate::env::EnvMap::from_texture(&loaded.texture, layout, false).at(&file)?)
                     }
                 };
                 (scale, map)

@@ -21,9 +21,9 @@ use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
 
-use crate::env::cube::BorderedCube;
-use crate::env::dir::{Face, Projection, cube_coords, cube_dir, cube_texel_solid_angle, equirect_texel_solid_angle};
-use crate::env::resample::Source;
+use crate::env::BorderedCube;
+use crate::env::Source;
+use crate::env::{Face, Projection, cube_coords, cube_dir, cube_texel_solid_angle, equirect_texel_solid_angle};
 
 /// Most cells a distribution holds (larger maps are pooled into blocks).
 const MAX_CELLS: u64 = 1 << 22;
@@ -263,7 +263,7 @@ pub fn power_heuristic(a: f32, b: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::cube::CubeMap;
+    use crate::env::CubeMap;
     use crate::image::Image;
     use crate::lightmap::sample::Rng;
 
