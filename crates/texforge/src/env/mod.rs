@@ -4,13 +4,16 @@
 //! irradiance. Conventions (cube face order and orientation, lat-long
 //! directions) are those of DESIGN.md.
 //!
-//! - [`dir`]: direction <-> texture coordinates for every projection, ties and poles
-//! - [`cube`]: [`CubeMap`], nets (crosses, strips), the seamless bordered cube
-//! - [`linear`]: the source as a limited piecewise-linear function, integrated exactly over boxes
-//! - [`remap`]: footprint polygons cut along the source texels, the area sampling
-//! - [`resample`]: footprint-integrating conversion between any two layouts
-//! - [`mips`]: solid-angle-weighted cube and lat-long mip chains
-//! - [`sh`]: 9 SH radiance / irradiance coefficients
+//! Files (private; everything a user needs is re-exported here):
+//! - `dir`: direction <-> texture coordinates for every projection, ties and poles
+//! - `cube`: [`CubeMap`], nets (crosses, strips), the seamless bordered cube
+//! - `source`, `target`: what a conversion reads (bilinear, seamless) and writes
+//! - `resample`: [`Sampling`], the conversions, and which sampling serves which source
+//! - `lookups` (`Point`, `Footprint`), `boxes` (`Linear`), `area` (`Area`): one file per sampling
+//! - `linear`: the source as a limited piecewise-linear function, integrated exactly over boxes
+//! - `remap`, `polygon`, `interfaces`: the area sampling's integrators, polygon geometry, edge texels
+//! - `mips`: solid-angle-weighted cube and lat-long mip chains
+//! - `sh`: 9 SH radiance / irradiance coefficients
 
 mod area;
 mod boxes;

@@ -11,15 +11,9 @@
 //! Neighbouring output texels share their edges' points, so the footprints
 //! tile the source without gaps or overlaps: every source texel gives all
 //! of its light, and only its light, to the output texels over it. The
-//! reconstruction is the limited linear one of [`super::linear`], except
-//! at sharp edges of high contrast ("interface" texels, as in the
-//! interface reconstruction of multi-material remaps): there a texel holds
-//! two levels, its neighbourhood's low and high, split by a straight line
-//! whose normal comes from the neighbours (Youngs' stencil) and whose
-//! position keeps the texel's mean. A partly covered texel on the rim of a
-//! sun so gives its light to the side the sun is on, not to a dim
-//! neighbour that merely overlaps it. Interfaces are taken only at clean
-//! edges (most neighbours near one of the two levels), not in noise.
+//! reconstruction is the limited linear one of [`super::linear`], except at
+//! interface texels (see [`super::interfaces`]), where a partly covered
+//! texel on the rim of a sun gives its light to the side the sun is on.
 //!
 //! Footprints that reach a pole row or wrap more than a quarter turn take
 //! the box integration of `Linear` instead (a polygon there is not a good
