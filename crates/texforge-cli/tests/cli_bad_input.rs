@@ -195,7 +195,7 @@ fn nonfinite_floats_are_refused_or_repaired() {
     img.texel_mut(3, 2)[0] = f32::INFINITY;
     img.texel_mut(0, 2)[2] = f32::NEG_INFINITY;
     let input = arg(dir.path(), "nan.exr");
-    io::write(input.as_ref(), &Texture::single(img), Encoding::Exr { half: false }).unwrap();
+    io::write(&input, &Texture::single(img), Encoding::Exr { half: false }).unwrap();
     let out = arg(dir.path(), "out.exr");
     assert_fails(
         &["convert", &input, "-o", &out],
@@ -216,7 +216,7 @@ fn nonfinite_floats_are_refused_or_repaired() {
     for (mode, nan, inf, neg_inf) in [("clamp", 0.0, 1.0, 0.5), ("zero", 0.0, 0.0, 0.0)] {
         let (code, _, err) = texforge(&["convert", &input, "-o", &out, "--nonfinite", mode, "--format", "float"]);
         assert_eq!(code, 0, "{err}");
-        let back = io::read(out.as_ref(), &allow).unwrap();
+        let back = io::read(&out, &allow).unwrap();
         let b = back.texture.base();
         assert_eq!(b.texel(2, 1)[1], nan, "{mode}");
         assert_eq!(b.texel(3, 2)[0], inf, "{mode}");

@@ -82,16 +82,16 @@ fn rg_ktx2_formats_read_as_red_green_and_go_to_exr_as_r_g() {
         ("rg32f", PixelFormat::R32G32_SFLOAT),
     ] {
         let ktx = arg(dir.path(), &format!("{name}.ktx2"));
-        io::write(ktx.as_ref(), &Texture::single(rg.clone()), Encoding::Ktx2(pf)).unwrap();
+        io::write(&ktx, &Texture::single(rg.clone()), Encoding::Ktx2(pf)).unwrap();
         let text = ok(&["info", &ktx]);
         assert!(text.contains("channels:    2 (alpha: None)"), "{name}: {text}");
         assert!(text.contains("range:       R [0, 1]  G [0, 1]"), "{name}: {text}");
-        let loaded = io::read(ktx.as_ref(), &ReadOptions::default()).unwrap();
+        let loaded = io::read(&ktx, &ReadOptions::default()).unwrap();
         assert_eq!(loaded.texture.base().alpha, AlphaMode::None, "{name}");
         // to EXR and back: two data channels R, G with the same values
         let exr = arg(dir.path(), &format!("{name}.exr"));
         ok(&["convert", &ktx, "-o", &exr]);
-        let back = io::read(exr.as_ref(), &ReadOptions::default()).unwrap();
+        let back = io::read(&exr, &ReadOptions::default()).unwrap();
         let b = back.texture.base();
         assert_eq!((b.channels(), b.alpha), (2, AlphaMode::None), "{name}");
         assert_eq!(b.data(), &[1.0, 0.0, 0.0, 1.0], "{name}");
@@ -131,7 +131,7 @@ fn rg_data_is_not_premultiplied_by_green() {
     let mut rg = Image::from_vec(2, 2, 2, vec![1.0, 0.0, 0.5, 0.0, 1.0, 0.0, 0.5, 0.0]);
     rg.alpha = AlphaMode::None;
     let ktx = arg(dir.path(), "rg.ktx2");
-    io::write(ktx.as_ref(), &Texture::single(rg), Encoding::Ktx2(PixelFormat::R8G8_UNORM)).unwrap();
+    io::write(&ktx, &Texture::single(rg), Encoding::Ktx2(PixelFormat::R8G8_UNORM)).unwrap();
     let out = arg(dir.path(), "mips.ktx2");
     ok(&["mip", &ktx, "-o", &out, "--filter", "box"]);
     let bytes = std::fs::read(&out).unwrap();
@@ -284,7 +284,7 @@ fn ktx2_to_ktx2_keeps_the_source_format() {
             img.alpha = AlphaMode::Straight;
         }
         let src = arg(dir.path(), &format!("{}.ktx2", pf.short_name()));
-        io::write(src.as_ref(), &Texture::single(img), Encoding::Ktx2(pf)).unwrap();
+        io::write(&src, &Texture::single(img), Encoding::Ktx2(pf)).unwrap();
         let out = arg(dir.path(), &format!("{}-again.ktx2", pf.short_name()));
         ok(&["convert", &src, "-o", &out]);
         let (a, b) = (std::fs::read(&src).unwrap(), std::fs::read(&out).unwrap());
@@ -309,10 +309,10 @@ fn nonfinite_clamp_uses_the_channels_finite_range() {
     let mut flat = Image::from_fn(16, 16, 3, |_, _, _| 3.0);
     flat.texel_mut(5, 9)[1] = f32::INFINITY;
     let p = arg(dir.path(), "flat.exr");
-    io::write(p.as_ref(), &Texture::single(flat), Encoding::Exr { half: false }).unwrap();
+    io::write(&p, &Texture::single(flat), Encoding::Exr { half: false }).unwrap();
     let out = arg(dir.path(), "mips.ktx2");
     ok(&["mip", &p, "-o", &out, "--nonfinite", "clamp", "--format", "rgba16f"]);
-    let back = io::read(out.as_ref(), &ReadOptions::default()).unwrap();
+    let back = io::read(&out, &ReadOptions::default()).unwrap();
     for img in back.texture.images() {
         for (i, v) in img.data().iter().enumerate() {
             let want = if i % 4 == 3 { 1.0 } else { 3.0 };
@@ -340,7 +340,7 @@ fn truncated_files_of_every_format_are_errors() {
     let img = Image::from_fn(64, 48, 3, |x, y, c| (x + y + c as u32) as f32 / 100.0);
     for (ext, enc) in [("exr", Encoding::Exr { half: false }), ("ktx2", Encoding::Ktx2(PixelFormat::R8G8B8A8_UNORM))] {
         let p = arg(dir.path(), &format!("full.{ext}"));
-        io::write(p.as_ref(), &Texture::single(img.clone()), enc).unwrap();
+        io::write(&p, &Texture::single(img.clone()), enc).unwrap();
         files.push((ext, p));
     }
     for (ext, full) in &files {
@@ -364,7 +364,7 @@ fn ktx2_level_offsets_off_the_layout_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let levels = vec![Image::from_fn(4, 4, 4, |x, y, c| (x + y * 4 + c as u32) as f32 / 32.0), Image::new(2, 2, 4)];
     let good = arg(dir.path(), "good.ktx2");
-    io::write(good.as_ref(), &Texture::mip(levels), Encoding::Ktx2(PixelFormat::R8G8B8A8_UNORM)).unwrap();
+    io::write(&good, &Texture::mip(levels), Encoding::Ktx2(PixelFormat::R8G8B8A8_UNORM)).unwrap();
     ok(&["info", &good]);
     let bytes = std::fs::read(&good).unwrap();
     // level 1 (2x2, first in the file): +1 breaks the 4-byte alignment (ktx validate 4003),
@@ -385,7 +385,7 @@ fn ktx2_level_offsets_off_the_layout_are_refused() {
 fn info_describes_the_header_of_ktx2_files_it_does_not_decode() {
     let dir = tempfile::tempdir().unwrap();
     let good = arg(dir.path(), "good.ktx2");
-    io::write(good.as_ref(), &Texture::single(Image::new(8, 4, 4)), Encoding::Ktx2(PixelFormat::R8G8B8A8_UNORM))
+    io::write(&good, &Texture::single(Image::new(8, 4, 4)), Encoding::Ktx2(PixelFormat::R8G8B8A8_UNORM))
         .unwrap();
     let bytes = std::fs::read(&good).unwrap();
     let dfd = u32_at(&bytes, 48) as usize;

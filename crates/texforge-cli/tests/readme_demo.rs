@@ -22,12 +22,12 @@ fn the_readme_demo_runs_on_the_fixtures() {
 
     let card = arg(dir.path(), "card.ktx2");
     run(&["mip", &fixture("card-rgba8.png"), "-o", &card]);
-    let t = io::read(card.as_ref(), &opts).unwrap().texture;
+    let t = io::read(&card, &opts).unwrap().texture;
     assert_eq!(t.levels.len(), 7); // 64 .. 1
 
     let normal = arg(dir.path(), "card-normal.ktx2");
     run(&["normal", &fixture("height-16.png"), "-o", &normal, "--size", "1", "--height-range", "0.05", "--mips"]);
-    let t = io::read(normal.as_ref(), &opts).unwrap().texture;
+    let t = io::read(&normal, &opts).unwrap().texture;
     assert_eq!(t.levels.len(), 8); // 128 .. 1
     // the bump tilts some normals, and every stored normal decodes to unit length (8-bit: within 2%)
     let base = t.base();
@@ -42,7 +42,7 @@ fn the_readme_demo_runs_on_the_fixtures() {
 
     let sky = arg(dir.path(), "sky.ktx2");
     run(&["env", &fixture("sky-latlong.exr"), "-o", &sky, "--to", "cube", "--mips"]);
-    let t = io::read(sky.as_ref(), &opts).unwrap().texture;
+    let t = io::read(&sky, &opts).unwrap().texture;
     assert!(t.is_cube());
     assert_eq!(t.levels.len(), 6); // faces of 32 .. 1
     // the sun is 40 degrees up towards +X: the brightest texel of the level-0 cube is on the +X face
@@ -57,7 +57,7 @@ fn the_readme_demo_runs_on_the_fixtures() {
 
     let light = arg(dir.path(), "floor-light.exr");
     run(&["lightmap", &fixture("lightmap/scene.toml"), "-o", &light, "--quiet"]);
-    let t = io::read(light.as_ref(), &opts).unwrap().texture;
+    let t = io::read(&light, &opts).unwrap().texture;
     let b = t.base();
     assert_eq!((b.width(), b.height()), (64, 64));
     assert_eq!(b.nonfinite().0, 0);

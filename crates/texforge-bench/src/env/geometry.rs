@@ -82,7 +82,7 @@ pub(crate) fn latlong_texel_solid_angle(w: u32, h: u32, y: u32) -> f64 {
 mod tests {
     use super::*;
     use texforge::env::Face;
-    use texforge::env::dir as lib;
+    use texforge::env as lib;
 
     #[test]
     fn texel_zero_of_each_face_looks_along_the_documented_corner() {

@@ -14,8 +14,8 @@ use geometry::{cube_coords, cube_dir, cube_texel_solid_angle, latlong_dir, latlo
 use sky::Sky;
 
 use super::{BenchConfig, Table, on_threads, sig, time_best};
-use texforge::env::resample::{self, Sampling, Source};
-use texforge::env::{CubeMap, Face, Projection, mips};
+use texforge::env::{Sampling, Source, cube_mips, mean_samples, to_cube, to_panorama};
+use texforge::env::{CubeMap, Face, Projection};
 use texforge::image::Image;
 
 /// Channel gains: the three channels are the same sky scaled (the errors are
@@ -247,22 +247,22 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         let last = n == *sizes.last().expect("sizes");
         let mut row = Row { table: &mut t, threads: cfg.threads, reps };
         for s in [AREA, FOOTPRINT, LINEAR, POINT] {
-            let spt = samples(s, || resample::mean_samples(&ll_source, None, n, s));
+            let spt = samples(s, || mean_samples(&ll_source, None, n, s));
             row.add(
                 format!("latlong {}x{h} -> cube {n}^2", 2 * h),
                 s,
                 spt,
                 true,
-                || resample::to_cube(&ll_source, n, s),
+                || to_cube(&ll_source, n, s),
                 |c: &CubeMap| score_cube(c, &ref_cube, &sky),
             );
-            let spt = samples(s, || resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s));
+            let spt = samples(s, || mean_samples(&cube_source, Some(Projection::LatLong), h, s));
             row.add(
                 format!("cube {n}^2 -> latlong {}x{h}", 2 * h),
                 s,
                 spt,
                 true,
-                || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
+                || to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
                 |l: &Image| score_ll(l, &ref_ll, &sky),
             );
             if last || (!cfg.quick && n != 256) {
@@ -274,8 +274,8 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                 None,
                 false,
                 || {
-                    let c = resample::to_cube(&ll_source, n, s);
-                    resample::to_panorama(&Source::cube(&c), Projection::LatLong, 2 * h, h, s)
+                    let c = to_cube(&ll_source, n, s);
+                    to_panorama(&Source::cube(&c), Projection::LatLong, 2 * h, h, s)
                 },
                 |l: &Image| score_ll(l, &ref_ll, &sky),
             );
@@ -285,8 +285,8 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
                 None,
                 false,
                 || {
-                    let l = resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s);
-                    resample::to_cube(&Source::panorama(&l, Projection::LatLong), n, s)
+                    let l = to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s);
+                    to_cube(&Source::panorama(&l, Projection::LatLong), n, s)
                 },
                 |c: &CubeMap| score_cube(c, &ref_cube, &sky),
             );
@@ -305,22 +305,22 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         let (n, h) = (big_n / div, big_h / div);
         let (ref_cube, ref_ll) = (sky.cube(n), sky.latlong(2 * h, h));
         for s in [AREA, FOOTPRINT, LINEAR, POINT] {
-            let spt = samples(s, || resample::mean_samples(&ll_source, None, n, s));
+            let spt = samples(s, || mean_samples(&ll_source, None, n, s));
             row.add(
                 format!("latlong {}x{big_h} -> cube {n}^2", 2 * big_h),
                 s,
                 spt,
                 false,
-                || resample::to_cube(&ll_source, n, s),
+                || to_cube(&ll_source, n, s),
                 |c: &CubeMap| score_cube(c, &ref_cube, &sky),
             );
-            let spt = samples(s, || resample::mean_samples(&cube_source, Some(Projection::LatLong), h, s));
+            let spt = samples(s, || mean_samples(&cube_source, Some(Projection::LatLong), h, s));
             row.add(
                 format!("cube {big_n}^2 -> latlong {}x{h}", 2 * h),
                 s,
                 spt,
                 false,
-                || resample::to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
+                || to_panorama(&cube_source, Projection::LatLong, 2 * h, h, s),
                 |l: &Image| score_ll(l, &ref_ll, &sky),
             );
         }
@@ -329,7 +329,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     // mip chains against the exact averages of each level
     let n0 = if cfg.quick { 32 } else { 512 };
     let base = rgb_cube(n0, &sky.cube(n0));
-    let (tm, chain) = on_threads(cfg.threads, || time_best(1, || mips::cube_mips(&base)));
+    let (tm, chain) = on_threads(cfg.threads, || time_best(1, || cube_mips(&base)));
     let mut m = Table::new(
         "Environment maps: cube mip chain",
         format!(

@@ -100,7 +100,8 @@ fn decode(bytes: &[u8], format: Option<FileFormat>, opts: &ReadOptions) -> Resul
 /// # Errors
 /// Any error of [`Reader::read`] or of opening the file, about `path`
 /// ([`Error::At`]); an unknown extension on a file without a magic number.
-pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
+pub fn read(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Loaded> {
+    let path = path.as_ref();
     let bytes = std::fs::read(path).at(path)?;
     let mut reader = Reader::new(Cursor::new(&bytes[..]));
     if !bytes.is_empty() && FileFormat::sniff(&bytes).is_none() {

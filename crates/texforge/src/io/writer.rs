@@ -65,8 +65,8 @@ pub fn encode(texture: &Texture, encoding: Encoding) -> Result<Vec<u8>> {
 ///
 /// # Errors
 /// As [`write_with_metadata`].
-pub fn write(path: &Path, texture: &Texture, encoding: Encoding) -> Result<()> {
-    write_with_metadata(path, texture, encoding, &[])
+pub fn write(path: impl AsRef<Path>, texture: &Texture, encoding: Encoding) -> Result<()> {
+    write_with_metadata(path.as_ref(), texture, encoding, &[])
 }
 
 /// [`write`], with (key, value) text metadata (see [`write_to_with_metadata`]).

@@ -195,7 +195,7 @@ fn sky(sf: &SkyFile, base: &Path, opts: &SceneOptions) -> Result<(Vec3, Option<c
                 ))
                 .at(&file));
             }
-            Some(crate::env::EnvMap::from_texture(&loaded.texture, layout, false, &file).at(&file)?)
+            Some(crate::env::EnvMap::from_texture(&loaded.texture, layout, false).at(&file)?)
         }
     };
     Ok((scale, map))
