@@ -140,7 +140,7 @@ fn every_net_places_and_orients_each_face_texel_by_texel_and_round_trips_exactly
     assert_eq!(read_linear(&out), read_linear(&dir.path().join("hstrip.png")));
 }
 
-/// Face and (s, t) of a direction, from DESIGN.md's major-axis table.
+/// Face and (s, t) of a direction, from the major-axis table of docs/conventions.md.
 fn face_st(d: [f64; 3]) -> (usize, f64, f64) {
     let [rx, ry, rz] = d;
     let (ax, ay, az) = (rx.abs(), ry.abs(), rz.abs());
@@ -249,7 +249,7 @@ fn latlong_input_is_read_as_designed() {
         assert_eq!((face.width(), face.height()), (16, 16));
         for y in 0..16 {
             for x in 0..16 {
-                // direction of the texel centre from DESIGN.md's table
+                // direction of the texel centre from the table of docs/conventions.md
                 let (a, b) = (2.0 * (x as f64 + 0.5) / 16.0 - 1.0, 2.0 * (y as f64 + 0.5) / 16.0 - 1.0);
                 let d = match i {
                     0 => [1.0, -b, -a],

@@ -53,7 +53,7 @@ fn main() -> texforge::Result<()> {
     height.semantic = texforge::image::Semantic::Height;
     io::write(&dir.join("height-16.png"), &Texture::single(height), Encoding::Png { bits: 16 })?;
 
-    // 128x64 HDR lat-long sky (DESIGN.md's convention: row 0 straight up, the
+    // 128x64 HDR lat-long sky (the convention of docs/conventions.md: row 0 straight up, the
     // centre looks along +Z): a blue gradient over a dim ground, and a sun of
     // radiance 2000 about 3 degrees wide, 40 degrees up towards +X.
     let sun = {

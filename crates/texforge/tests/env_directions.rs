@@ -1,4 +1,4 @@
-//! Directions <-> texture coordinates: the DESIGN.md conventions, poles,
+//! Directions <-> texture coordinates: the docs/conventions.md conventions, poles,
 //! seams, cube ties, and exact texel solid angles.
 
 use glam::Vec3;
@@ -109,7 +109,7 @@ fn every_projection_round_trips() {
 #[test]
 fn cube_face_corners_follow_the_major_axis_table() {
     // direction of texel corner (s, t) = (0, 0) (top left) of each face, from
-    // DESIGN.md's table: s grows with sc, t with tc
+    // the table of docs/conventions.md: s grows with sc, t with tc
     let top_left = [
         (Face::PosX, Vec3::new(1.0, 1.0, 1.0)),
         (Face::NegX, Vec3::new(-1.0, 1.0, -1.0)),

@@ -1,7 +1,7 @@
 //! Directions and the maps between them and texture coordinates: cube faces
 //! (the KTX2 / Vulkan major-axis table), lat-long, Blinn-Newell and the
 //! mirror-ball sphere map. Every function here is total: poles, seams and
-//! ties have one defined answer (see DESIGN.md, Conventions).
+//! ties have one defined answer (see docs/conventions.md, "Cube maps").
 
 use std::f32::consts::{PI, TAU};
 
@@ -45,7 +45,7 @@ impl Face {
     /// (M, S, T): the face's major axis and the directions in which its
     /// coordinates sc and tc grow, so that face coordinates (a, b) in
     /// [-1, 1]^2 look along M + a S + b T. This is the major-axis table of
-    /// DESIGN.md written as vectors (sc = d.S, tc = d.T, |rc| = d.M).
+    /// docs/conventions.md written as vectors (sc = d.S, tc = d.T, |rc| = d.M).
     pub fn basis(self) -> (Vec3, Vec3, Vec3) {
         match self {
             Face::PosX => (Vec3::X, Vec3::NEG_Z, Vec3::NEG_Y),
@@ -95,7 +95,7 @@ pub fn cube_dir(face: Face, s: f32, t: f32) -> Vec3 {
 pub enum Projection {
     /// Equirectangular, +Y up, the centre looking along +Z, u = 0.75 along +X, row 0 up.
     LatLong,
-    /// The notes' Blinn-Newell map: u = atan2(ry, rx) / 2 pi, v = arccos(-rz) / pi (row 0 looks along -Z).
+    /// The Blinn-Newell map of docs/texture-mapping.md §4: u = atan2(ry, rx) / 2 pi, v = arccos(-rz) / pi (row 0 looks along -Z).
     BlinnNewell,
     /// A mirror ball seen from +Z (looking along -Z, +Y up, +X right): the
     /// centre reflects +Z, the rim -Z; texels outside the inscribed disc are 0.
@@ -284,7 +284,7 @@ mod tests {
 
     #[test]
     fn face_basis_matches_the_major_axis_table() {
-        // the (sc, tc) table of DESIGN.md, written out component by component
+        // the (sc, tc) table of docs/conventions.md, written out component by component
         let d = Vec3::new(0.3, -0.2, 0.5);
         let (rx, ry, rz) = (d.x, d.y, d.z);
         let table = [(-rz, -ry), (rz, -ry), (rx, rz), (rx, -rz), (rx, -ry), (-rx, -ry)];

@@ -2,7 +2,7 @@
 //! and sphere maps, conversions between them by integration over each output
 //! texel's footprint on the sphere, exact solid angles, mip chains and SH
 //! irradiance. Conventions (cube face order and orientation, lat-long
-//! directions) are those of DESIGN.md.
+//! directions) are those of docs/conventions.md.
 //!
 //! Files (private; everything a user needs is re-exported here):
 //! - `dir`: direction <-> texture coordinates for every projection, ties and poles

@@ -137,7 +137,7 @@ pub fn irradiance_json(env: &EnvMap) -> serde_json::Value {
     let irradiance = sh9_irradiance(&radiance);
     let per_coeff = |v: &[[f64; 9]]| -> Vec<Vec<f64>> { (0..9).map(|k| v.iter().map(|c| c[k]).collect()).collect() };
     serde_json::json!({
-        "basis": "real spherical harmonics, bands 0-2, in the map's directions (x, y, z) (DESIGN.md conventions): Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x, Y2-2 = 1.092548 xy, Y2-1 = 1.092548 yz, Y20 = 0.315392 (3z^2 - 1), Y21 = 1.092548 xz, Y22 = 0.546274 (x^2 - y^2)",
+        "basis": "real spherical harmonics, bands 0-2, in the map's directions (x, y, z) (texforge's docs/conventions.md): Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x, Y2-2 = 1.092548 xy, Y2-1 = 1.092548 yz, Y20 = 0.315392 (3z^2 - 1), Y21 = 1.092548 xz, Y22 = 0.546274 (x^2 - y^2)",
         "order": SH9_ORDER.iter().map(|(l, m)| format!("{l},{m}")).collect::<Vec<_>>(),
         "channels": radiance.len(),
         "radiance": per_coeff(&radiance),

@@ -1,5 +1,5 @@
 //! Resampling filters: continuous kernels ([`Kernel`]), the correspondence
-//! function for indices outside the image ([`Address`], notes §2), polyphase
+//! function for indices outside the image ([`Address`], docs/texture-mapping.md §2), polyphase
 //! weight tables for any size ratio ([`Polyphase`]), and the separable f32
 //! passes that apply them.
 //!
@@ -18,7 +18,7 @@ use kernel::bessel_i0;
 pub use kernel::{KAISER_DEFAULT, Kernel};
 pub(crate) use pass::{horizontal_dyn, resample_2d, rows_first, rows_per_task, vertical_blocked, vertical_row};
 
-/// What an index outside [0, n) reads (notes §2, per axis).
+/// What an index outside [0, n) reads (docs/texture-mapping.md §2, per axis).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Address {
     /// Tile: i mod n.

@@ -1,4 +1,4 @@
-//! Mip chains and rip levels (notes §6), gamma-correct because [`Image`]s
+//! Mip chains and rip levels (docs/texture-mapping.md §6), gamma-correct because [`Image`]s
 //! are linear light (the writer applies sRGB), from float data throughout:
 //! levels are quantized only when written, so 8-bit rounding never drifts
 //! down the chain.

@@ -1,6 +1,6 @@
 //! Height maps to tangent-space normal maps, and back.
 //!
-//! Conventions (DESIGN.md, "Normal maps"): tangent space with +X to the right
+//! Conventions (docs/conventions.md, "Normal maps"): tangent space with +X to the right
 //! (increasing column) and +Y up (decreasing row: image row 0 is at the top),
 //! OpenGL style; `y_down` gives the DirectX convention (green flipped). The
 //! normal of a height field h is normalize(-dh/dx, -dh/dy, 1), so with +Y up
