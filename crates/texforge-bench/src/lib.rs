@@ -61,6 +61,7 @@ impl Table {
         self.rows.push(cells);
     }
     /// The table as a Markdown section: heading, note, table.
+    #[must_use]
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
             "### {}\n\n{}\n\n| {} |\n|{}\n",
@@ -114,6 +115,7 @@ pub fn time_best<R>(reps: usize, mut f: impl FnMut() -> R) -> (f64, R) {
 }
 
 /// One line describing the machine, for the head of BENCHMARKS.md.
+#[must_use]
 pub fn machine_description() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -129,6 +131,7 @@ pub fn machine_description() -> String {
 }
 
 /// Format a float with `digits` significant digits, for table cells.
+#[must_use]
 pub fn sig(v: f64, digits: usize) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");

@@ -239,6 +239,7 @@ fn analytic_scenes(res: u32, samples: u32) -> Vec<Analytic> {
 }
 
 /// A 4 x 2.5 x 4 room with a window in the +x wall, two boxes, sky and sun.
+#[must_use]
 pub fn room_scene(res: u32, samples: u32, seed: u64) -> Scene {
     let mut room = empty("room");
     let (w, h) = (2.0f32, 2.5f32);
@@ -288,6 +289,7 @@ pub fn room_scene(res: u32, samples: u32, seed: u64) -> Scene {
 }
 
 /// The section's tables, in BENCHMARKS.md order.
+#[must_use]
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let quick = cfg.quick;
     let res = if quick { 8 } else { 32 };

@@ -30,6 +30,7 @@ fn hash(x: u32, y: u32, c: u32) -> f32 {
 
 /// A photo-like RGBA8 test image: gradients, hard edges, fine noise, and an
 /// alpha channel with opaque, transparent and soft regions.
+#[must_use]
 pub fn test_rgba8(n: u32) -> Vec<u8> {
     let mut out = Vec::with_capacity(n as usize * n as usize * 4);
     let f = n as f32;
@@ -50,6 +51,7 @@ pub fn test_rgba8(n: u32) -> Vec<u8> {
 }
 
 /// An HDR RGBA float test image: values over five decades, straight alpha in [0.25, 1].
+#[must_use]
 pub fn test_rgba_f32(n: u32) -> Image {
     Image::from_fn(n, n, 4, |x, y, c| {
         if c == 3 {
@@ -104,6 +106,7 @@ fn float_error(fast: &[Image], image: &Image, k: RefKernel, from: Source) -> (f6
 }
 
 /// The section's tables, in BENCHMARKS.md order.
+#[must_use]
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let n: u32 = if cfg.quick { 256 } else { 4096 };
     // from-base chains (a wide filter per level, and its f64 reference) run on a smaller image

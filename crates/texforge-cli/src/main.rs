@@ -1,5 +1,11 @@
 //! The texforge binary: parse arguments, call the library, map errors to exit
 //! codes (1 for a failed job, 2 for bad arguments, as clap does).
+//!
+//! This crate is the only one that knows flag names, exit codes and progress
+//! bars. Modules, under [`cli`]: `mod.rs` (the `Cli` type, `CliError` and the
+//! one place library errors become messages, shared input options, output
+//! sets), then one file per subcommand: `info`, `convert`, `mip`, `normal`,
+//! `env`, `lightmap`, `bench` (which calls the `texforge-bench` crate).
 
 mod cli;
 

@@ -48,7 +48,7 @@ fn a_ktx2_cube_round_trips_exactly_through_every_cube_layout() {
     let n = 5;
     let faces = hdr_faces(n);
     for (i, t) in ["px", "nx", "py", "ny", "pz", "nz"].iter().enumerate() {
-        io::write(&d.join(format!("f_{t}.exr")), &Texture::single(faces[i].clone()), Encoding::Exr { half: false })
+        io::write(d.join(format!("f_{t}.exr")), &Texture::single(faces[i].clone()), Encoding::Exr { half: false })
             .unwrap();
     }
     let cube = d.join("cube.ktx2");

@@ -385,8 +385,7 @@ fn ktx2_level_offsets_off_the_layout_are_refused() {
 fn info_describes_the_header_of_ktx2_files_it_does_not_decode() {
     let dir = tempfile::tempdir().unwrap();
     let good = arg(dir.path(), "good.ktx2");
-    io::write(&good, &Texture::single(Image::new(8, 4, 4)), Encoding::Ktx2(PixelFormat::R8G8B8A8_UNORM))
-        .unwrap();
+    io::write(&good, &Texture::single(Image::new(8, 4, 4)), Encoding::Ktx2(PixelFormat::R8G8B8A8_UNORM)).unwrap();
     let bytes = std::fs::read(&good).unwrap();
     let dfd = u32_at(&bytes, 48) as usize;
     // (vkFormat, colour model, supercompression) -> what info names

@@ -210,7 +210,7 @@ fn environment_map_sky_over_open_planes() {
     let (w, h) = (64u32, 32u32);
     let sky = texforge::image::Image::from_fn(w, h, 3, |_, y, _| if y < h / 2 { 0.8 } else { 0.1 });
     texforge::io::write(
-        &p(dir.path(), "sky.exr"),
+        p(dir.path(), "sky.exr"),
         &texforge::image::Texture::single(sky),
         texforge::io::Encoding::Exr { half: false },
     )
@@ -266,7 +266,7 @@ fn ktx2_cube_map_sky_over_open_planes() {
     };
     let cube = Texture { faces: 6, layers: 1, is_array: false, levels: Levels::Singular((0..6).map(face).collect()) };
     texforge::io::write(
-        &p(dir.path(), "sky.ktx2"),
+        p(dir.path(), "sky.ktx2"),
         &cube,
         texforge::io::Encoding::Ktx2(texforge::io::PixelFormat::E5B9G9R9_UFLOAT_PACK32),
     )

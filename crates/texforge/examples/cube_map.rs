@@ -10,7 +10,8 @@ fn main() -> texforge::Result<()> {
     let mut args = std::env::args().skip(1);
     let (input, output) = (args.next().expect("input panorama"), args.next().expect("output .ktx2"));
     let loaded = io::read(&input, &ReadOptions::default())?;
-    let panorama = EnvMap::from_texture(&loaded.texture, Some(Layout::Panorama(texforge::env::Projection::LatLong)), false)?;
+    let panorama =
+        EnvMap::from_texture(&loaded.texture, Some(Layout::Panorama(texforge::env::Projection::LatLong)), false)?;
     // a cube face of a quarter of the panorama's width keeps its resolution at the horizon
     let size = (loaded.texture.base().width() / 4).max(1);
     let cube = panorama.convert(Layout::Cube, size, Sampling::default());

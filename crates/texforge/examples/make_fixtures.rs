@@ -40,7 +40,7 @@ fn main() -> texforge::Result<()> {
         }
     });
     card.color_space = ColorSpace::Srgb;
-    io::write(&dir.join("card-rgba8.png"), &Texture::single(card), Encoding::Png { bits: 8 })?;
+    io::write(dir.join("card-rgba8.png"), &Texture::single(card), Encoding::Png { bits: 8 })?;
 
     // 128x128 16-bit height field: a smooth bump and a ridge, linear data.
     let mut height = Image::from_fn(128, 128, 1, |x, y, _| {
@@ -51,7 +51,7 @@ fn main() -> texforge::Result<()> {
     });
     height.color_space = ColorSpace::Linear;
     height.semantic = texforge::image::Semantic::Height;
-    io::write(&dir.join("height-16.png"), &Texture::single(height), Encoding::Png { bits: 16 })?;
+    io::write(dir.join("height-16.png"), &Texture::single(height), Encoding::Png { bits: 16 })?;
 
     // 128x64 HDR lat-long sky (the convention of docs/conventions.md: row 0 straight up, the
     // centre looks along +Z): a blue gradient over a dim ground, and a sun of
@@ -72,7 +72,7 @@ fn main() -> texforge::Result<()> {
         let sky = [0.35, 0.55, 1.0][c] * (0.4 + 0.6 * up);
         if d[1] >= 0.0 { sky } else { [0.08, 0.07, 0.06][c] }
     });
-    io::write(&dir.join("sky-latlong.exr"), &Texture::single(sky), Encoding::Exr { half: true })?;
+    io::write(dir.join("sky-latlong.exr"), &Texture::single(sky), Encoding::Exr { half: true })?;
     println!("wrote fixtures/card-rgba8.png, fixtures/height-16.png, fixtures/sky-latlong.exr");
     Ok(())
 }

@@ -60,6 +60,7 @@ impl Reason {
     pub fn with_source(message: impl fmt::Display, source: impl Into<BoxError>) -> Self {
         Reason { message: message.to_string(), source: Some(source.into()) }
     }
+    #[must_use]
     pub fn message(&self) -> &str {
         &self.message
     }
@@ -165,10 +166,12 @@ impl Error {
         Error::Parameter(ParameterError { name, expected: expected.to_string(), value: value.to_string(), needs: None })
     }
     /// Parameter `name` is set but needs parameter `other` too.
+    #[must_use]
     pub fn parameter_needs(name: &'static str, other: &'static str) -> Self {
         Error::Parameter(ParameterError { name, expected: String::new(), value: String::new(), needs: Some(other) })
     }
     /// Parameters `name` and `other` cannot both be set.
+    #[must_use]
     pub fn parameter_excludes(name: &'static str, other: &'static str) -> Self {
         Error::Parameter(ParameterError {
             name,

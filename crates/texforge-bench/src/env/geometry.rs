@@ -81,8 +81,8 @@ pub(crate) fn latlong_texel_solid_angle(w: u32, h: u32, y: u32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use texforge::env::Face;
     use texforge::env as lib;
+    use texforge::env::Face;
 
     #[test]
     fn texel_zero_of_each_face_looks_along_the_documented_corner() {

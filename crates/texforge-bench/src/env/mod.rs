@@ -14,8 +14,8 @@ use geometry::{cube_coords, cube_dir, cube_texel_solid_angle, latlong_dir, latlo
 use sky::Sky;
 
 use super::{BenchConfig, Table, on_threads, sig, time_best};
-use texforge::env::{Sampling, Source, cube_mips, mean_samples, to_cube, to_panorama};
 use texforge::env::{CubeMap, Face, Projection};
+use texforge::env::{Sampling, Source, cube_mips, mean_samples, to_cube, to_panorama};
 use texforge::image::Image;
 
 /// Channel gains: the three channels are the same sky scaled (the errors are
@@ -209,6 +209,7 @@ impl Row<'_> {
 }
 
 /// The section's tables, in BENCHMARKS.md order.
+#[must_use]
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let sky = Sky::new();
     let sizes: &[u32] = if cfg.quick { &[16, 32] } else { &[128, 256, 512, 1024] };

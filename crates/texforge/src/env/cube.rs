@@ -29,6 +29,7 @@ impl CubeMap {
     /// The first face that breaks a cube's rules (six faces, square, the size
     /// and channel count of +X), and why: faces read from six files are
     /// refused naming that face's file.
+    #[must_use]
     pub fn faulty_face(faces: &[Image]) -> Option<(usize, Error)> {
         if faces.len() != 6 {
             return Some((0, Error::invalid(format!("a cube map needs 6 faces, got {}", faces.len()))));
@@ -85,21 +86,26 @@ impl CubeMap {
     }
 
     /// Face size in texels.
+    #[must_use]
     pub fn size(&self) -> u32 {
         self.faces[0].width()
     }
+    #[must_use]
     pub fn channels(&self) -> usize {
         self.faces[0].channels()
     }
+    #[must_use]
     pub fn face(&self, f: Face) -> &Image {
         &self.faces[f.index()]
     }
     pub fn face_mut(&mut self, f: Face) -> &mut Image {
         &mut self.faces[f.index()]
     }
+    #[must_use]
     pub fn faces(&self) -> &[Image] {
         &self.faces
     }
+    #[must_use]
     pub fn into_faces(self) -> Vec<Image> {
         self.faces
     }
@@ -122,6 +128,7 @@ impl Net {
     pub const ALL: [Net; 4] = [Net::HCross, Net::VCross, Net::HStrip, Net::VStrip];
 
     /// (columns, rows) of face cells.
+    #[must_use]
     pub fn cells(self) -> (u32, u32) {
         match self {
             Net::HCross => (4, 3),
@@ -134,6 +141,7 @@ impl Net {
     /// Where each face lies: (column, row, turned 180 degrees), in face order.
     /// Every face is stored as it is in the cube (row 0 = t = 0) except -Z in
     /// the vertical cross, turned so that its edges meet -Y and the side faces.
+    #[must_use]
     pub fn placement(self) -> [(u32, u32, bool); 6] {
         match self {
             Net::HCross => [(2, 1, false), (0, 1, false), (1, 0, false), (1, 2, false), (1, 1, false), (3, 1, false)],
@@ -144,11 +152,13 @@ impl Net {
     }
 
     /// The face size of a w x h image in this net, if the size fits it exactly.
+    #[must_use]
     pub fn face_size(self, w: u32, h: u32) -> Option<u32> {
         let (c, r) = self.cells();
         (w.is_multiple_of(c) && h.is_multiple_of(r) && w / c == h / r && w > 0).then_some(w / c)
     }
 
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Net::HCross => "hcross",
@@ -160,6 +170,7 @@ impl Net {
 }
 
 /// Lay the cube out as `net`; cells without a face are 0 (transparent black).
+#[must_use]
 pub fn to_net(cube: &CubeMap, net: Net) -> Image {
     let n = cube.size();
     let (cols, rows) = net.cells();
@@ -180,6 +191,9 @@ pub fn to_net(cube: &CubeMap, net: Net) -> Image {
 /// Cut the six faces out of `image` laid out as `net`. The cells that hold no
 /// face must be blank (every texel the same value, and the same in every such
 /// cell), so a net of another arrangement is refused rather than misread.
+///
+/// # Errors
+/// [`Error::InvalidInput`](crate::Error::InvalidInput) when the image's size does not fit the net or a blank cell is not blank.
 pub fn from_net(image: &Image, net: Net) -> Result<CubeMap> {
     let (cols, rows) = net.cells();
     let n = net.face_size(image.width(), image.height()).ok_or_else(|| {
@@ -249,6 +263,7 @@ pub struct BorderedCube {
 }
 
 impl BorderedCube {
+    #[must_use]
     pub fn new(cube: &CubeMap) -> Self {
         let n = cube.size();
         let c = cube.channels();
@@ -302,14 +317,17 @@ impl BorderedCube {
         b
     }
 
+    #[must_use]
     pub fn size(&self) -> u32 {
         self.n
     }
+    #[must_use]
     pub fn channels(&self) -> usize {
         self.channels
     }
 
     /// All texels: 6 faces of (n + 2)^2, border included, rows top to bottom.
+    #[must_use]
     pub fn data(&self) -> &[f32] {
         &self.data
     }
@@ -320,6 +338,7 @@ impl BorderedCube {
     }
 
     /// Texel (x, y) of face f, x and y in -1..=n (the border included).
+    #[must_use]
     pub fn texel(&self, f: Face, x: i32, y: i32) -> &[f32] {
         let o = self.offset(f, x, y);
         &self.data[o..o + self.channels]

@@ -23,21 +23,25 @@ impl Face {
     pub const ALL: [Face; 6] = [Face::PosX, Face::NegX, Face::PosY, Face::NegY, Face::PosZ, Face::NegZ];
 
     /// The layer index (0..6).
+    #[must_use]
     pub fn index(self) -> usize {
         self as usize
     }
 
     /// The face of layer `i` (0..6).
+    #[must_use]
     pub fn from_index(i: usize) -> Face {
         Face::ALL[i]
     }
 
     /// The `{face}` file-name token: px nx py ny pz nz.
+    #[must_use]
     pub fn token(self) -> &'static str {
         ["px", "nx", "py", "ny", "pz", "nz"][self.index()]
     }
 
     /// "+X", "-X", ...
+    #[must_use]
     pub fn label(self) -> &'static str {
         ["+X", "-X", "+Y", "-Y", "+Z", "-Z"][self.index()]
     }
@@ -46,6 +50,7 @@ impl Face {
     /// coordinates sc and tc grow, so that face coordinates (a, b) in
     /// [-1, 1]^2 look along M + a S + b T. This is the major-axis table of
     /// docs/conventions.md written as vectors (sc = d.S, tc = d.T, |rc| = d.M).
+    #[must_use]
     pub fn basis(self) -> (Vec3, Vec3, Vec3) {
         match self {
             Face::PosX => (Vec3::X, Vec3::NEG_Z, Vec3::NEG_Y),
@@ -59,6 +64,7 @@ impl Face {
 
     /// The face whose major axis `d` selects; ties go to z over y over x, and
     /// a zero component counts as positive (so the zero vector is +Z).
+    #[must_use]
     pub fn of(d: Vec3) -> Face {
         let (ax, ay, az) = (d.x.abs(), d.y.abs(), d.z.abs());
         if az >= ay && az >= ax {
@@ -74,6 +80,7 @@ impl Face {
 }
 
 /// The face and (s, t) in [0, 1]^2 (row 0 at t = 0, the top) that `d` hits.
+#[must_use]
 pub fn cube_coords(d: Vec3) -> (Face, f32, f32) {
     let face = Face::of(d);
     let (m, s, t) = face.basis();
@@ -85,6 +92,7 @@ pub fn cube_coords(d: Vec3) -> (Face, f32, f32) {
 }
 
 /// The unit direction through (s, t) of `face` (s, t may lie outside [0, 1]).
+#[must_use]
 pub fn cube_dir(face: Face, s: f32, t: f32) -> Vec3 {
     let (m, sa, ta) = face.basis();
     (m + (2.0 * s - 1.0) * sa + (2.0 * t - 1.0) * ta).normalize()
@@ -104,6 +112,7 @@ pub enum Projection {
 
 impl Projection {
     /// The (u, v) in [0, 1)^2 that `d` (unit) maps to.
+    #[must_use]
     pub fn uv(self, d: Vec3) -> (f32, f32) {
         match self {
             Projection::LatLong => latlong_uv(d),
@@ -114,6 +123,7 @@ impl Projection {
 
     /// The unit direction of (u, v); for the sphere map, points outside the
     /// disc are pulled onto its rim (which looks along -Z).
+    #[must_use]
     pub fn dir(self, u: f32, v: f32) -> Vec3 {
         match self {
             Projection::LatLong => latlong_dir(u, v),
@@ -123,6 +133,7 @@ impl Projection {
     }
 
     /// True where (u, v) is part of the map (everywhere but outside the sphere map's disc).
+    #[must_use]
     pub fn inside(self, u: f32, v: f32) -> bool {
         match self {
             Projection::Sphere => {
@@ -136,6 +147,7 @@ impl Projection {
     /// dOmega / (du dv) up to a constant factor: sin(pi v) (the cosine of
     /// the latitude) for the two equirectangular maps, 1 inside the sphere
     /// map's disc (a mirror ball is equal-area: dOmega = 4 dA on the unit disc).
+    #[must_use]
     pub fn area_weight(self, _u: f32, v: f32) -> f32 {
         match self {
             Projection::LatLong | Projection::BlinnNewell => (PI * v).sin(),
@@ -158,6 +170,7 @@ fn longitude(p: f32, q: f32, offset: f32) -> f32 {
 /// (Cephes' atanf polynomial after reducing to [0, tan(pi/8)]); the
 /// resampler's fast path, whose reference is `f32::atan2` (tests compare them).
 #[inline]
+#[must_use]
 pub fn atan2_fast(y: f32, x: f32) -> f32 {
     let (ax, ay) = (x.abs(), y.abs());
     let (lo, hi) = (ax.min(ay), ax.max(ay));
@@ -184,6 +197,7 @@ impl Projection {
     /// [`uv`](Self::uv) of a direction of any (non-zero) length, through
     /// [`atan2_fast`]: the resampler's fast path, within about 1e-7 of `uv`.
     #[inline]
+    #[must_use]
     pub fn uv_fast(self, p: Vec3) -> (f32, f32) {
         match self {
             Projection::LatLong => {
@@ -201,6 +215,7 @@ impl Projection {
 
 /// Lat-long (u, v) of `d`. At the poles (x = z = 0) u = 0.5; on the seam
 /// (looking along -Z) u = 0, never 1.
+#[must_use]
 pub fn latlong_uv(d: Vec3) -> (f32, f32) {
     let u = longitude(d.x, d.z, 0.5);
     // atan2 of (sin, cos) keeps full precision near the poles, unlike acos
@@ -210,6 +225,7 @@ pub fn latlong_uv(d: Vec3) -> (f32, f32) {
 
 /// Direction of lat-long (u, v): phi = 2 pi (u - 0.5), theta = pi (0.5 - v),
 /// d = (cos theta sin phi, sin theta, cos theta cos phi).
+#[must_use]
 pub fn latlong_dir(u: f32, v: f32) -> Vec3 {
     let (sp, cp) = (TAU * (u - 0.5)).sin_cos();
     let (st, ct) = (PI * (0.5 - v)).sin_cos();
@@ -218,6 +234,7 @@ pub fn latlong_dir(u: f32, v: f32) -> Vec3 {
 
 /// Blinn-Newell (u, v) of `d`: phi = atan2(ry, rx) in [0, 2 pi), rho =
 /// arccos(-rz); u = phi / 2 pi, v = rho / pi. At the poles (x = y = 0) u = 0.
+#[must_use]
 pub fn blinn_newell_uv(d: Vec3) -> (f32, f32) {
     let u = longitude(d.y, d.x, 0.0);
     let v = (d.x.hypot(d.y)).atan2(-d.z) / PI;
@@ -225,6 +242,7 @@ pub fn blinn_newell_uv(d: Vec3) -> (f32, f32) {
 }
 
 /// Direction of Blinn-Newell (u, v): (sin rho cos phi, sin rho sin phi, -cos rho).
+#[must_use]
 pub fn blinn_newell_dir(u: f32, v: f32) -> Vec3 {
     let (sp, cp) = (TAU * u).sin_cos();
     let (sr, cr) = (PI * v).sin_cos();
@@ -234,6 +252,7 @@ pub fn blinn_newell_dir(u: f32, v: f32) -> Vec3 {
 /// Sphere-map (u, v) of `d`: the point of the ball whose normal n is halfway
 /// between `d` and the view vector +Z. -Z itself (the whole rim) maps to the
 /// rim point on +X, (u, v) = (1, 0.5).
+#[must_use]
 pub fn sphere_uv(d: Vec3) -> (f32, f32) {
     let xy2 = d.x * d.x + d.y * d.y;
     // 1 + z without cancellation near -Z (|d| = 1)
@@ -247,6 +266,7 @@ pub fn sphere_uv(d: Vec3) -> (f32, f32) {
 
 /// Direction reflected by the mirror ball at image point (u, v), or None
 /// outside the disc: n = (x, y, sqrt(1 - x^2 - y^2)), r = 2 (n.z) n - (0, 0, 1).
+#[must_use]
 pub fn sphere_dir(u: f32, v: f32) -> Option<Vec3> {
     let (x, y) = (2.0 * u - 1.0, 1.0 - 2.0 * v);
     let r2 = x * x + y * y;
@@ -260,6 +280,7 @@ pub fn sphere_dir(u: f32, v: f32) -> Option<Vec3> {
 /// Exact solid angle of texel (x, y) of an n x n cube face: the closed form
 /// of the area element integrated over the texel,
 /// A(x0, y0) - A(x0, y1) - A(x1, y0) + A(x1, y1), A(a, b) = atan2(a b, sqrt(a^2 + b^2 + 1)).
+#[must_use]
 pub fn cube_texel_solid_angle(n: u32, x: u32, y: u32) -> f64 {
     fn a(x: f64, y: f64) -> f64 {
         (x * y).atan2((x * x + y * y + 1.0).sqrt())
@@ -272,6 +293,7 @@ pub fn cube_texel_solid_angle(n: u32, x: u32, y: u32) -> f64 {
 
 /// Exact solid angle of a texel of row `y` of a w x h lat-long or
 /// Blinn-Newell map: (2 pi / w) (cos(pi y / h) - cos(pi (y + 1) / h)).
+#[must_use]
 pub fn equirect_texel_solid_angle(w: u32, h: u32, y: u32) -> f64 {
     use std::f64::consts::{PI, TAU};
     let (r0, r1) = (PI * y as f64 / h as f64, PI * (y + 1) as f64 / h as f64);

@@ -26,6 +26,7 @@ fn taps(i: u32, n: u32, m: u32) -> Vec<(i64, f32)> {
 }
 
 /// The full chain of a cube map, level 0 first (a 1x1 face has one level).
+#[must_use]
 pub fn cube_mips(cube: &CubeMap) -> Vec<CubeMap> {
     let mut levels = vec![cube.clone()];
     for l in 1..full_chain_len(cube.size(), cube.size()) {
@@ -74,6 +75,7 @@ fn downsample_cube(parent: &CubeMap, m: u32) -> CubeMap {
 }
 
 /// The full chain of a lat-long (or Blinn-Newell) map, level 0 first.
+#[must_use]
 pub fn equirect_mips(image: &Image) -> Vec<Image> {
     let (w, h) = (image.width(), image.height());
     let mut levels = vec![image.clone()];

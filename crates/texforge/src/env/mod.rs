@@ -67,6 +67,7 @@ impl Layout {
         Layout::Panorama(Projection::Sphere),
     ];
 
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Layout::Cube => "cube",
@@ -78,11 +79,13 @@ impl Layout {
         }
     }
 
+    #[must_use]
     pub fn parse(name: &str) -> Option<Layout> {
         Self::ALL.into_iter().find(|l| l.name().eq_ignore_ascii_case(name))
     }
 
     /// True for the layouts that hold a cube (cube, faces, crosses, strips).
+    #[must_use]
     pub fn is_cube(self) -> bool {
         !matches!(self, Layout::Panorama(_))
     }
@@ -93,6 +96,7 @@ impl Layout {
     /// False where a single w x h image cannot be a panorama of this layout
     /// without forcing: lat-long and Blinn-Newell are 2:1, the sphere map is
     /// square (any other layout: true; nets check their own cells).
+    #[must_use]
     pub fn fits(self, w: u32, h: u32) -> bool {
         match self {
             Layout::Panorama(Projection::Sphere) => w == h,
@@ -102,6 +106,7 @@ impl Layout {
     }
 
     /// False for the layout whose maps have no mip chain (the sphere map).
+    #[must_use]
     pub fn has_mips(self) -> bool {
         self != Layout::Panorama(Projection::Sphere)
     }
@@ -109,6 +114,7 @@ impl Layout {
     /// The layout a single image of w x h has by its shape: 2:1 lat-long
     /// (Blinn-Newell is 2:1 too: the caller names it), 6:1 / 1:6 strips,
     /// 4:3 / 3:4 crosses, 1:1 sphere map.
+    #[must_use]
     pub fn detect(w: u32, h: u32) -> Option<Layout> {
         let (w, h) = (w as u64, h as u64);
         if w == 0 || h == 0 {
@@ -194,6 +200,7 @@ impl EnvMap {
         EnvMap::from_image(image, layout, force)
     }
 
+    #[must_use]
     pub fn channels(&self) -> usize {
         match self {
             EnvMap::Cube(c) => c.channels(),
@@ -209,6 +216,7 @@ impl EnvMap {
         }
     }
 
+    #[must_use]
     pub fn source(&self) -> Source<'_> {
         match self {
             EnvMap::Cube(c) => Source::cube(c),
@@ -220,6 +228,7 @@ impl EnvMap {
     /// centres / the equator (4 faces of n texels around = a lat-long of width
     /// 4n, height 2n; a sphere map of diameter 2n): face size for cube
     /// layouts, height for lat-long and Blinn-Newell, diameter for the sphere.
+    #[must_use]
     pub fn default_size(&self, to: Layout) -> u32 {
         // the density as a cube face size
         let n = match self {
@@ -336,12 +345,14 @@ impl ConvertOptions {
     }
 
     /// The size for `map`: the one given, else the map's own density.
+    #[must_use]
     pub fn size_for(&self, map: &EnvMap) -> u32 {
         self.size.unwrap_or_else(|| map.default_size(self.to))
     }
 }
 
 /// The width of a panorama of height h: 2h for the equirectangular maps, h for the sphere.
+#[must_use]
 pub fn panorama_width(p: Projection, h: u32) -> u32 {
     if p == Projection::Sphere { h } else { 2 * h }
 }
@@ -349,6 +360,7 @@ pub fn panorama_width(p: Projection, h: u32) -> u32 {
 /// Levels (largest first) of one layout as a texture: a cube map texture
 /// for `cube`, one image per level for nets and panoramas. `Faces` gives
 /// the cube texture as well (the caller writes each face).
+#[must_use]
 pub fn to_texture(levels: &[EnvMap], layout: Layout) -> Texture {
     let images: Vec<Vec<Image>> = levels
         .iter()
@@ -368,6 +380,7 @@ pub fn to_texture(levels: &[EnvMap], layout: Layout) -> Texture {
 }
 
 /// One face's levels of a cube chain, as a texture of its own.
+#[must_use]
 pub fn face_texture(levels: &[EnvMap], face: Face) -> Texture {
     let images: Vec<Image> = levels
         .iter()

@@ -136,6 +136,7 @@ fn resolve(src: &Source, sampling: Sampling) -> Sampling {
 
 /// The mean number of samples per output texel that converting `src` to a
 /// cube of `size` (or, with `panorama`, to that projection of height `size`) takes.
+#[must_use]
 pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampling: Sampling) -> f64 {
     let sampling = resolve(src, sampling);
     let targets: Vec<Target> = match panorama {
@@ -176,6 +177,7 @@ pub fn mean_samples(src: &Source, panorama: Option<Projection>, size: u32, sampl
 }
 
 /// A cube of `size`^2 faces resampled from `src`.
+#[must_use]
 pub fn to_cube(src: &Source, size: u32, sampling: Sampling) -> CubeMap {
     let c = src.channels() as u8;
     let sampler = Sampler::new(src, sampling);
@@ -187,6 +189,7 @@ pub fn to_cube(src: &Source, size: u32, sampling: Sampling) -> CubeMap {
 }
 
 /// A `width` x `height` panorama in `projection` resampled from `src`.
+#[must_use]
 pub fn to_panorama(src: &Source, projection: Projection, width: u32, height: u32, sampling: Sampling) -> Image {
     let sampler = Sampler::new(src, sampling);
     let data = sampler.render(src, Target::Panorama { projection, w: width, h: height });

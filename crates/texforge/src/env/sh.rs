@@ -17,6 +17,7 @@ pub const SH9_ORDER: [(i32, i32); 9] = [(0, 0), (1, -1), (1, 0), (1, 1), (2, -2)
 /// The real SH basis Y_lm(d) for bands 0-2 at unit `d`, in [`SH9_ORDER`]:
 /// 0.282095; 0.488603 (y, z, x); 1.092548 (xy, yz), 0.315392 (3z^2 - 1),
 /// 1.092548 xz, 0.546274 (x^2 - y^2) (the constants in closed form).
+#[must_use]
 pub fn sh9_basis(d: DVec3) -> [f64; 9] {
     let c0 = 0.5 * (1.0 / PI).sqrt();
     let c1 = (3.0 / (4.0 * PI)).sqrt();
@@ -28,6 +29,7 @@ pub fn sh9_basis(d: DVec3) -> [f64; 9] {
 }
 
 /// The convolution factor A_l of the clamped cosine for band l.
+#[must_use]
 pub fn cosine_lobe(l: i32) -> f64 {
     match l {
         0 => PI,
@@ -39,6 +41,7 @@ pub fn cosine_lobe(l: i32) -> f64 {
 
 /// Per channel (up to 3 colour channels), the 9 radiance coefficients
 /// L_lm = sum over texels of L Y_lm(texel centre) Omega(texel).
+#[must_use]
 pub fn sh9_radiance(env: &EnvMap) -> Vec<[f64; 9]> {
     let channels = env.channels().min(3);
     let add = |acc: &mut Vec<[f64; 9]>, d: DVec3, omega: f64, texel: &[f32]| {
@@ -122,16 +125,19 @@ pub fn sh9_radiance(env: &EnvMap) -> Vec<[f64; 9]> {
 }
 
 /// The irradiance coefficients E_lm = A_l L_lm, per channel.
+#[must_use]
 pub fn sh9_irradiance(radiance: &[[f64; 9]]) -> Vec<[f64; 9]> {
     radiance.iter().map(|l| std::array::from_fn(|k| cosine_lobe(SH9_ORDER[k].0) * l[k])).collect()
 }
 
 /// Irradiance at normal `n` from irradiance coefficients of one channel.
+#[must_use]
 pub fn eval_sh9(coeffs: &[f64; 9], n: DVec3) -> f64 {
     sh9_basis(n).iter().zip(coeffs).map(|(y, c)| y * c).sum()
 }
 
 /// The JSON document of `--irradiance`.
+#[must_use]
 pub fn irradiance_json(env: &EnvMap) -> serde_json::Value {
     let radiance = sh9_radiance(env);
     let irradiance = sh9_irradiance(&radiance);

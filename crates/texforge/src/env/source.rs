@@ -16,13 +16,16 @@ pub enum Source<'a> {
 }
 
 impl<'a> Source<'a> {
+    #[must_use]
     pub fn cube(cube: &CubeMap) -> Source<'static> {
         Source::Cube(BorderedCube::new(cube))
     }
+    #[must_use]
     pub fn panorama(image: &'a Image, projection: Projection) -> Self {
         Source::Panorama { image, projection }
     }
 
+    #[must_use]
     pub fn channels(&self) -> usize {
         match self {
             Source::Cube(b) => b.channels(),
@@ -41,6 +44,7 @@ impl<'a> Source<'a> {
 
     /// J e: the change of the source's texel coordinates (x, y) for the small
     /// displacement `e` at direction `d` (unit); for a cube, in the face of `d`.
+    #[must_use]
     pub fn texel_step(&self, d: Vec3, e: Vec3) -> (f32, f32) {
         match self {
             Source::Cube(b) => {

@@ -80,6 +80,7 @@ impl Kernel {
     }
 
     /// Half-width of the support: K(x) = 0 for |x| >= support.
+    #[must_use]
     pub fn support(&self) -> f64 {
         match *self {
             Kernel::Box => 0.5,
@@ -91,6 +92,7 @@ impl Kernel {
     }
 
     /// K(x).
+    #[must_use]
     pub fn eval(&self, x: f64) -> f64 {
         let ax = x.abs();
         match *self {
@@ -145,6 +147,7 @@ impl Kernel {
     /// kernel's breakpoints (integers, and +-support), which is exact for the
     /// Mitchell cubics and accurate to ~1e-14 for the smooth windowed sincs
     /// over the (at most one destination texel long) footprints used here.
+    #[must_use]
     pub fn integrate(&self, a: f64, b: f64) -> f64 {
         let s = self.support();
         let (a, b) = (a.max(-s), b.min(s));

@@ -34,6 +34,7 @@ pub enum Address {
 
 impl Address {
     /// The source texel that index `i` reads in an axis of `n` texels; None for the border.
+    #[must_use]
     pub fn map(self, i: i64, n: usize) -> Option<usize> {
         let n = n as i64;
         if (0..n).contains(&i) {
@@ -59,6 +60,7 @@ impl Address {
     }
 
     /// Lower-case name, as the command line spells it.
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Address::Wrap => "wrap",
@@ -101,6 +103,7 @@ pub struct Polyphase {
 impl Polyphase {
     /// The f64 weights before rounding to f32, as (first source index before
     /// addressing, weights): output j reads source `start + k` with weight w[k].
+    #[must_use]
     pub fn weights_f64(kernel: &Kernel, src_len: usize, dst_len: usize) -> Vec<(i64, Vec<f64>)> {
         assert!(src_len > 0 && dst_len > 0);
         let r = src_len as f64 / dst_len as f64;
@@ -145,6 +148,7 @@ impl Polyphase {
     /// The f32 table for `kernel` from `src_len` to `dst_len` texels under `address`.
     /// Equal sizes give the identity (one tap of weight 1): a level that does
     /// not shrink along an axis is not filtered along it.
+    #[must_use]
     pub fn new(kernel: &Kernel, src_len: usize, dst_len: usize, address: Address) -> Self {
         if src_len == dst_len {
             return Polyphase {
@@ -201,12 +205,14 @@ impl Polyphase {
     }
 
     /// True when every output is its own source texel (equal sizes).
+    #[must_use]
     pub fn is_identity(&self) -> bool {
         self.src_len == self.dst_len && self.taps == 1
     }
 
     /// The distinct source indices that outputs j0..j1 read (their taps and
     /// centres), ascending: the rows a band of output rows needs.
+    #[must_use]
     pub fn reads(&self, j0: usize, j1: usize) -> Vec<u32> {
         let mut needed: Vec<u32> = self.index[j0 * self.taps..j1 * self.taps].to_vec();
         needed.extend(&self.centre[j0..j1]);

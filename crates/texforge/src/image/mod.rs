@@ -58,6 +58,7 @@ pub struct Image {
 impl Image {
     /// A black (all-zero) image. Panics on 0 channels or more than 4: that is
     /// a programming error, never an input error (readers check before).
+    #[must_use]
     pub fn new(width: u32, height: u32, channels: u8) -> Self {
         Self::from_vec(width, height, channels, vec![0.0; width as usize * height as usize * channels as usize])
     }
@@ -65,6 +66,7 @@ impl Image {
     /// Wrap interleaved data; `data.len()` must be width * height * channels.
     /// 2 and 4 channels start with straight alpha (gray + alpha, RGBA); set
     /// `alpha` to `AlphaMode::None` for RG or 4-channel data.
+    #[must_use]
     pub fn from_vec(width: u32, height: u32, channels: u8, data: Vec<f32>) -> Self {
         assert!((1..=4).contains(&channels), "channels must be 1-4, got {channels}");
         assert_eq!(data.len(), width as usize * height as usize * channels as usize, "data length");
@@ -86,6 +88,7 @@ impl Image {
     }
 
     /// The same metadata (colour space, alpha, semantic) with other pixels.
+    #[must_use]
     pub fn with_meta_of(mut self, other: &Image) -> Self {
         self.color_space = other.color_space;
         self.alpha = if self.has_alpha() { other.alpha } else { AlphaMode::None };
@@ -93,33 +96,41 @@ impl Image {
         self
     }
 
+    #[must_use]
     pub fn width(&self) -> u32 {
         self.width
     }
+    #[must_use]
     pub fn height(&self) -> u32 {
         self.height
     }
+    #[must_use]
     pub fn channels(&self) -> usize {
         self.channels as usize
     }
     /// True when the last channel is alpha: 2 or 4 channels (gray + alpha,
     /// RGBA) whose alpha mode is not `None` (RG data has none).
+    #[must_use]
     pub fn has_alpha(&self) -> bool {
         (self.channels == 2 || self.channels == 4) && self.alpha != AlphaMode::None
     }
+    #[must_use]
     pub fn texel_count(&self) -> usize {
         self.width as usize * self.height as usize
     }
+    #[must_use]
     pub fn data(&self) -> &[f32] {
         &self.data
     }
     pub fn data_mut(&mut self) -> &mut [f32] {
         &mut self.data
     }
+    #[must_use]
     pub fn into_data(self) -> Vec<f32> {
         self.data
     }
     /// Row y, all channels interleaved.
+    #[must_use]
     pub fn row(&self, y: u32) -> &[f32] {
         let n = self.width as usize * self.channels as usize;
         &self.data[y as usize * n..][..n]
@@ -129,6 +140,7 @@ impl Image {
         &mut self.data[y as usize * n..][..n]
     }
     /// The channels of texel (x, y).
+    #[must_use]
     pub fn texel(&self, x: u32, y: u32) -> &[f32] {
         let c = self.channels as usize;
         &self.data[(y as usize * self.width as usize + x as usize) * c..][..c]
@@ -140,6 +152,7 @@ impl Image {
     }
 
     /// The number of NaN or infinite values, and the first one's (x, y, channel).
+    #[must_use]
     pub fn nonfinite(&self) -> (usize, Option<(u32, u32, usize)>) {
         let c = self.channels as usize;
         let mut count = 0;
@@ -157,6 +170,7 @@ impl Image {
     }
 
     /// Per channel (min, max) over finite values; None where a channel has none.
+    #[must_use]
     pub fn channel_ranges(&self) -> Vec<Option<(f32, f32)>> {
         let c = self.channels as usize;
         let mut ranges = vec![None::<(f32, f32)>; c];
@@ -206,6 +220,7 @@ impl Image {
     /// simply dropped (straight colour stays as it is). Two channels without
     /// alpha are R,G: RGB(A) to 2 channels keeps R and G, R,G to 3 or 4 adds
     /// B = 0. Gray + alpha to 2 channels stays gray + alpha.
+    #[must_use]
     pub fn to_channels(&self, n: usize) -> Image {
         let c = self.channels();
         if c == n {
@@ -254,6 +269,7 @@ impl Image {
 impl Image {
     /// Colour times alpha (the last channel); the result is marked premultiplied.
     /// Images without alpha (RG data included) come back unchanged.
+    #[must_use]
     pub fn to_premultiplied(&self) -> Image {
         let c = self.channels();
         let mut out = self.clone();
@@ -267,6 +283,7 @@ impl Image {
 
     /// Colour divided by alpha again (0 where alpha is 0, so transparent
     /// texels carry no colour); the result is marked straight.
+    #[must_use]
     pub fn to_straight(&self) -> Image {
         let c = self.channels();
         let mut out = self.clone();

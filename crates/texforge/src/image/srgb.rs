@@ -5,21 +5,25 @@
 use std::sync::LazyLock;
 
 /// sRGB-encoded value in [0, 1] -> linear light, exact (IEC 61966-2-1).
+#[must_use]
 pub fn decode_exact(c: f64) -> f64 {
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
 /// Linear light in [0, 1] -> sRGB-encoded value, exact (IEC 61966-2-1).
+#[must_use]
 pub fn encode_exact(l: f64) -> f64 {
     if l <= 0.003_130_8 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 }
 }
 
 /// f32 convenience over [`decode_exact`].
+#[must_use]
 pub fn decode(c: f32) -> f32 {
     decode_exact(c as f64) as f32
 }
 
 /// f32 convenience over [`encode_exact`].
+#[must_use]
 pub fn encode(l: f32) -> f32 {
     encode_exact(l as f64) as f32
 }
@@ -37,11 +41,13 @@ fn quantize(v: f64, max: f64) -> f64 {
 }
 
 /// The reference 8-bit encoder: exact curve, round to nearest.
+#[must_use]
 pub fn encode_u8_exact(l: f32) -> u8 {
     quantize(encode_exact(l as f64), 255.0) as u8
 }
 
 /// The reference 16-bit encoder: exact curve, round to nearest.
+#[must_use]
 pub fn encode_u16_exact(l: f32) -> u16 {
     quantize(encode_exact(l as f64), 65535.0) as u16
 }
@@ -54,17 +60,20 @@ static DECODE_U16: LazyLock<Vec<f32>> =
 
 /// 8-bit sRGB code -> linear light (table lookup).
 #[inline]
+#[must_use]
 pub fn decode_u8(c: u8) -> f32 {
     DECODE_U8[c as usize]
 }
 
 /// The whole 8-bit decode table, for loops that index it directly.
+#[must_use]
 pub fn decode_u8_table() -> &'static [f32; 256] {
     &DECODE_U8
 }
 
 /// 16-bit sRGB code -> linear light (table lookup).
 #[inline]
+#[must_use]
 pub fn decode_u16(c: u16) -> f32 {
     DECODE_U16[c as usize]
 }
@@ -107,6 +116,7 @@ impl EncodeU8Table {
 
     /// Linear light -> 8-bit sRGB code, identical to [`encode_u8_exact`].
     #[inline]
+    #[must_use]
     pub fn encode(&self, l: f32) -> u8 {
         let bits = l.to_bits();
         // negatives have the sign bit set (large as u32), NaN is above 1.0's bits
@@ -129,6 +139,7 @@ impl EncodeU8Table {
     }
 
     /// The exact decision thresholds (the smallest f32 of each code).
+    #[must_use]
     pub fn thresholds(&self) -> &[f32; 256] {
         &self.thresholds
     }
@@ -137,6 +148,7 @@ impl EncodeU8Table {
 static ENCODE_U8: LazyLock<EncodeU8Table> = LazyLock::new(EncodeU8Table::build);
 
 /// The shared 8-bit encode table.
+#[must_use]
 pub fn encode_u8_table() -> &'static EncodeU8Table {
     &ENCODE_U8
 }
@@ -150,18 +162,21 @@ pub fn encode_u8(l: f32) -> u8 {
 /// Linear light -> 16-bit sRGB code (exact curve; 16-bit output is rare enough
 /// that a table would not pay for its 256 KiB).
 #[inline]
+#[must_use]
 pub fn encode_u16(l: f32) -> u16 {
     encode_u16_exact(l)
 }
 
 /// Linear value -> n-bit unorm code, round to nearest, clamped (for linear data).
 #[inline]
+#[must_use]
 pub fn unorm_u8(v: f32) -> u8 {
     quantize(v as f64, 255.0) as u8
 }
 
 /// Linear value -> 16-bit unorm code, round to nearest, clamped.
 #[inline]
+#[must_use]
 pub fn unorm_u16(v: f32) -> u16 {
     quantize(v as f64, 65535.0) as u16
 }

@@ -52,6 +52,9 @@ impl<T> Levels<T> {
         }
     }
     /// Like [`map`](Self::map), stopping at the first error.
+    ///
+    /// # Errors
+    /// The first error `f` returns.
     pub fn try_map<U, E>(self, mut f: impl FnMut(T) -> Result<U, E>) -> Result<Levels<U>, E> {
         Ok(match self {
             Levels::Singular(t) => Levels::Singular(f(t)?),
@@ -78,11 +81,13 @@ pub struct Texture {
 
 impl Texture {
     /// A plain 2D texture of one image.
+    #[must_use]
     pub fn single(image: Image) -> Self {
         Texture { faces: 1, layers: 1, is_array: false, levels: Levels::Singular(vec![image]) }
     }
 
     /// A 2D mip chain (largest first).
+    #[must_use]
     pub fn mip(levels: Vec<Image>) -> Self {
         Texture {
             faces: 1,
@@ -93,6 +98,7 @@ impl Texture {
     }
 
     /// The first image of the largest level.
+    #[must_use]
     pub fn base(&self) -> &Image {
         &self.levels.base()[0]
     }
@@ -106,17 +112,20 @@ impl Texture {
         self.levels.as_mut_slice().iter_mut().flatten()
     }
 
+    #[must_use]
     pub fn is_cube(&self) -> bool {
         self.faces == 6
     }
 }
 
 /// Size of mip level `l` of an `n`-texel side: max(1, floor(n / 2^l)).
+#[must_use]
 pub fn level_size(n: u32, l: u32) -> u32 {
     n.checked_shr(l).unwrap_or(0).max(1)
 }
 
 /// Number of levels of a full mip chain: floor(log2(max(w, h))) + 1.
+#[must_use]
 pub fn full_chain_len(w: u32, h: u32) -> u32 {
     32 - w.max(h).max(1).leading_zeros()
 }

@@ -14,6 +14,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use crate::error::{Error, Result};
 
 /// Check the target's folder exists, so the error names the real problem.
+///
+/// # Errors
+/// [`Error::InvalidInput`](crate::Error::InvalidInput) about `path` when its folder does not exist or is not a folder.
 pub fn check_parent(path: &Path) -> Result<()> {
     let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !parent.is_dir() {
@@ -85,6 +88,9 @@ impl OutputSet {
     /// are moved aside first, so that if one rename fails the earlier ones
     /// are undone and the old files come back: the set appears whole or not
     /// at all.
+    ///
+    /// # Errors
+    /// [`Error::Io`](crate::Error::Io) about the file whose rename failed (the earlier renames are undone).
     pub fn commit(mut self) -> Result<()> {
         let staged = self.take();
         let mut backups: Vec<Option<PathBuf>> = Vec::with_capacity(staged.len());
@@ -140,6 +146,9 @@ impl Drop for OutputSet {
 }
 
 /// Write `bytes` to `path` atomically.
+///
+/// # Errors
+/// [`Error::Io`](crate::Error::Io) about `path` when the temporary file cannot be written or renamed.
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
     write_with(path, |tmp| std::fs::write(tmp, bytes).map_err(|e| Error::Io(e).at(path)))
 }

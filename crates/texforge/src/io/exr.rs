@@ -302,6 +302,27 @@ fn type_name(t: SampleType) -> &'static str {
     }
 }
 
+/// How the chosen channels are stored, for `info`: "half", or "mixed (R,G half; A float)", and the level rounding.
+fn storage_description(types: &[(String, SampleType)], geo: &Geometry) -> String {
+    let mut encoding = if types.iter().all(|(_, t)| *t == types[0].1) {
+        type_name(types[0].1).to_string()
+    } else {
+        let mut groups: Vec<(Vec<&str>, SampleType)> = Vec::new();
+        for (name, t) in types {
+            match groups.iter_mut().find(|(_, g)| g == t) {
+                Some((names, _)) => names.push(name),
+                None => groups.push((vec![name], *t)),
+            }
+        }
+        let parts: Vec<String> = groups.iter().map(|(n, t)| format!("{} {}", n.join(","), type_name(*t))).collect();
+        format!("mixed ({})", parts.join("; "))
+    };
+    if geo.round_up && geo.mode != LevelMode::Singular {
+        encoding.push_str(", ROUND_UP levels");
+    }
+    encoding
+}
+
 fn decode(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let reader = exr::block::read(Cursor::new(bytes), false).map_err(exr_error)?;
     let headers = reader.headers().to_vec();
@@ -438,22 +459,7 @@ fn decode(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             (ch.name.to_string(), ch.sample_type)
         })
         .collect();
-    let mut encoding = if types.iter().all(|(_, t)| *t == types[0].1) {
-        type_name(types[0].1).to_string()
-    } else {
-        let mut groups: Vec<(Vec<&str>, SampleType)> = Vec::new();
-        for (name, t) in &types {
-            match groups.iter_mut().find(|(_, g)| g == t) {
-                Some((names, _)) => names.push(name),
-                None => groups.push((vec![name], *t)),
-            }
-        }
-        let parts: Vec<String> = groups.iter().map(|(n, t)| format!("{} {}", n.join(","), type_name(*t))).collect();
-        format!("mixed ({})", parts.join("; "))
-    };
-    if geo.round_up && geo.mode != LevelMode::Singular {
-        encoding.push_str(", ROUND_UP levels");
-    }
+    let encoding = storage_description(&types, &geo);
     let bits = if types.iter().all(|(_, t)| *t == SampleType::F16) { 16 } else { 32 };
     let float = types.iter().any(|(_, t)| *t != SampleType::U32);
     let source = SourceInfo {

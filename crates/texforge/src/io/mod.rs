@@ -56,6 +56,9 @@ pub enum FileFormat {
 
 impl FileFormat {
     /// The format named by the path's extension (case-insensitive).
+    ///
+    /// # Errors
+    /// [`Error::Unsupported`](crate::Error::Unsupported) about `path` for an extension texforge does not know.
     pub fn from_path(path: &Path) -> Result<Self> {
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         Ok(match ext.as_deref() {
@@ -81,6 +84,7 @@ impl FileFormat {
     }
 
     /// The format that a file's first bytes announce, if any.
+    #[must_use]
     pub fn sniff(bytes: &[u8]) -> Option<Self> {
         if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
             Some(FileFormat::Png)
@@ -97,6 +101,7 @@ impl FileFormat {
         }
     }
 
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             FileFormat::Png => "PNG",
@@ -129,6 +134,9 @@ impl Default for Limits {
 impl Limits {
     /// Refuse an image of w x h x channels before decoding it; `total_bytes`
     /// is the decoded f32 size of everything the file holds.
+    ///
+    /// # Errors
+    /// [`Error::Limits`](crate::Error::Limits) naming the limit exceeded; [`Error::InvalidInput`](crate::Error::InvalidInput) for a zero size.
     pub fn check(&self, w: u64, h: u64, total_bytes: u64) -> Result<()> {
         if w == 0 || h == 0 {
             return Err(Error::invalid(format!("image is {w}x{h}: zero-sized images hold no texels")));
@@ -161,6 +169,7 @@ impl Limits {
 }
 
 /// Bytes as "1.5 GiB" for messages.
+#[must_use]
 pub fn human_bytes(b: u64) -> String {
     const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
     let mut v = b as f64;
@@ -261,6 +270,7 @@ impl Encoding {
     /// [`ktx2::default_format`]; PNG 16-bit for 16-bit, float and linear-colour
     /// sources (which 8-bit sRGB codes would merge), else 8-bit; OpenEXR float
     /// for 32-bit float and 16-bit integer sources (half holds 11 bits), else half.
+    #[must_use]
     pub fn default_for(format: FileFormat, image: &Image, source: &SourceInfo) -> Option<Self> {
         let wide = source.bits_per_channel > 8 && source.format != FileFormat::Hdr;
         match format {
@@ -303,6 +313,7 @@ impl PixelFormat {
     /// The short name used on the command line: r8, rg8, rgb8, rgba8,
     /// r8-srgb, rgb8-srgb, rgba8-srgb, r16, rg16, rgba16, r16f, rg16f,
     /// rgba16f, r32f, rg32f, rgba32f, rgb9e5.
+    #[must_use]
     pub fn short_name(self) -> &'static str {
         use PixelFormat::*;
         match self {
@@ -327,11 +338,13 @@ impl PixelFormat {
     }
 
     /// The Vulkan name without the VK_FORMAT_ prefix.
+    #[must_use]
     pub fn vk_name(self) -> String {
         format!("{self:?}")
     }
 
     /// Parse a short name or a Vulkan name (with or without VK_FORMAT_), any case.
+    #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
         let upper = name.to_ascii_uppercase();
         let upper = upper.strip_prefix("VK_FORMAT_").unwrap_or(&upper);
@@ -339,6 +352,7 @@ impl PixelFormat {
     }
 
     /// Channels stored per texel (E5B9G9R9 stores 3).
+    #[must_use]
     pub fn channels(self) -> usize {
         use PixelFormat::*;
         match self {
@@ -350,6 +364,7 @@ impl PixelFormat {
     }
 
     /// True for the *_SRGB formats.
+    #[must_use]
     pub fn is_srgb(self) -> bool {
         matches!(self, PixelFormat::R8_SRGB | PixelFormat::R8G8B8_SRGB | PixelFormat::R8G8B8A8_SRGB)
     }
@@ -358,6 +373,9 @@ impl PixelFormat {
 impl Encoding {
     /// Parse `--format` for an output of `format`: PNG `8` / `16`, EXR `half` /
     /// `float`, KTX2 any [`PixelFormat`] name.
+    ///
+    /// # Errors
+    /// A message naming the encodings `format` takes when `name` is none of them.
     pub fn parse(name: &str, format: FileFormat) -> std::result::Result<Self, String> {
         let lower = name.to_ascii_lowercase();
         match format {

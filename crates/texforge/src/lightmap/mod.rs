@@ -86,6 +86,7 @@ impl Default for BakeOptions {
 /// True when nothing in `scene` gives light: no light of non-zero power, no
 /// sky (or a sky map that is black everywhere) and no emissive mesh, so every
 /// light map bakes black.
+#[must_use]
 pub fn emits_nothing(scene: &Scene) -> bool {
     let positive = |c: Vec3| c.max_element() > 0.0;
     let lights = scene.lights.iter().any(|l| match *l {
@@ -125,6 +126,7 @@ pub enum TexelState {
 
 impl TexelState {
     /// The value in the mask image: 1 valid, 0.5 invalid, 0 empty.
+    #[must_use]
     pub fn mask_value(self) -> f32 {
         match self {
             TexelState::Empty => 0.0,
@@ -164,6 +166,7 @@ pub struct MeshLightmap {
 }
 
 /// Light-map size of scene mesh `m`.
+#[must_use]
 pub fn resolution_of(scene: &Scene, m: &SceneMesh) -> (u32, u32) {
     if let Some(r) = m.resolution {
         return r;
@@ -180,6 +183,7 @@ pub fn resolution_of(scene: &Scene, m: &SceneMesh) -> (u32, u32) {
 }
 
 /// Total texel rows to bake (for a progress bar).
+#[must_use]
 pub fn total_rows(scene: &Scene) -> u64 {
     scene.meshes.iter().filter(|m| m.bake).map(|m| resolution_of(scene, m).1 as u64).sum()
 }

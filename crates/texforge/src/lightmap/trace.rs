@@ -176,6 +176,7 @@ impl Tracer {
     }
 
     /// The closest hit along `dir` (unit) from `origin` within (0, tmax).
+    #[must_use]
     pub fn closest(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
         if self.tris.is_empty() {
             return None;
@@ -196,6 +197,7 @@ impl Tracer {
     }
 
     /// The closest hit by testing every triangle (a reference for the BVH).
+    #[must_use]
     pub fn closest_brute(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
         let (origin, mut tmax) = (origin * self.scale, tmax * self.scale);
         let prep = Prepared::new(origin, dir);
@@ -210,6 +212,7 @@ impl Tracer {
     }
 
     /// Whether anything lies along `dir` (unit) from `origin` within (0, tmax).
+    #[must_use]
     pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
         if self.tris.is_empty() {
             return false;

@@ -36,11 +36,13 @@ pub struct TextureRef {
 
 impl TextureRef {
     /// A texture with repeat addressing, bilinear, untransformed.
+    #[must_use]
     pub fn plain(image: Image) -> Self {
         TextureRef { image, wrap: [Wrap::Repeat; 2], nearest: false, transform: [Vec2::X, Vec2::Y, Vec2::ZERO] }
     }
 
     /// The colour at texture coordinate `uv` (image convention, texel centres at +0.5).
+    #[must_use]
     pub fn sample(&self, uv: Vec2) -> Vec3 {
         let [a, b, o] = self.transform;
         sample(&self.image, self.wrap, self.nearest, a * uv.x + b * uv.y + o)
@@ -98,9 +100,11 @@ impl Default for Material {
 }
 
 impl Material {
+    #[must_use]
     pub fn albedo(&self, uv: Vec2) -> Vec3 {
         self.base_color * self.base_texture.as_ref().map_or(Vec3::ONE, |t| t.sample(uv))
     }
+    #[must_use]
     pub fn emission(&self, uv: Vec2) -> Vec3 {
         if self.emissive == Vec3::ZERO {
             return Vec3::ZERO;
@@ -175,8 +179,8 @@ fn texture(
     let set = tt.as_ref().and_then(|t| t.tex_coord()).unwrap_or(info.tex_coord());
     if set != 0 {
         return Err(Error::unsupported(format!(
-                "{what} uses TEXCOORD_{set}; material textures are read at TEXCOORD_0 (set albedo / emission in the scene to bake without it)"
-            )));
+            "{what} uses TEXCOORD_{set}; material textures are read at TEXCOORD_0 (set albedo / emission in the scene to bake without it)"
+        )));
     }
     let tex = info.texture();
     let sampler = tex.sampler();

@@ -136,6 +136,7 @@ impl Mesh {
     }
 
     /// Total 3D surface area.
+    #[must_use]
     pub fn area(&self) -> f64 {
         self.triangles
             .iter()
@@ -148,6 +149,7 @@ impl Mesh {
 
     /// Total light-map UV area: the plain sum of |UV triangle areas| (overlaps
     /// and parts outside [0, 1]^2 count too).
+    #[must_use]
     pub fn uv_area(&self) -> f64 {
         self.triangles
             .iter()

@@ -212,6 +212,9 @@ fn charts(mesh: &Mesh, max_angle_deg: f32) -> Vec<Vec<usize>> {
 
 /// Replace `mesh`'s UVs by an unwrapped atlas (unwelding the mesh). Err: the
 /// charts do not fit the atlas with the gaps asked for (a usage message).
+///
+/// # Errors
+/// A message when the charts do not fit the atlas with the gaps asked for.
 pub fn unwrap(mesh: &mut Mesh, opts: &UnwrapOptions) -> Result<UnwrapReport, String> {
     unwrap_ordered(mesh, opts).map(|(r, _)| r)
 }

@@ -68,6 +68,9 @@ fn weld(mesh: &Mesh) -> Welded {
 /// (the material UVs, if present) and TEXCOORD_1 (the light-map UVs), u32
 /// indices, one node at the origin. UVs are in glTF's own convention (origin
 /// top-left, v down), the light map's too.
+///
+/// # Errors
+/// [`Error::Io`](crate::Error::Io) about `path` when the file cannot be written; [`Error::Encode`](crate::Error::Encode) when it would exceed a .glb's 4 GiB.
 pub fn write_glb(path: &Path, mesh: &Mesh) -> Result<Written> {
     let w = weld(mesh);
     let mut bin: Vec<u8> = vec![];
@@ -161,6 +164,9 @@ pub fn write_glb(path: &Path, mesh: &Mesh) -> Result<Written> {
 /// Write `mesh` as OBJ with the light-map UVs as its `vt` (v flipped to
 /// OBJ's bottom-left origin) and normals if present; the material UVs are
 /// not written (OBJ holds one set). Floats print in shortest round-trip form.
+///
+/// # Errors
+/// [`Error::Io`](crate::Error::Io) about `path` when the file cannot be written.
 pub fn write_obj(path: &Path, mesh: &Mesh) -> Result<Written> {
     let w = weld(mesh);
     let mut s = format!("# {}: light-map UVs as vt (texforge lightmap --unwrap)\no {}\n", mesh.name, mesh.name);

@@ -7,6 +7,7 @@
 use crate::image::{AlphaMode, Image};
 
 /// The fraction of texels whose alpha, times `scale` and clamped to 1, is above `threshold`.
+#[must_use]
 pub fn alpha_coverage(image: &Image, threshold: f32, scale: f32) -> f64 {
     let c = image.channels();
     let passing = image.data().chunks_exact(c).filter(|px| (px[c - 1] * scale).min(1.0) > threshold).count();

@@ -87,6 +87,7 @@ impl Default for MipOptions {
 impl MipOptions {
     /// The defaults for an image: Kaiser for colour and normal maps, box for
     /// height fields and data; normal-map handling for normal maps.
+    #[must_use]
     pub fn for_image(image: &Image) -> Self {
         let kernel = match image.semantic {
             Semantic::Color | Semantic::NormalMap => KAISER_DEFAULT,
@@ -145,6 +146,7 @@ impl MipOptions {
 }
 
 /// Number of mip levels for a w x h base under `opts` (at least 1).
+#[must_use]
 pub fn mip_level_count(w: u32, h: u32, opts: &MipOptions) -> u32 {
     let full = full_chain_len(w, h).min(opts.max_levels.unwrap_or(u32::MAX));
     let keep = (0..full).take_while(|&l| level_size(w, l).max(level_size(h, l)) >= opts.min_size).count() as u32;
@@ -219,6 +221,7 @@ fn prepare<'a>(image: &'a Image, repr: Repr) -> Cow<'a, [f32]> {
 /// surface of roughness `alpha0`: the Blinn-Phong exponent s = 2/alpha^2 - 2
 /// becomes s' = s / (1 + s sigma^2) with sigma^2 = (1 - |Na|) / |Na|
 /// (Toksvig 2005), mapped back through alpha = sqrt(2 / (s + 2)).
+#[must_use]
 pub fn toksvig_roughness(len: f32, alpha0: f32) -> f32 {
     let len = len.clamp(1e-6, 1.0) as f64;
     let a2 = (alpha0 as f64).clamp(0.0, 1.0).powi(2);
@@ -291,6 +294,9 @@ fn axis(kernel: &Kernel, src: u32, dst: u32, address: Address) -> Polyphase {
 /// The mip chain of `image`: level 0 (the image itself, or for normal maps
 /// its renormalized copy) down to 1 x 1 (or as `opts` stops it). Level l is
 /// max(1, floor(w / 2^l)) x max(1, floor(h / 2^l)).
+///
+/// # Errors
+/// As [`MipOptions::validate`]: a parameter out of range, or an image without what an option needs.
 pub fn build_mip_chain(image: &Image, opts: &MipOptions) -> Result<Vec<Image>> {
     opts.validate(image)?;
     let repr = Repr::of(image, opts);
@@ -325,6 +331,9 @@ pub fn build_mip_chain(image: &Image, opts: &MipOptions) -> Result<Vec<Image>> {
 /// as [`Levels::Rip`] (level (i, j) at `levels[j * x_count + i]`). Built
 /// separably: the row pass makes each width once (from the base or from the
 /// previous width), then the column pass makes every height of it.
+///
+/// # Errors
+/// As [`MipOptions::validate`].
 pub fn build_rip_levels(image: &Image, opts: &MipOptions) -> Result<Levels<Image>> {
     opts.validate(image)?;
     let repr = Repr::of(image, opts);

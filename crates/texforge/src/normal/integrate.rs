@@ -38,6 +38,7 @@ pub enum Solver {
 
 impl Solver {
     /// The solver for an address mode: wrap -> FFT, mirror -> mirrored FFT, clamp -> multigrid CG.
+    #[must_use]
     pub fn for_address(address: Address) -> Self {
         match address {
             Address::Wrap => Solver::FftWrap,

@@ -55,6 +55,7 @@ impl Operator {
         Operator::Multiscale,
     ];
 
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Operator::Central => "central",
@@ -67,6 +68,7 @@ impl Operator {
     }
 
     /// How far the stencil reaches from the centre texel.
+    #[must_use]
     pub fn radius(self) -> usize {
         match self {
             Operator::Central | Operator::Sobel | Operator::Scharr | Operator::Prewitt => 1,
@@ -95,6 +97,7 @@ pub const MAX_SCALE: f64 = 1e30;
 
 impl NormalParams {
     /// Unit-free defaults: central differences, wrap, slope = height difference per texel.
+    #[must_use]
     pub fn new(operator: Operator) -> Self {
         NormalParams { operator, address: Address::Wrap, scale: 1.0, y_down: false, cpu: CpuExtensions::detect() }
     }
@@ -167,6 +170,7 @@ impl Units {
 
     /// The slope multiplier for a map `width` texels wide ([`gradient_scale`]
     /// of the texel size these units give).
+    #[must_use]
     pub fn scale(&self, width: u32) -> f64 {
         let texel_size = match (self.texel_size, self.size) {
             (Some(t), _) => t,
@@ -180,6 +184,7 @@ impl Units {
 /// The slope multiplier of physical units: a height value v is v * `height_range`
 /// world units high, a texel is `texel_size` world units wide, and `strength`
 /// multiplies the result (1 for true physical slopes).
+#[must_use]
 pub fn gradient_scale(strength: f64, height_range: f64, texel_size: f64) -> f64 {
     strength * height_range / texel_size
 }
@@ -197,6 +202,9 @@ pub enum HeightChannel {
 
 /// One channel of `image` as a 1-channel height image; Err names why not
 /// (e.g. `a` of an image without alpha).
+///
+/// # Errors
+/// A message when the image has no such channel (alpha of an image without alpha).
 pub fn height_channel(image: &Image, channel: HeightChannel) -> Result<Image, String> {
     let c = image.channels();
     // index of the channel in the texel, or None for luma
@@ -255,6 +263,7 @@ impl NormalEncoding {
         NormalEncoding::Rgba32f,
     ];
 
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             NormalEncoding::Rgb8 => "rgb8",
@@ -266,6 +275,7 @@ impl NormalEncoding {
         }
     }
 
+    #[must_use]
     pub fn channels(self) -> usize {
         match self {
             NormalEncoding::Rgb8 => 3,
@@ -275,11 +285,13 @@ impl NormalEncoding {
     }
 
     /// Float encodings store n; unorm ones n * 0.5 + 0.5.
+    #[must_use]
     pub fn is_float(self) -> bool {
         matches!(self, NormalEncoding::Rgba16f | NormalEncoding::Rgba32f)
     }
 
     /// Bits per channel as stored.
+    #[must_use]
     pub fn bits(self) -> u8 {
         match self {
             NormalEncoding::Rgb8 | NormalEncoding::Rgba8 | NormalEncoding::Rg8 => 8,
@@ -293,6 +305,7 @@ impl NormalEncoding {
 /// unorm encodings hold n * 0.5 + 0.5 (the writer rounds to nearest, so 0
 /// becomes 0.5 * 255 = 127.5 -> code 128, and flat ground is (128, 128, 255)),
 /// float encodings n itself. Linear colour space: no transfer curve is applied.
+#[must_use]
 pub fn encode(normals: &Image, encoding: NormalEncoding) -> Image {
     assert_eq!(normals.channels(), 3, "normals are 3-channel images");
     let c = encoding.channels();
@@ -320,6 +333,9 @@ pub fn encode(normals: &Image, encoding: NormalEncoding) -> Image {
 /// sqrt(1 - x^2 - y^2); `y_down` flips the stored green first. Vectors are
 /// renormalized (8-bit storage is not exactly unit length); a zero vector
 /// becomes (0, 0, 1).
+///
+/// # Errors
+/// A message when `stored` has fewer than 2 or more than 4 channels.
 pub fn decode(stored: &Image, signed: bool, y_down: bool) -> Result<Image, String> {
     let c = stored.channels();
     if c < 2 {
@@ -367,6 +383,9 @@ pub struct NormalLevel {
 /// `toksvig` is the level-0 roughness: each level then carries the Toksvig
 /// roughness of the level-0 normals under it (from the averaged chain, in
 /// both modes: the spread is that of the finest normals).
+///
+/// # Errors
+/// [`Error::Parameter`](crate::Error::Parameter) from [`NormalParams::check`], or a mip-chain error.
 pub fn normal_mips(
     height: &Image,
     p: &NormalParams,
@@ -431,6 +450,7 @@ pub fn normal_mips(
 }
 
 /// [`encode`] with the 4th channel (of 4-channel encodings) taken from `alpha`.
+#[must_use]
 pub fn encode_with_alpha(normals: &Image, encoding: NormalEncoding, alpha: Option<&[f32]>) -> Image {
     let mut out = encode(normals, encoding);
     if let (Some(a), 4) = (alpha, out.channels()) {
@@ -442,6 +462,7 @@ pub fn encode_with_alpha(normals: &Image, encoding: NormalEncoding, alpha: Optio
 }
 
 /// The angle between two vectors, in degrees, accurate for tiny angles too.
+#[must_use]
 pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
     let cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     let s = (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]).sqrt();

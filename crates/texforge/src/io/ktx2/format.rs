@@ -172,6 +172,7 @@ const RGB9E5_MAX_EXP: i32 = 31;
 /// (negatives and NaN to 0), the exponent from the largest channel, and
 /// bumped by one when that channel's mantissa rounds up to 2^9. Computed in
 /// f64, where every step is exact.
+#[must_use]
 pub fn encode_rgb9e5(rgb: [f32; 3]) -> u32 {
     let (n, b) = (RGB9E5_MANTISSA_BITS, RGB9E5_BIAS);
     let sharedexp_max = (511.0 / 512.0) * f64::from(1u32 << (RGB9E5_MAX_EXP - b)); // 65408
@@ -197,6 +198,7 @@ fn pow2(k: i32) -> f64 {
 }
 
 /// E5B9G9R9_UFLOAT_PACK32 -> RGB: mantissa x 2^(exp - 15 - 9), exact in f32.
+#[must_use]
 pub fn decode_rgb9e5(packed: u32) -> [f32; 3] {
     let exp = (packed >> 27) as i32;
     // 2^(exp - 24) for exp in 0..=31 is a normal f32: build it from its bits

@@ -78,6 +78,7 @@ pub struct HeaderSummary {
 }
 
 /// The header of a KTX2 file, or None when even the header is cut off.
+#[must_use]
 pub fn header_summary(bytes: &[u8]) -> Option<HeaderSummary> {
     if bytes.len() < Header::LENGTH || !bytes.starts_with(&[0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB]) {
         return None;

@@ -123,7 +123,7 @@ fn load_mesh(
             return Err(Error::invalid(what("albedo_texture needs material UVs (OBJ vt, glTF TEXCOORD_0)")));
         }
         Some(t) => {
-            let loaded = crate::io::read(&base.join(t), &opts.read)?;
+            let loaded = crate::io::read(base.join(t), &opts.read)?;
             let img = loaded.texture.base();
             let rgb = Image::from_fn(img.width(), img.height(), 3, |x, y, c| {
                 let px = img.texel(x, y);

@@ -124,6 +124,7 @@ pub struct Scene {
 
 impl SceneMesh {
     /// A mesh with grey albedo 0.5, no emission, one-sided, baked.
+    #[must_use]
     pub fn new(mesh: Mesh) -> Self {
         SceneMesh {
             mesh,
@@ -147,6 +148,7 @@ impl SceneMesh {
     /// Diffuse albedo at barycentrics `b` of triangle `t` of this mesh: the
     /// scene's `albedo_texture` (repeat, bilinear), else the file's material,
     /// else `albedo`.
+    #[must_use]
     pub fn albedo_at(&self, t: usize, b: [f32; 3]) -> Vec3 {
         if let Some(tex) = &self.albedo_texture {
             return material::sample(tex, [Wrap::Repeat; 2], false, self.material_uv(t, b));
@@ -159,6 +161,7 @@ impl SceneMesh {
 
     /// Emitted radiance at barycentrics `b` of triangle `t`: the file's material
     /// where the scene gives no `emission`, else `emission`.
+    #[must_use]
     pub fn emission_at(&self, t: usize, b: [f32; 3]) -> Vec3 {
         match &self.materials {
             Some(f) => f.materials[f.of_triangle[t] as usize].emission(self.material_uv(t, b)),

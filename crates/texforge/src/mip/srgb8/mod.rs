@@ -136,6 +136,12 @@ fn level_from_codes(cpu: CpuExtensions, codes: &[u8], channels: usize, px: &Poly
 /// [`build_mip_chain`](super::build_mip_chain) and encoding each level to
 /// 8-bit sRGB. Coverage and normal maps are not on this path (they are
 /// refused here: use the f32 path).
+///
+/// # Errors
+/// As [`MipOptions::validate`](super::MipOptions::validate); [`Error::Unsupported`](crate::Error::Unsupported) for coverage or normal-map options.
+///
+/// # Panics
+/// When `channels` is not 1-4 or `codes` does not hold `w x h x channels` bytes.
 pub fn build_mip_levels_srgb8(
     codes: &[u8],
     w: u32,

@@ -90,6 +90,7 @@ fn normal_f64(gx: f64, grow: f64, p: &NormalParams) -> [f64; 3] {
 
 /// The scalar reference: every tap read through the address mode, sums in
 /// f64. Slow; for tests and the benchmark's checks.
+#[must_use]
 pub fn normals_reference(height: &Image, p: &NormalParams) -> Image {
     assert_eq!(height.channels(), 1, "height fields have one channel");
     let (w, h) = (height.width() as usize, height.height() as usize);
@@ -236,6 +237,7 @@ fn band(height: &Image, p: &NormalParams, pairs: &[Pair], fin: &Finish, y0: usiz
 /// height field, the fast path. Height values and `p.scale` must be finite
 /// (readers refuse NaN / Inf); any finite slope gives a finite unit vector.
 /// Byte-identical for any number of threads.
+#[must_use]
 pub fn normals(height: &Image, p: &NormalParams) -> Image {
     let mut out = Image::new(height.width(), height.height(), 3);
     normals_into(height, p, &mut out);
