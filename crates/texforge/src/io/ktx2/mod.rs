@@ -24,7 +24,11 @@
 //! block-compressed, 3D and other formats are refused as unsupported.
 
 mod format;
+// The reader and writer move the 32- and 64-bit header, level-index and DFD
+// fields of files: a narrowing cast there must be checked, not assumed.
+#[warn(clippy::cast_possible_truncation)]
 mod read;
+#[warn(clippy::cast_possible_truncation)]
 mod write;
 
 pub(crate) use format::default_format;
@@ -118,8 +122,16 @@ mod tests {
     }
 
     #[test]
+    fn header_fields_beyond_32_bits_are_refused_not_truncated() {
+        assert_eq!(u32_field(4096, "x").unwrap(), 4096);
+        assert_eq!(u32_field(u32::MAX as usize, "x").unwrap(), u32::MAX);
+        let e = u32_field(u32::MAX as usize + 1, "the DFD length").unwrap_err();
+        assert!(matches!(e, crate::Error::Encode(_)) && e.to_string().contains("the DFD length (4294967296)"), "{e}");
+    }
+
+    #[test]
     fn key_value_data_is_sorted_padded_and_nul_terminated() {
-        let kvd = key_value_data(&[("texforgeLightmap", "irradiance / pi"), ("Author", "x")]);
+        let kvd = key_value_data(&[("texforgeLightmap", "irradiance / pi"), ("Author", "x")]).unwrap();
         assert_eq!(kvd.len() % 4, 0);
         let pairs: Vec<(String, Vec<u8>)> =
             ktx2::KeyValueDataIterator::new(&kvd).map(|(k, v)| (k.to_string(), v.to_vec())).collect();

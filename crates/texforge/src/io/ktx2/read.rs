@@ -316,8 +316,8 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let block = texel_block_size(format);
 
     let mut levels = Vec::with_capacity(level_count as usize);
-    for (l, level) in reader.levels().enumerate() {
-        let (w, h) = (level_size(width, l as u32), level_size(height, l as u32));
+    for (l, level) in (0u32..).zip(reader.levels()) {
+        let (w, h) = (level_size(width, l), level_size(height, l));
         let image_bytes = w as usize * h as usize * block;
         let expected = image_bytes as u64 * images;
         if level.data.len() as u64 != expected || level.uncompressed_byte_length != expected {
@@ -341,7 +341,7 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                 } else {
                     data.par_chunks_mut(row_len).zip(src.par_chunks(row_src)).for_each(decode);
                 }
-                let mut img = Image::from_vec(w, h, channels as u8, data);
+                let mut img = Image::from_vec(w, h, u8::try_from(channels).expect("1-4 channels"), data);
                 img.color_space = color_space;
                 // R,G formats hold two data channels (as OpenEXR's R,G), not gray + alpha
                 img.semantic = if channels == 2 { Semantic::Data } else { Semantic::Color };

@@ -62,7 +62,9 @@ fn check_shape(texture: &Texture) -> Result<Shape<'_>> {
                 texture.faces
             )));
         }
-        let (w, h) = (level_size(width, l as u32), level_size(height, l as u32));
+        // at most full_chain_len (33) levels, checked above
+        let l32 = u32::try_from(l).expect("at most 33 levels");
+        let (w, h) = (level_size(width, l32), level_size(height, l32));
         for (i, img) in level.iter().enumerate() {
             if (img.width(), img.height()) != (w, h) {
                 let (layer, face) = (i / texture.faces as usize, i % texture.faces as usize);
@@ -81,21 +83,22 @@ fn check_shape(texture: &Texture) -> Result<Shape<'_>> {
 /// `u32 length, key NUL value NUL`, padded to a multiple of 4 with zeros.
 /// `metadata` adds the caller's own pairs (keys starting with "KTX" are
 /// reserved by the specification, so they are refused before this point).
-pub(super) fn key_value_data(metadata: &[(&str, &str)]) -> Vec<u8> {
+pub(super) fn key_value_data(metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
     let mut entries = vec![("KTXorientation", ORIENTATION), ("KTXwriter", WRITER)];
     entries.extend_from_slice(metadata);
     entries.sort_by(|a, b| a.0.as_bytes().cmp(b.0.as_bytes()));
     let mut out = Vec::new();
     for (key, value) in entries {
-        let len = key.len() + 1 + value.len() + 1;
-        out.extend_from_slice(&(len as u32).to_le_bytes());
+        let len = u32::try_from(key.len() + 1 + value.len() + 1)
+            .map_err(|_| Error::encode(format!("metadata '{key}' is over 4 GiB, more than a KTX2 entry holds")))?;
+        out.extend_from_slice(&len.to_le_bytes());
         out.extend_from_slice(key.as_bytes());
         out.push(0);
         out.extend_from_slice(value.as_bytes());
         out.push(0);
         out.resize(out.len().next_multiple_of(4), 0);
     }
-    out
+    Ok(out)
 }
 
 /// Encode `texture` as KTX2 in `format`.
@@ -119,14 +122,15 @@ pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &
         .map_err(|e| Error::encode(format!("data format descriptor for {}: {e}", format.vk_name())))?;
     let dfd_block = Block::Basic(basic).to_vec();
     let dfd_len = 4 + dfd_block.len();
-    let kvd = key_value_data(metadata);
+    let kvd = key_value_data(metadata)?;
 
     // Section offsets: header, level index, DFD, KVD (all 4-aligned by size).
     let dfd_offset = Header::LENGTH + level_count * LevelIndex::LENGTH;
     let kvd_offset = dfd_offset + dfd_len;
     let images_per_level = texture.faces as u64 * texture.layers as u64;
     let level_bytes = |l: usize| {
-        let (w, h) = (level_size(shape.width, l as u32) as u64, level_size(shape.height, l as u32) as u64);
+        let l32 = u32::try_from(l).expect("at most 33 levels");
+        let (w, h) = (u64::from(level_size(shape.width, l32)), u64::from(level_size(shape.height, l32)));
         w * h * block as u64 * images_per_level
     };
     // Levels go into the file smallest first, each at a multiple of `align`.
@@ -148,13 +152,13 @@ pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &
         pixel_depth: 0,
         layer_count: if texture.is_array || texture.layers > 1 { texture.layers } else { 0 },
         face_count: texture.faces,
-        level_count: level_count as u32,
+        level_count: u32_field(level_count, "the level count")?,
         supercompression_scheme: None,
         index: Index {
-            dfd_byte_offset: dfd_offset as u32,
-            dfd_byte_length: dfd_len as u32,
-            kvd_byte_offset: kvd_offset as u32,
-            kvd_byte_length: kvd.len() as u32,
+            dfd_byte_offset: u32_field(dfd_offset, "the DFD offset")?,
+            dfd_byte_length: u32_field(dfd_len, "the DFD length")?,
+            kvd_byte_offset: u32_field(kvd_offset, "the key/value data offset")?,
+            kvd_byte_length: u32_field(kvd.len(), "the key/value data length")?,
             sgd_byte_offset: 0,
             sgd_byte_length: 0,
         },
@@ -165,18 +169,21 @@ pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &
     for entry in &index {
         out.extend_from_slice(&entry.as_bytes());
     }
-    out.extend_from_slice(&(dfd_len as u32).to_le_bytes());
+    out.extend_from_slice(&u32_field(dfd_len, "the DFD length")?.to_le_bytes());
     out.extend_from_slice(&dfd_block);
     out.extend_from_slice(&kvd);
     for l in (0..level_count).rev() {
-        out.resize(index[l].byte_offset as usize, 0); // zero mip padding
+        // zero mip padding; every offset is below `total`, which fits usize
+        out.resize(usize::try_from(index[l].byte_offset).expect("offset below total"), 0);
         for img in &shape.levels[l] {
             let img: Cow<'_, Image> =
                 if img.channels() == channels { Cow::Borrowed(img) } else { Cow::Owned(img.to_channels(channels)) };
             let start = out.len();
             let row_bytes = img.width() as usize * block;
             out.resize(start + row_bytes * img.height() as usize, 0);
-            let encode = |(y, row): (usize, &mut [u8])| encode_row(img.row(y as u32), channels, kind, row);
+            let encode = |(y, row): (usize, &mut [u8])| {
+                encode_row(img.row(u32::try_from(y).expect("a row of the image")), channels, kind, row);
+            };
             if img.texel_count() * channels < PARALLEL_SAMPLES {
                 out[start..].chunks_mut(row_bytes).enumerate().for_each(encode);
             } else {
@@ -186,4 +193,9 @@ pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &
     }
     debug_assert_eq!(out.len(), total);
     Ok(out)
+}
+
+/// A header field of 32 bits: a value beyond is refused, never truncated.
+pub(super) fn u32_field(v: usize, what: &str) -> Result<u32> {
+    u32::try_from(v).map_err(|_| Error::encode(format!("{what} ({v}) does not fit the 32-bit KTX2 header field")))
 }
