@@ -160,7 +160,12 @@ fn bad_arguments_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let good = good_png(dir.path());
     let out = arg(dir.path(), "out.png");
-    assert_fails(&["convert", &good, "-o", &out, "--format", "12"], 2, "--format 8 or 16", "not '12'");
+    assert_fails(
+        &["convert", &good, "-o", &out, "--format", "12"],
+        2,
+        "--format must be 8 or 16 for PNG output",
+        "got '12'",
+    );
     let (code, _, err) = texforge(&["convert", &good]);
     assert_eq!(code, 2, "{err}");
     let (code, _, _) = texforge(&["convert", &good, "-o", &out, "--nonfinite", "maybe"]);
@@ -204,6 +209,12 @@ fn nonfinite_floats_are_refused_or_repaired() {
         "3 non-finite value(s) (NaN or Inf), first at texel (2, 1) channel 1",
     );
     assert_eq!(files_in(dir.path()), ["nan.exr"]);
+    // the way out, by its flag on the command line, by its option name in the library
+    assert_fails(&["convert", &input, "-o", &out], 1, "nan.exr", "(use --nonfinite clamp|zero to repair them)");
+    let e = io::read(&input, &ReadOptions::default()).unwrap_err();
+    let texforge::Error::InvalidInput(reason) = e.cause() else { panic!("{e:?}") };
+    assert_eq!(reason.hint().map(|h| h.parameter), Some("nonfinite"));
+    assert!(!e.to_string().contains("--"), "the library names no flags: {e}");
 
     let (code, json, _) = texforge(&["info", &input, "--json"]);
     assert_eq!(code, 0);

@@ -87,6 +87,7 @@ fn mesh_without_light_map_uvs_is_a_clear_error() {
     let sp = scene(dir.path(), &format!("[[mesh]]\nfile = \"bare.obj\"\n{SKY}"));
     let err = fails(dir.path(), &sp, 1);
     assert!(err.contains("bare.obj") && err.contains("mesh 'bare' has no light-map UVs"), "{err}");
+    assert!(err.contains("(use --unwrap to generate them)"), "{err}");
 
     // glTF with only TEXCOORD_0: the default light-map set is TEXCOORD_1
     let pos = [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]];

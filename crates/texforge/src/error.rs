@@ -50,25 +50,52 @@ pub enum Error {
 pub struct Reason {
     message: String,
     source: Option<BoxError>,
+    hint: Option<Hint>,
+}
+
+/// A parameter that would get past the error (the command line names it by
+/// its flag): `values` for it, and what they do ("repair them").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Hint {
+    pub parameter: &'static str,
+    /// The values to give, "clamp|zero"; empty for a switch.
+    pub values: &'static str,
+    pub does: &'static str,
 }
 
 impl Reason {
     pub fn new(message: impl fmt::Display) -> Self {
-        Reason { message: message.to_string(), source: None }
+        Reason { message: message.to_string(), source: None, hint: None }
+    }
+    /// A message with the parameter that would get past it.
+    pub fn with_hint(message: impl fmt::Display, hint: Hint) -> Self {
+        Reason { message: message.to_string(), source: None, hint: Some(hint) }
     }
     /// A message about `source`, which stays reachable through `Error::source()`.
     pub fn with_source(message: impl fmt::Display, source: impl Into<BoxError>) -> Self {
-        Reason { message: message.to_string(), source: Some(source.into()) }
+        Reason { message: message.to_string(), source: Some(source.into()), hint: None }
     }
     #[must_use]
     pub fn message(&self) -> &str {
         &self.message
     }
+    #[must_use]
+    pub fn hint(&self) -> Option<Hint> {
+        self.hint
+    }
+    /// The message and its hint, with the hint's parameter shown by `shown` (a flag name, say).
+    pub fn message_as(&self, shown: &dyn Fn(&str) -> String) -> String {
+        match self.hint {
+            None => self.message.clone(),
+            Some(h) if h.values.is_empty() => format!("{} (use {} to {})", self.message, shown(h.parameter), h.does),
+            Some(h) => format!("{} (use {} {} to {})", self.message, shown(h.parameter), h.values, h.does),
+        }
+    }
 }
 
 impl fmt::Display for Reason {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
+        f.write_str(&self.message_as(&|n| n.to_string()))
     }
 }
 
@@ -212,10 +239,10 @@ impl Error {
     /// invalid input whose message is the I/O error's, kept as its source).
     pub(crate) fn map_message(self, f: impl FnOnce(&str) -> String) -> Error {
         fn re(r: Reason, f: impl FnOnce(&str) -> String) -> Reason {
-            Reason { message: f(&r.message), source: r.source }
+            Reason { message: f(&r.message), ..r }
         }
         match self {
-            Error::Io(e) => Error::InvalidInput(Reason { message: f(&e.to_string()), source: Some(Box::new(e)) }),
+            Error::Io(e) => Error::InvalidInput(Reason::with_source(f(&e.to_string()), e)),
             Error::Decode(r) => Error::Decode(re(r, f)),
             Error::Encode(r) => Error::Encode(re(r, f)),
             Error::Unsupported(r) => Error::Unsupported(re(r, f)),

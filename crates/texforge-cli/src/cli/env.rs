@@ -190,8 +190,12 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     };
     let convert = ConvertOptions { to: args.to, size: args.size, sampling };
     convert.check()?;
-    let encoding =
-        args.format.as_deref().map(|f| Encoding::parse(f, out_format)).transpose().map_err(|e| usage(out, e))?;
+    let encoding = args
+        .format
+        .as_deref()
+        .map(|f| Encoding::parse(f, out_format))
+        .transpose()
+        .map_err(|e| CliError::arg(e.at(out)))?;
     if let Some(n) = args.size {
         // the channel count is not known yet: one channel is the least the output holds
         check_output_size(&args, n, 1, false)?;

@@ -93,7 +93,7 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
                 t.push(None);
                 continue;
             };
-            let encoding = lightmap::encoding_for(&path, args.format.as_deref()).map_err(CliError::Usage)?;
+            let encoding = lightmap::encoding_for(&path, args.format.as_deref()).map_err(CliError::arg)?;
             check_parent(&path).map_err(CliError::arg)?;
             t.push(Some((path, encoding)));
         }

@@ -218,7 +218,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         .as_deref()
         .map(|f| Encoding::parse(f, out_format))
         .transpose()
-        .map_err(|e| usage(&args.output, e))?;
+        .map_err(|e| CliError::arg(e.at(&args.output)))?;
     if !args.output.to_string_lossy().contains('{') || matches!(target, Target::File(_)) {
         super::check_output(&args.output)?;
     }

@@ -102,6 +102,7 @@ fn message(e: &texforge::Error) -> String {
         texforge::Error::At { path, source } => format!("{}: {}", path.display(), message(source)),
         texforge::Error::Parameter(p) => p.message_as(&flag_for),
         texforge::Error::Limits { limit, .. } => format!("{e} (set by {})", flag_for(limit.name())),
+        texforge::Error::InvalidInput(r) | texforge::Error::Decode(r) if r.hint().is_some() => r.message_as(&flag_for),
         e => e.to_string(),
     }
 }

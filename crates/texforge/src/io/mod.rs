@@ -371,29 +371,37 @@ impl PixelFormat {
 }
 
 impl Encoding {
-    /// Parse `--format` for an output of `format`: PNG `8` / `16`, EXR `half` /
-    /// `float`, KTX2 any [`PixelFormat`] name.
+    /// The encoding called `name` for an output of `format`: PNG `8` / `16`,
+    /// EXR `half` / `float`, KTX2 any [`PixelFormat`] name.
     ///
     /// # Errors
-    /// A message naming the encodings `format` takes when `name` is none of them.
-    pub fn parse(name: &str, format: FileFormat) -> std::result::Result<Self, String> {
+    /// [`Error::Parameter`](crate::Error::Parameter) `format` naming the encodings
+    /// `format` takes; [`Error::Unsupported`](crate::Error::Unsupported) for a format texforge does not write.
+    pub fn parse(name: &str, format: FileFormat) -> Result<Self> {
+        let refuse = |takes: String| Err(crate::Error::parameter("format", takes, format!("'{name}'")));
         let lower = name.to_ascii_lowercase();
         match format {
             FileFormat::Png => match lower.as_str() {
                 "8" | "png8" | "u8" => Ok(Encoding::Png { bits: 8 }),
                 "16" | "png16" | "u16" => Ok(Encoding::Png { bits: 16 }),
-                _ => Err(format!("PNG output takes --format 8 or 16, not '{name}'")),
+                _ => refuse("8 or 16 for PNG output".into()),
             },
             FileFormat::Exr => match lower.as_str() {
                 "half" | "f16" | "16f" => Ok(Encoding::Exr { half: true }),
                 "float" | "f32" | "32f" => Ok(Encoding::Exr { half: false }),
-                _ => Err(format!("OpenEXR output takes --format half or float, not '{name}'")),
+                _ => refuse("half or float for OpenEXR output".into()),
             },
-            FileFormat::Ktx2 => PixelFormat::from_name(name).map(Encoding::Ktx2).ok_or_else(|| {
-                let names: Vec<_> = PixelFormat::ALL.iter().map(|f| f.short_name()).collect();
-                format!("KTX2 output takes --format {}, or a VK_FORMAT name; not '{name}'", names.join(", "))
-            }),
-            other => Err(format!("texforge does not write {} files (write .png, .exr or .ktx2)", other.name())),
+            FileFormat::Ktx2 => match PixelFormat::from_name(name) {
+                Some(f) => Ok(Encoding::Ktx2(f)),
+                None => {
+                    let names: Vec<_> = PixelFormat::ALL.iter().map(|f| f.short_name()).collect();
+                    refuse(format!("one of {} or a VK_FORMAT name for KTX2 output", names.join(", ")))
+                }
+            },
+            other => Err(crate::Error::unsupported(format!(
+                "texforge does not write {} files (write .png, .exr or .ktx2)",
+                other.name()
+            ))),
         }
     }
 }

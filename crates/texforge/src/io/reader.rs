@@ -6,7 +6,7 @@ use std::io::{BufRead, Cursor, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use super::{FileFormat, Loaded, NonFinite, ReadOptions, common, exr, ktx2};
-use crate::error::{Error, Result, ResultExt};
+use crate::error::{Error, Hint, Reason, Result, ResultExt};
 use crate::image::Texture;
 
 /// The longest magic number [`FileFormat::sniff`] looks at (KTX2's identifier).
@@ -138,8 +138,11 @@ fn apply_nonfinite(texture: &mut Texture, policy: NonFinite) -> Result<()> {
                 None => Ok(()),
                 Some((i, (x, y, c))) => {
                     let which = if texture.images().count() > 1 { format!(" of image {i}") } else { String::new() };
-                    Err(Error::invalid(format!(
-                        "{total} non-finite value(s) (NaN or Inf), first at texel ({x}, {y}) channel {c}{which}; use --nonfinite clamp|zero to repair"
+                    Err(Error::InvalidInput(Reason::with_hint(
+                        format!(
+                            "{total} non-finite value(s) (NaN or Inf), first at texel ({x}, {y}) channel {c}{which}"
+                        ),
+                        Hint { parameter: "nonfinite", values: "clamp|zero", does: "repair them" },
                     )))
                 }
             }

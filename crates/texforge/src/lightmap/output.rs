@@ -10,18 +10,19 @@ use crate::io::{self, Encoding, FileFormat};
 /// The metadata key that says what a light map stores.
 pub const EXR_ATTRIBUTE: &str = "texforgeLightmap";
 
-/// The encoding for a map written to `path`: `name` parsed as for `convert
-/// --format`, else EXR half, KTX2 RGBA16F, PNG 16-bit. Err: a usage message.
+/// The encoding for a map written to `path`: `name` as [`Encoding::parse`]
+/// takes it, else EXR half, KTX2 RGBA16F, PNG 16-bit.
 ///
 /// # Errors
-/// A usage message for an unknown extension or an encoding the format does not take.
-pub fn encoding_for(path: &Path, name: Option<&str>) -> std::result::Result<Encoding, String> {
-    let format = FileFormat::from_path(path).map_err(|e| e.to_string())?;
+/// As [`Encoding::parse`], about `path`; [`crate::Error::Unsupported`] for an
+/// extension that is not .exr, .ktx2 or .png.
+pub fn encoding_for(path: &Path, name: Option<&str>) -> Result<Encoding> {
+    let format = FileFormat::from_path(path)?;
     if !matches!(format, FileFormat::Exr | FileFormat::Ktx2 | FileFormat::Png) {
-        return Err(format!("{}: light maps are written as .exr, .ktx2 or .png", path.display()));
+        return Err(crate::Error::unsupported("light maps are written as .exr, .ktx2 or .png").at(path));
     }
     match name {
-        Some(n) => Encoding::parse(n, format),
+        Some(n) => Encoding::parse(n, format).map_err(|e| e.at(path)),
         None => Ok(match format {
             FileFormat::Exr => Encoding::Exr { half: true },
             FileFormat::Ktx2 => Encoding::Ktx2(io::PixelFormat::R16G16B16A16_SFLOAT),

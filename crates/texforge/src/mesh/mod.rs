@@ -19,7 +19,7 @@ use std::path::Path;
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
-use crate::error::{Error, Result, ResultExt};
+use crate::error::{Error, Hint, Reason, Result, ResultExt};
 
 /// Which UV set of the file is the light-map set.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -259,7 +259,10 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
 }
 
 fn no_uvs(name: &str, what: &str) -> Error {
-    Error::invalid(format!("mesh '{name}' has no light-map UVs: {what} (bake with --unwrap to generate them)"))
+    Error::InvalidInput(Reason::with_hint(
+        format!("mesh '{name}' has no light-map UVs: {what}"),
+        Hint { parameter: "unwrap", values: "", does: "generate them" },
+    ))
 }
 
 /// Node instances a glTF scene may expand to (nodes shared by several parents multiply).
