@@ -105,19 +105,26 @@ impl std::error::Error for Reason {
     }
 }
 
-/// A parameter of an options type outside its range: which one (the field's
-/// name, e.g. `max_levels`), the range it must lie in and the value it had,
-/// or the other parameter it needs (or excludes). The command line maps the
+/// A parameter of an options type that breaks its rule: which one (the
+/// field's name, e.g. `max_levels`) and the rule. The command line maps the
 /// names to its flags.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct ParameterError {
     pub name: &'static str,
-    /// The range, "at least 1", "in (0, 1)"; "exclusive" with `needs` for two that exclude each other.
-    pub expected: String,
-    pub value: String,
-    /// The other parameter this one needs (or excludes).
-    pub needs: Option<&'static str>,
+    pub rule: Rule,
+}
+
+/// The rule a parameter breaks.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Rule {
+    /// Its value is out of range: `expected` is the range ("at least 1", "in (0, 1)").
+    Range { expected: String, value: String },
+    /// It is set, and needs this other parameter set too.
+    Needs(&'static str),
+    /// It and this other parameter cannot both be set.
+    Excludes(&'static str),
 }
 
 impl fmt::Display for ParameterError {
@@ -129,10 +136,10 @@ impl fmt::Display for ParameterError {
 impl ParameterError {
     /// The message with each parameter name shown by `shown` (a flag name, say).
     pub fn message_as(&self, shown: &dyn Fn(&str) -> String) -> String {
-        match (self.needs, self.expected.as_str()) {
-            (Some(other), "exclusive") => format!("{} and {} are exclusive", shown(self.name), shown(other)),
-            (Some(other), _) => format!("{} needs {}", shown(self.name), shown(other)),
-            (None, expected) => format!("{} must be {expected}, got {}", shown(self.name), self.value),
+        match &self.rule {
+            Rule::Excludes(other) => format!("{} and {} are exclusive", shown(self.name), shown(other)),
+            Rule::Needs(other) => format!("{} needs {}", shown(self.name), shown(other)),
+            Rule::Range { expected, value } => format!("{} must be {expected}, got {value}", shown(self.name)),
         }
     }
 }
@@ -190,22 +197,18 @@ impl Error {
     }
     /// Parameter `name` must be `expected` (a range, "at least 1") but is `value`.
     pub fn parameter(name: &'static str, expected: impl fmt::Display, value: impl fmt::Display) -> Self {
-        Error::Parameter(ParameterError { name, expected: expected.to_string(), value: value.to_string(), needs: None })
+        let rule = Rule::Range { expected: expected.to_string(), value: value.to_string() };
+        Error::Parameter(ParameterError { name, rule })
     }
     /// Parameter `name` is set but needs parameter `other` too.
     #[must_use]
     pub fn parameter_needs(name: &'static str, other: &'static str) -> Self {
-        Error::Parameter(ParameterError { name, expected: String::new(), value: String::new(), needs: Some(other) })
+        Error::Parameter(ParameterError { name, rule: Rule::Needs(other) })
     }
     /// Parameters `name` and `other` cannot both be set.
     #[must_use]
     pub fn parameter_excludes(name: &'static str, other: &'static str) -> Self {
-        Error::Parameter(ParameterError {
-            name,
-            expected: "exclusive".into(),
-            value: String::new(),
-            needs: Some(other),
-        })
+        Error::Parameter(ParameterError { name, rule: Rule::Excludes(other) })
     }
 
     /// This error, about the file at `path` (kept as is if it already names a file).

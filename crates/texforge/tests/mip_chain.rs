@@ -441,7 +441,8 @@ fn bad_options_are_refused_by_name() {
     }
     let e = mip::build_mip_chain(&rgb, &MipOptions { max_levels: Some(0), ..Default::default() }).unwrap_err();
     let Error::Parameter(p) = &e else { panic!("{e:?}") };
-    assert_eq!((p.name, p.expected.as_str(), p.value.as_str()), ("max_levels", "at least 1", "0"));
+    assert_eq!(p.name, "max_levels");
+    assert_eq!(p.rule, texforge::error::Rule::Range { expected: "at least 1".into(), value: "0".into() });
     // the library never names command-line flags
     assert!(!e.to_string().contains("--"), "{e}");
 }

@@ -49,12 +49,7 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     let out = &args.output;
     let out_format = super::output_format(out)?;
     // every refusal the command line shows comes before the read
-    let encoding = args
-        .format
-        .as_deref()
-        .map(|f| Encoding::parse(f, out_format))
-        .transpose()
-        .map_err(|e| CliError::arg(e.at(out)))?;
+    let encoding = super::format_arg(args.format.as_deref(), out_format, out)?;
     for (token, picked, option) in [
         (LEVEL, args.level.is_some(), "--level"),
         (FACE_TOKEN, args.face.is_some(), "--face"),

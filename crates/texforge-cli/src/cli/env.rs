@@ -190,12 +190,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     };
     let convert = ConvertOptions { to: args.to, size: args.size, sampling };
     convert.check()?;
-    let encoding = args
-        .format
-        .as_deref()
-        .map(|f| Encoding::parse(f, out_format))
-        .transpose()
-        .map_err(|e| CliError::arg(e.at(out)))?;
+    let encoding = super::format_arg(args.format.as_deref(), out_format, out)?;
     if let Some(n) = args.size {
         // the channel count is not known yet: one channel is the least the output holds
         check_output_size(&args, n, 1, false)?;

@@ -213,12 +213,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
     let out_format = match target {
         Target::File(f) | Target::Pattern(f) => f,
     };
-    let encoding = args
-        .format
-        .as_deref()
-        .map(|f| Encoding::parse(f, out_format))
-        .transpose()
-        .map_err(|e| CliError::arg(e.at(&args.output)))?;
+    let encoding = super::format_arg(args.format.as_deref(), out_format, &args.output)?;
     if !args.output.to_string_lossy().contains('{') || matches!(target, Target::File(_)) {
         super::check_output(&args.output)?;
     }

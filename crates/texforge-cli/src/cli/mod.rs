@@ -71,7 +71,6 @@ pub const ERROR_PREFIX: &str = "texforge: error: ";
 /// The flag that sets the library parameter (an options field) `name`.
 pub fn flag_for(name: &str) -> String {
     match name {
-        "max_side" | "max_pixels" | "max_bytes" => format!("--{}", name.replace('_', "-")),
         "kernel" => "--filter".into(),
         "max_levels" => "--levels".into(),
         "normal_map" => "--normal-map".into(),
@@ -140,6 +139,12 @@ static NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
 /// (a failed run prints its one error line only), unless `--quiet`.
 pub(crate) fn note(msg: impl std::fmt::Display) {
     NOTES.lock().expect("notes").push(format!("texforge: {msg}"));
+}
+
+/// The encoding `--format` names for an output of `format` at `out` (None
+/// without `--format`): a name the format does not take is exit 2.
+pub(crate) fn format_arg(name: Option<&str>, format: FileFormat, out: &Path) -> Result<Option<Encoding>, CliError> {
+    name.map(|f| Encoding::parse(f, format)).transpose().map_err(|e| CliError::arg(e.at(out)))
 }
 
 /// The output file format from its extension, which texforge must be able to write (exit 2 otherwise).

@@ -393,7 +393,10 @@ mod tests {
         let opts = BakeOptions { padding: 16385, ..Default::default() };
         let e = bake(&scene(), &opts, &|_| {}).unwrap_err();
         match e.cause() {
-            Error::Parameter(p) => assert_eq!((p.name, p.value.as_str()), ("padding", "16385")),
+            Error::Parameter(p) => {
+                assert_eq!(p.name, "padding");
+                assert!(matches!(&p.rule, crate::error::Rule::Range { value, .. } if value == "16385"), "{p:?}");
+            }
             other => panic!("{other:?}"),
         }
         assert!(BakeOptions { padding: 16384, ..Default::default() }.check().is_ok());
