@@ -459,3 +459,54 @@ fn output_is_identical_on_one_and_two_threads() {
         assert_eq!(bits(&a), bits(&b));
     }
 }
+
+// A coloured border reads as that colour: a constant image of c under a
+// border of b gives, at each output texel, c times the weight inside the
+// image plus b times the weight outside it (closed form from the f64 weights).
+#[test]
+fn border_colour_enters_as_its_weight_outside_the_image() {
+    use texforge::filter::Border;
+    let (w, h) = (13u32, 6u32);
+    let c = [0.25f32, 0.5, 0.75];
+    let img = Image::from_fn(w, h, 3, |_, _, k| c[k]);
+    let border = Border::Rgba([1.0, 0.0, 0.5, 1.0]);
+    for kernel in [Kernel::Tent, KAISER_DEFAULT] {
+        let o = MipOptions {
+            kernel: kernel.clone(),
+            address_u: Address::Border(border),
+            address_v: Address::Clamp,
+            ..Default::default()
+        };
+        let chain = mip::build_mip_chain(&img, &o).unwrap();
+        let level = &chain[1];
+        let inside: Vec<f64> = Polyphase::weights_f64(&kernel, w as usize, level.width() as usize)
+            .iter()
+            .map(|(start, wts)| {
+                wts.iter()
+                    .enumerate()
+                    .filter(|(k, _)| (0..w as i64).contains(&(start + *k as i64)))
+                    .map(|(_, v)| v)
+                    .sum()
+            })
+            .collect();
+        assert!(inside.iter().any(|&v| v < 0.999), "{kernel}: the test needs taps outside");
+        for y in 0..level.height() {
+            for (x, px) in level.row(y).chunks_exact(3).enumerate() {
+                for k in 0..3 {
+                    let want = inside[x] * c[k] as f64 + (1.0 - inside[x]) * border.rgba()[k] as f64;
+                    assert!((px[k] as f64 - want).abs() < 2e-6, "{kernel} ({x},{y}) ch {k}: {} vs {want}", px[k]);
+                }
+            }
+        }
+        // rip level (1, 0) halves only x: the same weights along x, full height
+        let rips = mip::build_rip_levels(&img, &o).unwrap();
+        let r = &rips.as_slice()[1];
+        assert_eq!((r.width(), r.height()), (level.width(), h));
+        for y in 0..h {
+            for (x, px) in r.row(y).chunks_exact(3).enumerate() {
+                let want = inside[x] * c[0] as f64 + (1.0 - inside[x]) * border.rgba()[0] as f64;
+                assert!((px[0] as f64 - want).abs() < 2e-6, "{kernel} rip ({x},{y}): {} vs {want}", px[0]);
+            }
+        }
+    }
+}

@@ -93,7 +93,7 @@ fn fast_path_bytes_equal_the_f32_path() {
         let src = codes(w, h, c, w as u64 * 31 + h as u64);
         for kernel in [Kernel::Box, Kernel::Tent, KAISER_DEFAULT, Kernel::Lanczos3, Kernel::Mitchell] {
             for from in [Source::Previous, Source::Base] {
-                for address in [Address::Mirror, Address::Wrap, Address::Clamp, Address::Border] {
+                for address in [Address::Mirror, Address::Wrap, Address::Clamp, Address::BORDER] {
                     let o = MipOptions { kernel, from, address_u: address, address_v: address, ..Default::default() };
                     let slow = via_f32_and_png(&src, w, h, c, &o, dir.path());
                     assert_eq!(slow[0], src, "level 0 is the input");

@@ -52,7 +52,7 @@ impl From<AddressArg> for Address {
             AddressArg::Wrap => Address::Wrap,
             AddressArg::Mirror => Address::Mirror,
             AddressArg::Clamp => Address::Clamp,
-            AddressArg::Border => Address::Border,
+            AddressArg::Border => Address::BORDER,
         }
     }
 }

@@ -18,8 +18,43 @@ use kernel::bessel_i0;
 pub use kernel::{KAISER_DEFAULT, Kernel};
 pub(crate) use pass::{horizontal_dyn, resample_2d, rows_first, rows_per_task, vertical_blocked, vertical_row};
 
+/// The colour a [`Address::BORDER`] axis reads outside the image: Vulkan's
+/// three `VkBorderColor` constants, or any RGBA (`VK_EXT_custom_border_color`).
+/// Straight (unassociated) alpha, linear light, like every texel.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Border {
+    /// (0, 0, 0, 0): what the filters read outside the image unless told otherwise.
+    #[default]
+    TransparentBlack,
+    /// (0, 0, 0, 1).
+    OpaqueBlack,
+    /// (1, 1, 1, 1).
+    OpaqueWhite,
+    /// Any colour.
+    Rgba([f32; 4]),
+}
+
+impl Border {
+    /// The colour as RGBA.
+    #[must_use]
+    pub fn rgba(self) -> [f32; 4] {
+        match self {
+            Border::TransparentBlack => [0.0; 4],
+            Border::OpaqueBlack => [0.0, 0.0, 0.0, 1.0],
+            Border::OpaqueWhite => [1.0; 4],
+            Border::Rgba(c) => c,
+        }
+    }
+
+    /// True for transparent black, the border the passes get without a fix-up.
+    #[must_use]
+    pub fn is_zero(self) -> bool {
+        self.rgba() == [0.0; 4]
+    }
+}
+
 /// What an index outside [0, n) reads (docs/texture-mapping.md §2, per axis).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Address {
     /// Tile: i mod n.
     Wrap,
@@ -28,11 +63,26 @@ pub enum Address {
     Mirror,
     /// Clamp to the edge texel.
     Clamp,
-    /// A fixed border of transparent black (zero): out-of-range taps contribute nothing.
-    Border,
+    /// A fixed border colour (clamp to border): out-of-range taps read it.
+    /// The separable passes drop those taps (weight 0, so they read
+    /// transparent black); [`Polyphase::base`] tells how much weight the
+    /// border has, for adding another colour.
+    Border(Border),
 }
 
 impl Address {
+    /// Clamp to a border of transparent black (the common case, for short).
+    pub const BORDER: Address = Address::Border(Border::TransparentBlack);
+
+    /// The border colour, when this is a border mode.
+    #[must_use]
+    pub fn border(self) -> Option<Border> {
+        match self {
+            Address::Border(b) => Some(b),
+            _ => None,
+        }
+    }
+
     /// The source texel that index `i` reads in an axis of `n` texels; None for the border.
     #[must_use]
     pub fn map(self, i: i64, n: usize) -> Option<usize> {
@@ -47,7 +97,7 @@ impl Address {
                 if m < n { m } else { 2 * n - 1 - m }
             }
             Address::Clamp => i.clamp(0, n - 1),
-            Address::Border => return None,
+            Address::Border(_) => return None,
         } as usize)
     }
 
@@ -66,7 +116,7 @@ impl Address {
             Address::Wrap => "wrap",
             Address::Mirror => "mirror",
             Address::Clamp => "clamp",
-            Address::Border => "border",
+            Address::Border(_) => "border",
         }
     }
 }
@@ -197,7 +247,7 @@ impl Polyphase {
                     }
                 }
             }
-            base.push(if address == Address::Border { inside } else { 1.0 });
+            base.push(if address.border().is_some() { inside } else { 1.0 });
         }
         let run = index.chunks_exact(taps).map(|t| t.windows(2).all(|p| p[1] == p[0].wrapping_add(1))).collect();
         let uniform = weight.chunks_exact(taps).all(|w| w == &weight[..taps]);
@@ -283,7 +333,7 @@ mod tests {
         assert_eq!(row(Address::Wrap), [3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0]);
         assert_eq!(row(Address::Mirror), [3, 3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0]);
         assert_eq!(row(Address::Clamp), [0, 0, 0, 0, 0, 0, 1, 2, 3, 3, 3, 3, 3, 3]);
-        assert_eq!(row(Address::Border), [-1, -1, -1, -1, -1, 0, 1, 2, 3, -1, -1, -1, -1, -1]);
+        assert_eq!(row(Address::BORDER), [-1, -1, -1, -1, -1, 0, 1, 2, 3, -1, -1, -1, -1, -1]);
     }
 
     #[test]

@@ -111,6 +111,11 @@ impl MipOptions {
         {
             return Err(Error::parameter("coverage", "a threshold in (0, 1)", t));
         }
+        let coloured = |a: Address| a.border().is_some_and(|b| !b.is_zero());
+        if self.normal_map && (coloured(self.address_u) || coloured(self.address_v)) {
+            // a border colour is not a normal; the border of a normal map is transparent black
+            return Err(Error::parameter_excludes("border", "normal_map"));
+        }
         if self.toksvig.is_some() && !self.normal_map {
             return Err(Error::parameter_needs("toksvig", "normal_map"));
         }
@@ -287,6 +292,50 @@ fn finish(
     img
 }
 
+/// The border colour in the filtered representation of `image` (its
+/// channels; premultiplied where the image's colour is), or None for
+/// transparent black, which the passes give by themselves.
+fn border_texel(image: &Image, repr: Repr, opts: &MipOptions) -> Option<Vec<f32>> {
+    let b = [opts.address_u, opts.address_v].into_iter().filter_map(Address::border).find(|b| !b.is_zero())?;
+    let [r, g, bl, a] = b.rgba();
+    let premultiplied = matches!(repr, Repr::Premultiply) || image.alpha == AlphaMode::Premultiplied;
+    let k = if premultiplied && image.has_alpha() { a } else { 1.0 };
+    Some(match (image.channels(), image.has_alpha()) {
+        (1, _) => vec![r],
+        (2, true) => vec![r * k, a],
+        (2, false) => vec![r, g],
+        (3, _) => vec![r, g, bl],
+        _ => vec![r * k, g * k, bl * k, a],
+    })
+}
+
+/// [`resample_2d`], then the border colour's share of each output added
+/// (1 - the weight inside the image, which the separable weights give as a
+/// product), so that a border reads `colour` rather than transparent black.
+fn resample(
+    opts: &MipOptions,
+    src: &[f32],
+    c: usize,
+    px: &Polyphase,
+    py: &Polyphase,
+    border: Option<&[f32]>,
+) -> Vec<f32> {
+    let mut out = resample_2d(opts.cpu, src, c, px, py);
+    if let Some(colour) = border {
+        for (jy, row) in out.chunks_exact_mut(px.dst_len * c).enumerate() {
+            for (jx, texel) in row.chunks_exact_mut(c).enumerate() {
+                let outside = 1.0 - px.base[jx] * py.base[jy];
+                if outside != 0.0 {
+                    for (v, b) in texel.iter_mut().zip(colour) {
+                        *v += outside * b;
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
 fn axis(kernel: &Kernel, src: u32, dst: u32, address: Address) -> Polyphase {
     Polyphase::new(kernel, src as usize, dst as usize, address)
 }
@@ -305,6 +354,7 @@ pub fn build_mip_chain(image: &Image, opts: &MipOptions) -> Result<Vec<Image>> {
     let count = mip_level_count(w, h, opts);
     let target = opts.coverage.map(|t| alpha_coverage(image, t, 1.0));
     let base = prepare(image, repr);
+    let border = border_texel(image, repr, opts);
     let mut out = Vec::with_capacity(count as usize);
     out.push(match repr {
         Repr::Normal { .. } => finish(base.to_vec(), w, h, repr, image, opts, None),
@@ -320,7 +370,7 @@ pub fn build_mip_chain(image: &Image, opts: &MipOptions) -> Result<Vec<Image>> {
         let px = axis(&opts.kernel, sw, lw, opts.address_u);
         let py = axis(&opts.kernel, sh, lh, opts.address_v);
         debug_assert_eq!(src.len(), sw as usize * sh as usize * c);
-        let level = resample_2d(opts.cpu, src, c, &px, &py);
+        let level = resample(opts, src, c, &px, &py, border.as_deref());
         out.push(finish(level.clone(), lw, lh, repr, image, opts, target));
         prev = Some((level, lw, lh));
     }
@@ -342,6 +392,7 @@ pub fn build_rip_levels(image: &Image, opts: &MipOptions) -> Result<Levels<Image
     let (xn, yn) = (rip_axis_count(w, opts), rip_axis_count(h, opts));
     let target = opts.coverage.map(|t| alpha_coverage(image, t, 1.0));
     let base = prepare(image, repr);
+    let border = border_texel(image, repr, opts);
     let row_identity = axis(&opts.kernel, h, h, opts.address_v);
     let col_identity = |n: u32| axis(&opts.kernel, n, n, opts.address_u);
     // row pass: every width, full height
@@ -353,7 +404,7 @@ pub fn build_rip_levels(image: &Image, opts: &MipOptions) -> Result<Levels<Image
             Source::Base => (&base[..], w),
         };
         let px = axis(&opts.kernel, sw, lw, opts.address_u);
-        let row = resample_2d(opts.cpu, src, c, &px, &row_identity);
+        let row = resample(opts, src, c, &px, &row_identity, border.as_deref());
         widths.push(Cow::Owned(row));
     }
     let mut levels: Vec<Option<Image>> = vec![None; (xn * yn) as usize];
@@ -370,7 +421,7 @@ pub fn build_rip_levels(image: &Image, opts: &MipOptions) -> Result<Levels<Image
                     _ => (&wide[..], h),
                 };
                 let py = axis(&opts.kernel, sh, lh, opts.address_v);
-                resample_2d(opts.cpu, src, c, &col_identity(lw), &py)
+                resample(opts, src, c, &col_identity(lw), &py, border.as_deref())
             };
             let img = if i == 0 && j == 0 && !matches!(repr, Repr::Normal { .. }) {
                 image.clone()

@@ -44,7 +44,7 @@ impl Solver {
             Address::Wrap => Solver::FftWrap,
             Address::Mirror => Solver::FftMirror,
             // (a height field has no border: NormalParams::check refuses it; solved as clamp)
-            Address::Clamp | Address::Border => Solver::MultigridCg,
+            Address::Clamp | Address::Border(_) => Solver::MultigridCg,
         }
     }
 }

@@ -111,7 +111,7 @@ impl NormalParams {
         if !self.scale.is_finite() || self.scale.abs() > MAX_SCALE {
             return Err(Error::parameter("scale", "at most 1e30 (strength x height range / texel size)", self.scale));
         }
-        if self.address == Address::Border {
+        if self.address.border().is_some() {
             return Err(Error::parameter("address", "wrap, clamp or mirror", "border"));
         }
         Ok(())
@@ -484,7 +484,7 @@ mod tests {
         assert!(p.check().is_ok());
         assert_eq!(name(NormalParams { scale: 1e31, ..p }.check().unwrap_err()), "scale");
         assert_eq!(name(NormalParams { scale: f64::NAN, ..p }.check().unwrap_err()), "scale");
-        assert_eq!(name(NormalParams { address: Address::Border, ..p }.check().unwrap_err()), "address");
+        assert_eq!(name(NormalParams { address: Address::BORDER, ..p }.check().unwrap_err()), "address");
         let u = Units::default();
         assert!(u.check().is_ok());
         assert_eq!(name(Units { height_range: 0.0, ..u }.check().unwrap_err()), "height_range");

@@ -270,7 +270,7 @@ mod tests {
         use super::super::{Address, KAISER_DEFAULT, Kernel};
         for (kernel, src_len, dst_len, address) in [
             (KAISER_DEFAULT, 37, 18, Address::Mirror),
-            (KAISER_DEFAULT, 64, 32, Address::Border),
+            (KAISER_DEFAULT, 64, 32, Address::BORDER),
             (Kernel::Box, 9, 4, Address::Clamp),
             (Kernel::Lanczos3, 100, 7, Address::Wrap),
             (Kernel::Mitchell, 3, 1, Address::Mirror),

@@ -153,6 +153,9 @@ pub fn build_mip_levels_srgb8(
     if opts.coverage.is_some() || opts.normal_map {
         return Err(crate::Error::unsupported("the 8-bit sRGB path has no coverage or normal-map handling"));
     }
+    if [opts.address_u, opts.address_v].iter().any(|a| a.border().is_some_and(|b| !b.is_zero())) {
+        return Err(crate::Error::unsupported("the 8-bit sRGB path has no border colour but transparent black"));
+    }
     opts.validate(&Image::new(1, 1, channels as u8))?;
     let count = mip_level_count(w, h, opts);
     if opts.from == Source::Previous {
