@@ -43,6 +43,7 @@ pub mod lightmap;
 pub mod mesh;
 pub mod mip;
 pub mod normal;
+pub mod sample;
 mod simd;
 
 pub use error::{Error, Result};
