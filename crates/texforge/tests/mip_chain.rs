@@ -472,7 +472,7 @@ fn border_colour_enters_as_its_weight_outside_the_image() {
     let border = Border::Rgba([1.0, 0.0, 0.5, 1.0]);
     for kernel in [Kernel::Tent, KAISER_DEFAULT] {
         let o = MipOptions {
-            kernel: kernel.clone(),
+            kernel,
             address_u: Address::Border(border),
             address_v: Address::Clamp,
             ..Default::default()
