@@ -120,13 +120,17 @@ impl Texels for PlaneTexels<'_> {
 
 /// `t` reduced by whole periods of `address` in f64, so that the f32 work
 /// after it keeps the texel grid: wrap by 1, mirror by 2; clamp and border,
-/// whose value is constant beyond the edge, into `[-reach, 1 + reach]`.
+/// whose value is constant beyond the edge, by whole units into about
+/// `[-reach, 1 + reach]` (whole units keep the point's phase on every level's
+/// texel grid, which the EWA's weights depend on).
 #[inline]
 pub(crate) fn reduce(t: f64, address: Address, reach: f64) -> f64 {
     match address {
         Address::Wrap => t - t.floor(),
         Address::Mirror => t - 2.0 * (0.5 * t).floor(),
-        Address::Clamp | Address::Border(_) => t.clamp(-reach, 1.0 + reach),
+        Address::Clamp | Address::Border(_) if t < -reach => t - (t + reach).floor(),
+        Address::Clamp | Address::Border(_) if t > 1.0 + reach => t - (t - 1.0 - reach).ceil(),
+        Address::Clamp | Address::Border(_) => t,
     }
 }
 
