@@ -32,6 +32,10 @@ impl Rng {
     fn range(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.f()
     }
+    /// True one time in n.
+    fn one_in(&mut self, n: u64) -> bool {
+        self.next().is_multiple_of(n)
+    }
     fn pick<T: Copy>(&mut self, items: &[T]) -> T {
         items[(self.next() % items.len() as u64) as usize]
     }
@@ -65,8 +69,9 @@ fn pair(w: u32, h: u32, channels: u8, seed: u64) -> Pair {
     let opts = MipOptions::for_image(&image);
     let chain = mip::build_mip_chain(&image, &opts).unwrap();
     let rips = mip::build_rip_levels(&image, &opts).unwrap();
-    let rip_lib = SampledTexture::new(&Texture { faces: 1, layers: 1, is_array: false, levels: rips.clone().map(|i| vec![i]) })
-        .unwrap();
+    let rip_lib =
+        SampledTexture::new(&Texture { faces: 1, layers: 1, is_array: false, levels: rips.clone().map(|i| vec![i]) })
+            .unwrap();
     Pair {
         name: format!("{w}x{h}x{channels}"),
         lib: SampledTexture::new(&Texture::mip(chain.clone())).unwrap(),
@@ -91,17 +96,17 @@ fn random_query(rng: &mut Rng, w: u32, h: u32) -> Query {
         _ => rng.pick(&[-1.0, 1.0]) * rng.range(1e3, 1e5),
     };
     let uv = [coord(rng), coord(rng)];
-    let zero = rng.next() % 20 == 0;
+    let zero = rng.one_in(20);
     let major = if zero { 0.0 } else { rng.range(-5.0, 10.0).exp2() };
     // ratio 1 exactly now and then (N = 1 or 2 then hangs on rounding, so the aniso footprints skip it)
-    let ratio = if rng.next() % 20 == 0 { 1.0 } else { rng.range(0.0, 6.0).exp2() };
+    let ratio = if rng.one_in(20) { 1.0 } else { rng.range(0.0, 6.0).exp2() };
     let a = rng.range(0.0, std::f64::consts::TAU);
     // the minor side perpendicular most of the time (a screen-aligned ellipse), else at any angle
-    let b = if rng.next() % 4 == 0 { rng.range(0.0, std::f64::consts::TAU) } else { a + std::f64::consts::FRAC_PI_2 };
+    let b = if rng.one_in(4) { rng.range(0.0, std::f64::consts::TAU) } else { a + std::f64::consts::FRAC_PI_2 };
     let (w, h) = (f64::from(w), f64::from(h));
     let mut dx = [(major * a.cos() / w) as f32, (major * a.sin() / h) as f32];
     let mut dy = [(major / ratio * b.cos() / w) as f32, (major / ratio * b.sin() / h) as f32];
-    if rng.next() % 2 == 0 {
+    if rng.one_in(2) {
         std::mem::swap(&mut dx, &mut dy);
     }
     Query { uv, duv_dx: dx, duv_dy: dy }
@@ -134,6 +139,7 @@ fn fast_path_matches_the_reference() {
     let filters = [Filter::Nearest, Filter::Linear];
     let (mut total, mut skipped, mut ewa_wide) = (0usize, 0usize, 0usize);
     let mut why = std::collections::BTreeMap::new();
+    let mut wide_worst = 0.0f64;
     let mut worst = vec![(0.0f64, String::new()); footprints.len()];
     for tex in textures() {
         for (fi, &(footprint, max_aniso)) in footprints.iter().enumerate() {
@@ -157,10 +163,10 @@ fn fast_path_matches_the_reference() {
                             ..Sampler::default()
                         };
                         // a bias and an LOD range now and then
-                        if rng.next() % 3 == 0 {
+                        if rng.one_in(3) {
                             s.lod_bias = rng.range(-1.5, 1.5) as f32;
                         }
-                        if rng.next() % 4 == 0 {
+                        if rng.one_in(4) {
                             s.min_lod = rng.range(-1.0, 1.5) as f32;
                             s.max_lod = s.min_lod + rng.range(0.0, 3.0) as f32;
                         }
@@ -179,13 +185,14 @@ fn fast_path_matches_the_reference() {
                                 *why.entry(trace.why).or_insert(0usize) += 1;
                                 continue;
                             }
+                            let diff = (0..4).map(|c| (f64::from(got[c]) - want[c]).abs()).fold(0.0, f64::max);
                             if trace.ewa_wide {
                                 // the library truncates EWA windows wider than twice the level (see
-                                // Trace::ewa_wide): counted apart, not compared
+                                // Trace::ewa_wide): counted and measured apart, not bounded
                                 ewa_wide += 1;
+                                wide_worst = wide_worst.max(diff);
                                 continue;
                             }
-                            let diff = (0..4).map(|c| (f64::from(got[c]) - want[c]).abs()).fold(0.0, f64::max);
                             let what = format!("{} {s:?} {q:?}: got {got:?}, reference {want:?}", tex.name);
                             assert!(diff <= BOUND, "|library - reference| = {diff:e} > {BOUND:e} (bound): {what}");
                             if diff > worst[fi].0 {
@@ -200,7 +207,9 @@ fn fast_path_matches_the_reference() {
     for ((footprint, n), (diff, _)) in footprints.iter().zip(&worst) {
         eprintln!("{footprint:?} {n}: max |library - reference| = {diff:.3e}");
     }
-    eprintln!("{total} queries, {skipped} skipped near a discontinuity {why:?}, {ewa_wide} EWA windows wider than the level");
+    eprintln!(
+        "{total} queries, {skipped} skipped near a discontinuity {why:?}, {ewa_wide} EWA windows wider than the level (max difference there {wide_worst:.3e})"
+    );
     // skipping is rare (fragile queries are a thin set): a guard against a reference that skips everything
     assert!(total > 5000 && skipped * 20 < total, "{skipped} of {total} queries skipped (at most 5 % expected)");
 }
@@ -302,12 +311,12 @@ fn address_modes_at_awkward_coordinates() {
     let border = Address::Border(Border::OpaqueWhite);
     // texel index read by nearest at u, per mode (None: the border), worked by hand from x = 7 u
     let table: [(f64, [Option<usize>; 4]); 6] = [
-        (-1e-7, [Some(6), Some(0), Some(0), None]),            // x just below 0: index -1
-        (1.0 - 1e-7, [Some(6), Some(6), Some(6), Some(6)]),    // x just below 7
-        (1.0, [Some(0), Some(6), Some(6), None]),              // index 7: wrap 0, mirror 6
-        (2.5, [Some(3), Some(3), Some(6), None]),              // index 17: 17 mod 7 = 3; mirror 17 mod 14 = 3
-        (-1e5, [Some(0), Some(0), Some(0), None]),             // index -700000: a multiple of 7 and 14
-        (1e5, [Some(0), Some(0), Some(6), None]),              // index 700000
+        (-1e-7, [Some(6), Some(0), Some(0), None]),         // x just below 0: index -1
+        (1.0 - 1e-7, [Some(6), Some(6), Some(6), Some(6)]), // x just below 7
+        (1.0, [Some(0), Some(6), Some(6), None]),           // index 7: wrap 0, mirror 6
+        (2.5, [Some(3), Some(3), Some(6), None]),           // index 17: 17 mod 7 = 3; mirror 17 mod 14 = 3
+        (-1e5, [Some(0), Some(0), Some(0), None]),          // index -700000: a multiple of 7 and 14
+        (1e5, [Some(0), Some(0), Some(6), None]),           // index 700000
     ];
     for (u, want) in table {
         for (k, address) in [Address::Wrap, Address::Mirror, Address::Clamp, border].into_iter().enumerate() {
@@ -357,7 +366,11 @@ fn tiny_textures() {
                         } else {
                             reference.levels[0].t[(0.55 * f64::from(w)) as usize]
                         };
-                        assert_eq!(got.map(f64::from), t.map(|v| f64::from(v as f32)), "{w}x{h} nearest {address:?} at {uv:?}");
+                        assert_eq!(
+                            got.map(f64::from),
+                            t.map(|v| f64::from(v as f32)),
+                            "{w}x{h} nearest {address:?} at {uv:?}"
+                        );
                     }
                 }
             }
@@ -367,7 +380,8 @@ fn tiny_textures() {
             let t = reference.levels[0].t[0];
             for address in [Address::Wrap, Address::Mirror, Address::Clamp] {
                 for uv in [[-1e5, 1e5], [2.5, -1e-7], [1.0, 1.0 - 1e-7]] {
-                    let got = lib.lookup(&Sampler::bilinear().with_address(address)).unwrap().sample(uv, [0.0; 2], [0.0; 2]);
+                    let got =
+                        lib.lookup(&Sampler::bilinear().with_address(address)).unwrap().sample(uv, [0.0; 2], [0.0; 2]);
                     for c in 0..4 {
                         assert!((f64::from(got[c]) - t[c]).abs() < 1e-6, "1x1 {address:?} at {uv:?}: {got:?} vs {t:?}");
                     }
@@ -460,7 +474,11 @@ fn border_colour_never_bleeds_into_clamp() {
         let got = look.sample([0.0, 0.5], [0.0; 2], [0.0; 2]);
         let (want, _) = reference::sample(&reference, &s, [0.0, 0.5], [0.0; 2], [0.0; 2]);
         for k in 0..4 {
-            assert!((f64::from(got[k]) - want[k]).abs() < 1e-6, "{:?} on the border edge: {got:?} vs {want:?}", s.footprint);
+            assert!(
+                (f64::from(got[k]) - want[k]).abs() < 1e-6,
+                "{:?} on the border edge: {got:?} vs {want:?}",
+                s.footprint
+            );
         }
         if base.mag == Filter::Linear && base.footprint != Footprint::Ewa {
             // x = 0: half the edge texel, half the border
@@ -494,7 +512,11 @@ fn degenerate_and_nonfinite_derivatives() {
             tex.reference.levels[0].t[3 * 37 + 10]
         };
         for c in 0..4 {
-            assert!((f64::from(got[c]) - t[c]).abs() < 1e-6, "{:?} zero derivatives: {got:?} vs texel {t:?}", s.footprint);
+            assert!(
+                (f64::from(got[c]) - t[c]).abs() < 1e-6,
+                "{:?} zero derivatives: {got:?} vs texel {t:?}",
+                s.footprint
+            );
         }
         assert_eq!(look.lambda([0.0; 2], [0.0; 2]), 0.0, "rho = 0: lambda = min_lod");
         for d in [[1e6f32, 0.0], [1e6, 1e6], [0.0, 1e6]] {
@@ -524,7 +546,11 @@ fn degenerate_and_nonfinite_derivatives() {
         }
         look.sample([0.5, 0.5], [0.01, 0.0], [0.0, 0.01]);
         let stats = look.stats();
-        assert_eq!((stats.samples, stats.nonfinite), (6, 5), "{address:?}: every lookup counted, the 5 bad ones as such");
+        assert_eq!(
+            (stats.samples, stats.nonfinite),
+            (6, 5),
+            "{address:?}: every lookup counted, the 5 bad ones as such"
+        );
     }
 }
 
@@ -554,13 +580,23 @@ fn anisotropy_ratios() {
             }
             // the same footprint with the probe count forced: cap it lower, or raise it by a narrower Pmin
             let alt = if other < n {
-                reference::sample(&reference, &Sampler { max_anisotropy: other as f32, ..s }, uv, reference::wide(dx), reference::wide(dy))
+                reference::sample(
+                    &reference,
+                    &Sampler { max_anisotropy: other as f32, ..s },
+                    uv,
+                    reference::wide(dx),
+                    reference::wide(dy),
+                )
             } else {
                 let dy2 = [0.0, pmax / (other as f64 - 0.5) / f64::from(h)];
                 reference::sample(&reference, &Sampler { max_anisotropy: 64.0, ..s }, uv, reference::wide(dx), dy2)
             };
             assert_eq!(alt.1.n, other);
-            assert!((alt.0[0] - f64::from(got)).abs() > 1e-3, "ratio {ratio}: N = {other} would give {}, too close to {got}", alt.0[0]);
+            assert!(
+                (alt.0[0] - f64::from(got)).abs() > 1e-3,
+                "ratio {ratio}: N = {other} would give {}, too close to {got}",
+                alt.0[0]
+            );
         }
     }
     // at ratio 1e4, lambda = log2(Pmax / N) = log2(256 / 16) = 4: level 4 of a level-valued chain
@@ -572,7 +608,10 @@ fn anisotropy_ratios() {
     let (want, trace) = reference::sample(&reference, &s, [0.5, 0.5], reference::wide(dx), reference::wide(dy));
     assert_eq!(trace.n, 16);
     assert!((trace.lambda - 4.0).abs() < 1e-12, "reference lambda {}", trace.lambda);
-    assert!((f64::from(got) - 0.4).abs() < 1e-6 && (want[0] - 0.4).abs() < 1e-6, "aniso 1e4: {got}, want level 4 (0.4)");
+    assert!(
+        (f64::from(got) - 0.4).abs() < 1e-6 && (want[0] - 0.4).abs() < 1e-6,
+        "aniso 1e4: {got}, want level 4 (0.4)"
+    );
     // the isotropic lambda would be 8 (the 1x1 level)
     assert!((lib.lookup(&Sampler::trilinear()).unwrap().lambda(dx, dy) - 8.0).abs() < 1e-6);
 }
@@ -589,9 +628,13 @@ fn srgb_texture_filters_in_linear_light() {
     let back = io::read(&path, &ReadOptions::default()).unwrap().texture;
     assert_eq!(back.base().color_space, ColorSpace::Srgb);
     let lib = SampledTexture::new(&back).unwrap();
-    let got = lib.lookup(&Sampler::bilinear().with_address(Address::Clamp)).unwrap().sample([0.5, 0.5], [0.0; 2], [0.0; 2]);
+    let got =
+        lib.lookup(&Sampler::bilinear().with_address(Address::Clamp)).unwrap().sample([0.5, 0.5], [0.0; 2], [0.0; 2]);
     for c in 0..3 {
-        assert!((got[c] - 0.5).abs() < 1e-6, "linear half-way: {got:?}, want 0.5 (0.214 would be filtering sRGB codes)");
+        assert!(
+            (got[c] - 0.5).abs() < 1e-6,
+            "linear half-way: {got:?}, want 0.5 (0.214 would be filtering sRGB codes)"
+        );
     }
     assert_eq!(got[3], 1.0);
 }
