@@ -25,9 +25,14 @@
 //! - `texture`: [`SampledTexture`]: levels as premultiplied RGBA f32, [`Kind`]
 //! - `footprint`: level of detail, level selection, bilinear weights, the four footprint filters
 //! - `lookup`: [`Lookup`], coordinate reduction, non-finite input, the 2-D addressing
+//! - `direction`: [`Lookup::sample_dir`]: refusals, then `cube` (faces, derivatives, seamless
+//!   texels across edges) or `panorama` (lat-long / Blinn-Newell, wrap and poles)
 
+mod cube;
+mod direction;
 mod footprint;
 mod lookup;
+mod panorama;
 mod state;
 mod texture;
 
