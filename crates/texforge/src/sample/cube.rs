@@ -127,6 +127,11 @@ impl Texels for FaceTexels<'_> {
             let (x, y) = (x0 as usize, y0 as usize);
             return [p.at(x, y), p.at(x + 1, y), p.at(x, y + 1), p.at(x + 1, y + 1)];
         }
-        [self.texel(level, x0, y0), self.texel(level, x0 + 1, y0), self.texel(level, x0, y0 + 1), self.texel(level, x0 + 1, y0 + 1)]
+        [
+            self.texel(level, x0, y0),
+            self.texel(level, x0 + 1, y0),
+            self.texel(level, x0, y0 + 1),
+            self.texel(level, x0 + 1, y0 + 1),
+        ]
     }
 }
