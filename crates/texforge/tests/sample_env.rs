@@ -499,14 +499,17 @@ const PANORAMAS: [Projection; 2] = [Projection::LatLong, Projection::BlinnNewell
 /// is exactly the row reflected at the opposite longitude) and periodic in u,
 /// so the grid bound holds up to the poles: |f_uu| <= 4 pi^2 |g|, |f_vv| <=
 /// pi^2 |g|, and bilinear errs by at most (4 pi^2 / w^2 + pi^2 / h^2) |g| / 8.
+/// On an odd width a texel past a pole is the mean of two texels half a texel
+/// either side of the opposite longitude, which differs from f there by at
+/// most (1 / 2w)^2 / 2 |f_uu|: 4 pi^2 |g| / (8 w^2) more.
 #[test]
 fn panorama_reproduces_a_smooth_function_at_poles_and_seam() {
     use std::f64::consts::PI;
-    let (w, h) = (64u32, 32u32);
     let g: V3 = [0.5, 0.7, -0.4];
     let f = |d: V3| 0.8 + dot(g, unit(d));
-    let bound = (4.0 * PI * PI / f64::from(w * w) + PI * PI / f64::from(h * h)) * norm(g) / 8.0 + 2e-6;
-    for p in PANORAMAS {
+    for (p, (w, h)) in PANORAMAS.into_iter().flat_map(|p| [(p, (64u32, 32u32)), (p, (63, 32))]) {
+        let odd = if w % 2 == 1 { 4.0 * PI * PI / f64::from(w * w) } else { 0.0 };
+        let bound = (4.0 * PI * PI / f64::from(w * w) + PI * PI / f64::from(h * h) + odd) * norm(g) / 8.0 + 2e-6;
         let texture = panorama(p, w, h, false, |x, y| {
             f(pano_dir(p, (f64::from(x) + 0.5) / f64::from(w), (f64::from(y) + 0.5) / f64::from(h))) as f32
         });
@@ -531,7 +534,7 @@ fn panorama_reproduces_a_smooth_function_at_poles_and_seam() {
             assert!(err <= bound, "{p:?} {d:?} (uv {:?}): {v} vs {} (bound {bound})", pano_uv(p, d), f(d));
             worst = worst.max(err);
         }
-        eprintln!("{p:?}: worst {worst:.2e}, bound {bound:.2e}");
+        eprintln!("{p:?} {w}x{h}: worst {worst:.2e}, bound {bound:.2e}");
         // exactly at a pole the result does not depend on the sign of zero in the longitude
         let pole = pano_dir(p, 0.0, 0.0).map(|c| if c.abs() < 1e-12 { 0.0 } else { c });
         let a = lookup.sample_dir(f32x3(pole), ZERO, ZERO);
