@@ -12,8 +12,9 @@ use crate::filter::Address;
 pub struct Stats {
     /// Every lookup, refused ones included.
     pub samples: u64,
-    /// Lookups whose coordinates or derivatives were NaN or infinite: they
-    /// read the border colour (zero without a border mode) and no texel.
+    /// Lookups refused: coordinates or derivatives NaN or infinite (they
+    /// read the border colour, zero without a border mode, and no texel), a
+    /// zero direction, or a direction lookup on a 2-D texture (zero).
     pub nonfinite: u64,
 }
 
