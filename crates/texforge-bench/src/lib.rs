@@ -12,11 +12,13 @@
 //! - [`normal`]: height -> normal operators against analytic normals and an f64 reference
 //! - [`env`]: environment-map conversions and cube mips against an analytic sky's exact texel averages
 //! - [`lightmap`]: light-map bakes against closed forms, and the ray caster
+//! - [`sample`]: texture lookups, every footprint filter, against exact footprint integrals
 
 pub mod env;
 pub mod lightmap;
 pub mod mip;
 pub mod normal;
+pub mod sample;
 pub mod srgb;
 
 use std::time::Instant;
@@ -94,6 +96,7 @@ pub const SECTIONS: &[Section] = &[
     Section { name: "normal", title: "Height maps to normal maps", run: normal::run },
     Section { name: "env", title: "Environment maps", run: env::run },
     Section { name: "lightmap", title: "Light-map baking", run: lightmap::run },
+    Section { name: "sample", title: "Texture sampling", run: sample::run },
 ];
 
 /// Run `f` on a pool of `threads` threads.
