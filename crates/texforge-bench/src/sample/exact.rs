@@ -56,9 +56,25 @@ fn crossings(out: &mut Vec<f64>, (y0, y1): (f64, f64), scale: f64, shift: f64, (
     }
 }
 
-/// The mean of `tex` over pixel (px, py)'s screen box, RGB, with `nodes` Gauss-Legendre points per piece.
+/// The rules a piece may use: Gauss-Legendre sets of increasing size (`gauss_rules`).
+pub type Rules = Vec<Vec<(f64, f64)>>;
+
+/// Gauss-Legendre rules of 2, 3, 4, 6 and `most` nodes (`most` > 6).
 #[must_use]
-pub fn pixel_mean(scene: &Scene, tex: &Separable, gl: &[(f64, f64)], px: u32, py: u32) -> [f64; 3] {
+pub fn gauss_rules(most: usize) -> Rules {
+    [2, 3, 4, 6, most].into_iter().map(gauss_legendre).collect()
+}
+
+/// The smallest rule for a piece of half-width `h` at distance `y` from the singularity y = 0:
+/// n nodes err by about (h / 2y)^(2n) relative; the largest rule when none gets below 1e-17.
+fn nodes(rules: &Rules, h_over_y: f64) -> &[(f64, f64)] {
+    let q = (0.5 * h_over_y).powi(2);
+    rules.iter().find(|r| q.powi(r.len() as i32) < 1e-17).unwrap_or(&rules[rules.len() - 1])
+}
+
+/// The mean of `tex` over pixel (px, py)'s screen box, RGB, each piece by the smallest rule of `gl` that suffices.
+#[must_use]
+pub fn pixel_mean(scene: &Scene, tex: &Separable, gl: &Rules, px: u32, py: u32) -> [f64; 3] {
     let (x0, y0) = scene.pixel_box(px, py);
     let (x1, y1) = (x0 + 1.0, y0 + 1.0);
     let a = scene.alpha;
@@ -69,19 +85,20 @@ pub fn pixel_mean(scene: &Scene, tex: &Separable, gl: &[(f64, f64)], px: u32, py
         crossings(&mut cuts, (y0, y1), a * e, scene.u0, f_breaks);
     }
     cuts.sort_by(f64::total_cmp);
+    let (f0, g0) = (&tex.terms[0].1, &tex.terms[0].2);
     let mut acc = [0f64; 3];
     for piece in cuts.windows(2) {
         let (mid, half) = (0.5 * (piece[0] + piece[1]), 0.5 * (piece[1] - piece[0]));
         if half <= 0.0 {
             continue;
         }
-        for &(t, wgt) in gl {
+        for &(t, wgt) in nodes(gl, half / mid) {
             let y = mid + half * t;
-            let v = scene.v(y);
+            let (at0, at1, atv) = (f0.at(scene.u(x0, y)), f0.at(scene.u(x1, y)), g0.at(scene.v(y)));
             for (w, f, g) in &tex.terms {
                 // the integral over x_s in [x0, x1] of f(a x / y + u0)
-                let across = y / a * (f.integral(scene.u(x1, y)) - f.integral(scene.u(x0, y)));
-                let p = wgt * half * g.value(v) * across;
+                let across = y / a * (f.integral_at(at1) - f.integral_at(at0));
+                let p = wgt * half * g.value_at(atv) * across;
                 for c in 0..3 {
                     acc[c] += w[c] * p;
                 }
@@ -148,7 +165,7 @@ mod tests {
     #[test]
     fn closed_form_matches_supersampling() {
         let scene = Scene::new(128);
-        let gl = gauss_legendre(8);
+        let gl = gauss_rules(8);
         // near (magnified), middle, and far to the side (minified, sheared), for both textures
         for tex in [Separable::checker(64, 4), Separable::busy(64)] {
             for (px, py) in [(70, 60), (5, 30), (120, 8)] {
@@ -168,14 +185,16 @@ mod tests {
     }
 
     #[test]
-    fn splitting_makes_the_quadrature_converged() {
-        // a missed break leaves a kink inside a piece: 4 and 12 nodes would then differ by far more than 1e-11
+    fn splitting_and_rule_choice_make_the_quadrature_converged() {
+        // a missed break leaves a kink inside a piece, a rule chosen too small a smooth piece
+        // underresolved: either would differ from 12 nodes everywhere by far more than 1e-11
         let scene = Scene::new(128);
-        let (g4, g12) = (gauss_legendre(4), gauss_legendre(12));
+        let (adaptive, twelve) = (gauss_rules(8), vec![gauss_legendre(12)]);
         for tex in [Separable::checker(64, 4), Separable::busy(64)] {
             for py in (0..scene.h).step_by(7) {
                 for px in (0..scene.w).step_by(13) {
-                    let (a, b) = (pixel_mean(&scene, &tex, &g4, px, py), pixel_mean(&scene, &tex, &g12, px, py));
+                    let a = pixel_mean(&scene, &tex, &adaptive, px, py);
+                    let b = pixel_mean(&scene, &tex, &twelve, px, py);
                     for c in 0..3 {
                         assert!((a[c] - b[c]).abs() < 1e-11, "pixel ({px}, {py}): {} vs {}", a[c], b[c]);
                     }

@@ -95,18 +95,19 @@ fn errors(out: &[[f32; 4]], exact: &[[f64; 3]]) -> (f64, f64) {
     ((sq / (3 * out.len()).max(1) as f64).sqrt(), max)
 }
 
-/// The exact means of every pixel (all threads), and the reference's own error: the
-/// largest change on every 16th pixel when the quadrature goes from 8 to 12 nodes.
+/// The exact means of every pixel (all threads), and the reference's own error: the largest
+/// change on every 64th pixel when every piece takes 12 Gauss-Legendre nodes instead of the
+/// fewest that its width allows.
 fn reference(scene: &Scene, tex: &Separable) -> (Vec<[f64; 3]>, f64) {
-    let (g8, g12) = (exact::gauss_legendre(8), exact::gauss_legendre(12));
+    let (adaptive, twelve) = (exact::gauss_rules(8), vec![exact::gauss_legendre(12)]);
     let w = scene.w as usize;
-    let at = |i: usize, gl: &[(f64, f64)]| exact::pixel_mean(scene, tex, gl, (i % w) as u32, (i / w) as u32);
-    let all: Vec<[f64; 3]> = (0..w * scene.h as usize).into_par_iter().map(|i| at(i, &g8)).collect();
+    let at = |i: usize, gl: &exact::Rules| exact::pixel_mean(scene, tex, gl, (i % w) as u32, (i / w) as u32);
+    let all: Vec<[f64; 3]> = (0..w * scene.h as usize).into_par_iter().map(|i| at(i, &adaptive)).collect();
     let own = (0..all.len())
         .into_par_iter()
-        .step_by(16)
+        .step_by(64)
         .map(|i| {
-            let r = at(i, &g12);
+            let r = at(i, &twelve);
             (0..3).map(|c| (r[c] - all[i][c]).abs()).fold(0f64, f64::max)
         })
         .reduce(|| 0.0, f64::max);
@@ -173,7 +174,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let mut main = Table::new(
         format!("Texture sampling of a plane receding to the horizon ({}x{} pixels, {n}² textures)", scene.w, scene.h),
         format!(
-            "A level camera {} tiles above the plane, focal length {} px, the horizon {} px above the top row (grazing angles {:.2}° to {:.0}°): up to {} texels per pixel across and {} down in the top row, {:.2} at the bottom; the texture repeats {:.0} times across the top row. One lookup per pixel at its centre with the exact derivatives. Textures: a high-frequency RGB image (three rank-1 terms of sinusoids up to 0.94 Nyquist plus white noise, values in [0, 1], linear) and a checkerboard of {k}-texel cells (0 and 1). Levels by MipOptions::for_image (for a colour image: {:?}) with wrap; rip levels likewise. Msamples/s: only the lookups (Lookup::sample_many over precomputed queries, {CHUNK} per rayon task), best of {reps}, on the image; all threads = {}. Error: RGB of every pixel against the exact mean of the continuous texture over the pixel's screen box (image: level 0 reconstructed bilinearly with wrap; checker: sharp edges), a closed form in x and Gauss-Legendre between the breaks in y (reference's own error, 8 vs 12 nodes on every 16th pixel: image {}, checker {}; computed in {:.1} s on all threads). Identical: the image's output on 1 and all threads has the same bits.",
+            "A level camera {} tiles above the plane, focal length {} px, the horizon {} px above the top row (grazing angles {:.2}° to {:.0}°): up to {} texels per pixel across and {} down in the top row, {:.2} at the bottom; the texture repeats {:.0} times across the top row. One lookup per pixel at its centre with the exact derivatives. Textures: a high-frequency RGB image (three rank-1 terms of sinusoids up to 0.94 Nyquist plus white noise, values in [0, 1], linear) and a checkerboard of {k}-texel cells (0 and 1). Levels by MipOptions::for_image (for a colour image: {:?}) with wrap; rip levels likewise. Msamples/s: only the lookups (Lookup::sample_many over precomputed queries, {CHUNK} per rayon task), best of {reps}, on the image; all threads = {}. Error: RGB of every pixel against the exact mean of the continuous texture over the pixel's screen box (image: level 0 reconstructed bilinearly with wrap; checker: sharp edges), a closed form in x and Gauss-Legendre between the breaks in y (2 to 8 nodes per piece by its width; the reference's own error, against 12 nodes on every piece of every 64th pixel: image {}, checker {}; computed in {:.1} s on all threads). Identical: the image's output on 1 and all threads has the same bits.",
             scene.alpha,
             scene.f,
             scene.y_top,
@@ -214,7 +215,14 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         on_threads(cfg.threads, || pass(checker_tex.for_filter(rip), &sampler, &queries, &mut outn));
         let (chk_rms, chk_max) = errors(&outn, &checker_exact);
         one_thread.insert(name, s1);
-        rows.push(Row { name, r1: count / s1 / 1e6, rn: count / sn / 1e6, img: (img_rms, img_max), chk: (chk_rms, chk_max), identical });
+        rows.push(Row {
+            name,
+            r1: count / s1 / 1e6,
+            rn: count / sn / 1e6,
+            img: (img_rms, img_max),
+            chk: (chk_rms, chk_max),
+            identical,
+        });
     }
     let trilinear_rate = count / one_thread["trilinear"] / 1e6;
     for r in rows {

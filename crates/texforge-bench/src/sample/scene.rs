@@ -74,6 +74,15 @@ impl Scene {
     }
 }
 
+/// A point located on a [`Factor`]'s axis: for the square wave t = u cells; for the linear
+/// interpolant the texel `i` at or before it, the fraction `t` past it, and whole `periods`.
+#[derive(Debug, Clone, Copy)]
+pub struct At {
+    t: f64,
+    periods: f64,
+    i: usize,
+}
+
 /// A periodic function of one normalized coordinate (period 1): one factor of a separable texture.
 #[derive(Debug, Clone)]
 pub enum Factor {
@@ -106,47 +115,68 @@ impl Factor {
         }
     }
 
+    /// Where `u` falls: what [`value_at`](Self::value_at) and [`integral_at`](Self::integral_at)
+    /// need, shared by every factor of the same kind and size (the reference locates once per point).
+    #[inline]
+    #[must_use]
+    pub fn at(&self, u: f64) -> At {
+        match self {
+            Factor::Square { cells } => At { t: u * cells, periods: 0.0, i: 0 },
+            Factor::Linear { values, .. } => {
+                let n = values.len() as f64;
+                // texel coordinate s = u n - 1/2: texel centres at integers
+                let s = u * n - 0.5;
+                let periods = (s / n).floor();
+                let within = s - periods * n;
+                let i = (within.floor() as usize).min(values.len() - 1);
+                At { t: within - i as f64, periods, i }
+            }
+        }
+    }
+
     /// The continuous function at `u`.
     #[must_use]
     pub fn value(&self, u: f64) -> f64 {
+        self.value_at(self.at(u))
+    }
+
+    /// An antiderivative in u (differences of it are integrals).
+    #[must_use]
+    pub fn integral(&self, u: f64) -> f64 {
+        self.integral_at(self.at(u))
+    }
+
+    #[inline]
+    #[must_use]
+    pub fn value_at(&self, at: At) -> f64 {
         match self {
-            Factor::Square { cells } => {
-                if (u * cells).floor().rem_euclid(2.0) == 0.0 {
+            Factor::Square { .. } => {
+                if at.t.floor().rem_euclid(2.0) == 0.0 {
                     1.0
                 } else {
                     -1.0
                 }
             }
             Factor::Linear { values, .. } => {
-                let n = values.len();
-                let s = u * n as f64 - 0.5;
-                let i = s.floor();
-                let r = s - i;
-                let i = (i as i64).rem_euclid(n as i64) as usize;
-                values[i] * (1.0 - r) + values[(i + 1) % n] * r
+                let r = at.t;
+                values[at.i] * (1.0 - r) + values[(at.i + 1) % values.len()] * r
             }
         }
     }
 
-    /// An antiderivative in u (differences of it are integrals).
+    #[inline]
     #[must_use]
-    pub fn integral(&self, u: f64) -> f64 {
+    pub fn integral_at(&self, at: At) -> f64 {
         match self {
             Factor::Square { cells } => {
                 // the square wave's antiderivative is the triangle wave of period 2 (cells)
-                let t = u * cells;
-                let r = t - 2.0 * (0.5 * t).floor();
+                let r = at.t - 2.0 * (0.5 * at.t).floor();
                 (if r < 1.0 { r } else { 2.0 - r }) / cells
             }
             Factor::Linear { values, prefix } => {
                 let n = values.len();
-                let s = u * n as f64 - 0.5;
-                let periods = (s / n as f64).floor();
-                let within = s - periods * n as f64;
-                let i = (within.floor() as usize).min(n - 1);
-                let r = within - i as f64;
-                let (a, b) = (values[i], values[(i + 1) % n]);
-                (periods * prefix[n] + prefix[i] + a * r + 0.5 * (b - a) * r * r) / n as f64
+                let (a, b, r) = (values[at.i], values[(at.i + 1) % n], at.t);
+                (at.periods * prefix[n] + prefix[at.i] + a * r + 0.5 * (b - a) * r * r) / n as f64
             }
         }
     }
@@ -169,7 +199,8 @@ pub struct Separable {
     /// Texels per side (square).
     pub n: usize,
     pub base: [f64; 3],
-    /// (weight per channel, f in u, g in v); every f shares one break lattice, every g another.
+    /// (weight per channel, f in u, g in v); every f and every g is the same kind and size
+    /// (so that they share their breaks and where a point falls).
     pub terms: Vec<([f64; 3], Factor, Factor)>,
 }
 
@@ -217,11 +248,7 @@ impl Separable {
     #[must_use]
     pub fn checker(n: usize, k: usize) -> Self {
         let cells = (n / k) as f64;
-        Separable {
-            n,
-            base: [0.5; 3],
-            terms: vec![([-0.5; 3], Factor::Square { cells }, Factor::Square { cells })],
-        }
+        Separable { n, base: [0.5; 3], terms: vec![([-0.5; 3], Factor::Square { cells }, Factor::Square { cells })] }
     }
 
     /// Level 0: the texels (RGB, linear).
