@@ -153,6 +153,55 @@ struct Row {
     img: (f64, f64),
     chk: (f64, f64),
     identical: bool,
+    /// RMS error (image, checker) in each of [`bands`].
+    bands: [(f64, f64); 3],
+}
+
+/// Rows [a, b) of the screen: the far eighth, the middle three eighths, the near half.
+fn bands(h: usize) -> [(usize, usize); 3] {
+    [(0, h / 8), (h / 8, h / 2), (h / 2, h)]
+}
+
+/// The RMS error of every filter in each band of rows, with the band's footprints.
+fn by_distance(scene: &Scene, queries: &[Query], n: usize, rows: &[Row]) -> Table {
+    let w = scene.w as usize;
+    let mut headers = vec!["filter".to_string()];
+    let mut ranges = vec![];
+    for (a, b) in bands(scene.h as usize) {
+        // the longer derivative in texels and its ratio to the shorter, over the band's lookups
+        let (mut lo, mut hi, mut ratio) = (f64::INFINITY, 0f64, 0f64);
+        for q in &queries[a * w..b * w] {
+            let px = (q.duv_dx[0] as f64 * n as f64).hypot(q.duv_dx[1] as f64 * n as f64);
+            let py = (q.duv_dy[0] as f64 * n as f64).hypot(q.duv_dy[1] as f64 * n as f64);
+            lo = lo.min(px.max(py));
+            hi = hi.max(px.max(py));
+            ratio = ratio.max(px.max(py) / px.min(py));
+        }
+        ranges.push(format!(
+            "rows {a}-{}: {} to {} texels per pixel along the longer axis, anisotropy up to {}",
+            b - 1,
+            sig(lo, 2),
+            sig(hi, 2),
+            sig(ratio, 2)
+        ));
+        headers.push(format!("rows {a}-{} image", b - 1));
+        headers.push(format!("rows {a}-{} checker", b - 1));
+    }
+    let headers: Vec<&str> = headers.iter().map(String::as_str).collect();
+    let mut t = Table::new(
+        "Error by distance (RMS, same lookups as above)",
+        format!("The RMS error of the first table in bands of screen rows, far to near: {}.", ranges.join("; ")),
+        &headers,
+    );
+    for r in rows {
+        let mut cells = vec![r.name.to_string()];
+        for (img, chk) in r.bands {
+            cells.push(sig(img, 2));
+            cells.push(sig(chk, 2));
+        }
+        t.row(cells);
+    }
+    t
 }
 
 /// The section's tables, in BENCHMARKS.md order.
@@ -214,6 +263,13 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
         let identical = out1 == outn;
         on_threads(cfg.threads, || pass(checker_tex.for_filter(rip), &sampler, &queries, &mut outn));
         let (chk_rms, chk_max) = errors(&outn, &checker_exact);
+        let w = scene.w as usize;
+        let bands = bands(scene.h as usize).map(|(a, b)| {
+            (
+                errors(&out1[a * w..b * w], &busy_exact[a * w..b * w]).0,
+                errors(&outn[a * w..b * w], &checker_exact[a * w..b * w]).0,
+            )
+        });
         one_thread.insert(name, s1);
         rows.push(Row {
             name,
@@ -222,9 +278,11 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             img: (img_rms, img_max),
             chk: (chk_rms, chk_max),
             identical,
+            bands,
         });
     }
     let trilinear_rate = count / one_thread["trilinear"] / 1e6;
+    let distance = by_distance(&scene, &queries, n, &rows);
     for r in rows {
         main.row(vec![
             r.name.into(),
@@ -238,7 +296,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             if r.identical { "yes" } else { "NO" }.into(),
         ]);
     }
-    vec![main, where_the_time_goes(cfg, &busy_tex.mips, &queries, n, &one_thread)]
+    vec![main, distance, where_the_time_goes(cfg, &busy_tex.mips, &queries, n, &one_thread)]
 }
 
 /// One thread's time per lookup, split: the level of detail alone, one level, the second level, the probes.
