@@ -279,3 +279,30 @@ impl Separable {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn query_derivatives_are_the_mappings_derivatives() {
+        let scene = Scene::new(128);
+        let h = 1e-4;
+        for (px, py) in [(0, 0), (127, 0), (40, 20), (100, 63)] {
+            let q = scene.query(px, py);
+            let (x0, y0) = scene.pixel_box(px, py);
+            let (x, y) = (x0 + 0.5, y0 + 0.5);
+            assert_eq!(q.uv, [scene.u(x, y), scene.v(y)]);
+            // central differences of the mapping itself
+            let du_dx = (scene.u(x + h, y) - scene.u(x - h, y)) / (2.0 * h);
+            let du_dy = (scene.u(x, y + h) - scene.u(x, y - h)) / (2.0 * h);
+            let dv_dy = (scene.v(y + h) - scene.v(y - h)) / (2.0 * h);
+            for (got, want) in [(q.duv_dx[0], du_dx), (q.duv_dx[1], 0.0), (q.duv_dy[0], du_dy), (q.duv_dy[1], dv_dy)] {
+                assert!(
+                    (got as f64 - want).abs() <= 1e-6 * want.abs().max(1e-3),
+                    "pixel ({px}, {py}): {got} vs {want}"
+                );
+            }
+        }
+    }
+}
