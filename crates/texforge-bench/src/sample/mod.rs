@@ -337,7 +337,7 @@ fn where_the_time_goes(
     let mut t = Table::new(
         "Where a lookup's time goes (1 thread, the image)",
         format!(
-            "The same queries and timing as above, with parts of the work removed. Trilinear takes {} ns: the level of detail alone {} ns, one bilinear level at that LOD {} ns (bilinear of level 0, without choosing a level, {} ns), the second level and the blend {} ns more. Aniso 16 takes {} ns for {} probes on average (the EXT formula on these derivatives, computed here): {} ns per probe, {}x one trilinear lookup; with level 0 only (no level choice, one level per probe) it takes {} ns per probe, {}% of the full time.",
+            "The same queries and timing as above, with parts of the work removed. Trilinear takes {} ns: the level of detail alone {} ns, one bilinear level at that LOD {} ns (bilinear, MipMode::None: level 0, the level of detail still computed for the mag/min switch, {} ns), the second level and the blend {} ns more. Aniso 16 takes {} ns for {} probes on average (the EXT formula on these derivatives, computed here): {} ns per probe, {}x one trilinear lookup; with level 0 only (no level choice, one level per probe) it takes {} ns per probe, {}% of the full time.",
             sig(tri, 3),
             sig(ns(lambda_only), 2),
             sig(one_level, 3),
