@@ -5,6 +5,7 @@
 //! chapter (level of detail, level selection, bilinear weights) and
 //! `VK_EXT_texture_filter_anisotropic`.
 
+use super::kernels::{ceil, floor};
 use super::state::{Filter, MipMode, Rho, Sampler};
 use super::texture::Level;
 
@@ -24,6 +25,22 @@ pub(crate) trait Texels {
             self.texel(level, x0, y0 + 1),
             self.texel(level, x0 + 1, y0 + 1),
         ]
+    }
+    /// One probe of `level`: [`probe`], which a source with a faster path overrides (bit for bit).
+    #[inline]
+    fn probe_level(&self, level: Level, filter: Filter, u: f32, v: f32) -> [f32; 4]
+    where
+        Self: Sized,
+    {
+        probe(self, level, filter, u, v)
+    }
+    /// The anisotropic probes: [`line`], which a source with a faster path overrides (bit for bit).
+    #[inline]
+    fn probe_line(&self, plan: &Plan, uv: (f32, f32), axis: [f32; 2], n: usize) -> [f32; 4]
+    where
+        Self: Sized,
+    {
+        line(self, plan, uv, axis, n)
     }
 }
 
@@ -53,14 +70,14 @@ pub(crate) fn lerp2(q: &[[f32; 4]; 4], a: f32, b: f32) -> [f32; 4] {
 
 /// One probe of `level` at normalized (u, v).
 #[inline]
-pub(crate) fn probe<T: Texels>(t: &T, level: Level, filter: Filter, u: f32, v: f32) -> [f32; 4] {
+pub(crate) fn probe<T: Texels + ?Sized>(t: &T, level: Level, filter: Filter, u: f32, v: f32) -> [f32; 4] {
     let (w, h) = t.size(level);
     let (x, y) = (u * w as f32, v * h as f32);
     match filter {
-        Filter::Nearest => t.texel(level, x.floor() as i64, y.floor() as i64),
+        Filter::Nearest => t.texel(level, floor(x) as i64, floor(y) as i64),
         Filter::Linear => {
             let (x, y) = (x - 0.5, y - 0.5);
-            let (x0, y0) = (x.floor(), y.floor());
+            let (x0, y0) = (floor(x), floor(y));
             lerp2(&t.quad(level, x0 as i64, y0 as i64), x - x0, y - y0)
         }
     }
@@ -70,7 +87,11 @@ pub(crate) fn probe<T: Texels>(t: &T, level: Level, filter: Filter, u: f32, v: f
 #[inline]
 pub(crate) fn rho(s: &Sampler, d: [f32; 2]) -> f32 {
     match s.rho {
-        Rho::Exact => d[0].hypot(d[1]),
+        // the exact length, rounded once from f64 (glibc's hypotf; inline, where hypot is a libm call)
+        Rho::Exact => {
+            let (x, y) = (f64::from(d[0]), f64::from(d[1]));
+            (x * x + y * y).sqrt() as f32
+        }
         Rho::MaxAxis => d[0].abs().max(d[1].abs()),
     }
 }
@@ -89,11 +110,11 @@ pub(crate) fn select(s: &Sampler, lambda: f32, count: usize) -> (usize, usize, f
     match s.mip {
         MipMode::None => (0, 0, 0.0),
         MipMode::Nearest => {
-            let l = ((d + 0.5).ceil() - 1.0).max(0.0) as usize;
+            let l = (ceil(d + 0.5) - 1.0).max(0.0) as usize;
             (l, l, 0.0)
         }
         MipMode::Linear => {
-            let hi = d.floor();
+            let hi = floor(d);
             let lo = (hi + 1.0).min(q);
             (hi as usize, lo as usize, d - hi)
         }
@@ -101,7 +122,7 @@ pub(crate) fn select(s: &Sampler, lambda: f32, count: usize) -> (usize, usize, f
 }
 
 #[inline]
-fn mix(a: [f32; 4], b: [f32; 4], t: f32) -> [f32; 4] {
+pub(crate) fn mix(a: [f32; 4], b: [f32; 4], t: f32) -> [f32; 4] {
     let mut o = [0f32; 4];
     for c in 0..4 {
         o[c] = (1.0 - t) * a[c] + t * b[c];
@@ -109,22 +130,68 @@ fn mix(a: [f32; 4], b: [f32; 4], t: f32) -> [f32; 4] {
     o
 }
 
+/// What one (tri)linear lookup at a level of detail reads: the filter, the
+/// finer and coarser mip levels and the coarser's weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Plan {
+    pub filter: Filter,
+    pub hi: Level,
+    pub lo: Level,
+    pub delta: f32,
+}
+
+impl Plan {
+    /// The mag or min filter by lambda's sign, the levels [`select`]ed.
+    #[inline]
+    pub fn new(s: &Sampler, chain: &Chain, lambda: f32) -> Plan {
+        let filter = if lambda <= 0.0 { s.mag } else { s.min };
+        let (hi, lo, delta) = select(s, lambda, chain.mip_levels);
+        Plan { filter, hi: Level::mip(hi), lo: Level::mip(lo), delta }
+    }
+
+    /// Whether the coarser level is read and blended in.
+    #[inline]
+    pub fn blends(&self) -> bool {
+        !(self.delta == 0.0 || self.hi == self.lo)
+    }
+
+    /// The lookup at (u, v).
+    #[inline(always)]
+    pub fn at<T: Texels>(&self, t: &T, u: f32, v: f32) -> [f32; 4] {
+        let a = t.probe_level(self.hi, self.filter, u, v);
+        if !self.blends() {
+            return a;
+        }
+        mix(a, t.probe_level(self.lo, self.filter, u, v), self.delta)
+    }
+}
+
 /// One (tri)linear lookup at `lambda`: the mag or min filter by its sign,
 /// the finer and coarser levels blended.
-#[inline]
+#[inline(always)]
 pub(crate) fn isotropic<T: Texels>(t: &T, chain: &Chain, s: &Sampler, u: f32, v: f32, lambda: f32) -> [f32; 4] {
-    let filter = if lambda <= 0.0 { s.mag } else { s.min };
-    let (hi, lo, delta) = select(s, lambda, chain.mip_levels);
-    let a = probe(t, Level::mip(hi), filter, u, v);
-    if delta == 0.0 || hi == lo {
-        return a;
+    Plan::new(s, chain, lambda).at(t, u, v)
+}
+
+/// The anisotropic probes of `plan` at offsets i / (N + 1) - 1/2 of `axis`,
+/// i = 1..N, summed in that order from zero.
+#[inline(always)]
+pub(crate) fn line<T: Texels>(t: &T, plan: &Plan, (u, v): (f32, f32), axis: [f32; 2], n: usize) -> [f32; 4] {
+    let mut sum = [0f32; 4];
+    for i in 1..=n {
+        let off = i as f32 / (n + 1) as f32 - 0.5;
+        let p = plan.at(t, off * axis[0] + u, off * axis[1] + v);
+        for c in 0..4 {
+            sum[c] += p[c];
+        }
     }
-    mix(a, probe(t, Level::mip(lo), filter, u, v), delta)
+    sum
 }
 
 /// The anisotropic lookup: N trilinear probes along the longer derivative
 /// at offsets i / (N + 1) - 1/2 of it, i = 1..N, at lambda = log2(Pmax / N),
 /// averaged. Footprints minified along neither axis are one isotropic lookup.
+#[inline(always)]
 pub(crate) fn aniso<T: Texels>(
     t: &T,
     chain: &Chain,
@@ -140,16 +207,9 @@ pub(crate) fn aniso<T: Texels>(
     if n == 1 {
         return isotropic(t, chain, s, u, v, lambda(s, pmax));
     }
-    let l = lambda(s, pmax / n as f32);
+    let plan = Plan::new(s, chain, lambda(s, pmax / n as f32));
     let axis = if px >= py { dx } else { dy };
-    let mut sum = [0f32; 4];
-    for i in 1..=n {
-        let off = i as f32 / (n + 1) as f32 - 0.5;
-        let p = isotropic(t, chain, s, off * axis[0] + u, off * axis[1] + v, l);
-        for c in 0..4 {
-            sum[c] += p[c];
-        }
-    }
+    let sum = t.probe_line(&plan, (u, v), axis, n);
     let k = 1.0 / n as f32;
     sum.map(|x| x * k)
 }
@@ -160,8 +220,8 @@ pub(crate) fn probe_count(s: &Sampler, pmax: f32, pmin: f32) -> usize {
     if pmax <= 1.0 {
         return 1;
     }
-    let cap = s.max_anisotropy.floor().max(1.0);
-    let ratio = if pmin > 0.0 { (pmax / pmin).ceil() } else { cap };
+    let cap = floor(s.max_anisotropy).max(1.0);
+    let ratio = if pmin > 0.0 { ceil(pmax / pmin) } else { cap };
     ratio.min(cap).max(1.0) as usize
 }
 
@@ -173,6 +233,7 @@ fn texels(chain: &Chain, d: [f32; 2]) -> [f32; 2] {
 /// The rip lookup: lambda_u = log2(max |du|) and lambda_v = log2(max |dv|)
 /// (in texels, over both screen axes), each clamped and selected like a mip
 /// level, the four nearest rip levels blended bilinearly.
+#[inline(always)]
 pub(crate) fn rip<T: Texels>(
     t: &T,
     chain: &Chain,
@@ -188,7 +249,7 @@ pub(crate) fn rip<T: Texels>(
     let filter = if lu.max(lv) <= 0.0 { s.mag } else { s.min };
     let (i0, i1, du) = select(s, lu, xc);
     let (j0, j1, dv) = select(s, lv, yc);
-    let at = |x, y| probe(t, Level { x, y }, filter, u, v);
+    let at = |x, y| t.probe_level(Level { x, y }, filter, u, v);
     let top = if du == 0.0 || i0 == i1 { at(i0, j0) } else { mix(at(i0, j0), at(i1, j0), du) };
     if dv == 0.0 || j0 == j1 {
         return top;

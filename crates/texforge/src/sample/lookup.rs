@@ -1,9 +1,10 @@
 //! Lookups: a [`SampledTexture`] bound to a [`Sampler`], checked once,
 //! taking coordinates and their screen derivatives.
 
-use super::footprint::{self, Chain, Texels};
-use super::state::{Footprint, Sampler};
-use super::texture::{Kind, Level, Plane, SampledTexture};
+use super::footprint::{self, Chain, Plan, Texels};
+use super::kernels::{self, Addressed, AnyAxis, Axis, Block, Chosen, ClampAxis, Kernels, Levels, View, WrapAxis};
+use super::state::{Filter, Footprint, MipMode, Sampler};
+use super::texture::{Kind, Level, SampledTexture};
 use crate::error::{Error, Result};
 use crate::filter::Address;
 
@@ -78,15 +79,30 @@ impl SampledTexture {
     }
 }
 
-/// A 2-D texture's texels through the sampler's address modes.
-pub(crate) struct PlaneTexels<'a> {
+/// A 2-D texture's texels through the sampler's address modes (as types,
+/// chosen once per batch), read by kernels `K`.
+pub(crate) struct PlaneTexels<'a, U, V, K> {
     texture: &'a SampledTexture,
-    address_u: Address,
-    address_v: Address,
+    address_u: U,
+    address_v: V,
     border: [f32; 4],
+    kernels: K,
 }
 
-impl Texels for PlaneTexels<'_> {
+impl<U: Axis, V: Axis, K> PlaneTexels<'_, U, V, K> {
+    #[inline(always)]
+    fn at(&self, level: Level) -> Addressed<'_, U, V> {
+        let p = self.texture.plane(level, 0);
+        Addressed {
+            level: View { texels: &p.texels, w: p.w, h: p.h },
+            u: self.address_u,
+            v: self.address_v,
+            border: &self.border,
+        }
+    }
+}
+
+impl<U: Axis, V: Axis, K: Kernels> Texels for PlaneTexels<'_, U, V, K> {
     #[inline]
     fn size(&self, level: Level) -> (u32, u32) {
         let p = self.texture.plane(level, 0);
@@ -96,7 +112,7 @@ impl Texels for PlaneTexels<'_> {
     #[inline]
     fn texel(&self, level: Level, x: i64, y: i64) -> [f32; 4] {
         let p = self.texture.plane(level, 0);
-        match (self.address_u.map(x, p.w as usize), self.address_v.map(y, p.h as usize)) {
+        match (self.address_u.map(x, p.w), self.address_v.map(y, p.h)) {
             (Some(x), Some(y)) => p.at(x, y),
             _ => self.border,
         }
@@ -104,17 +120,28 @@ impl Texels for PlaneTexels<'_> {
 
     #[inline]
     fn quad(&self, level: Level, x0: i64, y0: i64) -> [[f32; 4]; 4] {
-        let p: &Plane = self.texture.plane(level, 0);
-        if x0 >= 0 && y0 >= 0 && x0 + 1 < p.w as i64 && y0 + 1 < p.h as i64 {
-            let (x, y) = (x0 as usize, y0 as usize);
-            return [p.at(x, y), p.at(x + 1, y), p.at(x, y + 1), p.at(x + 1, y + 1)];
+        match self.at(level).block(x0, y0) {
+            Block::Inside(r0, r1) => [r0[0], r0[1], r1[0], r1[1]],
+            Block::Edge(r0, r1) => [r0[0], r0[1], r1[0], r1[1]],
         }
-        [
-            self.texel(level, x0, y0),
-            self.texel(level, x0 + 1, y0),
-            self.texel(level, x0, y0 + 1),
-            self.texel(level, x0 + 1, y0 + 1),
-        ]
+    }
+
+    #[inline(always)]
+    fn probe_level(&self, level: Level, filter: Filter, u: f32, v: f32) -> [f32; 4] {
+        let _ = self.kernels;
+        match filter {
+            Filter::Nearest => kernels::nearest(&self.at(level), u, v),
+            Filter::Linear => kernels::bilinear::<U, V, K>(&self.at(level), u, v),
+        }
+    }
+
+    #[inline(always)]
+    fn probe_line(&self, plan: &Plan, uv: (f32, f32), axis: [f32; 2], n: usize) -> [f32; 4] {
+        if plan.filter == Filter::Nearest {
+            return footprint::line(self, plan, uv, axis, n);
+        }
+        let levels = Levels { hi: self.at(plan.hi), lo: plan.blends().then(|| (self.at(plan.lo), plan.delta)) };
+        K::line(&levels, uv, axis, n)
     }
 }
 
@@ -124,8 +151,8 @@ impl Texels for PlaneTexels<'_> {
 #[inline]
 pub(crate) fn reduce(t: f64, address: Address, reach: f64) -> f64 {
     match address {
-        Address::Wrap => t - t.floor(),
-        Address::Mirror => t - 2.0 * (0.5 * t).floor(),
+        Address::Wrap => t - kernels::floor64(t),
+        Address::Mirror => t - 2.0 * kernels::floor64(0.5 * t),
         Address::Clamp | Address::Border(_) => t.clamp(-reach, 1.0 + reach),
     }
 }
@@ -164,31 +191,32 @@ impl Lookup<'_> {
     /// A direction texture (cube, panorama) is read through its level 0 face
     /// 0 as a plain image; use [`sample_dir`](Self::sample_dir) for those.
     pub fn sample(&mut self, uv: [f64; 2], duv_dx: [f32; 2], duv_dy: [f32; 2]) -> [f32; 4] {
-        self.stats.samples += 1;
-        if !(uv[0].is_finite() && uv[1].is_finite() && finite2(duv_dx) && finite2(duv_dy)) {
-            self.stats.nonfinite += 1;
-            return self.border;
-        }
-        let s = self.sampler;
-        let texels =
-            PlaneTexels { texture: self.texture, address_u: s.address_u, address_v: s.address_v, border: self.border };
-        let reach = 2.0
-            + 4.0
-                * f64::from(s.max_anisotropy)
-                * f64::from(duv_dx[0].abs().max(duv_dx[1].abs()) + duv_dy[0].abs().max(duv_dy[1].abs()));
-        let u = reduce(uv[0], s.address_u, reach);
-        let v = reduce(uv[1], s.address_v, reach);
-        filter(&texels, &self.chain, &s, (u, v), duv_dx, duv_dy)
+        let mut out = [[0f32; 4]];
+        self.sample_many(&[Query { uv, duv_dx, duv_dy }], &mut out);
+        out[0]
     }
 
-    /// [`sample`](Self::sample) of every query into `out` (same length).
+    /// [`sample`](Self::sample) of every query into `out` (same length), the
+    /// address modes and CPU extension chosen once for the batch.
     ///
     /// # Panics
     /// When `out` and `queries` differ in length.
     pub fn sample_many(&mut self, queries: &[Query], out: &mut [[f32; 4]]) {
         assert_eq!(queries.len(), out.len(), "one output per query");
-        for (q, o) in queries.iter().zip(out) {
-            *o = self.sample(q.uv, q.duv_dx, q.duv_dy);
+        match (self.sampler.address_u, self.sampler.address_v) {
+            (Address::Wrap, Address::Wrap) => self.batch(WrapAxis, WrapAxis, queries, out),
+            (Address::Clamp, Address::Clamp) => self.batch(ClampAxis, ClampAxis, queries, out),
+            (u, v) => self.batch(AnyAxis(u), AnyAxis(v), queries, out),
+        }
+    }
+
+    #[inline]
+    fn batch<U: Axis, V: Axis>(&mut self, u: U, v: V, queries: &[Query], out: &mut [[f32; 4]]) {
+        match kernels::kernels(self.sampler.cpu) {
+            Chosen::Portable(k) => run(self, (u, v), k, queries, out),
+            // SAFETY: `Chosen::Avx2` is made only where the CPU has AVX2.
+            #[cfg(target_arch = "x86_64")]
+            Chosen::Avx2(k) => unsafe { run_avx2(self, (u, v), k, queries, out) },
         }
     }
 
@@ -199,8 +227,49 @@ impl Lookup<'_> {
     }
 }
 
+/// The batch loop compiled for AVX2 (the kernels inline into it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_avx2<U: Axis, V: Axis>(
+    l: &mut Lookup<'_>,
+    address: (U, V),
+    k: kernels::Avx2,
+    queries: &[Query],
+    out: &mut [[f32; 4]],
+) {
+    run(l, address, k, queries, out);
+}
+
+#[inline(always)]
+fn run<U: Axis, V: Axis, K: Kernels>(
+    l: &mut Lookup<'_>,
+    (address_u, address_v): (U, V),
+    kernels: K,
+    queries: &[Query],
+    out: &mut [[f32; 4]],
+) {
+    let s = l.sampler;
+    let texels = PlaneTexels { texture: l.texture, address_u, address_v, border: l.border, kernels };
+    for (q, o) in queries.iter().zip(out) {
+        let Query { uv, duv_dx, duv_dy } = *q;
+        l.stats.samples += 1;
+        if !(uv[0].is_finite() && uv[1].is_finite() && finite2(duv_dx) && finite2(duv_dy)) {
+            l.stats.nonfinite += 1;
+            *o = l.border;
+            continue;
+        }
+        let reach = 2.0
+            + 4.0
+                * f64::from(s.max_anisotropy)
+                * f64::from(duv_dx[0].abs().max(duv_dx[1].abs()) + duv_dy[0].abs().max(duv_dy[1].abs()));
+        let u = reduce(uv[0], s.address_u, reach);
+        let v = reduce(uv[1], s.address_v, reach);
+        *o = filter(&texels, &l.chain, &s, (u, v), duv_dx, duv_dy);
+    }
+}
+
 /// The sampler's footprint filter at (u, v) with derivatives (dx, dy), normalized units.
-#[inline]
+#[inline(always)]
 pub(crate) fn filter<T: Texels>(
     t: &T,
     chain: &Chain,
@@ -210,6 +279,10 @@ pub(crate) fn filter<T: Texels>(
     dy: [f32; 2],
 ) -> [f32; 4] {
     match s.footprint {
+        // one filter and one level whatever lambda is: lambda need not be computed
+        Footprint::Isotropic if s.mip == MipMode::None && s.mag == s.min => {
+            footprint::isotropic(t, chain, s, u as f32, v as f32, 0.0)
+        }
         Footprint::Isotropic => {
             let tx = [dx[0] * chain.w, dx[1] * chain.h];
             let ty = [dy[0] * chain.w, dy[1] * chain.h];

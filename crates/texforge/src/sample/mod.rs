@@ -27,6 +27,7 @@
 //! - `lookup`: [`Lookup`], coordinate reduction, non-finite input, the 2-D addressing
 
 mod footprint;
+mod kernels;
 mod lookup;
 mod state;
 mod texture;

@@ -1,0 +1,249 @@
+//! The sampler's hot paths for 2-D levels stored as RGBA f32 rows: exact
+//! `floor` without a libm call, address modes as types (no per-texel match),
+//! the 2 x 2 bilinear block with one bounds check, and the anisotropic
+//! probe loop. One file per CPU extension, reached only through [`Kernels`],
+//! which a [`CpuExtensions`] chooses once per batch. Every extension gives
+//! the portable bits: the same IEEE operations in the same order, no FMA.
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+mod portable;
+
+use crate::filter::Address;
+use crate::simd::CpuExtensions;
+
+pub(crate) type Texel = [f32; 4];
+
+/// `x.floor()`, exactly (signed zeros and NaN included): on the x86-64
+/// baseline `f32::floor` is a libm call, SSE4.1's `roundss` being optional.
+#[inline(always)]
+pub(crate) fn floor(x: f32) -> f32 {
+    // |x| >= 2^23 is integral already (or infinite, or NaN)
+    if x.abs() < 8_388_608.0 {
+        let t = (x as i32 as f32).copysign(x);
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x
+    }
+}
+
+/// `x.ceil()`, exactly: ceil(x) = -floor(-x), signed zeros included.
+#[inline(always)]
+pub(crate) fn ceil(x: f32) -> f32 {
+    -floor(-x)
+}
+
+/// `x.floor()` of an f64, exactly.
+#[inline(always)]
+pub(crate) fn floor64(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = (x as i64 as f64).copysign(x);
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x
+    }
+}
+
+/// One level of a 2-D texture: `w x h` texels, row-major, row 0 at the top.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct View<'a> {
+    pub texels: &'a [Texel],
+    pub w: u32,
+    pub h: u32,
+}
+
+/// An address mode as a type, so that a batch resolves texel indices without
+/// a match per texel: `map` is `Address::map`.
+pub(crate) trait Axis: Copy {
+    /// The texel index `i` reads on an axis of `n` texels; `None`: the border colour.
+    fn map(self, i: i64, n: u32) -> Option<usize>;
+}
+
+/// `Address::Wrap`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WrapAxis;
+/// `Address::Clamp`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ClampAxis;
+/// Any address mode, matched per texel.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AnyAxis(pub Address);
+
+impl Axis for WrapAxis {
+    #[inline(always)]
+    fn map(self, i: i64, n: u32) -> Option<usize> {
+        let n = i64::from(n);
+        Some(if (0..n).contains(&i) { i } else { i.rem_euclid(n) } as usize)
+    }
+}
+
+impl Axis for ClampAxis {
+    #[inline(always)]
+    fn map(self, i: i64, n: u32) -> Option<usize> {
+        Some(i.clamp(0, i64::from(n) - 1) as usize)
+    }
+}
+
+impl Axis for AnyAxis {
+    #[inline(always)]
+    fn map(self, i: i64, n: u32) -> Option<usize> {
+        self.0.map(i, n as usize)
+    }
+}
+
+/// A level read through a pair of address modes, the border colour where they give none.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Addressed<'a, U, V> {
+    pub level: View<'a>,
+    pub u: U,
+    pub v: V,
+    pub border: &'a Texel,
+}
+
+impl<U: Axis, V: Axis> Addressed<'_, U, V> {
+    /// Texel (x, y), any integers.
+    #[inline(always)]
+    pub fn texel(&self, x: i64, y: i64) -> Texel {
+        let l = self.level;
+        match (self.u.map(x, l.w), self.v.map(y, l.h)) {
+            (Some(x), Some(y)) => l.texels[y * l.w as usize + x],
+            _ => *self.border,
+        }
+    }
+
+    /// The 2 x 2 block at (x0, y0) as its two rows, `[[t00, t10], [t01, t11]]`: one
+    /// bounds check inside the level, the address modes only at its edges.
+    #[inline(always)]
+    pub fn block(&self, x0: i64, y0: i64) -> Block<'_> {
+        let l = self.level;
+        if x0 >= 0 && y0 >= 0 && x0 < i64::from(l.w) - 1 && y0 < i64::from(l.h) - 1 {
+            let k = y0 as usize * l.w as usize + x0 as usize;
+            let w = l.w as usize;
+            let row = |k: usize| l.texels.get(k..).and_then(<[Texel]>::first_chunk::<2>);
+            if let (Some(r0), Some(r1)) = (row(k), row(k + w)) {
+                return Block::Inside(r0, r1);
+            }
+        }
+        let (x1, y1) = (x0.saturating_add(1), y0.saturating_add(1));
+        Block::Edge([self.texel(x0, y0), self.texel(x1, y0)], [self.texel(x0, y1), self.texel(x1, y1)])
+    }
+}
+
+/// A 2 x 2 block's rows: in the level's storage, or gathered through the address modes.
+pub(crate) enum Block<'a> {
+    Inside(&'a [Texel; 2], &'a [Texel; 2]),
+    Edge([Texel; 2], [Texel; 2]),
+}
+
+/// The levels of one isotropic lookup in a batch: the finer level, and the
+/// coarser with its weight when the two are blended.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Levels<'a, U, V> {
+    pub hi: Addressed<'a, U, V>,
+    pub lo: Option<(Addressed<'a, U, V>, f32)>,
+}
+
+/// The kernels of one CPU extension. Only [`kernels`] makes one, after the
+/// CPU has been asked, so holding one is the proof that its code may run.
+pub(crate) trait Kernels: Copy {
+    /// Vulkan's bilinear weights for fractions (a, b) applied to the block
+    /// in its order: (1-a)(1-b) t00 + a(1-b) t10 + (1-a)b t01 + ab t11 (`footprint::lerp2`).
+    fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel;
+
+    /// The anisotropic loop, linear filter: the sum over i = 1..=n, in order
+    /// from 0, of the (tri)linear probe at (u, v) + (i / (n + 1) - 1/2) axis.
+    fn line<U: Axis, V: Axis>(levels: &Levels<'_, U, V>, uv: (f32, f32), axis: [f32; 2], n: usize) -> Texel;
+}
+
+/// Portable code only.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Portable;
+
+impl Kernels for Portable {
+    #[inline(always)]
+    fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel {
+        portable::weigh(r0, r1, a, b)
+    }
+    #[inline(always)]
+    fn line<U: Axis, V: Axis>(levels: &Levels<'_, U, V>, uv: (f32, f32), axis: [f32; 2], n: usize) -> Texel {
+        portable::line::<U, V, Portable>(levels, uv, axis, n)
+    }
+}
+
+/// AVX2 kernels; exists only where the CPU has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Avx2(());
+
+#[cfg(target_arch = "x86_64")]
+impl Kernels for Avx2 {
+    #[inline(always)]
+    fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel {
+        // SAFETY: an `Avx2` exists only where the CPU has AVX2 (`kernels`).
+        unsafe { avx2::weigh(r0, r1, a, b) }
+    }
+    #[inline(always)]
+    fn line<U: Axis, V: Axis>(levels: &Levels<'_, U, V>, uv: (f32, f32), axis: [f32; 2], n: usize) -> Texel {
+        // SAFETY: as above.
+        unsafe { avx2::line(levels, uv, axis, n) }
+    }
+}
+
+/// The kernels `cpu` chooses, as a value to dispatch on once.
+pub(crate) enum Chosen {
+    Portable(Portable),
+    #[cfg(target_arch = "x86_64")]
+    Avx2(Avx2),
+}
+
+#[inline]
+pub(crate) fn kernels(cpu: CpuExtensions) -> Chosen {
+    #[cfg(target_arch = "x86_64")]
+    if cpu.avx2() {
+        return Chosen::Avx2(Avx2(()));
+    }
+    let _ = cpu; // (only read on x86_64)
+    Chosen::Portable(Portable)
+}
+
+/// The nearest texel at normalized (u, v): `footprint::probe`'s nearest.
+#[inline(always)]
+pub(crate) fn nearest<U: Axis, V: Axis>(t: &Addressed<'_, U, V>, u: f32, v: f32) -> Texel {
+    let (x, y) = (u * t.level.w as f32, v * t.level.h as f32);
+    t.texel(floor(x) as i64, floor(y) as i64)
+}
+
+/// The bilinear probe at normalized (u, v): `footprint::probe`'s linear.
+#[inline(always)]
+pub(crate) fn bilinear<U: Axis, V: Axis, K: Kernels>(t: &Addressed<'_, U, V>, u: f32, v: f32) -> Texel {
+    let (x, y) = (u * t.level.w as f32, v * t.level.h as f32);
+    let (x, y) = (x - 0.5, y - 0.5);
+    let (x0, y0) = (floor(x), floor(y));
+    match t.block(x0 as i64, y0 as i64) {
+        Block::Inside(r0, r1) => K::weigh(r0, r1, x - x0, y - y0),
+        Block::Edge(r0, r1) => K::weigh(&r0, &r1, x - x0, y - y0),
+    }
+}
+
+/// `footprint::mix`: (1 - t) a + t b.
+#[inline(always)]
+pub(crate) fn mix(a: Texel, b: Texel, t: f32) -> Texel {
+    let mut o = [0f32; 4];
+    for c in 0..4 {
+        o[c] = (1.0 - t) * a[c] + t * b[c];
+    }
+    o
+}
+
+/// The (tri)linear probe of `levels` at (u, v).
+#[inline(always)]
+pub(crate) fn trilinear<U: Axis, V: Axis, K: Kernels>(levels: &Levels<'_, U, V>, u: f32, v: f32) -> Texel {
+    let a = bilinear::<U, V, K>(&levels.hi, u, v);
+    match &levels.lo {
+        None => a,
+        Some((lo, delta)) => mix(a, bilinear::<U, V, K>(lo, u, v), *delta),
+    }
+}
+
+#[cfg(test)]
+mod tests;
