@@ -8,10 +8,10 @@
 
 use std::hint::black_box;
 
+use texforge::CpuExtensions;
 use texforge::Image;
 use texforge::mip::MipOptions;
 use texforge::sample::{Query, SampledTexture, Sampler};
-use texforge::CpuExtensions;
 
 /// A high-frequency RGBA texture: two sine gratings and a fine checker.
 fn texture_image(n: u32) -> Image {

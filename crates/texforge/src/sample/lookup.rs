@@ -87,18 +87,42 @@ pub(crate) struct PlaneTexels<'a, U, V, K> {
     address_v: V,
     border: [f32; 4],
     kernels: K,
+    /// Mip levels `0..cached` resolved once for a batch (none for a single lookup or rip levels).
+    views: [View<'a>; 32],
+    cached: usize,
 }
 
-impl<U: Axis, V: Axis, K> PlaneTexels<'_, U, V, K> {
+impl<'a, U: Axis, V: Axis, K> PlaneTexels<'a, U, V, K> {
+    /// The texels of `texture`; `batch` resolves the mip levels up front.
+    #[inline(always)]
+    fn new(
+        texture: &'a SampledTexture,
+        (address_u, address_v): (U, V),
+        border: [f32; 4],
+        kernels: K,
+        batch: bool,
+    ) -> Self {
+        let view = |level: Level| {
+            let p = texture.plane(level, 0);
+            View { texels: &p.texels, w: p.w, h: p.h }
+        };
+        let mut views = [view(Level::mip(0)); 32];
+        let cached = if batch && texture.rip_levels().is_none() { texture.mip_levels().min(32) } else { 0 };
+        for (l, v) in views.iter_mut().enumerate().take(cached).skip(1) {
+            *v = view(Level::mip(l));
+        }
+        PlaneTexels { texture, address_u, address_v, border, kernels, views, cached }
+    }
+
     #[inline(always)]
     fn at(&self, level: Level) -> Addressed<'_, U, V> {
-        let p = self.texture.plane(level, 0);
-        Addressed {
-            level: View { texels: &p.texels, w: p.w, h: p.h },
-            u: self.address_u,
-            v: self.address_v,
-            border: &self.border,
-        }
+        let level = if level.x == level.y && level.x < self.cached {
+            self.views[level.x]
+        } else {
+            let p = self.texture.plane(level, 0);
+            View { texels: &p.texels, w: p.w, h: p.h }
+        };
+        Addressed { level, u: self.address_u, v: self.address_v, border: &self.border }
     }
 }
 
@@ -130,7 +154,7 @@ impl<U: Axis, V: Axis, K: Kernels> Texels for PlaneTexels<'_, U, V, K> {
     fn probe_level(&self, level: Level, filter: Filter, u: f32, v: f32) -> [f32; 4] {
         let _ = self.kernels;
         match filter {
-            Filter::Nearest => kernels::nearest(&self.at(level), u, v),
+            Filter::Nearest => kernels::nearest::<U, V, K>(&self.at(level), u, v),
             Filter::Linear => kernels::bilinear::<U, V, K>(&self.at(level), u, v),
         }
     }
@@ -243,13 +267,13 @@ fn run_avx2<U: Axis, V: Axis>(
 #[inline(always)]
 fn run<U: Axis, V: Axis, K: Kernels>(
     l: &mut Lookup<'_>,
-    (address_u, address_v): (U, V),
+    address: (U, V),
     kernels: K,
     queries: &[Query],
     out: &mut [[f32; 4]],
 ) {
     let s = l.sampler;
-    let texels = PlaneTexels { texture: l.texture, address_u, address_v, border: l.border, kernels };
+    let texels = PlaneTexels::new(l.texture, address, l.border, kernels, queries.len() >= 8);
     for (q, o) in queries.iter().zip(out) {
         let Query { uv, duv_dx, duv_dy } = *q;
         l.stats.samples += 1;

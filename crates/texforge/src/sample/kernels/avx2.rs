@@ -8,6 +8,13 @@ use std::arch::x86_64::*;
 
 use super::{Addressed, Avx2, Axis, Block, Levels, Texel, portable};
 
+/// `floor`: `roundss` (SSE4.1, which AVX2 implies), exact like the portable one.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) fn floor(x: f32) -> f32 {
+    x.floor()
+}
+
 /// `portable::weigh`: the weights in scalar code (the same expressions), the products and sums in lanes.
 #[target_feature(enable = "avx2")]
 #[inline]

@@ -146,6 +146,9 @@ pub(crate) struct Levels<'a, U, V> {
 /// The kernels of one CPU extension. Only [`kernels`] makes one, after the
 /// CPU has been asked, so holding one is the proof that its code may run.
 pub(crate) trait Kernels: Copy {
+    /// [`floor`] (SSE4.1's `roundss` where the extension has it).
+    fn floor(x: f32) -> f32;
+
     /// Vulkan's bilinear weights for fractions (a, b) applied to the block
     /// in its order: (1-a)(1-b) t00 + a(1-b) t10 + (1-a)b t01 + ab t11 (`footprint::lerp2`).
     fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel;
@@ -160,6 +163,10 @@ pub(crate) trait Kernels: Copy {
 pub(crate) struct Portable;
 
 impl Kernels for Portable {
+    #[inline(always)]
+    fn floor(x: f32) -> f32 {
+        floor(x)
+    }
     #[inline(always)]
     fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel {
         portable::weigh(r0, r1, a, b)
@@ -177,6 +184,11 @@ pub(crate) struct Avx2(());
 
 #[cfg(target_arch = "x86_64")]
 impl Kernels for Avx2 {
+    #[inline(always)]
+    fn floor(x: f32) -> f32 {
+        // SAFETY: an `Avx2` exists only where the CPU has AVX2 (`kernels`).
+        unsafe { avx2::floor(x) }
+    }
     #[inline(always)]
     fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel {
         // SAFETY: an `Avx2` exists only where the CPU has AVX2 (`kernels`).
@@ -208,9 +220,9 @@ pub(crate) fn kernels(cpu: CpuExtensions) -> Chosen {
 
 /// The nearest texel at normalized (u, v): `footprint::probe`'s nearest.
 #[inline(always)]
-pub(crate) fn nearest<U: Axis, V: Axis>(t: &Addressed<'_, U, V>, u: f32, v: f32) -> Texel {
+pub(crate) fn nearest<U: Axis, V: Axis, K: Kernels>(t: &Addressed<'_, U, V>, u: f32, v: f32) -> Texel {
     let (x, y) = (u * t.level.w as f32, v * t.level.h as f32);
-    t.texel(floor(x) as i64, floor(y) as i64)
+    t.texel(K::floor(x) as i64, K::floor(y) as i64)
 }
 
 /// The bilinear probe at normalized (u, v): `footprint::probe`'s linear.
@@ -218,7 +230,7 @@ pub(crate) fn nearest<U: Axis, V: Axis>(t: &Addressed<'_, U, V>, u: f32, v: f32)
 pub(crate) fn bilinear<U: Axis, V: Axis, K: Kernels>(t: &Addressed<'_, U, V>, u: f32, v: f32) -> Texel {
     let (x, y) = (u * t.level.w as f32, v * t.level.h as f32);
     let (x, y) = (x - 0.5, y - 0.5);
-    let (x0, y0) = (floor(x), floor(y));
+    let (x0, y0) = (K::floor(x), K::floor(y));
     match t.block(x0 as i64, y0 as i64) {
         Block::Inside(r0, r1) => K::weigh(r0, r1, x - x0, y - y0),
         Block::Edge(r0, r1) => K::weigh(&r0, &r1, x - x0, y - y0),
