@@ -200,18 +200,52 @@ pub(crate) fn aniso<T: Texels>(
     dx: [f32; 2],
     dy: [f32; 2],
 ) -> [f32; 4] {
-    let (tx, ty) = (texels(chain, dx), texels(chain, dy));
-    let (px, py) = (rho(s, tx), rho(s, ty));
-    let (pmax, pmin) = (px.max(py), px.min(py));
-    let n = probe_count(s, pmax, pmin);
-    if n == 1 {
-        return isotropic(t, chain, s, u, v, lambda(s, pmax));
+    Probes::aniso(chain, s, dx, dy).at(t, (u, v))
+}
+
+/// The lookups an isotropic or anisotropic footprint makes, worked out from
+/// the derivatives before any texel is read (a batch works out several
+/// queries' before reading, so that no read waits on its log2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Probes {
+    pub plan: Plan,
+    /// The longer derivative, and the number of probes along it (1: one lookup at the centre).
+    pub axis: [f32; 2],
+    pub n: usize,
+}
+
+impl Probes {
+    /// [`isotropic`] at lambda of the longer rho.
+    #[inline(always)]
+    pub fn isotropic(chain: &Chain, s: &Sampler, dx: [f32; 2], dy: [f32; 2]) -> Probes {
+        let l = lambda(s, rho(s, texels(chain, dx)).max(rho(s, texels(chain, dy))));
+        Probes { plan: Plan::new(s, chain, l), axis: [0.0; 2], n: 1 }
     }
-    let plan = Plan::new(s, chain, lambda(s, pmax / n as f32));
-    let axis = if px >= py { dx } else { dy };
-    let sum = t.probe_line(&plan, (u, v), axis, n);
-    let k = 1.0 / n as f32;
-    sum.map(|x| x * k)
+
+    /// [`aniso`]'s probes.
+    #[inline(always)]
+    pub fn aniso(chain: &Chain, s: &Sampler, dx: [f32; 2], dy: [f32; 2]) -> Probes {
+        let (tx, ty) = (texels(chain, dx), texels(chain, dy));
+        let (px, py) = (rho(s, tx), rho(s, ty));
+        let (pmax, pmin) = (px.max(py), px.min(py));
+        let n = probe_count(s, pmax, pmin);
+        if n == 1 {
+            return Probes { plan: Plan::new(s, chain, lambda(s, pmax)), axis: [0.0; 2], n };
+        }
+        let plan = Plan::new(s, chain, lambda(s, pmax / n as f32));
+        Probes { plan, axis: if px >= py { dx } else { dy }, n }
+    }
+
+    /// The lookups at (u, v), averaged.
+    #[inline(always)]
+    pub fn at<T: Texels>(&self, t: &T, (u, v): (f32, f32)) -> [f32; 4] {
+        if self.n == 1 {
+            return self.plan.at(t, u, v);
+        }
+        let sum = t.probe_line(&self.plan, (u, v), self.axis, self.n);
+        let k = 1.0 / self.n as f32;
+        sum.map(|x| x * k)
+    }
 }
 
 /// N = min(ceil(Pmax / Pmin), floor(max_anisotropy)), 1 when nothing is minified.

@@ -1,7 +1,7 @@
 //! Lookups: a [`SampledTexture`] bound to a [`Sampler`], checked once,
 //! taking coordinates and their screen derivatives.
 
-use super::footprint::{self, Chain, Plan, Texels};
+use super::footprint::{self, Chain, Plan, Probes, Texels};
 use super::kernels::{self, Addressed, AnyAxis, Axis, Block, Chosen, ClampAxis, Kernels, Levels, View, WrapAxis};
 use super::state::{Filter, Footprint, MipMode, Sampler};
 use super::texture::{Kind, Level, SampledTexture};
@@ -274,6 +274,23 @@ fn run<U: Axis, V: Axis, K: Kernels>(
 ) {
     let s = l.sampler;
     let texels = PlaneTexels::new(l.texture, address, l.border, kernels, queries.len() >= 8);
+    if matches!(s.footprint, Footprint::Isotropic | Footprint::Aniso) {
+        // in chunks: every query's levels and probes first, then the reads, which wait on no log2
+        const CHUNK: usize = 16;
+        let mut probes = [None; CHUNK];
+        for (qs, os) in queries.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            for (q, p) in qs.iter().zip(&mut probes) {
+                *p = prepare::<U, V, K>(l, &texels, q);
+            }
+            for (o, p) in os.iter_mut().zip(&probes) {
+                *o = match p {
+                    Some((uv, probes)) => probes.at(&texels, *uv),
+                    None => l.border,
+                };
+            }
+        }
+        return;
+    }
     for (q, o) in queries.iter().zip(out) {
         let Query { uv, duv_dx, duv_dy } = *q;
         l.stats.samples += 1;
@@ -290,6 +307,37 @@ fn run<U: Axis, V: Axis, K: Kernels>(
         let v = reduce(uv[1], s.address_v, reach);
         *o = filter(&texels, &l.chain, &s, (u, v), duv_dx, duv_dy);
     }
+}
+
+/// [`filter`]'s isotropic and anisotropic footprints up to the texel reads:
+/// the reduced coordinates and the probes (none for a non-finite query, counted).
+#[inline(always)]
+fn prepare<U: Axis, V: Axis, K: Kernels>(
+    l: &mut Lookup<'_>,
+    t: &PlaneTexels<'_, U, V, K>,
+    q: &Query,
+) -> Option<((f32, f32), Probes)> {
+    let Query { uv, duv_dx, duv_dy } = *q;
+    let s = &l.sampler;
+    l.stats.samples += 1;
+    if !(uv[0].is_finite() && uv[1].is_finite() && finite2(duv_dx) && finite2(duv_dy)) {
+        l.stats.nonfinite += 1;
+        return None;
+    }
+    let reach = 2.0
+        + 4.0
+            * f64::from(s.max_anisotropy)
+            * f64::from(duv_dx[0].abs().max(duv_dx[1].abs()) + duv_dy[0].abs().max(duv_dy[1].abs()));
+    let u = t.address_u.reduce::<K>(uv[0], reach) as f32;
+    let v = t.address_v.reduce::<K>(uv[1], reach) as f32;
+    let probes = match s.footprint {
+        Footprint::Isotropic if s.mip == MipMode::None && s.mag == s.min => {
+            Probes { plan: Plan::new(s, &l.chain, 0.0), axis: [0.0; 2], n: 1 }
+        }
+        Footprint::Isotropic => Probes::isotropic(&l.chain, s, duv_dx, duv_dy),
+        _ => Probes::aniso(&l.chain, s, duv_dx, duv_dy),
+    };
+    Some(((u, v), probes))
 }
 
 /// The sampler's footprint filter at (u, v) with derivatives (dx, dy), normalized units.

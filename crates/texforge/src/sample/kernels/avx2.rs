@@ -15,6 +15,13 @@ pub(super) fn floor(x: f32) -> f32 {
     x.floor()
 }
 
+/// `floor64`: `roundsd`.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) fn floor64(x: f64) -> f64 {
+    x.floor()
+}
+
 /// `portable::weigh`: the weights in scalar code (the same expressions), the products and sums in lanes.
 #[target_feature(enable = "avx2")]
 #[inline]

@@ -19,12 +19,11 @@ pub(crate) type Texel = [f32; 4];
 #[inline(always)]
 pub(crate) fn floor(x: f32) -> f32 {
     // |x| >= 2^23 is integral already (or infinite, or NaN)
-    if x.abs() < 8_388_608.0 {
-        let t = (x as i32 as f32).copysign(x);
-        if t > x { t - 1.0 } else { t }
-    } else {
-        x
-    }
+    // |x| >= 2^23 is integral already (or infinite, or NaN); below, truncation stepped down
+    // where it rounded up (selects, not branches: the sign of x is anyone's guess)
+    let t = (x as i32 as f32).copysign(x);
+    let f = t - if t > x { 1.0 } else { 0.0 };
+    if x.abs() < 8_388_608.0 { f } else { x }
 }
 
 /// `x.ceil()`, exactly: ceil(x) = -floor(-x), signed zeros included.
@@ -36,12 +35,9 @@ pub(crate) fn ceil(x: f32) -> f32 {
 /// `x.floor()` of an f64, exactly.
 #[inline(always)]
 pub(crate) fn floor64(x: f64) -> f64 {
-    if x.abs() < 4_503_599_627_370_496.0 {
-        let t = (x as i64 as f64).copysign(x);
-        if t > x { t - 1.0 } else { t }
-    } else {
-        x
-    }
+    let t = (x as i64 as f64).copysign(x);
+    let f = t - if t > x { 1.0 } else { 0.0 };
+    if x.abs() < 4_503_599_627_370_496.0 { f } else { x }
 }
 
 /// One level of a 2-D texture: `w x h` texels, row-major, row 0 at the top.
@@ -57,6 +53,8 @@ pub(crate) struct View<'a> {
 pub(crate) trait Axis: Copy {
     /// The texel index `i` reads on an axis of `n` texels; `None`: the border colour.
     fn map(self, i: i64, n: u32) -> Option<usize>;
+    /// `lookup::reduce`: the coordinate less whole periods.
+    fn reduce<K: Kernels>(self, t: f64, reach: f64) -> f64;
 }
 
 /// `Address::Wrap`.
@@ -73,7 +71,20 @@ impl Axis for WrapAxis {
     #[inline(always)]
     fn map(self, i: i64, n: u32) -> Option<usize> {
         let n = i64::from(n);
-        Some(if (0..n).contains(&i) { i } else { i.rem_euclid(n) } as usize)
+        // one period out (a block across the edge) without a division
+        Some(if (0..n).contains(&i) {
+            i
+        } else if (-n..0).contains(&i) {
+            i + n
+        } else if (n..2 * n).contains(&i) {
+            i - n
+        } else {
+            i.rem_euclid(n)
+        } as usize)
+    }
+    #[inline(always)]
+    fn reduce<K: Kernels>(self, t: f64, _: f64) -> f64 {
+        t - K::floor64(t)
     }
 }
 
@@ -82,12 +93,24 @@ impl Axis for ClampAxis {
     fn map(self, i: i64, n: u32) -> Option<usize> {
         Some(i.clamp(0, i64::from(n) - 1) as usize)
     }
+    #[inline(always)]
+    fn reduce<K: Kernels>(self, t: f64, reach: f64) -> f64 {
+        t.clamp(-reach, 1.0 + reach)
+    }
 }
 
 impl Axis for AnyAxis {
     #[inline(always)]
     fn map(self, i: i64, n: u32) -> Option<usize> {
         self.0.map(i, n as usize)
+    }
+    #[inline(always)]
+    fn reduce<K: Kernels>(self, t: f64, reach: f64) -> f64 {
+        match self.0 {
+            Address::Wrap => t - K::floor64(t),
+            Address::Mirror => t - 2.0 * K::floor64(0.5 * t),
+            Address::Clamp | Address::Border(_) => t.clamp(-reach, 1.0 + reach),
+        }
     }
 }
 
@@ -124,8 +147,15 @@ impl<U: Axis, V: Axis> Addressed<'_, U, V> {
                 return Block::Inside(r0, r1);
             }
         }
+        // each column and row mapped once
         let (x1, y1) = (x0.saturating_add(1), y0.saturating_add(1));
-        Block::Edge([self.texel(x0, y0), self.texel(x1, y0)], [self.texel(x0, y1), self.texel(x1, y1)])
+        let (xa, xb) = (self.u.map(x0, l.w), self.u.map(x1, l.w));
+        let (ya, yb) = (self.v.map(y0, l.h), self.v.map(y1, l.h));
+        let at = |x: Option<usize>, y: Option<usize>| match (x, y) {
+            (Some(x), Some(y)) => l.texels[y * l.w as usize + x],
+            _ => *self.border,
+        };
+        Block::Edge([at(xa, ya), at(xb, ya)], [at(xa, yb), at(xb, yb)])
     }
 }
 
@@ -148,6 +178,8 @@ pub(crate) struct Levels<'a, U, V> {
 pub(crate) trait Kernels: Copy {
     /// [`floor`] (SSE4.1's `roundss` where the extension has it).
     fn floor(x: f32) -> f32;
+    /// [`floor64`] (`roundsd` where the extension has it).
+    fn floor64(x: f64) -> f64;
 
     /// Vulkan's bilinear weights for fractions (a, b) applied to the block
     /// in its order: (1-a)(1-b) t00 + a(1-b) t10 + (1-a)b t01 + ab t11 (`footprint::lerp2`).
@@ -166,6 +198,10 @@ impl Kernels for Portable {
     #[inline(always)]
     fn floor(x: f32) -> f32 {
         floor(x)
+    }
+    #[inline(always)]
+    fn floor64(x: f64) -> f64 {
+        floor64(x)
     }
     #[inline(always)]
     fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel {
@@ -188,6 +224,11 @@ impl Kernels for Avx2 {
     fn floor(x: f32) -> f32 {
         // SAFETY: an `Avx2` exists only where the CPU has AVX2 (`kernels`).
         unsafe { avx2::floor(x) }
+    }
+    #[inline(always)]
+    fn floor64(x: f64) -> f64 {
+        // SAFETY: as above.
+        unsafe { avx2::floor64(x) }
     }
     #[inline(always)]
     fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel {

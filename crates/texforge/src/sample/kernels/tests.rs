@@ -147,6 +147,9 @@ against_portable!(
     let xs: Vec<f32> = floor_cases().into_iter().filter(|x| !x.is_nan()).collect();
     assert!(same(&floor_of::<Avx2>(&xs), &floor_of::<Portable>(&xs)));
     assert!(Avx2::floor(f32::NAN).is_nan() && Portable::floor(f32::NAN).is_nan());
+    for d in xs.iter().map(|&x| f64::from(x) * 1.000_000_1).chain([4_503_599_627_370_495.5, -0.0, 9.3e18, -9.3e18]) {
+        assert_eq!(Avx2::floor64(d).to_bits(), Portable::floor64(d).to_bits(), "{d:e}");
+    }
     let cases = weigh_cases();
     assert!(same(&weigh_of::<Avx2>(&cases), &weigh_of::<Portable>(&cases)));
 })
