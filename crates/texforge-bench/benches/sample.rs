@@ -1,5 +1,6 @@
-//! `cargo bench --bench sample [-- --quick]`: lookups per second of the
-//! 2-D sampler on a receding ground plane (a camera 1 unit above an
+//! `cargo bench -p texforge-bench --bench sample [-- --quick] [--only FILTER]
+//! [--size N] [--cpu portable|avx2]`: lookups per second of the 2-D sampler
+//! on a receding ground plane (a camera 1 unit above an
 //! infinite textured plane, looking 15 degrees down, the horizon inside the
 //! frame): per-pixel uv and derivatives, precomputed, so that only
 //! `Lookup::sample_many` is timed. One thread, best of several runs, for
@@ -91,6 +92,12 @@ fn main() {
     // `--only NAME`: one filter (for a profiler)
     let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).cloned();
     let (n, w, h, reps) = if quick { (256, 320, 180, 2) } else { (1024, 1280, 720, 5) };
+    // `--size N`: an N x N texture instead
+    let n = args
+        .iter()
+        .position(|a| a == "--size")
+        .and_then(|k| args.get(k + 1))
+        .map_or(n, |s| s.parse().expect("--size N"));
     let image = texture_image(n);
     let opts = MipOptions::for_image(&image);
     let mips = SampledTexture::with_mips(&image, &opts).expect("mip chain");
@@ -113,7 +120,9 @@ fn main() {
         ("aniso 8", Sampler::aniso(8.0), &mips),
         ("aniso 16", Sampler::aniso(16.0), &mips),
     ];
-    for cpu in CpuExtensions::supported() {
+    // `--cpu NAME`: one extension
+    let one_cpu = args.iter().position(|a| a == "--cpu").and_then(|k| args.get(k + 1)).cloned();
+    for cpu in CpuExtensions::supported().into_iter().filter(|c| one_cpu.as_ref().is_none_or(|n| n == c.name())) {
         let mut trilinear = None;
         for (name, sampler, texture) in &filters {
             if only.as_ref().is_some_and(|o| o != name) {
