@@ -16,15 +16,13 @@ pub(crate) trait Texels {
     fn size(&self, level: Level) -> (u32, u32);
     /// Texel (x, y) of `level`.
     fn texel(&self, level: Level, x: i64, y: i64) -> [f32; 4];
-    /// The 2 x 2 block at (x0, y0): `[t(x0, y0), t(x0 + 1, y0), t(x0, y0 + 1), t(x0 + 1, y0 + 1)]`.
+    /// The 2 x 2 block at (x0, y0): `[t(x0, y0), t(x0 + 1, y0), t(x0, y0 + 1), t(x0 + 1, y0 + 1)]`
+    /// (+ 1 saturating).
     #[inline]
     fn quad(&self, level: Level, x0: i64, y0: i64) -> [[f32; 4]; 4] {
-        [
-            self.texel(level, x0, y0),
-            self.texel(level, x0 + 1, y0),
-            self.texel(level, x0, y0 + 1),
-            self.texel(level, x0 + 1, y0 + 1),
-        ]
+        // (saturating: an index from a coordinate past i64's range is i64::MAX, and its neighbour too)
+        let (x1, y1) = (x0.saturating_add(1), y0.saturating_add(1));
+        [self.texel(level, x0, y0), self.texel(level, x1, y0), self.texel(level, x0, y1), self.texel(level, x1, y1)]
     }
     /// One probe of `level`: [`probe`], which a source with a faster path overrides (bit for bit).
     #[inline]

@@ -304,3 +304,26 @@ fn exact_rho_is_hypotf() {
         assert_eq!(got.to_bits(), d[0].hypot(d[1]).to_bits(), "{d:?}");
     }
 }
+
+/// A coordinate so far out that its texel index saturates at `i64::MAX` (clamp, derivatives near
+/// f32's range): the block's second column is the last texel too, not a wrapped-around `i64::MIN`
+/// (the left edge) or an overflow panic. Fast path and generic definition alike.
+#[test]
+fn saturated_indices_read_the_clamped_edge() {
+    // left column 0, right column 1
+    let image = Image::from_fn(4, 4, 1, |x, _, _| if x == 3 { 1.0 } else { 0.0 });
+    let texture = SampledTexture::with_mips(&image, &MipOptions::for_image(&image)).expect("mips");
+    let q = Query { uv: [1e30, 0.5], duv_dx: [1e37, 0.0], duv_dy: [0.0, 1e37] };
+    for sampler in [Sampler::bilinear(), Sampler::trilinear(), Sampler::aniso(4.0)] {
+        let sampler = sampler.with_address(Address::Clamp);
+        for cpu in CpuExtensions::supported() {
+            let mut l = texture.lookup(&Sampler { cpu, ..sampler }).expect("lookup");
+            let got = l.sample(q.uv, q.duv_dx, q.duv_dy);
+            let want = plain_sample(&l, &q);
+            let last = texture.plane(Level::mip(texture.mip_levels() - 1), 0).texels[0];
+            let edge = if sampler.mip == super::super::MipMode::None { [1.0, 1.0, 1.0, 1.0] } else { last };
+            assert!(same(&got, &want), "{} {sampler:?}: {got:?} != {want:?}", cpu.name());
+            assert_eq!(got, edge, "{} {sampler:?}", cpu.name());
+        }
+    }
+}
