@@ -58,10 +58,12 @@ fn floor_ceil_are_the_standard_ones_bit_for_bit() {
 }
 
 /// The wide floor against the portable one.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn floor_of<K: Kernels>(xs: &[f32]) -> Vec<f32> {
     xs.iter().map(|&x| K::floor(x)).collect()
 }
 
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn weigh_of<K: Kernels>(cases: &[([Texel; 4], f32, f32)]) -> Vec<f32> {
     cases.iter().flat_map(|(t, a, b)| K::weigh(&[t[0], t[1]], &[t[2], t[3]], *a, *b)).collect()
 }
@@ -99,6 +101,7 @@ fn portable_weigh_is_lerp2() {
 }
 
 /// A `w x h` level of random texels.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn level(w: u32, h: u32, seed: u64) -> Vec<Texel> {
     let mut rng = Rng(seed);
     (0..w * h).map(|_| std::array::from_fn(|_| rng.range(-0.5, 1.5) as f32)).collect()
@@ -106,6 +109,7 @@ fn level(w: u32, h: u32, seed: u64) -> Vec<Texel> {
 
 /// `K::line` over both levels (blended by `delta`, or the finer alone) for probe counts 1..=19
 /// and lines short and long (past the level's edges many times over).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn lines_of<K: Kernels, U: Axis, V: Axis>(u: U, v: V) -> Vec<f32> {
     let (fine, coarse) = (level(13, 7, 1), level(7, 4, 2));
     let border = [0.25, 0.5, 0.75, 1.0];
