@@ -74,7 +74,8 @@ pub(crate) fn probe<T: Texels + ?Sized>(t: &T, level: Level, filter: Filter, u: 
     match filter {
         Filter::Nearest => t.texel(level, floor(x) as i64, floor(y) as i64),
         Filter::Linear => {
-            let (x, y) = (x - 0.5, y - 0.5);
+            // (finite: a coordinate whose texel position overflows to infinity has fraction 0, not inf - inf)
+            let (x, y) = ((x - 0.5).clamp(-f32::MAX, f32::MAX), (y - 0.5).clamp(-f32::MAX, f32::MAX));
             let (x0, y0) = (floor(x), floor(y));
             lerp2(&t.quad(level, x0 as i64, y0 as i64), x - x0, y - y0)
         }

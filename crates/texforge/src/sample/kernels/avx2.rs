@@ -70,6 +70,10 @@ impl Lanes {
         let half = _mm256_set1_ps(0.5);
         let x = _mm256_sub_ps(_mm256_mul_ps(pu, _mm256_set1_ps(t.level.w as f32)), half);
         let y = _mm256_sub_ps(_mm256_mul_ps(pv, _mm256_set1_ps(t.level.h as f32)), half);
+        // `clamp(-f32::MAX, f32::MAX)` (no NaN here: the same result)
+        let (lo, hi) = (_mm256_set1_ps(-f32::MAX), _mm256_set1_ps(f32::MAX));
+        let x = _mm256_min_ps(_mm256_max_ps(x, lo), hi);
+        let y = _mm256_min_ps(_mm256_max_ps(y, lo), hi);
         let (x0, y0) = (_mm256_floor_ps(x), _mm256_floor_ps(y));
         let (a, b) = (_mm256_sub_ps(x, x0), _mm256_sub_ps(y, y0));
         let one = _mm256_set1_ps(1.0);

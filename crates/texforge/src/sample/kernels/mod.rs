@@ -270,7 +270,7 @@ pub(crate) fn nearest<U: Axis, V: Axis, K: Kernels>(t: &Addressed<'_, U, V>, u: 
 #[inline(always)]
 pub(crate) fn bilinear<U: Axis, V: Axis, K: Kernels>(t: &Addressed<'_, U, V>, u: f32, v: f32) -> Texel {
     let (x, y) = (u * t.level.w as f32, v * t.level.h as f32);
-    let (x, y) = (x - 0.5, y - 0.5);
+    let (x, y) = ((x - 0.5).clamp(-f32::MAX, f32::MAX), (y - 0.5).clamp(-f32::MAX, f32::MAX));
     let (x0, y0) = (K::floor(x), K::floor(y));
     match t.block(x0 as i64, y0 as i64) {
         Block::Inside(r0, r1) => K::weigh(r0, r1, x - x0, y - y0),

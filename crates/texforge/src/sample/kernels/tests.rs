@@ -318,9 +318,11 @@ fn saturated_indices_read_the_clamped_edge() {
     let image = Image::from_fn(4, 4, 1, |x, _, _| if x == 3 { 1.0 } else { 0.0 });
     let texture = SampledTexture::with_mips(&image, &MipOptions::for_image(&image)).expect("mips");
     let q = Query { uv: [1e30, 0.5], duv_dx: [1e37, 0.0], duv_dy: [0.0, 1e37] };
+    // u w overflows to infinity: the fraction is 0 there (it was inf - inf, NaN)
+    let inf = Query { uv: [1e38, 0.5], duv_dx: [3e37, 0.0], duv_dy: [0.0, 3e37] };
     for sampler in [Sampler::bilinear(), Sampler::trilinear(), Sampler::aniso(4.0)] {
         let sampler = sampler.with_address(Address::Clamp);
-        for cpu in CpuExtensions::supported() {
+        for (cpu, q) in CpuExtensions::supported().into_iter().flat_map(|c| [(c, q), (c, inf)]) {
             let mut l = texture.lookup(&Sampler { cpu, ..sampler }).expect("lookup");
             let got = l.sample(q.uv, q.duv_dx, q.duv_dy);
             let want = plain_sample(&l, &q);
