@@ -471,8 +471,12 @@ fn border_colour_enters_as_its_weight_outside_the_image() {
     let img = Image::from_fn(w, h, 3, |_, _, k| c[k]);
     let border = Border::Rgba([1.0, 0.0, 0.5, 1.0]);
     for kernel in [Kernel::Tent, KAISER_DEFAULT] {
-        let o =
-            MipOptions { kernel, address_u: Address::Border(border), address_v: Address::Clamp, ..Default::default() };
+        let o = MipOptions {
+            kernel,
+            address_u: Address::Border(border),
+            address_v: Address::Clamp,
+            ..Default::default()
+        };
         let chain = mip::build_mip_chain(&img, &o).unwrap();
         let level = &chain[1];
         let inside: Vec<f64> = Polyphase::weights_f64(&kernel, w as usize, level.width() as usize)
