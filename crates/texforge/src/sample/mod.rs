@@ -31,6 +31,7 @@
 mod cube;
 mod direction;
 mod footprint;
+mod kernels;
 mod lookup;
 mod panorama;
 mod state;
