@@ -25,7 +25,7 @@
 //! - [`filter`]: resampling kernels, address modes, polyphase weights
 //! - [`mip`]: gamma-correct mip chains and rip levels, coverage, normal-map chains, the 8-bit sRGB fast path
 //! - [`normal`]: height maps to tangent-space normal maps and back
-//! - [`env`]: environment maps: cube faces, nets, lat-long, Blinn-Newell and sphere maps, conversions, cube mips, SH
+//! - [`env`](mod@env): environment maps: cube faces, nets, lat-long, Blinn-Newell and sphere maps, conversions, cube mips, SH
 //! - [`mesh`]: static meshes from OBJ and glTF, light-map UVs, materials
 //! - [`lightmap`]: light-map baking: scene, BVH ray tracing, integrators, dilation, seams
 //! - [`error`]: [`Error`], sorted by cause, with the file it is about only where a file was opened

@@ -193,7 +193,7 @@ pub fn to_net(cube: &CubeMap, net: Net) -> Image {
 /// cell), so a net of another arrangement is refused rather than misread.
 ///
 /// # Errors
-/// [`Error::InvalidInput`](crate::Error::InvalidInput) when the image's size does not fit the net or a blank cell is not blank.
+/// [`Error::InvalidInput`] when the image's size does not fit the net or a blank cell is not blank.
 pub fn from_net(image: &Image, net: Net) -> Result<CubeMap> {
     let (cols, rows) = net.cells();
     let n = net.face_size(image.width(), image.height()).ok_or_else(|| {

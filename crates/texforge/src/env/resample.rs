@@ -31,7 +31,7 @@ pub enum Sampling {
     /// by about a source texel.
     Footprint { scale: f32, max: u32 },
     /// The footprint integral of the source's limited piecewise-linear
-    /// reconstruction (see [`super::linear`]): one box up to an extent of 2
+    /// reconstruction (see `env::linear`): one box up to an extent of 2
     /// source texels, else ceil(scale x extent) boxes per axis (at most
     /// `max`), each integrated exactly over the source texels it overlaps.
     /// Sharper than `Footprint` (below bilinear point sampling's RMS error
@@ -41,7 +41,7 @@ pub enum Sampling {
     Linear { scale: f32, max: u32 },
     /// The default: the exact integral of the source's reconstruction over
     /// each footprint polygon cut along the source texels' edges (see
-    /// [`super::remap`]), from lat-long, Blinn-Newell and cube sources to
+    /// `env::remap`), from lat-long, Blinn-Newell and cube sources to
     /// cube and panorama targets; `Linear` (with the same `scale` and `max`)
     /// for sphere map targets and footprints at a panorama's poles,
     /// `Footprint` for sphere map sources.

@@ -143,7 +143,7 @@ pub struct Polyphase {
     pub centre: Vec<u32>,
     /// Per output: the sum of the weights of taps inside the image.
     pub base: Vec<f32>,
-    /// Per output: its taps read consecutive texels (index[k + 1] = index[k] + 1),
+    /// Per output: its taps read consecutive texels (`index[k + 1] = index[k] + 1`),
     /// as everywhere but where an address mode folds an edge.
     pub run: Vec<bool>,
     /// Every output has the same weights (one phase: ratio 2, say).
@@ -152,7 +152,7 @@ pub struct Polyphase {
 
 impl Polyphase {
     /// The f64 weights before rounding to f32, as (first source index before
-    /// addressing, weights): output j reads source `start + k` with weight w[k].
+    /// addressing, weights): output j reads source `start + k` with weight `w[k]`.
     #[must_use]
     pub fn weights_f64(kernel: &Kernel, src_len: usize, dst_len: usize) -> Vec<(i64, Vec<f64>)> {
         assert!(src_len > 0 && dst_len > 0);

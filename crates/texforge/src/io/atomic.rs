@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 /// Check the target's folder exists, so the error names the real problem.
 ///
 /// # Errors
-/// [`Error::InvalidInput`](crate::Error::InvalidInput) about `path` when its folder does not exist or is not a folder.
+/// [`Error::InvalidInput`] about `path` when its folder does not exist or is not a folder.
 pub fn check_parent(path: &Path) -> Result<()> {
     let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !parent.is_dir() {
@@ -90,7 +90,7 @@ impl OutputSet {
     /// at all.
     ///
     /// # Errors
-    /// [`Error::Io`](crate::Error::Io) about the file whose rename failed (the earlier renames are undone).
+    /// [`Error::Io`] about the file whose rename failed (the earlier renames are undone).
     pub fn commit(mut self) -> Result<()> {
         let staged = self.take();
         let mut backups: Vec<Option<PathBuf>> = Vec::with_capacity(staged.len());
@@ -148,7 +148,7 @@ impl Drop for OutputSet {
 /// Write `bytes` to `path` atomically.
 ///
 /// # Errors
-/// [`Error::Io`](crate::Error::Io) about `path` when the temporary file cannot be written or renamed.
+/// [`Error::Io`] about `path` when the temporary file cannot be written or renamed.
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
     write_with(path, |tmp| std::fs::write(tmp, bytes).map_err(|e| Error::Io(e).at(path)))
 }

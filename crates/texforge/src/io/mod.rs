@@ -2,14 +2,14 @@
 //! [`Image`]s and encoded here again; nothing else in the crate touches bytes.
 //!
 //! - `reader`: [`Reader`] on any `BufRead + Seek`, [`read`] (a file), [`read_bytes`] (memory)
-//! - `writer`: [`encode`] / [`write_to`] by the [`Encoding`] alone, [`write`] (a file, atomically)
+//! - `writer`: [`encode`] / [`write_to`] by the [`Encoding`] alone, [`write`](fn@write) (a file, atomically)
 //! - `common`: PNG, JPEG, TGA, Radiance HDR through the `image` and `png` crates
 //! - `exr`: OpenEXR through `exr` (single, mip and rip levels)
 //! - `ktx2`: KTX 2.0, read with the `ktx2` crate, written by us on its types
 //! - `atomic`: write to a temporary file beside the target, then rename ([`OutputSet`] for several)
 //!
 //! The decoders and encoders work on memory and name no file; [`read`] and
-//! [`write`] wrap their errors in [`Error::At`] with the path.
+//! [`write`](fn@write) wrap their errors in [`Error::At`] with the path.
 
 pub(crate) mod atomic;
 mod common;
@@ -58,7 +58,7 @@ impl FileFormat {
     /// The format named by the path's extension (case-insensitive).
     ///
     /// # Errors
-    /// [`Error::Unsupported`](crate::Error::Unsupported) about `path` for an extension texforge does not know.
+    /// [`Error::Unsupported`] about `path` for an extension texforge does not know.
     pub fn from_path(path: &Path) -> Result<Self> {
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         Ok(match ext.as_deref() {
@@ -136,7 +136,7 @@ impl Limits {
     /// is the decoded f32 size of everything the file holds.
     ///
     /// # Errors
-    /// [`Error::Limits`](crate::Error::Limits) naming the limit exceeded; [`Error::InvalidInput`](crate::Error::InvalidInput) for a zero size.
+    /// [`Error::Limits`] naming the limit exceeded; [`Error::InvalidInput`] for a zero size.
     pub fn check(&self, w: u64, h: u64, total_bytes: u64) -> Result<()> {
         if w == 0 || h == 0 {
             return Err(Error::invalid(format!("image is {w}x{h}: zero-sized images hold no texels")));
@@ -267,7 +267,7 @@ pub enum Encoding {
 impl Encoding {
     /// The default encoding for an image written to `format`, from what the
     /// source stored, so that no bit is dropped without `--format`: KTX2 see
-    /// [`ktx2::default_format`]; PNG 16-bit for 16-bit, float and linear-colour
+    /// `ktx2::default_format`; PNG 16-bit for 16-bit, float and linear-colour
     /// sources (which 8-bit sRGB codes would merge), else 8-bit; OpenEXR float
     /// for 32-bit float and 16-bit integer sources (half holds 11 bits), else half.
     #[must_use]
@@ -375,8 +375,8 @@ impl Encoding {
     /// EXR `half` / `float`, KTX2 any [`PixelFormat`] name.
     ///
     /// # Errors
-    /// [`Error::Parameter`](crate::Error::Parameter) `format` naming the encodings
-    /// `format` takes; [`Error::Unsupported`](crate::Error::Unsupported) for a format texforge does not write.
+    /// [`Error::Parameter`] `format` naming the encodings
+    /// `format` takes; [`Error::Unsupported`] for a format texforge does not write.
     pub fn parse(name: &str, format: FileFormat) -> Result<Self> {
         let refuse = |takes: String| Err(crate::Error::parameter("format", takes, format!("'{name}'")));
         let lower = name.to_ascii_lowercase();

@@ -69,7 +69,7 @@ pub fn write(path: impl AsRef<Path>, texture: &Texture, encoding: Encoding) -> R
     write_with_metadata(path.as_ref(), texture, encoding, &[])
 }
 
-/// [`write`], with (key, value) text metadata (see [`write_to_with_metadata`]).
+/// [`write`](fn@write), with (key, value) text metadata (see [`write_to_with_metadata`]).
 ///
 /// # Errors
 /// [`Error::Unsupported`] when the extension of `path` names another format

@@ -30,7 +30,7 @@ pub struct TextureRef {
     pub wrap: [Wrap; 2],
     /// Nearest texel instead of bilinear.
     pub nearest: bool,
-    /// KHR_texture_transform as uv' = m[0] u + m[1] v + m[2] (identity without it).
+    /// KHR_texture_transform as `uv' = m[0] u + m[1] v + m[2]` (identity without it).
     pub transform: [Vec2; 3],
 }
 

@@ -70,7 +70,7 @@ fn weld(mesh: &Mesh) -> Welded {
 /// top-left, v down), the light map's too.
 ///
 /// # Errors
-/// [`Error::Io`](crate::Error::Io) about `path` when the file cannot be written; [`Error::Encode`](crate::Error::Encode) when it would exceed a .glb's 4 GiB.
+/// [`Error::Io`] about `path` when the file cannot be written; [`Error::Encode`] when it would exceed a .glb's 4 GiB.
 pub fn write_glb(path: &Path, mesh: &Mesh) -> Result<Written> {
     let w = weld(mesh);
     let mut bin: Vec<u8> = vec![];
@@ -166,7 +166,7 @@ pub fn write_glb(path: &Path, mesh: &Mesh) -> Result<Written> {
 /// not written (OBJ holds one set). Floats print in shortest round-trip form.
 ///
 /// # Errors
-/// [`Error::Io`](crate::Error::Io) about `path` when the file cannot be written.
+/// [`Error::Io`] about `path` when the file cannot be written.
 pub fn write_obj(path: &Path, mesh: &Mesh) -> Result<Written> {
     let w = weld(mesh);
     let mut s = format!("# {}: light-map UVs as vt (texforge lightmap --unwrap)\no {}\n", mesh.name, mesh.name);

@@ -385,7 +385,7 @@ pub struct NormalLevel {
 /// both modes: the spread is that of the finest normals).
 ///
 /// # Errors
-/// [`Error::Parameter`](crate::Error::Parameter) from [`NormalParams::check`], or a mip-chain error.
+/// [`Error::Parameter`] from [`NormalParams::check`], or a mip-chain error.
 pub fn normal_mips(
     height: &Image,
     p: &NormalParams,

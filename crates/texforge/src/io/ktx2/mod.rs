@@ -4,7 +4,7 @@
 //! File layout written (KTX 2.0 specification, section 3): the 80-byte header,
 //! the level index (24 bytes a level), the Data Format Descriptor (its u32
 //! total size, then one Basic block from the crate's builder), the key/value
-//! data (`KTXorientation` = "rd", `KTXwriter` = "texforge <version>", sorted by
+//! data (`KTXorientation` = "rd", `KTXwriter` = "texforge `<version>`", sorted by
 //! key, NUL-terminated values, each entry padded to 4), no supercompression
 //! global data, then the levels smallest first, each starting at a multiple of
 //! lcm(texel block size, 4), zero padding between. Inside a level: layer, face,
