@@ -291,3 +291,36 @@ fn bad_inputs_are_refused_by_name() {
     assert_fails(&["mip", &d("missing.png"), "-o", &d("m.ktx2")], 1, "missing.png", "");
     assert_eq!(files_in(dir.path()), before, "no output left behind");
 }
+
+// --border-color reaches the library: the EXR chain equals the library's with
+// that colour (every float bit), and differs from the transparent-black one
+// (the border enters where the kernel reaches past the edge). A bad colour is
+// refused as a bad argument.
+#[test]
+fn border_colour_reaches_the_library() {
+    use texforge::filter::Border;
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.exr");
+    let img = Image::from_fn(21, 10, 3, |x, y, c| ((x * 3 + y * 5 + c as u32) % 7) as f32 / 7.0);
+    io::write(&input, &Texture::single(img.clone()), Encoding::Exr { half: false }).unwrap();
+    let out = dir.path().join("o.exr");
+    let args = ["mip", p(&input), "-o", p(&out), "--address", "border", "--border-color", "0.25,1,0.5,1"];
+    let (code, _, err) = texforge(&args);
+    assert_eq!(code, 0, "{err}");
+    let with = |b: Border| {
+        let o = MipOptions { address_u: Address::Border(b), address_v: Address::Border(b), ..MipOptions::for_image(&img) };
+        mip::build_mip_chain(&img, &o).unwrap()
+    };
+    let want = with(Border::Rgba([0.25, 1.0, 0.5, 1.0]));
+    let got = read(&out);
+    let Levels::Mip(levels) = &got.levels else { panic!("a mip chain") };
+    assert_eq!(levels.len(), want.len());
+    for (l, (g, w)) in levels.iter().zip(&want).enumerate() {
+        assert_eq!(g[0].data(), w.data(), "level {l}");
+    }
+    assert_ne!(want[1].data(), with(Border::TransparentBlack)[1].data());
+    // clap's own message (with its "try --help" line): exit 2, the flag and the reason named
+    let (code, _, err) = texforge(&["mip", p(&input), "-o", p(&out), "--border-color", "1,2,3"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--border-color") && err.contains("four finite numbers"), "{err}");
+}

@@ -7,7 +7,7 @@ use clap::{Args, ValueEnum};
 
 use super::{CliError, ColorArg, InputArgs, Outputs, usage};
 use texforge::error::{Error, ResultExt};
-use texforge::filter::{Address, Kernel};
+use texforge::filter::{Address, Border, Kernel};
 use texforge::image::{Levels, Semantic, Texture};
 use texforge::io::{self, Encoding, FileFormat};
 use texforge::mip::{self, MipOptions, Source, Toksvig};
@@ -42,17 +42,35 @@ pub enum AddressArg {
     Mirror,
     /// Clamp to the edge texel.
     Clamp,
-    /// Transparent black outside the image.
+    /// A border colour outside the image (--border-color; transparent black by default).
     Border,
 }
 
-impl From<AddressArg> for Address {
-    fn from(a: AddressArg) -> Self {
-        match a {
+/// `--border-color`: Vulkan's three border colours by name, or any linear RGBA.
+fn parse_border(text: &str) -> Result<Border, String> {
+    match text {
+        "transparent-black" => Ok(Border::TransparentBlack),
+        "opaque-black" => Ok(Border::OpaqueBlack),
+        "opaque-white" => Ok(Border::OpaqueWhite),
+        _ => {
+            let v: Vec<f32> = text.split(',').map(|c| c.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| {
+                format!("'{text}' is neither transparent-black, opaque-black, opaque-white nor R,G,B,A (four numbers)")
+            })?;
+            match v[..] {
+                [r, g, b, a] if v.iter().all(|c| c.is_finite()) => Ok(Border::Rgba([r, g, b, a])),
+                _ => Err(format!("'{text}' is not four finite numbers R,G,B,A")),
+            }
+        }
+    }
+}
+
+impl AddressArg {
+    fn with(self, border: Border) -> Address {
+        match self {
             AddressArg::Wrap => Address::Wrap,
             AddressArg::Mirror => Address::Mirror,
             AddressArg::Clamp => Address::Clamp,
-            AddressArg::Border => Address::BORDER,
+            AddressArg::Border => Address::Border(border),
         }
     }
 }
@@ -89,6 +107,10 @@ pub struct MipArgs {
     /// Address mode down (overrides --address).
     #[arg(long, value_enum)]
     pub address_v: Option<AddressArg>,
+    /// What a border axis reads outside the image: transparent-black (default),
+    /// opaque-black, opaque-white, or R,G,B,A in linear light with straight alpha.
+    #[arg(long, value_name = "COLOUR", value_parser = parse_border, default_value = "transparent-black")]
+    pub border_color: Border,
     /// Keep the alpha-test coverage at threshold T (alpha > T) of level 0 at every level.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub coverage: Option<f32>,
@@ -200,8 +222,8 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
             FromArg::Base => Source::Base,
             FromArg::Previous => Source::Previous,
         },
-        address_u: args.address_u.unwrap_or(args.address).into(),
-        address_v: args.address_v.unwrap_or(args.address).into(),
+        address_u: args.address_u.unwrap_or(args.address).with(args.border_color),
+        address_v: args.address_v.unwrap_or(args.address).with(args.border_color),
         max_levels: args.levels,
         min_size: args.min_size.max(1),
         coverage: args.coverage,
