@@ -85,6 +85,8 @@ pub struct SampledTexture {
     rip: Option<(usize, usize)>,
     /// `[level * faces + face]`.
     planes: Vec<Plane>,
+    /// Stored levels per face (`planes.len() / faces`, kept: lookups ask per texel).
+    per_face: usize,
     width: u32,
     height: u32,
 }
@@ -143,8 +145,9 @@ impl SampledTexture {
                 full_chain_len(w, h)
             )));
         }
-        let planes = levels.iter().flatten().map(Plane::of).collect();
-        Ok(SampledTexture { kind, faces, rip, planes, width: w, height: h })
+        let planes: Vec<Plane> = levels.iter().flatten().map(Plane::of).collect();
+        let per_face = planes.len() / faces;
+        Ok(SampledTexture { kind, faces, rip, planes, per_face, width: w, height: h })
     }
 
     /// `image` with the mip chain `opts` builds (a chain made on the fly, when asked for).
@@ -200,7 +203,7 @@ impl SampledTexture {
     pub fn mip_levels(&self) -> usize {
         match self.rip {
             Some((xc, yc)) => xc.max(yc),
-            None => self.planes.len() / self.faces,
+            None => self.per_face,
         }
     }
     /// Rip levels per axis, when the texture has them.
@@ -214,7 +217,7 @@ impl SampledTexture {
     pub(crate) fn plane(&self, level: Level, face: usize) -> &Plane {
         let k = match self.rip {
             Some((xc, yc)) => level.y.min(yc - 1) * xc + level.x.min(xc - 1),
-            None => level.x.max(level.y).min(self.planes.len() / self.faces - 1),
+            None => level.x.max(level.y).min(self.per_face - 1),
         };
         &self.planes[k * self.faces + face]
     }
