@@ -308,7 +308,8 @@ fn border_colour_reaches_the_library() {
     let (code, _, err) = texforge(&args);
     assert_eq!(code, 0, "{err}");
     let with = |b: Border| {
-        let o = MipOptions { address_u: Address::Border(b), address_v: Address::Border(b), ..MipOptions::for_image(&img) };
+        let o =
+            MipOptions { address_u: Address::Border(b), address_v: Address::Border(b), ..MipOptions::for_image(&img) };
         mip::build_mip_chain(&img, &o).unwrap()
     };
     let want = with(Border::Rgba([0.25, 1.0, 0.5, 1.0]));

@@ -652,6 +652,9 @@ fn sampler_check_refuses_bad_states() {
     assert!(["min_lod", "max_lod"].contains(&name(Sampler { min_lod: f32::NAN, ..d })));
     assert_eq!(name(Sampler { max_anisotropy: 0.5, ..d }), "max_anisotropy");
     assert_eq!(name(Sampler { max_anisotropy: f32::NAN, ..d }), "max_anisotropy");
+    // the cap that bounds a lookup's probes: 1024 is taken, beyond is refused
+    assert_eq!(name(Sampler { max_anisotropy: 1e9, ..d }), "max_anisotropy");
+    Sampler { max_anisotropy: 1024.0, ..d }.check().unwrap();
     let bad = Address::Border(Border::Rgba([0.0, f32::NAN, 0.0, 1.0]));
     assert_eq!(name(Sampler { address_u: bad, ..d }), "address_u");
     let bad = Address::Border(Border::Rgba([0.0, 0.0, f32::INFINITY, 1.0]));

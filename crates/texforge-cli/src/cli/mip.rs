@@ -53,9 +53,12 @@ fn parse_border(text: &str) -> Result<Border, String> {
         "opaque-black" => Ok(Border::OpaqueBlack),
         "opaque-white" => Ok(Border::OpaqueWhite),
         _ => {
-            let v: Vec<f32> = text.split(',').map(|c| c.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| {
-                format!("'{text}' is neither transparent-black, opaque-black, opaque-white nor R,G,B,A (four numbers)")
-            })?;
+            let v: Vec<f32> =
+                text.split(',').map(|c| c.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| {
+                    format!(
+                        "'{text}' is neither transparent-black, opaque-black, opaque-white nor R,G,B,A (four numbers)"
+                    )
+                })?;
             match v[..] {
                 [r, g, b, a] if v.iter().all(|c| c.is_finite()) => Ok(Border::Rgba([r, g, b, a])),
                 _ => Err(format!("'{text}' is not four finite numbers R,G,B,A")),

@@ -44,7 +44,7 @@ pub struct Lookup<'a> {
     pub(crate) texture: &'a SampledTexture,
     pub(crate) sampler: Sampler,
     pub(crate) chain: Chain,
-    /// The border colour, premultiplied, per axis (zero where the axis has no border).
+    /// The sampler's one border colour (u's, else v's), premultiplied; zero without a border axis.
     pub(crate) border: [f32; 4],
     pub(crate) stats: Stats,
 }

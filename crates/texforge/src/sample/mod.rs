@@ -39,5 +39,5 @@ mod texture;
 
 pub use crate::filter::{Address, Border};
 pub use lookup::{DirQuery, Lookup, Query, Stats};
-pub use state::{Filter, Footprint, MipMode, Rho, Sampler};
+pub use state::{Filter, Footprint, MAX_ANISOTROPY, MipMode, Rho, Sampler};
 pub use texture::{Kind, SampledTexture};

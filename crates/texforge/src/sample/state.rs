@@ -50,6 +50,9 @@ pub enum Rho {
     MaxAxis,
 }
 
+/// The largest `max_anisotropy` a sampler takes (GPUs ship 16).
+pub const MAX_ANISOTROPY: f32 = 1024.0;
+
 /// Everything that decides a lookup but the texture and the coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sampler {
@@ -135,7 +138,7 @@ impl Sampler {
     ///
     /// # Errors
     /// [`Error::Parameter`] naming the field out of range: a non-finite bias or
-    /// LOD bound, `min_lod > max_lod`, `max_anisotropy` below 1 or NaN, or a
+    /// LOD bound, `min_lod > max_lod`, `max_anisotropy` outside `[1, 1024]` or NaN, or a
     /// border colour that is not finite.
     pub fn check(&self) -> Result<()> {
         if !self.lod_bias.is_finite() {
@@ -147,8 +150,9 @@ impl Sampler {
         if self.max_lod.is_nan() || self.max_lod < self.min_lod {
             return Err(Error::parameter("max_lod", format!("at least min_lod ({})", self.min_lod), self.max_lod));
         }
-        if self.max_anisotropy.is_nan() || self.max_anisotropy < 1.0 {
-            return Err(Error::parameter("max_anisotropy", "at least 1", self.max_anisotropy));
+        // the cap bounds a lookup's work: N probes (aniso), or an ellipse that many times longer than wide (EWA)
+        if !(1.0..=MAX_ANISOTROPY).contains(&self.max_anisotropy) {
+            return Err(Error::parameter("max_anisotropy", format!("in [1, {MAX_ANISOTROPY}]"), self.max_anisotropy));
         }
         for (name, a) in [("address_u", self.address_u), ("address_v", self.address_v)] {
             if let Some(b) = a.border()
