@@ -296,6 +296,7 @@ fn finish(
 /// channels; premultiplied where the image's colour is), or None for
 /// transparent black, which the passes give by themselves.
 fn border_texel(image: &Image, repr: Repr, opts: &MipOptions) -> Option<Vec<f32>> {
+    // one colour for the whole border, as a Vulkan sampler has: u's if coloured, else v's
     let b = [opts.address_u, opts.address_v].into_iter().filter_map(Address::border).find(|b| !b.is_zero())?;
     let [r, g, bl, a] = b.rgba();
     let premultiplied = matches!(repr, Repr::Premultiply) || image.alpha == AlphaMode::Premultiplied;

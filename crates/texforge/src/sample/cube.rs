@@ -17,7 +17,7 @@
 use glam::Vec3;
 
 use super::direction::clamp_derivative;
-use super::footprint::{Chain, Texels};
+use super::footprint::{Chain, Texels, quad_by_texels};
 use super::lookup::filter;
 use super::state::Sampler;
 use super::texture::{Level, Plane, SampledTexture};
@@ -122,16 +122,6 @@ impl Texels for FaceTexels<'_> {
 
     #[inline]
     fn quad(&self, level: Level, x0: i64, y0: i64) -> [[f32; 4]; 4] {
-        let p = self.plane(level);
-        if x0 >= 0 && y0 >= 0 && x0 + 1 < i64::from(p.w) && y0 + 1 < i64::from(p.h) {
-            let (x, y) = (x0 as usize, y0 as usize);
-            return [p.at(x, y), p.at(x + 1, y), p.at(x, y + 1), p.at(x + 1, y + 1)];
-        }
-        [
-            self.texel(level, x0, y0),
-            self.texel(level, x0 + 1, y0),
-            self.texel(level, x0, y0 + 1),
-            self.texel(level, x0 + 1, y0 + 1),
-        ]
+        self.plane(level).block(x0, y0).unwrap_or_else(|| quad_by_texels(self, level, x0, y0))
     }
 }

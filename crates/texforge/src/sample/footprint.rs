@@ -20,9 +20,7 @@ pub(crate) trait Texels {
     /// (+ 1 saturating).
     #[inline]
     fn quad(&self, level: Level, x0: i64, y0: i64) -> [[f32; 4]; 4] {
-        // (saturating: an index from a coordinate past i64's range is i64::MAX, and its neighbour too)
-        let (x1, y1) = (x0.saturating_add(1), y0.saturating_add(1));
-        [self.texel(level, x0, y0), self.texel(level, x1, y0), self.texel(level, x0, y1), self.texel(level, x1, y1)]
+        quad_by_texels(self, level, x0, y0)
     }
     /// One probe of `level`: [`probe`], which a source with a faster path overrides (bit for bit).
     #[inline]
@@ -40,6 +38,15 @@ pub(crate) trait Texels {
     {
         line(self, plan, uv, axis, n)
     }
+}
+
+/// The 2 x 2 block read texel by texel: `Texels::quad`'s default, and the
+/// fallback of sources whose block leaves the stored plane (saturating: an
+/// index from a coordinate past i64's range is i64::MAX, and its neighbour too).
+#[inline]
+pub(crate) fn quad_by_texels<T: Texels + ?Sized>(t: &T, level: Level, x0: i64, y0: i64) -> [[f32; 4]; 4] {
+    let (x1, y1) = (x0.saturating_add(1), y0.saturating_add(1));
+    [t.texel(level, x0, y0), t.texel(level, x1, y0), t.texel(level, x0, y1), t.texel(level, x1, y1)]
 }
 
 /// The level structure the filters choose from.

@@ -61,6 +61,17 @@ impl Plane {
     pub fn at(&self, x: usize, y: usize) -> [f32; 4] {
         self.texels[y * self.w as usize + x]
     }
+
+    /// The 2 x 2 block at (x0, y0) in `Texels::quad`'s order when all four
+    /// texels are inside the plane (None: a source resolves them one by one).
+    #[inline]
+    pub fn block(&self, x0: i64, y0: i64) -> Option<[[f32; 4]; 4]> {
+        if x0 >= 0 && y0 >= 0 && x0 + 1 < i64::from(self.w) && y0 + 1 < i64::from(self.h) {
+            let (x, y) = (x0 as usize, y0 as usize);
+            return Some([self.at(x, y), self.at(x + 1, y), self.at(x, y + 1), self.at(x + 1, y + 1)]);
+        }
+        None
+    }
 }
 
 /// A level of a chain: rip indices (x halvings, y halvings); mip level `l` is `(l, l)`.
