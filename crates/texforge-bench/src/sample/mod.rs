@@ -21,7 +21,7 @@ use texforge::mip::MipOptions;
 use texforge::sample::{MipMode, Query, SampledTexture, Sampler};
 
 /// Lookups per rayon task: one screen row of the full scene.
-const CHUNK: usize = 512;
+const CHUNK: usize = 4096;
 
 /// The filters of the main table: name, sampler, whether it reads rip levels.
 fn filters() -> Vec<(&'static str, Sampler, bool)> {
@@ -208,7 +208,8 @@ fn by_distance(scene: &Scene, queries: &[Query], n: usize, rows: &[Row]) -> Tabl
 #[must_use]
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let (screen, n, k) = if cfg.quick { (128, 128, 4) } else { (512, 512, 8) };
-    let (reps, min_run) = if cfg.quick { (1, 0.0) } else { (5, 0.05) };
+    // many short runs: the best is the one least disturbed on a shared machine
+    let (reps, min_run) = if cfg.quick { (1, 0.0) } else { (15, 0.02) };
     let scene = Scene::new(screen);
     let queries = scene.queries();
     let count = queries.len() as f64;
@@ -223,7 +224,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let mut main = Table::new(
         format!("Texture sampling of a plane receding to the horizon ({}x{} pixels, {n}² textures)", scene.w, scene.h),
         format!(
-            "A level camera {} tiles above the plane, focal length {} px, the horizon {} px above the top row (grazing angles {:.2}° to {:.0}°): up to {} texels per pixel across and {} down in the top row, {:.2} at the bottom; the texture repeats {:.0} times across the top row. One lookup per pixel at its centre with the exact derivatives. Textures: a high-frequency RGB image (three rank-1 terms of sinusoids up to 0.94 Nyquist plus white noise, values in [0, 1], linear) and a checkerboard of {k}-texel cells (0 and 1). Levels by MipOptions::for_image (for a colour image: {:?}) with wrap; rip levels likewise. Msamples/s: only the lookups (Lookup::sample_many over precomputed queries, {CHUNK} per rayon task), best of {reps}, on the image; all threads = {}. Error: RGB of every pixel against the exact mean of the continuous texture over the pixel's screen box (image: level 0 reconstructed bilinearly with wrap; checker: sharp edges), a closed form in x and Gauss-Legendre between the breaks in y (2 to 8 nodes per piece by its width; the reference's own error, against 12 nodes on every piece of every 64th pixel: image {}, checker {}; computed in {:.1} s on all threads). Identical: the image's output on 1 and all threads has the same bits.",
+            "A level camera {} tiles above the plane, focal length {} px, the horizon {} px above the top row (grazing angles {:.2}° to {:.0}°): up to {} texels per pixel across and {} down in the top row, {:.2} at the bottom; the texture repeats {:.0} times across the top row. One lookup per pixel at its centre with the exact derivatives. Textures: a high-frequency RGB image (three rank-1 terms of sinusoids up to 0.94 Nyquist plus white noise, values in [0, 1], linear) and a checkerboard of {k}-texel cells (0 and 1). Levels by MipOptions::for_image (for a colour image: {:?}) with wrap; rip levels likewise. Msamples/s: only the lookups (Lookup::sample_many over precomputed queries, {CHUNK} per rayon task), best of {reps} runs of at least {} ms, on the image; all threads = {}. Error: RGB of every pixel against the exact mean of the continuous texture over the pixel's screen box (image: level 0 reconstructed bilinearly with wrap; checker: sharp edges), a closed form in x and Gauss-Legendre between the breaks in y (2 to 8 nodes per piece by its width; the reference's own error, against 12 nodes on every piece of every 64th pixel: image {}, checker {}; computed in {:.1} s on all threads). Identical: the image's output on 1 and all threads has the same bits.",
             scene.alpha,
             scene.f,
             scene.y_top,
@@ -234,6 +235,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             n as f64 * f64::from(queries[queries.len() - 1].duv_dx[0]),
             queries[scene.w as usize - 1].uv[0] - queries[0].uv[0],
             busy_tex.kernel,
+            min_run * 1e3,
             cfg.threads,
             sig(busy_own, 2),
             sig(checker_own, 2),
@@ -307,7 +309,8 @@ fn where_the_time_goes(
     n: usize,
     measured: &std::collections::HashMap<&str, f64>,
 ) -> Table {
-    let (reps, min_run) = if cfg.quick { (1, 0.0) } else { (5, 0.05) };
+    // many short runs: the best is the one least disturbed on a shared machine
+    let (reps, min_run) = if cfg.quick { (1, 0.0) } else { (15, 0.02) };
     let count = queries.len() as f64;
     let mut out = vec![[0f32; 4]; queries.len()];
     let mut time = |s: Sampler| seconds_per_call(1, reps, min_run, || pass(tex, &s, queries, &mut out));

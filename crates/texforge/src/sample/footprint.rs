@@ -5,7 +5,7 @@
 //! chapter (level of detail, level selection, bilinear weights) and
 //! `VK_EXT_texture_filter_anisotropic`.
 
-use super::kernels::{ceil, floor};
+use super::kernels::{self, ceil, floor};
 use super::state::{Filter, MipMode, Rho, Sampler};
 use super::texture::Level;
 
@@ -61,14 +61,15 @@ pub(crate) struct Chain {
     pub h: f32,
 }
 
-/// Vulkan's bilinear weights for fractions (a, b), applied in its order:
-/// (1-a)(1-b) t00 + a(1-b) t10 + (1-a)b t01 + ab t11.
+/// Vulkan's bilinear weights for fractions (a, b), w = ((1-a)(1-b), a(1-b),
+/// (1-a)b, ab) for (t00, t10, t01, t11), summed by columns first:
+/// (w0 t00 + w2 t01) + (w1 t10 + w3 t11) (what two 256-bit rows add to).
 #[inline]
 pub(crate) fn lerp2(q: &[[f32; 4]; 4], a: f32, b: f32) -> [f32; 4] {
     let w = [(1.0 - a) * (1.0 - b), a * (1.0 - b), (1.0 - a) * b, a * b];
     let mut out = [0f32; 4];
     for (c, o) in out.iter_mut().enumerate() {
-        *o = w[0] * q[0][c] + w[1] * q[1][c] + w[2] * q[2][c] + w[3] * q[3][c];
+        *o = (w[0] * q[0][c] + w[2] * q[2][c]) + (w[1] * q[1][c] + w[3] * q[3][c]);
     }
     out
 }
@@ -105,7 +106,15 @@ pub(crate) fn rho(s: &Sampler, d: [f32; 2]) -> f32 {
 /// lambda_base + bias, clamped to [min_lod, max_lod] (log2 of 0 is -inf, which the clamp takes to min_lod).
 #[inline]
 pub(crate) fn lambda(s: &Sampler, rho: f32) -> f32 {
-    (rho.log2() + s.lod_bias).clamp(s.min_lod, s.max_lod)
+    (kernels::log2(rho) + s.lod_bias).clamp(s.min_lod, s.max_lod)
+}
+
+/// The isotropic level of detail, log2 of the longer rho, biased and
+/// clamped: [`kernels::iso_lambda`] of the derivatives in level-0 texels.
+#[inline]
+pub(crate) fn lambda_iso(s: &Sampler, chain: &Chain, dx: [f32; 2], dy: [f32; 2]) -> f32 {
+    let (tx, ty) = (texels(chain, dx), texels(chain, dy));
+    kernels::iso_lambda(s.rho, [tx[0], tx[1], ty[0], ty[1]], s.lod_bias, s.min_lod, s.max_lod)
 }
 
 /// The levels lambda selects among `count`: (finer, coarser, weight of the coarser).
@@ -224,22 +233,25 @@ impl Probes {
     /// [`isotropic`] at lambda of the longer rho.
     #[inline(always)]
     pub fn isotropic(chain: &Chain, s: &Sampler, dx: [f32; 2], dy: [f32; 2]) -> Probes {
-        let l = lambda(s, rho(s, texels(chain, dx)).max(rho(s, texels(chain, dy))));
+        let l = lambda_iso(s, chain, dx, dy);
         Probes { plan: Plan::new(s, chain, l), axis: [0.0; 2], n: 1 }
     }
 
     /// [`aniso`]'s probes.
     #[inline(always)]
     pub fn aniso(chain: &Chain, s: &Sampler, dx: [f32; 2], dy: [f32; 2]) -> Probes {
-        let (tx, ty) = (texels(chain, dx), texels(chain, dy));
-        let (px, py) = (rho(s, tx), rho(s, ty));
-        let (pmax, pmin) = (px.max(py), px.min(py));
-        let n = probe_count(s, pmax, pmin);
-        if n == 1 {
-            return Probes { plan: Plan::new(s, chain, lambda(s, pmax)), axis: [0.0; 2], n };
+        let (plan, n, along_x) = aniso_plan(chain, s, texels(chain, dx), texels(chain, dy));
+        Probes {
+            plan,
+            axis: if n == 1 {
+                [0.0; 2]
+            } else if along_x {
+                dx
+            } else {
+                dy
+            },
+            n,
         }
-        let plan = Plan::new(s, chain, lambda(s, pmax / n as f32));
-        Probes { plan, axis: if px >= py { dx } else { dy }, n }
     }
 
     /// The lookups at (u, v), averaged.
@@ -252,6 +264,16 @@ impl Probes {
         let k = 1.0 / self.n as f32;
         sum.map(|x| x * k)
     }
+}
+
+/// [`aniso`]'s plan from the derivatives in level-0 texels: N probes at
+/// lambda = log2(Pmax / N) (Pmax / 1 = Pmax), and whether they run along dx (else dy).
+#[inline(always)]
+pub(crate) fn aniso_plan(chain: &Chain, s: &Sampler, tx: [f32; 2], ty: [f32; 2]) -> (Plan, usize, bool) {
+    let (px, py) = (rho(s, tx), rho(s, ty));
+    let (pmax, pmin) = (px.max(py), px.min(py));
+    let n = probe_count(s, pmax, pmin);
+    (Plan::new(s, chain, lambda(s, pmax / n as f32)), n, px >= py)
 }
 
 /// N = min(ceil(Pmax / Pmin), floor(max_anisotropy)), 1 when nothing is minified.

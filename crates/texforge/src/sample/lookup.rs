@@ -2,7 +2,7 @@
 //! taking coordinates and their screen derivatives.
 
 use super::footprint::{self, Chain, Plan, Probes, Texels};
-use super::kernels::{self, Addressed, AnyAxis, Axis, Block, Chosen, ClampAxis, Kernels, Levels, View, WrapAxis};
+use super::kernels::{self, Addressed, AnyAxis, Axis, Block, Chosen, ClampAxis, Iso, Kernels, Levels, View, WrapAxis};
 use super::state::{Filter, Footprint, MipMode, Sampler};
 use super::texture::{Kind, Level, SampledTexture};
 use crate::error::{Error, Result};
@@ -23,6 +23,7 @@ pub struct Stats {
 /// from the origin keeps its texel grid) and their derivatives along the
 /// screen's x and y, in the same units per pixel.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
 pub struct Query {
     pub uv: [f64; 2],
     pub duv_dx: [f32; 2],
@@ -209,10 +210,7 @@ impl Lookup<'_> {
     /// [min_lod, max_lod].
     #[must_use]
     pub fn lambda(&self, duv_dx: [f32; 2], duv_dy: [f32; 2]) -> f32 {
-        let s = &self.sampler;
-        let tx = [duv_dx[0] * self.chain.w, duv_dx[1] * self.chain.h];
-        let ty = [duv_dy[0] * self.chain.w, duv_dy[1] * self.chain.h];
-        footprint::lambda(s, footprint::rho(s, tx).max(footprint::rho(s, ty)))
+        footprint::lambda_iso(&self.sampler, &self.chain, duv_dx, duv_dy)
     }
 
     /// The filtered, premultiplied RGBA at `uv` of a 2-D texture.
@@ -279,6 +277,30 @@ fn run<U: Axis, V: Axis, K: Kernels>(
 ) {
     let s = l.sampler;
     let texels = PlaneTexels::new(l.texture, address, l.border, kernels, queries.len() >= 8);
+    if matches!(s.footprint, Footprint::Isotropic | Footprint::Aniso)
+        && (s.mag, s.min) == (Filter::Linear, Filter::Linear)
+        && texels.cached > 0
+        && texels.cached == l.chain.mip_levels
+        && let Some(levels) = Iso::<U, V>::levels(&texels.views[..texels.cached])
+    {
+        let border = l.border;
+        let iso = Iso {
+            levels,
+            u: texels.address_u,
+            v: texels.address_v,
+            border: &border,
+            lod: s.mip.lod(s.rho, s.lod_bias, s.min_lod, s.max_lod),
+            scale: [l.chain.w, l.chain.h],
+            max_anisotropy: s.max_anisotropy,
+        };
+        l.stats.samples += queries.len() as u64;
+        l.stats.nonfinite += if s.footprint == Footprint::Isotropic {
+            K::iso_batch(&iso, queries, out)
+        } else {
+            aniso_batch(&s, &l.chain, &texels, &iso, queries, out)
+        };
+        return;
+    }
     if matches!(s.footprint, Footprint::Isotropic | Footprint::Aniso) {
         // in chunks: every query's levels and probes first, then the reads, which wait on no log2
         const CHUNK: usize = 16;
@@ -312,6 +334,47 @@ fn run<U: Axis, V: Axis, K: Kernels>(
         let v = reduce(uv[1], s.address_v, reach);
         *o = filter(&texels, &l.chain, &s, (u, v), duv_dx, duv_dy);
     }
+}
+
+/// The anisotropic lookups of a batch (the linear filter, mip levels):
+/// eight queries prepared and planned in the kernels' lanes
+/// (`kernels::iso_prepare`, `footprint::aniso_plan`), then each one's probes
+/// as [`footprint::Probes::at`] reads them; the count refused.
+#[inline(always)]
+fn aniso_batch<U: Axis, V: Axis, K: Kernels>(
+    s: &Sampler,
+    chain: &Chain,
+    texels: &PlaneTexels<'_, U, V, K>,
+    iso: &Iso<'_, U, V>,
+    queries: &[Query],
+    out: &mut [[f32; 4]],
+) -> u64 {
+    let mut lanes = kernels::IsoLanes::default();
+    let mut plans = kernels::AnisoPlans::default();
+    let mut refused_all = 0;
+    for (qs, os) in queries.chunks(8).zip(out.chunks_mut(8)) {
+        let refused = kernels::iso_prepare::<U, V, K>(iso, qs, &mut lanes);
+        K::aniso_plans(s, chain, &lanes, &mut plans);
+        for (j, (q, o)) in qs.iter().zip(os.iter_mut()).enumerate() {
+            if refused & (1 << j) != 0 {
+                *o = *iso.border;
+                continue;
+            }
+            let level = |l: u32| Level::mip(l as usize);
+            let plan = Plan { filter: s.min, hi: level(plans.hi[j]), lo: level(plans.lo[j]), delta: plans.delta[j] };
+            let n = plans.n[j] as usize;
+            let axis = if n == 1 {
+                [0.0; 2]
+            } else if plans.along_x & (1 << j) != 0 {
+                q.duv_dx
+            } else {
+                q.duv_dy
+            };
+            *o = Probes { plan, axis, n }.at(texels, (lanes.u[j], lanes.v[j]));
+        }
+        refused_all += u64::from(refused.count_ones());
+    }
+    refused_all
 }
 
 /// [`filter`]'s isotropic and anisotropic footprints up to the texel reads:
@@ -361,10 +424,7 @@ pub(crate) fn filter<T: Texels>(
             footprint::isotropic(t, chain, s, u as f32, v as f32, 0.0)
         }
         Footprint::Isotropic => {
-            let tx = [dx[0] * chain.w, dx[1] * chain.h];
-            let ty = [dy[0] * chain.w, dy[1] * chain.h];
-            let l = footprint::lambda(s, footprint::rho(s, tx).max(footprint::rho(s, ty)));
-            footprint::isotropic(t, chain, s, u as f32, v as f32, l)
+            footprint::isotropic(t, chain, s, u as f32, v as f32, footprint::lambda_iso(s, chain, dx, dy))
         }
         Footprint::Aniso => footprint::aniso(t, chain, s, (u as f32, v as f32), dx, dy),
         Footprint::Rip => footprint::rip(t, chain, s, (u as f32, v as f32), dx, dy),

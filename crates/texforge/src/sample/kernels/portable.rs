@@ -2,13 +2,13 @@
 
 use super::{Axis, Kernels, Levels, Texel, trilinear};
 
-/// Vulkan's bilinear weights, applied in its order (`footprint::lerp2`'s expression).
+/// Vulkan's bilinear weights, summed by columns first (`footprint::lerp2`'s expression).
 #[inline(always)]
 pub(super) fn weigh(r0: &[Texel; 2], r1: &[Texel; 2], a: f32, b: f32) -> Texel {
     let w = [(1.0 - a) * (1.0 - b), a * (1.0 - b), (1.0 - a) * b, a * b];
     let mut out = [0f32; 4];
     for (c, o) in out.iter_mut().enumerate() {
-        *o = w[0] * r0[0][c] + w[1] * r0[1][c] + w[2] * r1[0][c] + w[3] * r1[1][c];
+        *o = (w[0] * r0[0][c] + w[2] * r1[0][c]) + (w[1] * r0[1][c] + w[3] * r1[1][c]);
     }
     out
 }

@@ -171,6 +171,60 @@ against_portable!(
 })
 );
 
+/// Values where log2 is delicate: zero, subnormals, powers of two and their
+/// neighbours, the mantissa's split at sqrt 2, the largest finite, infinity, random bits.
+fn log2_cases() -> Vec<f32> {
+    let mut xs = vec![0.0, f32::MIN_POSITIVE, 1e-45, 1e-40, f32::MAX, f32::INFINITY, std::f32::consts::SQRT_2];
+    for e in -149..=127 {
+        let p = pow2(e);
+        xs.extend([p, f32::from_bits(p.to_bits() + 1), f32::from_bits(p.to_bits().saturating_sub(1))]);
+        xs.push(p * std::f32::consts::SQRT_2);
+    }
+    let mut rng = Rng(17);
+    xs.extend((0..50_000).map(|_| f32::from_bits(rng.next() as u32 & 0x7fff_ffff)).filter(|x| !x.is_nan()));
+    xs.extend((0..50_000).map(|_| rng.range(0.5, 2.0) as f32));
+    xs
+}
+
+/// 2^e exactly, subnormals included (`powi` underflows by the way).
+fn pow2(e: i32) -> f32 {
+    if e >= -126 { f32::from_bits(((e + 127) as u32) << 23) } else { f32::from_bits(1 << (e + 149)) }
+}
+
+/// log2 to 1.5e-7 absolute plus one ulp of the result against f64's, exact at powers of two.
+#[test]
+fn log2_is_close_and_exact_at_powers_of_two() {
+    assert_eq!(log2(0.0), f32::NEG_INFINITY);
+    assert_eq!(log2(f32::INFINITY), f32::INFINITY);
+    for e in -149..=127 {
+        assert_eq!(log2(pow2(e)), e as f32, "2^{e}");
+    }
+    let mut worst = 0f64;
+    for x in log2_cases().into_iter().filter(|x| x.is_finite() && *x > 0.0) {
+        let (got, want) = (f64::from(log2(x)), f64::from(x).log2());
+        let err = (got - want).abs();
+        let ulp = f64::from(f32::EPSILON) * want.abs();
+        assert!(err <= 1.5e-7 + ulp, "log2({x:e}) = {got} (f64 {want}): {err:e}");
+        worst = worst.max(err - ulp);
+    }
+    eprintln!("log2: worst error beyond one ulp {worst:e}");
+}
+
+#[cfg(target_arch = "x86_64")]
+against_portable!(
+    fn wide_log2_matches_the_portable_one(|cpu| {
+    assert_eq!(cpu, CpuExtensions::Avx2);
+    let _ = avx2();
+    for chunk in log2_cases().chunks(8) {
+        let mut x = [1.0f32; 8];
+        x[..chunk.len()].copy_from_slice(chunk);
+        // SAFETY: `avx2()` proved the CPU has AVX2.
+        let got = unsafe { avx2::log2_lanes(x) };
+        assert!(same(&got, &x.map(log2)), "{x:?}: {got:?}");
+    }
+})
+);
+
 /// The axis types map indices as `Address::map` does.
 #[test]
 fn axis_types_are_address_map() {
@@ -235,6 +289,11 @@ fn queries(count: usize, seed: u64) -> Vec<Query> {
             match k % 97 {
                 0 => Query { uv, duv_dx: [0.0; 2], duv_dy: [0.0; 2] },
                 1 => Query { uv, duv_dx: [1e6, 0.0], duv_dy: [0.0, 1e6] },
+                // refused: a NaN or infinite coordinate or derivative
+                2 => Query { uv: [f64::NAN, uv[1]], duv_dx, duv_dy },
+                3 => Query { uv: [uv[0], f64::INFINITY], duv_dx, duv_dy },
+                4 => Query { uv, duv_dx: [duv_dx[0], f32::NAN], duv_dy },
+                5 => Query { uv, duv_dx, duv_dy: [f32::NEG_INFINITY, duv_dy[1]] },
                 _ => Query { uv, duv_dx, duv_dy },
             }
         })
@@ -254,6 +313,8 @@ fn samplers() -> Vec<Sampler> {
             Sampler::bilinear(),
             Sampler::trilinear(),
             Sampler { mip: super::super::MipMode::Nearest, ..Sampler::trilinear() },
+            Sampler { rho: super::super::Rho::MaxAxis, lod_bias: -0.3, ..Sampler::trilinear() },
+            Sampler { min_lod: 1.5, max_lod: 2.25, ..Sampler::trilinear() },
             Sampler { min: super::super::Filter::Nearest, ..Sampler::aniso(8.0) },
             Sampler { lod_bias: 0.7, ..Sampler::aniso(2.0) },
             Sampler::aniso(16.0),
@@ -279,7 +340,12 @@ fn fast_path_matches_the_footprint_definitions() {
         let count = if sampler.footprint == Footprint::Ewa { 150 } else { 1500 };
         let qs = queries(count, 5);
         let reference = texture.lookup(&sampler).expect("lookup");
-        let want: Vec<[f32; 4]> = qs.iter().map(|q| plain_sample(&reference, q)).collect();
+        // (a refused query reads the border colour, zero without a border axis)
+        let refused = |q: &Query| {
+            !(q.uv.iter().all(|t| t.is_finite()) && q.duv_dx.iter().chain(&q.duv_dy).all(|d| d.is_finite()))
+        };
+        let want: Vec<[f32; 4]> =
+            qs.iter().map(|q| if refused(q) { reference.border } else { plain_sample(&reference, q) }).collect();
         for cpu in CpuExtensions::supported() {
             let mut l = texture.lookup(&Sampler { cpu, ..sampler }).expect("lookup");
             let mut got = vec![[0f32; 4]; qs.len()];
@@ -290,6 +356,41 @@ fn fast_path_matches_the_footprint_definitions() {
             }
             assert!(same(one.as_flattened(), want.as_flattened()), "{} {sampler:?}: single lookups", cpu.name());
             assert_eq!(l.stats().samples, 2 * qs.len() as u64);
+            let refused = qs.iter().filter(|q| refused(q)).count() as u64;
+            assert!(refused > 0);
+            assert_eq!(l.stats().nonfinite, 2 * refused, "{} {sampler:?}", cpu.name());
+        }
+    }
+}
+
+/// Coherent queries (a grid inside the texture, minified 1.5 times, so that
+/// every lane of a chunk lies inside its levels and every lane blends two):
+/// the batch paths' whole-chunk branches against the generic definitions.
+#[test]
+fn coherent_chunks_match_the_footprint_definitions() {
+    let image = Image::from_fn(64, 48, 4, |x, y, c| ((x * 5 + y * 11 + c as u32 * 3) % 13) as f32 / 12.0);
+    let mips = SampledTexture::with_mips(&image, &MipOptions::for_image(&image)).expect("mips");
+    let qs: Vec<Query> = (0..40 * 40)
+        .map(|k| {
+            let (i, j) = (f64::from(k % 40), f64::from(k / 40));
+            Query { uv: [0.3 + 0.01 * i, 0.3 + 0.01 * j], duv_dx: [1.5 / 64.0, 0.0], duv_dy: [0.0, 1.5 / 48.0] }
+        })
+        .collect();
+    for (u, v) in [
+        (Address::Wrap, Address::Wrap),
+        (Address::Clamp, Address::Clamp),
+        (Address::Mirror, Address::Border(Border::OpaqueWhite)),
+    ] {
+        for s in [Sampler::bilinear(), Sampler::trilinear(), Sampler::aniso(4.0)] {
+            let sampler = Sampler { address_u: u, address_v: v, ..s };
+            let reference = mips.lookup(&sampler).expect("lookup");
+            let want: Vec<[f32; 4]> = qs.iter().map(|q| plain_sample(&reference, q)).collect();
+            for cpu in CpuExtensions::supported() {
+                let mut l = mips.lookup(&Sampler { cpu, ..sampler }).expect("lookup");
+                let mut got = vec![[0f32; 4]; qs.len()];
+                l.sample_many(&qs, &mut got);
+                assert!(same(got.as_flattened(), want.as_flattened()), "{} {sampler:?}", cpu.name());
+            }
         }
     }
 }
