@@ -325,7 +325,7 @@ fn where_the_time_goes(
     let probes = mean_probes(queries, n as f64, 16.0);
     let ns = |s: f64| s / count * 1e9;
     let rows: Vec<(&str, f64, Option<f64>)> = vec![
-        ("Lookup::lambda alone (the level of detail)", lambda_only, None),
+        ("Lookup::lambda alone (the level of detail, one query at a time)", lambda_only, None),
         ("nearest (one texel of level 0)", measured["nearest"], None),
         ("bilinear (MipMode::None: level 0)", measured["bilinear"], None),
         ("isotropic, MipMode::Nearest (one level)", tri_nearest, None),
@@ -340,7 +340,7 @@ fn where_the_time_goes(
     let mut t = Table::new(
         "Where a lookup's time goes (1 thread, the image)",
         format!(
-            "The same queries and timing as above, with parts of the work removed. Trilinear takes {} ns: the level of detail alone {} ns, one bilinear level at that LOD {} ns (bilinear, MipMode::None: level 0, the level of detail still computed for the mag/min switch, {} ns), the second level and the blend {} ns more. Aniso 16 takes {} ns for {} probes on average (the EXT formula on these derivatives, computed here): {} ns per probe, {}x one trilinear lookup; with level 0 only (no level choice, one level per probe) it takes {} ns per probe, {}% of the full time.",
+            "The same queries and timing as above, with parts of the work removed. Trilinear takes {} ns: the level of detail alone {} ns (Lookup::lambda, a query at a time: a batch computes it for eight in lanes), one bilinear level at that LOD {} ns (bilinear, MipMode::None: level 0 and no level of detail, mag and min being one filter, {} ns), the second level and the blend {} ns more. Aniso 16 takes {} ns for {} probes on average (the EXT formula on these derivatives, computed here): {} ns per probe, {}x one trilinear lookup; with level 0 only (no level choice, one level per probe) it takes {} ns per probe, {}% of the full time.",
             sig(tri, 3),
             sig(ns(lambda_only), 2),
             sig(one_level, 3),

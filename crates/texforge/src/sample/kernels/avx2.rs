@@ -1,8 +1,10 @@
 //! The AVX2 kernels, reached only through [`Avx2`](super::Avx2): the 2 x 2
 //! block as two 256-bit rows (t00 | t10 and t01 | t11, adjacent in storage)
-//! weighted in 256-bit lanes, and the anisotropic loop computing eight
+//! weighted in 256-bit lanes; the anisotropic loop computing eight
 //! probes' coordinates, fractions and weights at once, accumulating in a
-//! register. The portable kernels' operations, in their order (tested).
+//! register; and batches of eight lookups planned in lanes (`Stage`:
+//! queries, level of detail, levels, texel offsets and weights), read lane
+//! by lane. The portable kernels' operations, in their order (tested).
 
 use std::arch::x86_64::*;
 

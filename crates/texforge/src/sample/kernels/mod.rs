@@ -1,7 +1,8 @@
 //! The sampler's hot paths for 2-D levels stored as RGBA f32 rows: exact
 //! `floor` without a libm call, address modes as types (no per-texel match),
-//! the 2 x 2 bilinear block with one bounds check, and the anisotropic
-//! probe loop. One file per CPU extension, reached only through [`Kernels`],
+//! the 2 x 2 bilinear block with one bounds check, the anisotropic probe
+//! loop, `log2`, and batches of isotropic and anisotropic lookups eight at
+//! a time (docs/sampling.md, "Batches"). One file per CPU extension, reached only through [`Kernels`],
 //! which a [`CpuExtensions`] chooses once per batch. Every extension gives
 //! the portable bits: the same IEEE operations in the same order, no FMA.
 
