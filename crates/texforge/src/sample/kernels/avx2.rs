@@ -94,18 +94,7 @@ impl Lanes {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn new<U: Axis, V: Axis>(t: &Addressed<'_, U, V>, pu: __m256, pv: __m256) -> Lanes {
-        let half = _mm256_set1_ps(0.5);
-        let x = _mm256_sub_ps(_mm256_mul_ps(pu, _mm256_set1_ps(t.level.w as f32)), half);
-        let y = _mm256_sub_ps(_mm256_mul_ps(pv, _mm256_set1_ps(t.level.h as f32)), half);
-        // `clamp(-f32::MAX, f32::MAX)` (no NaN here: the same result)
-        let (lo, hi) = (_mm256_set1_ps(-f32::MAX), _mm256_set1_ps(f32::MAX));
-        let x = _mm256_min_ps(_mm256_max_ps(x, lo), hi);
-        let y = _mm256_min_ps(_mm256_max_ps(y, lo), hi);
-        let (x0, y0) = (_mm256_floor_ps(x), _mm256_floor_ps(y));
-        let (a, b) = (_mm256_sub_ps(x, x0), _mm256_sub_ps(y, y0));
-        let one = _mm256_set1_ps(1.0);
-        let (ia, ib) = (_mm256_sub_ps(one, a), _mm256_sub_ps(one, b));
-        let w = [_mm256_mul_ps(ia, ib), _mm256_mul_ps(a, ib), _mm256_mul_ps(ia, b), _mm256_mul_ps(a, b)];
+        let (x0, y0, w) = corner(pu, pv, _mm256_set1_ps(t.level.w as f32), _mm256_set1_ps(t.level.h as f32));
         let mut lanes = Lanes { x0: [0.0; 8], y0: [0.0; 8], w: [[0.0; 8]; 4] };
         // SAFETY: every array holds 8 f32.
         unsafe {
@@ -275,6 +264,42 @@ fn iso_lambda(lod: &Lod, d: [__m256; 4]) -> __m256 {
     clamp(x, _mm256_set1_ps(lod.min), _mm256_set1_ps(lod.max))
 }
 
+/// `super::bilinear`'s coordinate arithmetic in lanes, for levels `w x h`
+/// texels by lane: the block's corner (x0, y0) and the weights (1-a)(1-b),
+/// a(1-b), (1-a)b, ab.
+#[target_feature(enable = "avx2")]
+#[inline]
+fn corner(u: __m256, v: __m256, w: __m256, h: __m256) -> (__m256, __m256, [__m256; 4]) {
+    let half = _mm256_set1_ps(0.5);
+    let x = _mm256_sub_ps(_mm256_mul_ps(u, w), half);
+    let y = _mm256_sub_ps(_mm256_mul_ps(v, h), half);
+    // `clamp(-f32::MAX, f32::MAX)` (no NaN here: the same result)
+    let (lo, hi) = (_mm256_set1_ps(-f32::MAX), _mm256_set1_ps(f32::MAX));
+    let x = _mm256_min_ps(_mm256_max_ps(x, lo), hi);
+    let y = _mm256_min_ps(_mm256_max_ps(y, lo), hi);
+    let (x0, y0) = (_mm256_floor_ps(x), _mm256_floor_ps(y));
+    let (a, b) = (_mm256_sub_ps(x, x0), _mm256_sub_ps(y, y0));
+    let one = _mm256_set1_ps(1.0);
+    let (ia, ib) = (_mm256_sub_ps(one, a), _mm256_sub_ps(one, b));
+    (x0, y0, [_mm256_mul_ps(ia, ib), _mm256_mul_ps(a, ib), _mm256_mul_ps(ia, b), _mm256_mul_ps(a, b)])
+}
+
+/// A corner as an index, its float held in [-2, 2^30] first (the same texels under every
+/// address mode: beyond, clamp and border read the same; a NaN, of a refused lane, gives -2).
+#[target_feature(enable = "avx2")]
+#[inline]
+fn block_index(c: __m256) -> __m256i {
+    _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(c, _mm256_set1_ps(-2.0)), _mm256_set1_ps(1_073_741_824.0)))
+}
+
+/// Each lane's `level`'s size in a chain whose level 0 is `w0 x h0`: max(1, n >> level).
+#[target_feature(enable = "avx2")]
+#[inline]
+fn level_sizes(level: __m256i, (w0, h0): (u32, u32)) -> (__m256i, __m256i) {
+    let size = |n: u32| _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(n as i32), level), _mm256_set1_epi32(1));
+    (size(w0), size(h0))
+}
+
 /// Eight lookups' bilinear blocks in one level per lane: where the block
 /// lies inside its level, its rows' offsets; each lane's four weights together.
 struct Corners {
@@ -320,23 +345,9 @@ impl Corners {
     #[inline]
     fn set(&mut self, u: __m256, v: __m256, level: __m256i, (w0, h0): (u32, u32)) {
         let one = _mm256_set1_epi32(1);
-        let size = |n: u32| _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(n as i32), level), one);
-        let (wl, hl) = (size(w0), size(h0));
-        let half = _mm256_set1_ps(0.5);
-        let x = _mm256_sub_ps(_mm256_mul_ps(u, _mm256_cvtepi32_ps(wl)), half);
-        let y = _mm256_sub_ps(_mm256_mul_ps(v, _mm256_cvtepi32_ps(hl)), half);
-        let (lo, hi) = (_mm256_set1_ps(-f32::MAX), _mm256_set1_ps(f32::MAX));
-        let x = _mm256_min_ps(_mm256_max_ps(x, lo), hi);
-        let y = _mm256_min_ps(_mm256_max_ps(y, lo), hi);
-        let (x0, y0) = (_mm256_floor_ps(x), _mm256_floor_ps(y));
-        let (a, b) = (_mm256_sub_ps(x, x0), _mm256_sub_ps(y, y0));
-        let onef = _mm256_set1_ps(1.0);
-        let (ia, ib) = (_mm256_sub_ps(onef, a), _mm256_sub_ps(onef, b));
-        let w = [_mm256_mul_ps(ia, ib), _mm256_mul_ps(a, ib), _mm256_mul_ps(ia, b), _mm256_mul_ps(a, b)];
-        // (a NaN corner, of a refused lane, clamps to -2)
-        let (cl, ch) = (_mm256_set1_ps(-2.0), _mm256_set1_ps(1_073_741_824.0));
-        let index = |c: __m256| _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(c, cl), ch));
-        let (xi, yi) = (index(x0), index(y0));
+        let (wl, hl) = level_sizes(level, (w0, h0));
+        let (x0, y0, w) = corner(u, v, _mm256_cvtepi32_ps(wl), _mm256_cvtepi32_ps(hl));
+        let (xi, yi) = (block_index(x0), block_index(y0));
         let minus = _mm256_set1_epi32(-1);
         let inside = _mm256_and_si256(
             _mm256_and_si256(_mm256_cmpgt_epi32(xi, minus), _mm256_cmpgt_epi32(_mm256_sub_epi32(wl, one), xi)),
@@ -441,10 +452,9 @@ impl Taps {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn set<U: Axis, V: Axis>(&mut self, u: __m256, v: __m256, level: __m256i, (w0, h0): (u32, u32)) {
-        let one = _mm256_set1_epi32(1);
-        let size = |n: u32| _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(n as i32), level), one);
+        let (wl, hl) = level_sizes(level, (w0, h0));
         // (reduced coordinates: a wrapped index is at most one period out)
-        let within = self.sized::<U, V, false>(u, v, size(w0), size(h0));
+        let within = self.sized::<U, V, false>(u, v, wl, hl);
         debug_assert!(within, "reduced coordinates");
     }
 
@@ -456,19 +466,7 @@ impl Taps {
     #[inline]
     fn sized<U: Axis, V: Axis, const ANY: bool>(&mut self, u: __m256, v: __m256, wl: __m256i, hl: __m256i) -> bool {
         let one = _mm256_set1_epi32(1);
-        let half = _mm256_set1_ps(0.5);
-        let x = _mm256_sub_ps(_mm256_mul_ps(u, _mm256_cvtepi32_ps(wl)), half);
-        let y = _mm256_sub_ps(_mm256_mul_ps(v, _mm256_cvtepi32_ps(hl)), half);
-        let (lo, hi) = (_mm256_set1_ps(-f32::MAX), _mm256_set1_ps(f32::MAX));
-        let x = _mm256_min_ps(_mm256_max_ps(x, lo), hi);
-        let y = _mm256_min_ps(_mm256_max_ps(y, lo), hi);
-        let (x0, y0) = (_mm256_floor_ps(x), _mm256_floor_ps(y));
-        let (a, b) = (_mm256_sub_ps(x, x0), _mm256_sub_ps(y, y0));
-        let onef = _mm256_set1_ps(1.0);
-        let (ia, ib) = (_mm256_sub_ps(onef, a), _mm256_sub_ps(onef, b));
-        let w = [_mm256_mul_ps(ia, ib), _mm256_mul_ps(a, ib), _mm256_mul_ps(ia, b), _mm256_mul_ps(a, b)];
-        let (cl, ch) = (_mm256_set1_ps(-2.0), _mm256_set1_ps(1_073_741_824.0));
-        let index = |c: __m256| _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(c, cl), ch));
+        let (x0, y0, w) = corner(u, v, _mm256_cvtepi32_ps(wl), _mm256_cvtepi32_ps(hl));
         // an index and the next on an axis of n texels: wrap takes a reduced coordinate's -1 to
         // n - 1 and n to 0 (`WrapAxis::map` one period out); clamp holds [0, n - 1]; either
         // way held in [0, n - 1], so that every tap lies in the level whatever the coordinate
@@ -485,7 +483,7 @@ impl Taps {
             (hold(i), hold(j))
         };
         debug_assert!(U::WRAP || U::CLAMP, "Taps is for wrap and clamp axes");
-        let (mut xi, mut yi) = (index(x0), index(y0));
+        let (mut xi, mut yi) = (block_index(x0), block_index(y0));
         let mut ok = _mm256_set1_epi32(-1);
         if ANY {
             // any number of periods out (`ANY`): i - n floor(i / n), exact in f32 for |i|, n
