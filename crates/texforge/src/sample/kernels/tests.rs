@@ -395,6 +395,26 @@ fn coherent_chunks_match_the_footprint_definitions() {
     }
 }
 
+/// Batches of every length from 8 to 40 (one to five chunks, the last one
+/// short or full): the batch paths' first and last chunks against one lookup at a time.
+#[test]
+fn batches_of_any_length_match_single_lookups() {
+    let image = Image::from_fn(29, 31, 4, |x, y, c| ((x * 3 + y * 7 + c as u32) % 9) as f32 / 8.0);
+    let mips = SampledTexture::with_mips(&image, &MipOptions::for_image(&image)).expect("mips");
+    let qs = queries(40, 21);
+    for s in [Sampler::bilinear(), Sampler::trilinear(), Sampler::aniso(8.0)] {
+        for cpu in CpuExtensions::supported() {
+            let mut l = mips.lookup(&Sampler { cpu, ..s }).expect("lookup");
+            let one: Vec<[f32; 4]> = qs.iter().map(|q| l.sample(q.uv, q.duv_dx, q.duv_dy)).collect();
+            for n in 8..=qs.len() {
+                let mut got = vec![[0f32; 4]; n];
+                l.sample_many(&qs[..n], &mut got);
+                assert!(same(got.as_flattened(), one[..n].as_flattened()), "{} {s:?}: {n} queries", cpu.name());
+            }
+        }
+    }
+}
+
 /// Exact rho is the length rounded once from f64: glibc's `hypotf`, bit for bit.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 #[test]
