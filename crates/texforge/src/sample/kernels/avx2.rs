@@ -611,18 +611,8 @@ impl Stage {
         let (hi, lo, delta) = match &p.lod {
             None => (zero, zero, _mm256_setzero_ps()),
             Some(lod) => {
-                let q = _mm256_set1_ps((p.levels.len() - 1) as f32);
-                let d = clamp(iso_lambda(lod, d), _mm256_setzero_ps(), q);
-                if lod.linear {
-                    let hi = _mm256_floor_ps(d);
-                    let lo = _mm256_min_ps(_mm256_add_ps(hi, _mm256_set1_ps(1.0)), q);
-                    (_mm256_cvttps_epi32(hi), _mm256_cvttps_epi32(lo), _mm256_sub_ps(d, hi))
-                } else {
-                    let l = _mm256_ceil_ps(_mm256_add_ps(d, _mm256_set1_ps(0.5)));
-                    let l =
-                        _mm256_cvttps_epi32(_mm256_max_ps(_mm256_sub_ps(l, _mm256_set1_ps(1.0)), _mm256_setzero_ps()));
-                    (l, l, _mm256_setzero_ps())
-                }
+                let mip = if lod.linear { MipMode::Linear } else { MipMode::Nearest };
+                select(mip, iso_lambda(lod, d), p.levels.len())
             }
         };
         // lanes that blend: delta != 0 and hi != lo
@@ -810,9 +800,8 @@ pub(super) fn aniso_plans(s: &Sampler, chain: &Chain, lanes: &IsoLanes, plans: &
         _mm256_blendv_ps(cap, _mm256_ceil_ps(_mm256_div_ps(pmax, pmin)), _mm256_cmp_ps::<_CMP_GT_OQ>(pmin, zero));
     let n = _mm256_max_ps(_mm256_min_ps(ratio, cap), one);
     let n = _mm256_blendv_ps(n, one, _mm256_cmp_ps::<_CMP_LE_OQ>(pmax, one));
-    let lod = Lod { rho: s.rho, bias: s.lod_bias, min: s.min_lod, max: s.max_lod, linear: s.mip == MipMode::Linear };
-    let x = _mm256_add_ps(log2(_mm256_div_ps(pmax, n)), _mm256_set1_ps(lod.bias));
-    let lambda = clamp(x, _mm256_set1_ps(lod.min), _mm256_set1_ps(lod.max));
+    let x = _mm256_add_ps(log2(_mm256_div_ps(pmax, n)), _mm256_set1_ps(s.lod_bias));
+    let lambda = clamp(x, _mm256_set1_ps(s.min_lod), _mm256_set1_ps(s.max_lod));
     let (hi, lo, delta) = select(s.mip, lambda, chain.mip_levels);
     plans.along_x = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(px, py)) as u32;
     // SAFETY: every array holds 8 lanes.
