@@ -57,10 +57,16 @@ fn main() -> texforge::Result<()> {
         let out = Image::from_vec(W, H, 3, {
             let mut px = Vec::with_capacity((W * H * 3) as usize);
             for y in 0..H {
-                for x in 0..W {
-                    match query(x, y) {
-                        Some(q) => px.extend_from_slice(&lookup.sample(q.uv, q.duv_dx, q.duv_dy)[..3]),
-                        None => px.extend_from_slice(&sky),
+                // a row at a time: sample_many takes the batch (SIMD) path
+                let row: Vec<Option<Query>> = (0..W).map(|x| query(x, y)).collect();
+                let queries: Vec<Query> = row.iter().flatten().copied().collect();
+                let mut rgba = vec![[0f32; 4]; queries.len()];
+                lookup.sample_many(&queries, &mut rgba);
+                let mut hits = rgba.iter();
+                for q in &row {
+                    match (q, q.and_then(|_| hits.next())) {
+                        (Some(_), Some(c)) => px.extend_from_slice(&c[..3]),
+                        _ => px.extend_from_slice(&sky),
                     }
                 }
             }
