@@ -1,0 +1,367 @@
+//! Tiles rendered in parallel: each tile of 16 x 16 pixels rasterizes the
+//! triangles binned to it in their order into a visibility buffer (depth
+//! and triangle per sample), then shades the one visible triangle of each
+//! sample from the plane equations, then averages a pixel's samples. Every
+//! tile's work is fixed by its position, so the image has the same bits on
+//! any number of threads.
+
+use rayon::prelude::*;
+
+use super::clip::{ClipVertex, clip};
+use super::setup::{Outcome, Setup, centre, setup};
+use crate::error::{Error, Result};
+use crate::image::{AlphaMode, Image};
+
+/// Pixels per tile side.
+const TILE: u32 = 16;
+/// The largest image side, and the largest supersampling factor.
+pub const MAX_SIZE: u32 = 16384;
+pub const MAX_SSAA: u32 = 16;
+/// The most pixels an image may have (1 GiB of RGBA f32).
+pub const MAX_PIXELS: u64 = 1 << 26;
+
+/// A vertex in clip space (what `Camera::view_projection` gives a world
+/// position) with `A` attributes, interpolated perspective-correct.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vertex<const A: usize> {
+    pub clip: [f64; 4],
+    pub attrs: [f64; A],
+}
+
+/// How attributes vary across the screen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Interpolation {
+    /// a/w and 1/w linear in screen space (Blinn 1992): correct.
+    #[default]
+    Perspective,
+    /// a itself linear in screen space: wrong under perspective, for comparison.
+    Affine,
+}
+
+/// How the attributes' screen derivatives are taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Derivatives {
+    /// The quotient rule on the rational interpolant at the sample: exact.
+    #[default]
+    Analytic,
+    /// Differences across the 2 x 2 quad of samples, as GPUs take them
+    /// (coarse: one pair for the quad, the interpolant extended past the
+    /// triangle where a quad sample lies outside it).
+    Quad,
+}
+
+/// How to render.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderOptions {
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel along each axis: an N x N grid at (i + 1/2) / N.
+    pub ssaa: u32,
+    /// Skip triangles that face away (clockwise in NDC).
+    pub cull_back: bool,
+    pub interpolation: Interpolation,
+    pub derivatives: Derivatives,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            width: 640,
+            height: 480,
+            ssaa: 1,
+            cull_back: false,
+            interpolation: Interpolation::Perspective,
+            derivatives: Derivatives::Analytic,
+        }
+    }
+}
+
+impl RenderOptions {
+    /// Sizes in [1, 16384], supersampling in [1, 16].
+    ///
+    /// # Errors
+    /// `Error::Parameter` naming the field.
+    pub fn check(&self) -> Result<()> {
+        for (name, v) in [("width", self.width), ("height", self.height)] {
+            if !(1..=MAX_SIZE).contains(&v) {
+                return Err(Error::parameter(name, format!("in [1, {MAX_SIZE}]"), v));
+            }
+        }
+        if u64::from(self.width) * u64::from(self.height) > MAX_PIXELS {
+            return Err(Error::parameter("height", format!("at most {MAX_PIXELS} pixels with width"), self.height));
+        }
+        if !(1..=MAX_SSAA).contains(&self.ssaa) {
+            return Err(Error::parameter("ssaa", format!("in [1, {MAX_SSAA}]"), self.ssaa));
+        }
+        Ok(())
+    }
+}
+
+/// One visible sample, for the shader.
+#[derive(Debug, Clone, Copy)]
+pub struct Fragment<const A: usize> {
+    /// The sample's position in pixels of the output image (pixel centres at +0.5).
+    pub x: f64,
+    pub y: f64,
+    /// The input triangle it belongs to.
+    pub triangle: u32,
+    /// Whether that triangle faces the camera (counter-clockwise in NDC).
+    pub front: bool,
+    /// Depth z/w in [0, 1].
+    pub depth: f64,
+    pub attrs: [f64; A],
+    /// d attrs / dx and / dy per sample step (a pixel without
+    /// supersampling, 1/N of one with it).
+    pub ddx: [f64; A],
+    pub ddy: [f64; A],
+}
+
+/// What happened to the triangles of one render.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    pub triangles: u64,
+    /// Drawn (after clipping, one input triangle may become several).
+    pub drawn: u64,
+    /// Nothing left inside the near and far planes and the guard band, or no sample covered.
+    pub outside: u64,
+    /// Facing away, with culling on.
+    pub culled: u64,
+    /// Zero area, an index out of range, or a coordinate not finite: skipped.
+    pub degenerate: u64,
+    /// Samples covered by a triangle (the rest show the background).
+    pub covered: u64,
+}
+
+/// Render `triangles` (indices into `vertices`): `shade` gives each visible
+/// sample its colour, `background` every sample no triangle covers (from
+/// its position in pixels); a pixel is the mean of its samples. Colours are
+/// linear premultiplied RGBA.
+///
+/// # Errors
+/// `Error::Parameter` from [`RenderOptions::check`].
+pub fn render<const A: usize, S, B>(
+    vertices: &[Vertex<A>],
+    triangles: &[[u32; 3]],
+    opts: &RenderOptions,
+    shade: S,
+    background: B,
+) -> Result<(Image, Stats)>
+where
+    S: Fn(&Fragment<A>) -> [f32; 4] + Sync,
+    B: Fn(f64, f64) -> [f32; 4] + Sync,
+{
+    opts.check()?;
+    let n = opts.ssaa;
+    let grid = (opts.width * n, opts.height * n);
+    let mut stats = Stats { triangles: triangles.len() as u64, ..Stats::default() };
+    // the guard band keeps |screen| below 2^21 samples: fixed point below 2^29, edge products below 2^60
+    let g = f64::from((1u32 << 21) / grid.0.max(grid.1)).max(1.0);
+    let mut setups = Vec::new();
+    let mut poly = Vec::new();
+    for (t, tri) in triangles.iter().enumerate() {
+        let Some(v) = tri.iter().map(|&i| vertices.get(i as usize)).collect::<Option<Vec<_>>>() else {
+            stats.degenerate += 1;
+            continue;
+        };
+        if !v.iter().all(|v| v.clip.iter().chain(&v.attrs).all(|c| c.is_finite())) {
+            stats.degenerate += 1;
+            continue;
+        }
+        let tri = [0, 1, 2].map(|k| ClipVertex { clip: v[k].clip, attrs: v[k].attrs });
+        clip(tri, g, &mut poly);
+        if poly.is_empty() {
+            stats.outside += 1;
+            continue;
+        }
+        let mut any = false;
+        let (mut culled, mut degenerate) = (false, false);
+        for k in 1..poly.len() - 1 {
+            match setup([&poly[0], &poly[k], &poly[k + 1]], t as u32, grid, opts.cull_back) {
+                Outcome::Drawn(s) => {
+                    setups.push(s);
+                    any = true;
+                }
+                Outcome::Culled => culled = true,
+                Outcome::Degenerate => degenerate = true,
+                Outcome::Outside => {}
+            }
+        }
+        if any {
+            stats.drawn += 1;
+        } else if culled {
+            stats.culled += 1;
+        } else if degenerate {
+            stats.degenerate += 1;
+        } else {
+            stats.outside += 1;
+        }
+    }
+    // bins: each tile's triangles, in order
+    let side = TILE * n;
+    let tiles = (opts.width.div_ceil(TILE), opts.height.div_ceil(TILE));
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles.0 as usize * tiles.1 as usize];
+    for (i, s) in setups.iter().enumerate() {
+        let [x0, y0, x1, y1] = s.bbox;
+        for ty in y0 / side..=y1 / side {
+            for tx in x0 / side..=x1 / side {
+                bins[(ty * tiles.0 + tx) as usize].push(i as u32);
+            }
+        }
+    }
+    let ctx = Ctx { setups: &setups, opts, grid, shade: &shade, background: &background };
+    let done: Vec<(Vec<[f32; 4]>, u64)> =
+        bins.par_iter().enumerate().map(|(k, bin)| ctx.tile((k as u32 % tiles.0, k as u32 / tiles.0), bin)).collect();
+    let (w, h) = (opts.width as usize, opts.height as usize);
+    let mut data = vec![0f32; w * h * 4];
+    for (k, (pixels, covered)) in done.iter().enumerate() {
+        stats.covered += covered;
+        let (tx, ty) = ((k % tiles.0 as usize) * TILE as usize, (k / tiles.0 as usize) * TILE as usize);
+        let tw = (w - tx).min(TILE as usize);
+        for (row, chunk) in pixels.chunks(TILE as usize).enumerate() {
+            let y = ty + row;
+            if y >= h {
+                break;
+            }
+            for (col, p) in chunk.iter().take(tw).enumerate() {
+                data[(y * w + tx + col) * 4..][..4].copy_from_slice(p);
+            }
+        }
+    }
+    let mut image = Image::from_vec(opts.width, opts.height, 4, data);
+    image.alpha = AlphaMode::Premultiplied;
+    Ok((image, stats))
+}
+
+/// What every tile reads.
+struct Ctx<'a, const A: usize, S, B> {
+    setups: &'a [Setup<A>],
+    opts: &'a RenderOptions,
+    grid: (u32, u32),
+    shade: &'a S,
+    background: &'a B,
+}
+
+/// No triangle.
+const NONE: u32 = u32::MAX;
+
+impl<const A: usize, S, B> Ctx<'_, A, S, B>
+where
+    S: Fn(&Fragment<A>) -> [f32; 4] + Sync,
+    B: Fn(f64, f64) -> [f32; 4] + Sync,
+{
+    /// Tile (tx, ty): its 16 x 16 pixels row by row, and the samples covered.
+    fn tile(&self, (tx, ty): (u32, u32), bin: &[u32]) -> (Vec<[f32; 4]>, u64) {
+        let n = self.opts.ssaa;
+        let side = TILE * n;
+        let (sx0, sy0) = (tx * side, ty * side);
+        let (sw, sh) = (side.min(self.grid.0 - sx0), side.min(self.grid.1 - sy0));
+        let mut depth = vec![f64::INFINITY; (sw * sh) as usize];
+        let mut owner = vec![NONE; (sw * sh) as usize];
+        for &i in bin {
+            let s = &self.setups[i as usize];
+            let [x0, y0, x1, y1] = s.bbox;
+            let (x0, x1) = (x0.max(sx0), x1.min(sx0 + sw - 1));
+            let (y0, y1) = (y0.max(sy0), y1.min(sy0 + sh - 1));
+            for y in y0..=y1 {
+                let cy = centre(y);
+                for x in x0..=x1 {
+                    let cx = centre(x);
+                    let e = s.edges.map(|e| e.at(cx, cy));
+                    if !(s.edges[0].covers(e[0]) && s.edges[1].covers(e[1]) && s.edges[2].covers(e[2])) {
+                        continue;
+                    }
+                    let (px, py) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+                    let l = s.l.map(|l| l[0] * px + l[1] * py + l[2]);
+                    let z = l[0] * s.z[0] + l[1] * s.z[1] + l[2] * s.z[2];
+                    let k = ((y - sy0) * sw + (x - sx0)) as usize;
+                    // strictly nearer: of two at one depth, the first drawn stays
+                    if z < depth[k] {
+                        depth[k] = z;
+                        owner[k] = i;
+                    }
+                }
+            }
+        }
+        let covered = owner.iter().filter(|&&o| o != NONE).count() as u64;
+        // shade and average: pixel (px, py) of the tile is samples [px n, px n + n) x [py n, py n + n)
+        let (pw, ph) = (sw / n, sh / n);
+        let inv = 1.0 / f64::from(n * n);
+        let mut pixels = vec![[0f32; 4]; (TILE * TILE) as usize];
+        for py in 0..ph {
+            for px in 0..pw {
+                let mut sum = [0f64; 4];
+                for j in 0..n {
+                    for i in 0..n {
+                        let (x, y) = (px * n + i, py * n + j);
+                        let k = (y * sw + x) as usize;
+                        let (gx, gy) = (sx0 + x, sy0 + y);
+                        let at = ((f64::from(gx) + 0.5) / f64::from(n), (f64::from(gy) + 0.5) / f64::from(n));
+                        let c = match owner[k] {
+                            NONE => (self.background)(at.0, at.1),
+                            o => (self.shade)(&self.fragment(&self.setups[o as usize], (gx, gy), at, depth[k])),
+                        };
+                        for (s, c) in sum.iter_mut().zip(c) {
+                            *s += f64::from(c);
+                        }
+                    }
+                }
+                pixels[(py * TILE + px) as usize] = sum.map(|s| (s * inv) as f32);
+            }
+        }
+        (pixels, covered)
+    }
+
+    /// The fragment of `s` at sample (x, y) of the grid, at `at` in output pixels.
+    fn fragment(&self, s: &Setup<A>, (x, y): (u32, u32), at: (f64, f64), depth: f64) -> Fragment<A> {
+        let (px, py) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+        let (attrs, mut ddx, mut ddy) = interpolate(s, (px, py), self.opts.interpolation);
+        if self.opts.derivatives == Derivatives::Quad {
+            // the quad's corner sample and its right and lower neighbours
+            let (qx, qy) = (f64::from(x & !1) + 0.5, f64::from(y & !1) + 0.5);
+            let (a, _, _) = interpolate(s, (qx, qy), self.opts.interpolation);
+            let (r, _, _) = interpolate(s, (qx + 1.0, qy), self.opts.interpolation);
+            let (d, _, _) = interpolate(s, (qx, qy + 1.0), self.opts.interpolation);
+            let dx: [f64; A] = std::array::from_fn(|k| r[k] - a[k]);
+            let dy: [f64; A] = std::array::from_fn(|k| d[k] - a[k]);
+            // (past the triangle the interpolant may pass behind the eye: keep the analytic ones)
+            if dx.iter().chain(&dy).all(|v| v.is_finite()) {
+                (ddx, ddy) = (dx, dy);
+            }
+        }
+        Fragment { x: at.0, y: at.1, triangle: s.triangle, front: s.front, depth, attrs, ddx, ddy }
+    }
+}
+
+/// The attributes of `s` at sample position p and their derivatives along x and y.
+#[allow(clippy::type_complexity)]
+fn interpolate<const A: usize>(
+    s: &Setup<A>,
+    (px, py): (f64, f64),
+    how: Interpolation,
+) -> ([f64; A], [f64; A], [f64; A]) {
+    let l = s.l.map(|l| l[0] * px + l[1] * py + l[2]);
+    let (lx, ly) = (s.l.map(|l| l[0]), s.l.map(|l| l[1]));
+    match how {
+        Interpolation::Perspective => {
+            // q = sum l_i / w_i, p_k = sum l_i a_ik / w_i: a = p / q, da = (dp - a dq) / q
+            let dot = |c: [f64; 3], f: &dyn Fn(usize) -> f64| c[0] * f(0) + c[1] * f(1) + c[2] * f(2);
+            let w = |i: usize| s.inv_w[i];
+            let (q, qx, qy) = (dot(l, &w), dot(lx, &w), dot(ly, &w));
+            let mut a = [0f64; A];
+            let mut ax = [0f64; A];
+            let mut ay = [0f64; A];
+            for k in 0..A {
+                let aw = |i: usize| s.attrs[i][k] * s.inv_w[i];
+                let v = dot(l, &aw) / q;
+                a[k] = v;
+                ax[k] = (dot(lx, &aw) - v * qx) / q;
+                ay[k] = (dot(ly, &aw) - v * qy) / q;
+            }
+            (a, ax, ay)
+        }
+        Interpolation::Affine => {
+            let f = |c: [f64; 3], k: usize| c[0] * s.attrs[0][k] + c[1] * s.attrs[1][k] + c[2] * s.attrs[2][k];
+            (std::array::from_fn(|k| f(l, k)), std::array::from_fn(|k| f(lx, k)), std::array::from_fn(|k| f(ly, k)))
+        }
+    }
+}
