@@ -28,6 +28,7 @@
 //! - [`env`](mod@env): environment maps: cube faces, nets, lat-long, Blinn-Newell and sphere maps, conversions, cube mips, SH
 //! - [`mesh`]: static meshes from OBJ and glTF, light-map UVs, materials
 //! - [`lightmap`]: light-map baking: scene, BVH ray tracing, integrators, dilation, seams
+//! - [`preview`]: preview renders of textures (a floor receding to the horizon, debug views) on `raster` and `sample`
 //! - [`raster`]: a software rasterizer for previews: clipping, fill rule, perspective-correct attributes and their derivatives
 //! - [`error`]: [`Error`], sorted by cause, with the file it is about only where a file was opened
 //! - [`CpuExtensions`]: the CPU-extension choice that vectorized kernels are reached through, detected once
@@ -44,6 +45,7 @@ pub mod lightmap;
 pub mod mesh;
 pub mod mip;
 pub mod normal;
+pub mod preview;
 pub mod raster;
 pub mod sample;
 mod simd;

@@ -6,7 +6,21 @@
 use std::sync::Mutex;
 
 use glam::{DMat4, DVec3, DVec4};
-use texforge::raster::{Camera, Derivatives, Interpolation, Projection, RenderOptions, Stats, Vertex, render};
+use texforge::Image;
+use texforge::raster::{
+    Camera, Derivatives, FnShader, Fragment, Interpolation, Projection, RenderOptions, Stats, Vertex, render,
+};
+
+/// `render` with a shader of two closures.
+fn draw<const A: usize>(
+    vertices: &[Vertex<A>],
+    triangles: &[[u32; 3]],
+    opts: &RenderOptions,
+    shade: impl Fn(&Fragment<A>) -> [f32; 4] + Sync,
+    background: impl Fn(f64, f64) -> [f32; 4] + Sync,
+) -> texforge::Result<(Image, Stats)> {
+    render(vertices, triangles, opts, &FnShader(shade, background))
+}
 
 /// A floor (y = 0) square of side 2 s centred under the origin, two
 /// triangles wound counter-clockwise seen from above, with attributes
@@ -53,7 +67,7 @@ fn uv_errors(cam: &Camera, offset: f64, opts: &RenderOptions) -> (f64, f64, Stat
     let s = 2000.0;
     let (vertices, triangles) = floor(&cam.view_projection(size.0 / size.1), s, offset);
     let worst = Mutex::new((0f64, 0f64));
-    let (_, stats) = render(
+    let (_, stats) = draw(
         &vertices,
         &triangles,
         opts,
@@ -113,7 +127,7 @@ fn affine_interpolation_shows_the_kink_and_equals_perspective_without_depth() {
     let size = (160.0, 90.0);
     let (vertices, triangles) = floor(&cam.view_projection(size.0 / size.1), 200.0, 0.0);
     let worst = Mutex::new(0f64);
-    render(
+    draw(
         &vertices,
         &triangles,
         &affine,
@@ -135,7 +149,7 @@ fn affine_interpolation_shows_the_kink_and_equals_perspective_without_depth() {
     let (vertices, triangles) = floor(&vp, 200.0, 0.0);
     let collect = |o: &RenderOptions| {
         let out = Mutex::new(Vec::new());
-        render(
+        draw(
             &vertices,
             &triangles,
             o,
@@ -169,7 +183,7 @@ fn quad_derivatives_are_differences_across_the_quad() {
     let (vertices, triangles) = floor(&cam.view_projection(1.0), 200.0, 0.0);
     let opts = RenderOptions { width: 64, height: 64, derivatives: Derivatives::Quad, ..RenderOptions::default() };
     let worst = Mutex::new(0f64);
-    render(
+    draw(
         &vertices,
         &triangles,
         &opts,
@@ -203,7 +217,7 @@ fn triangles_through_and_behind_the_eye_are_clipped() {
     let size = (f64::from(w), f64::from(h));
     let (vertices, triangles) = floor(&cam.view_projection(size.0 / size.1), 1000.0, 0.0);
     let opts = RenderOptions { width: w, height: h, ..RenderOptions::default() };
-    let (image, stats) = render(&vertices, &triangles, &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
+    let (image, stats) = draw(&vertices, &triangles, &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
     // (one of the two triangles lies right of the view: the diagonal runs at 45 degrees, the view 40)
     assert_eq!((stats.drawn, stats.drawn + stats.outside), (1, 2), "{stats:?}");
     for y in 0..h {
@@ -230,7 +244,7 @@ fn triangles_through_and_behind_the_eye_are_clipped() {
     let behind = |x: f64| Vertex { clip: clip(DVec3::new(x, 0.0, 5.0)), attrs: [0.0; 2] };
     assert!(eye.clip[3].abs() < 1e-12, "{:?}", eye.clip);
     let vs = vec![eye, ahead(-1.0), ahead(1.0), behind(-1.0), behind(1.0), behind(0.0)];
-    let (_, stats) = render(&vs, &[[0, 1, 2], [3, 4, 5]], &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
+    let (_, stats) = draw(&vs, &[[0, 1, 2], [3, 4, 5]], &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
     assert_eq!((stats.drawn, stats.outside, stats.degenerate), (1, 1, 0), "{stats:?}");
 }
 
@@ -247,12 +261,12 @@ fn degenerate_and_nan_triangles_are_skipped_and_counted() {
         [0, 1, 9], // index out of range
     ];
     let opts = RenderOptions { width: 32, height: 32, ..RenderOptions::default() };
-    let (image, stats) = render(&vs, &triangles, &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
+    let (image, stats) = draw(&vs, &triangles, &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
     assert_eq!((stats.triangles, stats.drawn, stats.degenerate), (6, 1, 5), "{stats:?}");
     assert!(image.data().iter().all(|v| v.is_finite()));
     // a triangle smaller than a sample's spacing in fixed point (zero area): degenerate too
     let tiny = vec![v(0.0, 0.0), v(1e-9, 0.0), v(0.0, 1e-9)];
-    let (_, stats) = render(&tiny, &[[0, 1, 2]], &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
+    let (_, stats) = draw(&tiny, &[[0, 1, 2]], &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
     assert_eq!(stats.degenerate, 1, "{stats:?}");
 }
 
@@ -269,17 +283,17 @@ fn nearer_triangles_win_and_back_faces_cull_by_option() {
         v(0.0, 1.0, 0.3),
     ];
     let opts = RenderOptions { width: 16, height: 16, ..RenderOptions::default() };
-    let shade = |f: &texforge::raster::Fragment<1>| [f.attrs[0] as f32, f32::from(u8::from(f.front)), 0.0, 1.0];
+    let shade = |f: &Fragment<1>| [f.attrs[0] as f32, f32::from(u8::from(f.front)), 0.0, 1.0];
     for order in [[[0, 1, 2], [3, 4, 5]], [[3, 4, 5], [0, 1, 2]]] {
-        let (image, _) = render(&vs, &order, &opts, shade, |_, _| [0.0; 4]).expect("render");
+        let (image, _) = draw(&vs, &order, &opts, shade, |_, _| [0.0; 4]).expect("render");
         assert_eq!(image.texel(8, 8), [0.3, 1.0, 0.0, 1.0]);
     }
     // clockwise: a back face, drawn unless culled
     let back = [[0, 2, 1]];
-    let (image, stats) = render(&vs, &back, &opts, shade, |_, _| [0.0; 4]).expect("render");
+    let (image, stats) = draw(&vs, &back, &opts, shade, |_, _| [0.0; 4]).expect("render");
     assert_eq!((image.texel(8, 8)[1], stats.drawn), (0.0, 1));
     let culling = RenderOptions { cull_back: true, ..opts };
-    let (image, stats) = render(&vs, &back, &culling, shade, |_, _| [0.0; 4]).expect("render");
+    let (image, stats) = draw(&vs, &back, &culling, shade, |_, _| [0.0; 4]).expect("render");
     assert_eq!((image.texel(8, 8)[3], stats.culled), (0.0, 1));
 }
 
@@ -295,8 +309,7 @@ fn supersampling_averages_an_n_by_n_grid() {
     ];
     for n in [1, 2, 4, 5] {
         let opts = RenderOptions { width: 16, height: 16, ssaa: n, ..RenderOptions::default() };
-        let (image, stats) =
-            render(&vs, &[[0, 1, 2], [0, 2, 3]], &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
+        let (image, stats) = draw(&vs, &[[0, 1, 2], [0, 2, 3]], &opts, |_| [1.0; 4], |_, _| [0.0; 4]).expect("render");
         // columns 0..5 covered, 6.. not; column 5 by its samples left of its middle: those at
         // (i + 1/2) / n < 1/2 (one at exactly 1/2, n odd, lies on a right edge: out)
         assert_eq!(image.texel(5, 8)[0], (n / 2) as f32 / n as f32, "ssaa {n}");
@@ -311,7 +324,7 @@ fn images_have_the_same_bits_on_any_thread_count() {
     let (vertices, triangles) = floor(&cam.view_projection(2.0), 50.0, 0.0);
     let opts = RenderOptions { width: 200, height: 100, ssaa: 2, ..RenderOptions::default() };
     let draw = || {
-        render(
+        draw(
             &vertices,
             &triangles,
             &opts,

@@ -8,6 +8,7 @@ mod info;
 mod lightmap;
 mod mip;
 mod normal;
+mod preview;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,6 +49,8 @@ pub enum Command {
     Env(env::EnvArgs),
     /// Bake light maps (irradiance / pi) for the static meshes of a TOML scene.
     Lightmap(lightmap::LightmapArgs),
+    /// Render a texture on a floor receding to the horizon, through any filter or several side by side.
+    Preview(preview::PreviewArgs),
     /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
     Bench(bench::BenchArgs),
 }
@@ -262,6 +265,7 @@ impl Cli {
             Command::Mip(a) => mip::run(a),
             Command::Normal(a) => normal::run(a),
             Command::Lightmap(a) => lightmap::run(a),
+            Command::Preview(a) => preview::run(a),
         };
         let notes = std::mem::take(&mut *NOTES.lock().expect("notes"));
         if result.is_ok() && !self.quiet {

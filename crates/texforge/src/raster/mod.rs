@@ -18,5 +18,6 @@ mod setup;
 
 pub use camera::{Camera, Projection};
 pub use render::{
-    Derivatives, Fragment, Interpolation, MAX_PIXELS, MAX_SIZE, MAX_SSAA, RenderOptions, Stats, Vertex, render,
+    Derivatives, FnShader, Fragment, Interpolation, MAX_PIXELS, MAX_SIZE, MAX_SSAA, RenderOptions, Shader, Stats,
+    Vertex, render,
 };

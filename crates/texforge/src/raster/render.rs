@@ -116,6 +116,34 @@ pub struct Fragment<const A: usize> {
     pub ddy: [f64; A],
 }
 
+/// What colours the samples: every visible fragment of a tile at once (so
+/// that lookups go through the sampler's batches), and the background
+/// where no triangle covers a sample. Colours are linear premultiplied RGBA.
+pub trait Shader<const A: usize>: Sync {
+    /// `out[i]` is the colour of `fragments[i]` (the same length).
+    fn shade(&self, fragments: &[Fragment<A>], out: &mut [[f32; 4]]);
+    /// The colour at (x, y) in pixels where nothing is drawn.
+    fn background(&self, x: f64, y: f64) -> [f32; 4];
+}
+
+/// A [`Shader`] from two closures: a fragment's colour, the background's.
+pub struct FnShader<S, B>(pub S, pub B);
+
+impl<const A: usize, S, B> Shader<A> for FnShader<S, B>
+where
+    S: Fn(&Fragment<A>) -> [f32; 4] + Sync,
+    B: Fn(f64, f64) -> [f32; 4] + Sync,
+{
+    fn shade(&self, fragments: &[Fragment<A>], out: &mut [[f32; 4]]) {
+        for (f, o) in fragments.iter().zip(out) {
+            *o = (self.0)(f);
+        }
+    }
+    fn background(&self, x: f64, y: f64) -> [f32; 4] {
+        (self.1)(x, y)
+    }
+}
+
 /// What happened to the triangles of one render.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -132,24 +160,17 @@ pub struct Stats {
     pub covered: u64,
 }
 
-/// Render `triangles` (indices into `vertices`): `shade` gives each visible
-/// sample its colour, `background` every sample no triangle covers (from
-/// its position in pixels); a pixel is the mean of its samples. Colours are
-/// linear premultiplied RGBA.
+/// Render `triangles` (indices into `vertices`) through `shader`; a pixel
+/// is the mean of its samples.
 ///
 /// # Errors
 /// `Error::Parameter` from [`RenderOptions::check`].
-pub fn render<const A: usize, S, B>(
+pub fn render<const A: usize>(
     vertices: &[Vertex<A>],
     triangles: &[[u32; 3]],
     opts: &RenderOptions,
-    shade: S,
-    background: B,
-) -> Result<(Image, Stats)>
-where
-    S: Fn(&Fragment<A>) -> [f32; 4] + Sync,
-    B: Fn(f64, f64) -> [f32; 4] + Sync,
-{
+    shader: &impl Shader<A>,
+) -> Result<(Image, Stats)> {
     opts.check()?;
     let n = opts.ssaa;
     let grid = (opts.width * n, opts.height * n);
@@ -208,7 +229,7 @@ where
             }
         }
     }
-    let ctx = Ctx { setups: &setups, opts, grid, shade: &shade, background: &background };
+    let ctx = Ctx { setups: &setups, opts, grid, shader };
     let done: Vec<(Vec<[f32; 4]>, u64)> =
         bins.par_iter().enumerate().map(|(k, bin)| ctx.tile((k as u32 % tiles.0, k as u32 / tiles.0), bin)).collect();
     let (w, h) = (opts.width as usize, opts.height as usize);
@@ -233,22 +254,17 @@ where
 }
 
 /// What every tile reads.
-struct Ctx<'a, const A: usize, S, B> {
+struct Ctx<'a, const A: usize, S> {
     setups: &'a [Setup<A>],
     opts: &'a RenderOptions,
     grid: (u32, u32),
-    shade: &'a S,
-    background: &'a B,
+    shader: &'a S,
 }
 
 /// No triangle.
 const NONE: u32 = u32::MAX;
 
-impl<const A: usize, S, B> Ctx<'_, A, S, B>
-where
-    S: Fn(&Fragment<A>) -> [f32; 4] + Sync,
-    B: Fn(f64, f64) -> [f32; 4] + Sync,
-{
+impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
     /// Tile (tx, ty): its 16 x 16 pixels row by row, and the samples covered.
     fn tile(&self, (tx, ty): (u32, u32), bin: &[u32]) -> (Vec<[f32; 4]>, u64) {
         let n = self.opts.ssaa;
@@ -282,8 +298,34 @@ where
                 }
             }
         }
-        let covered = owner.iter().filter(|&&o| o != NONE).count() as u64;
-        // shade and average: pixel (px, py) of the tile is samples [px n, px n + n) x [py n, py n + n)
+        // shade every covered sample in one call, in sample order
+        let at =
+            |x: u32, y: u32| ((f64::from(sx0 + x) + 0.5) / f64::from(n), (f64::from(sy0 + y) + 0.5) / f64::from(n));
+        let mut fragments = Vec::new();
+        for y in 0..sh {
+            for x in 0..sw {
+                let k = (y * sw + x) as usize;
+                if owner[k] != NONE {
+                    let s = &self.setups[owner[k] as usize];
+                    fragments.push(self.fragment(s, (sx0 + x, sy0 + y), at(x, y), depth[k]));
+                }
+            }
+        }
+        let mut colours = vec![[0f32; 4]; fragments.len()];
+        self.shader.shade(&fragments, &mut colours);
+        let mut sample = vec![[0f32; 4]; (sw * sh) as usize];
+        let mut shaded = colours.iter();
+        for y in 0..sh {
+            for x in 0..sw {
+                let k = (y * sw + x) as usize;
+                sample[k] = match owner[k] {
+                    NONE => None,
+                    _ => shaded.next().copied(),
+                }
+                .unwrap_or_else(|| self.shader.background(at(x, y).0, at(x, y).1));
+            }
+        }
+        // average: pixel (px, py) of the tile is samples [px n, px n + n) x [py n, py n + n)
         let (pw, ph) = (sw / n, sh / n);
         let inv = 1.0 / f64::from(n * n);
         let mut pixels = vec![[0f32; 4]; (TILE * TILE) as usize];
@@ -292,14 +334,7 @@ where
                 let mut sum = [0f64; 4];
                 for j in 0..n {
                     for i in 0..n {
-                        let (x, y) = (px * n + i, py * n + j);
-                        let k = (y * sw + x) as usize;
-                        let (gx, gy) = (sx0 + x, sy0 + y);
-                        let at = ((f64::from(gx) + 0.5) / f64::from(n), (f64::from(gy) + 0.5) / f64::from(n));
-                        let c = match owner[k] {
-                            NONE => (self.background)(at.0, at.1),
-                            o => (self.shade)(&self.fragment(&self.setups[o as usize], (gx, gy), at, depth[k])),
-                        };
+                        let c = sample[((py * n + j) * sw + px * n + i) as usize];
                         for (s, c) in sum.iter_mut().zip(c) {
                             *s += f64::from(c);
                         }
@@ -308,7 +343,7 @@ where
                 pixels[(py * TILE + px) as usize] = sum.map(|s| (s * inv) as f32);
             }
         }
-        (pixels, covered)
+        (pixels, fragments.len() as u64)
     }
 
     /// The fragment of `s` at sample (x, y) of the grid, at `at` in output pixels.

@@ -1,0 +1,192 @@
+//! `texforge preview TEXTURE -o OUT.png [options]`: the texture on a floor
+//! receding to the horizon, through a chosen filter, or several side by side.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use super::{CliError, InputArgs, OutputArg, Outputs, usage};
+use texforge::Error;
+use texforge::filter::Address;
+use texforge::image::{Levels, Texture};
+use texforge::io::{self, Encoding, FileFormat};
+use texforge::mip::MipOptions;
+use texforge::preview::{self, FloorView, Show};
+use texforge::raster::{Derivatives, Interpolation};
+use texforge::sample::{Footprint, SampledTexture};
+
+#[derive(Debug, Args)]
+pub struct PreviewArgs {
+    /// The texture to preview (any file texforge reads; a mip chain in it is used as stored).
+    pub input: PathBuf,
+    #[command(flatten)]
+    pub out: OutputArg,
+    /// Image width in pixels.
+    #[arg(long, value_name = "W", default_value_t = 1280)]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, value_name = "H", default_value_t = 720)]
+    pub height: u32,
+    /// Supersampling: an N x N grid of samples per pixel (reference images).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub ssaa: u32,
+    /// Texture filter: nearest, bilinear, trilinear, rip, aniso[N] (N probes
+    /// at most, default 16), ewa[N].
+    #[arg(long, value_name = "NAME", default_value = "aniso16")]
+    pub filter: String,
+    /// Interpolate texture coordinates linearly in screen space (wrong under
+    /// perspective: the kink along the floor's diagonal), for comparison.
+    #[arg(long)]
+    pub affine: bool,
+    /// Take derivatives as differences across 2 x 2 pixel quads, as GPUs do,
+    /// instead of exactly.
+    #[arg(long)]
+    pub quad_derivatives: bool,
+    /// What pixels show: the texture, the mip level (lod: level 0 red, 1
+    /// orange, 2 yellow, 3 green, 4 cyan, 5 blue, 6 violet, 7 magenta, 8+ white) or the footprint's
+    /// anisotropy (aniso: 1 blue, 2 cyan, 4 green, 8 yellow, 16 red).
+    #[arg(long, value_enum, default_value_t = ShowArg::Color)]
+    pub show: ShowArg,
+    /// Render several settings side by side, each labelled: filter names,
+    /// `affine` and `perspective`, `quad` and `exact`, e.g.
+    /// `--compare nearest,trilinear,aniso16,ewa`.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub compare: Vec<String>,
+    #[command(flatten)]
+    pub input_args: InputArgs,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ShowArg {
+    Color,
+    Lod,
+    Aniso,
+}
+
+/// One panel's settings.
+#[derive(Debug, Clone)]
+struct Panel {
+    label: String,
+    filter: String,
+    view: FloorView,
+}
+
+pub fn run(args: PreviewArgs) -> Result<(), CliError> {
+    let input = args.input.as_path();
+    let out = args.out.output.as_path();
+    let format = super::output_format(out)?;
+    if format == FileFormat::Ktx2 {
+        return Err(usage(out, "a preview is an image: write .png (sRGB) or .exr (linear)"));
+    }
+    let view = FloorView {
+        width: args.width,
+        height: args.height,
+        ssaa: args.ssaa,
+        interpolation: if args.affine { Interpolation::Affine } else { Interpolation::Perspective },
+        derivatives: if args.quad_derivatives { Derivatives::Quad } else { Derivatives::Analytic },
+        show: match args.show {
+            ShowArg::Color => Show::Color,
+            ShowArg::Lod => Show::Lod,
+            ShowArg::Aniso => Show::Aniso,
+        },
+    };
+    let panels = panels(&args, view)?;
+    // every setting is checked before the input is read
+    for p in &panels {
+        preview::sampler_named(&p.filter)?;
+        texforge::raster::RenderOptions {
+            width: p.view.width,
+            height: p.view.height,
+            ssaa: p.view.ssaa,
+            ..Default::default()
+        }
+        .check()?;
+    }
+    super::check_output(out)?;
+    let loaded = io::read(input, &args.input_args.read_options())?;
+    let texture = &loaded.texture;
+    if texture.faces != 1 || texture.layers != 1 {
+        return Err(Error::unsupported(
+            "previews of cube maps and arrays are not built yet: convert a face or layer to a 2-D texture first",
+        )
+        .at(input)
+        .into());
+    }
+    let wants_rips = |p: &Panel| preview::sampler_named(&p.filter).is_ok_and(|s| s.footprint == Footprint::Rip);
+    let mips = if panels.iter().all(wants_rips) { None } else { Some(mip_texture(texture).map_err(|e| e.at(input))?) };
+    let rips = if panels.iter().any(wants_rips) { Some(rip_texture(texture).map_err(|e| e.at(input))?) } else { None };
+    let mut shots = Vec::new();
+    for p in &panels {
+        let sampler = preview::sampler_named(&p.filter)?;
+        let Some(sampled) = (if sampler.footprint == Footprint::Rip { rips.as_ref() } else { mips.as_ref() }) else {
+            continue;
+        };
+        let shot = preview::floor(sampled, &sampler, &p.view).map_err(|e| e.at(input))?;
+        if shot.lookups.nonfinite > 0 {
+            super::note(format!("{}: {} lookups had coordinates that are not finite", p.label, shot.lookups.nonfinite));
+        }
+        shots.push((p.label.clone(), shot.image));
+    }
+    let image = if args.compare.is_empty() {
+        shots.pop().map(|(_, i)| i).ok_or_else(|| usage(out, "nothing to render"))?
+    } else {
+        preview::contact_sheet(&shots)
+    };
+    // 8-bit sRGB PNG (what viewers expect of a picture), half-float linear EXR
+    let encoding = if format == FileFormat::Png { Encoding::Png { bits: 8 } } else { Encoding::Exr { half: true } };
+    let mut outputs = Outputs::begin();
+    outputs.write(out, &Texture::single(image), encoding)?;
+    outputs.finish()
+}
+
+/// The panels `--compare` asks for (one without it), each from `view` and `--filter`.
+fn panels(args: &PreviewArgs, view: FloorView) -> Result<Vec<Panel>, CliError> {
+    if args.compare.is_empty() {
+        return Ok(vec![Panel { label: args.filter.clone(), filter: args.filter.clone(), view }]);
+    }
+    args.compare
+        .iter()
+        .map(|name| {
+            let name = name.trim();
+            let mut p = Panel { label: name.to_string(), filter: args.filter.clone(), view };
+            match name {
+                "affine" => p.view.interpolation = Interpolation::Affine,
+                "perspective" => p.view.interpolation = Interpolation::Perspective,
+                "quad" => p.view.derivatives = Derivatives::Quad,
+                "exact" => p.view.derivatives = Derivatives::Analytic,
+                f => {
+                    preview::sampler_named(f).map_err(|_| {
+                        CliError::Usage(format!(
+                            "--compare: '{f}' is none of nearest, bilinear, trilinear, rip, aniso[N], ewa[N], affine, perspective, quad, exact"
+                        ))
+                    })?;
+                    p.filter = f.to_string();
+                }
+            }
+            Ok(p)
+        })
+        .collect()
+}
+
+/// The texture with mip levels: its own chain, or one built with the
+/// defaults for its content (wrap: the floor repeats it).
+fn mip_texture(texture: &Texture) -> Result<SampledTexture, Error> {
+    if matches!(&texture.levels, Levels::Mip(l) if l.len() > 1) {
+        return SampledTexture::new(texture);
+    }
+    let base = texture.base();
+    SampledTexture::with_mips(base, &wrap(MipOptions::for_image(base)))
+}
+
+/// The texture with rip levels: its own, or built.
+fn rip_texture(texture: &Texture) -> Result<SampledTexture, Error> {
+    if matches!(&texture.levels, Levels::Rip { .. }) {
+        return SampledTexture::new(texture);
+    }
+    let base = texture.base();
+    SampledTexture::with_rips(base, &wrap(MipOptions::for_image(base)))
+}
+
+fn wrap(opts: MipOptions) -> MipOptions {
+    MipOptions { address_u: Address::Wrap, address_v: Address::Wrap, ..opts }
+}
