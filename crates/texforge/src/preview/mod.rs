@@ -54,12 +54,17 @@ pub fn sampler_named(name: &str) -> Result<Sampler> {
         "bilinear" => Sampler::bilinear(),
         "trilinear" => Sampler::trilinear(),
         "rip" => Sampler::rip(),
-        _ if name.starts_with("aniso") => Sampler::aniso(n(&name[5..])?),
-        _ if name.starts_with("ewa") => Sampler::ewa(n(&name[3..])?),
+        _ if numbered(name, "aniso") => Sampler::aniso(n(&name[5..])?),
+        _ if numbered(name, "ewa") => Sampler::ewa(n(&name[3..])?),
         _ => {
             return Err(Error::parameter("filter", "nearest, bilinear, trilinear, rip, aniso[N] or ewa[N]", name));
         }
     })
+}
+
+/// Whether `name` is `prefix` and a number (or nothing).
+fn numbered(name: &str, prefix: &str) -> bool {
+    name.strip_prefix(prefix).is_some_and(|rest| rest.chars().all(|c| c.is_ascii_digit() || c == '.'))
 }
 
 /// What a preview pixel shows.

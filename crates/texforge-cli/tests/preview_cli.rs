@@ -1,0 +1,117 @@
+//! `texforge preview` through the real binary: the floor view, the stored
+//! mip chain, the debug views, contact sheets, and bad arguments (one line,
+//! exit 2, nothing written).
+
+mod common;
+
+use common::{arg, assert_fails, files_in, texforge};
+
+fn fixture(name: &str) -> String {
+    format!("{}/../../fixtures/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn rgb(path: &str) -> image::RgbImage {
+    image::open(path).expect("a PNG").to_rgb8()
+}
+
+#[test]
+fn a_texture_previews_on_a_floor_under_a_sky() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = arg(dir.path(), "floor.png");
+    let (code, stdout, err) =
+        texforge(&["preview", &fixture("card-rgba8.png"), "-o", &out, "--width", "160", "--height", "90"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(stdout.trim(), format!("wrote {out} (PNG 8-bit RGB, 160x90, 1 level)"));
+    let img = rgb(&out);
+    assert_eq!(img.dimensions(), (160, 90));
+    // the top rows are sky (blue above red), the horizon a quarter down (15 degrees of 30)
+    let sky = |x: u32, y: u32| {
+        // (the sky is bluer than red by 22 codes at the horizon, more above)
+        let p = img.get_pixel(x, y);
+        p[2] > p[0] + 15
+    };
+    assert!((0..20).all(|y| (0..160).all(|x| sky(x, y))), "sky above the horizon");
+    // the floor near the camera shows the texture: more than a few distinct colours
+    let mut seen: Vec<[u8; 3]> =
+        (60..90).flat_map(|y| (0..160).map(move |x| (x, y))).map(|(x, y)| img.get_pixel(x, y).0).collect();
+    seen.sort_unstable();
+    seen.dedup();
+    assert!(seen.len() > 50, "{} colours", seen.len());
+}
+
+#[test]
+fn a_stored_mip_chain_and_the_debug_views_preview() {
+    let dir = tempfile::tempdir().unwrap();
+    let chain = arg(dir.path(), "card.ktx2");
+    assert_eq!(texforge(&["mip", &fixture("card-rgba8.png"), "-o", &chain]).0, 0);
+    let out = arg(dir.path(), "lod.png");
+    let (code, _, err) = texforge(&[
+        "preview",
+        &chain,
+        "-o",
+        &out,
+        "--width",
+        "96",
+        "--height",
+        "64",
+        "--show",
+        "lod",
+        "--filter",
+        "trilinear",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let img = rgb(&out);
+    // the bottom rows are magnified or near it: level 0-1, red to orange (no blue)
+    let p = img.get_pixel(48, 63);
+    assert!(p[0] == 255 && p[2] == 0, "{p:?}");
+    // towards the horizon the level climbs past green (blue appears)
+    assert!((16..40).any(|y| img.get_pixel(48, y)[2] > 200), "no high levels");
+    let out = arg(dir.path(), "aniso.png");
+    assert_eq!(texforge(&["preview", &chain, "-o", &out, "--width", "96", "--height", "64", "--show", "aniso"]).0, 0);
+    // at the horizon the footprint is long and thin: red
+    let img = rgb(&out);
+    let p = img.get_pixel(48, 17);
+    assert!(p[0] == 255 && p[2] == 0, "{p:?}");
+}
+
+#[test]
+fn compare_lays_labelled_panels_side_by_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = arg(dir.path(), "sheet.png");
+    let (code, _, err) = texforge(&[
+        "preview",
+        &fixture("card-rgba8.png"),
+        "-o",
+        &out,
+        "--width",
+        "80",
+        "--height",
+        "48",
+        "--compare",
+        "nearest,trilinear,rip,aniso8,ewa,affine",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let img = rgb(&out);
+    // six panels 4 apart under an 11-pixel label strip
+    assert_eq!(img.dimensions(), (6 * 80 + 5 * 4, 48 + 11));
+    // the label's first glyph ('n') is drawn in white in the strip
+    assert!((0..11).any(|y| (0..8).any(|x| img.get_pixel(x, y).0 == [255, 255, 255])));
+    // nearest and trilinear differ towards the horizon
+    let row = 11 + 16;
+    assert!((0..80).any(|x| img.get_pixel(x, row) != img.get_pixel(x + 84, row)));
+}
+
+#[test]
+fn bad_arguments_are_one_line_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = fixture("card-rgba8.png");
+    let out = arg(dir.path(), "x.png");
+    assert_fails(&["preview", &input, "-o", &out, "--filter", "anisotropic"], 2, "--filter", "nearest, bilinear");
+    assert_fails(&["preview", &input, "-o", &out, "--filter", "aniso5000"], 2, "--filter", "1024");
+    assert_fails(&["preview", &input, "-o", &out, "--compare", "nearest,blurry"], 2, "--compare", "blurry");
+    assert_fails(&["preview", &input, "-o", &out, "--width", "0"], 2, "--width", "[1, 16384]");
+    assert_fails(&["preview", &input, "-o", &out, "--ssaa", "17"], 2, "--ssaa", "[1, 16]");
+    assert_fails(&["preview", &input, "-o", &arg(dir.path(), "x.ktx2")], 2, "x.ktx2", ".png");
+    assert_fails(&["preview", &arg(dir.path(), "missing.png"), "-o", &out], 1, "missing.png", "");
+    assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
+}
