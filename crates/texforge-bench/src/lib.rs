@@ -13,11 +13,13 @@
 //! - [`env`]: environment-map conversions and cube mips against an analytic sky's exact texel averages
 //! - [`lightmap`]: light-map bakes against closed forms, and the ray caster
 //! - [`sample`]: texture lookups, every footprint filter, against exact footprint integrals
+//! - [`preview`]: preview renders of the floor view per filter, against a supersampled EWA reference
 
 pub mod env;
 pub mod lightmap;
 pub mod mip;
 pub mod normal;
+pub mod preview;
 pub mod sample;
 pub mod srgb;
 
@@ -97,6 +99,7 @@ pub const SECTIONS: &[Section] = &[
     Section { name: "env", title: "Environment maps", run: env::run },
     Section { name: "lightmap", title: "Light-map baking", run: lightmap::run },
     Section { name: "sample", title: "Texture sampling", run: sample::run },
+    Section { name: "preview", title: "Preview renders", run: preview::run },
 ];
 
 /// Run `f` on a pool of `threads` threads.

@@ -102,6 +102,31 @@ fn compare_lays_labelled_panels_side_by_side() {
 }
 
 #[test]
+fn an_environment_map_previews_as_a_mirror_ball() {
+    let dir = tempfile::tempdir().unwrap();
+    let sky = arg(dir.path(), "sky.ktx2");
+    assert_eq!(texforge(&["env", &fixture("sky-latlong.exr"), "-o", &sky, "--to", "cube", "--mips"]).0, 0);
+    for (input, extra) in [(sky.as_str(), vec![]), (&fixture("sky-latlong.exr"), vec!["--env", "latlong"])] {
+        let out = arg(dir.path(), "ball.png");
+        let mut args = vec!["preview", input, "-o", &out, "--width", "96", "--height", "96", "--orthographic"];
+        args.extend(extra);
+        let (code, _, err) = texforge(&args);
+        assert_eq!(code, 0, "{err}");
+        let img = rgb(&out);
+        // the ball's top reflects the sky (blue), its bottom the ground (not blue); the
+        // background's corners look straight ahead, at the horizon
+        let (top, bottom) = (img.get_pixel(48, 12), img.get_pixel(48, 84));
+        assert!(top[2] > top[0] + 20, "top {top:?}");
+        assert!(bottom[2] < bottom[0] + 20, "bottom {bottom:?}");
+    }
+    // exposure scales linear colour: -1 EV halves it (the sRGB code of half is lower)
+    let (a, b) = (arg(dir.path(), "a.png"), arg(dir.path(), "b.png"));
+    assert_eq!(texforge(&["preview", &sky, "-o", &a, "--width", "32", "--height", "32"]).0, 0);
+    assert_eq!(texforge(&["preview", &sky, "-o", &b, "--width", "32", "--height", "32", "--exposure", "-1"]).0, 0);
+    assert!(rgb(&b).get_pixel(16, 4)[2] < rgb(&a).get_pixel(16, 4)[2]);
+}
+
+#[test]
 fn bad_arguments_are_one_line_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let input = fixture("card-rgba8.png");
@@ -113,5 +138,8 @@ fn bad_arguments_are_one_line_and_write_nothing() {
     assert_fails(&["preview", &input, "-o", &out, "--ssaa", "17"], 2, "--ssaa", "[1, 16]");
     assert_fails(&["preview", &input, "-o", &arg(dir.path(), "x.ktx2")], 2, "x.ktx2", ".png");
     assert_fails(&["preview", &arg(dir.path(), "missing.png"), "-o", &out], 1, "missing.png", "");
+    assert_fails(&["preview", &input, "-o", &out, "--env", "sphere"], 2, "--env", "latlong");
+    assert_fails(&["preview", &input, "-o", &out, "--orthographic"], 2, "--orthographic", "environment");
+    assert_fails(&["preview", &input, "-o", &out, "--env", "latlong"], 1, "card-rgba8.png", "2:1");
     assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
 }

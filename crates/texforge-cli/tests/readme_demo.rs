@@ -1,5 +1,5 @@
 //! The README's main job, on the committed fixtures, through the real binary:
-//! a mip chain, a normal map with mips, a cube map with mips from the HDR sky,
+//! a mip chain and its preview, a normal map with mips, a cube map with mips from the HDR sky,
 //! and the light map of the demo scene. Checks what each output holds.
 
 mod common;
@@ -24,6 +24,12 @@ fn the_readme_demo_runs_on_the_fixtures() {
     run(&["mip", &fixture("card-rgba8.png"), "-o", &card]);
     let t = io::read(&card, &opts).unwrap().texture;
     assert_eq!(t.levels.len(), 7); // 64 .. 1
+
+    // its preview: three 1280x720 panels 4 apart under a 44-pixel label strip
+    let preview = arg(dir.path(), "card-preview.png");
+    run(&["preview", &card, "-o", &preview, "--compare", "nearest,trilinear,aniso16"]);
+    let sheet = image::open(&preview).unwrap();
+    assert_eq!((sheet.width(), sheet.height()), (3 * 1280 + 2 * 4, 720 + 44));
 
     let normal = arg(dir.path(), "card-normal.ktx2");
     run(&["normal", &fixture("height-16.png"), "-o", &normal, "--size", "1", "--height-range", "0.05", "--mips"]);

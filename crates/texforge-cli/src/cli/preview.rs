@@ -1,5 +1,6 @@
 //! `texforge preview TEXTURE -o OUT.png [options]`: the texture on a floor
-//! receding to the horizon, through a chosen filter, or several side by side.
+//! receding to the horizon, or an environment map on a mirror ball before
+//! its own background, through a chosen filter, or several side by side.
 
 use std::path::PathBuf;
 
@@ -7,11 +8,12 @@ use clap::{Args, ValueEnum};
 
 use super::{CliError, InputArgs, OutputArg, Outputs, usage};
 use texforge::Error;
+use texforge::env::{self, EnvMap, Layout, Projection};
 use texforge::filter::Address;
 use texforge::image::{Levels, Texture};
 use texforge::io::{self, Encoding, FileFormat};
 use texforge::mip::MipOptions;
-use texforge::preview::{self, FloorView, Show};
+use texforge::preview::{self, FloorView, MirrorView, Show};
 use texforge::raster::{Derivatives, Interpolation};
 use texforge::sample::{Footprint, SampledTexture};
 
@@ -52,6 +54,22 @@ pub struct PreviewArgs {
     /// `--compare nearest,trilinear,aniso16,ewa`.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub compare: Vec<String>,
+    /// Preview an environment map as a mirror ball in front of its own
+    /// background, the file read in this layout (latlong, blinn-newell, a
+    /// net: hcross vcross hstrip vstrip). A cube map (KTX2 with six faces)
+    /// is always previewed so.
+    #[arg(long, value_name = "LAYOUT")]
+    pub env: Option<String>,
+    /// With --env latlong or blinn-newell: take an image that is not 2:1 as it is.
+    #[arg(long, requires = "env")]
+    pub force: bool,
+    /// The mirror ball seen orthographically from +Z, filling the image's
+    /// height (a square image then matches `texforge env --to sphere`).
+    #[arg(long)]
+    pub orthographic: bool,
+    /// Scale colours by 2^EV before they are stored.
+    #[arg(long, value_name = "EV", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub exposure: f32,
     #[command(flatten)]
     pub input_args: InputArgs,
 }
@@ -91,6 +109,20 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         },
     };
     let panels = panels(&args, view)?;
+    let layout = args
+        .env
+        .as_deref()
+        .map(|name| match Layout::parse(name) {
+            Some(l @ (Layout::Panorama(Projection::LatLong | Projection::BlinnNewell) | Layout::Net(_))) => Ok(l),
+            _ => Err(CliError::Usage(format!(
+                "--env must be latlong, blinn-newell, hcross, vcross, hstrip or vstrip, got {name}"
+            ))),
+        })
+        .transpose()?;
+    if !args.exposure.is_finite() {
+        return Err(CliError::Usage(format!("--exposure must be a finite number, got {}", args.exposure)));
+    }
+
     // every setting is checked before the input is read
     for p in &panels {
         preview::sampler_named(&p.filter)?;
@@ -105,6 +137,25 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
     super::check_output(out)?;
     let loaded = io::read(input, &args.input_args.read_options())?;
     let texture = &loaded.texture;
+    if texture.is_cube() || layout.is_some() {
+        let env = env_texture(texture, layout, args.force).map_err(|e| e.at(input))?;
+        let mirror =
+            MirrorView { width: args.width, height: args.height, ssaa: args.ssaa, orthographic: args.orthographic };
+        let mut shots = Vec::new();
+        for p in &panels {
+            let sampler = preview::sampler_named(&p.filter)?;
+            if sampler.footprint == Footprint::Rip {
+                return Err(CliError::Usage("--filter rip: environment maps have no rip levels".into()));
+            }
+            let mut image = preview::mirror(&env, &sampler, &mirror).map_err(|e| e.at(input))?.image;
+            exposed(&mut image, args.exposure);
+            shots.push((p.label.clone(), image));
+        }
+        return write(out, format, shots, !args.compare.is_empty());
+    }
+    if args.orthographic {
+        return Err(usage(input, "--orthographic is for environment maps (a cube map, or --env)"));
+    }
     if texture.faces != 1 || texture.layers != 1 {
         return Err(Error::unsupported(
             "previews of cube maps and arrays are not built yet: convert a face or layer to a 2-D texture first",
@@ -125,12 +176,46 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         if shot.lookups.nonfinite > 0 {
             super::note(format!("{}: {} lookups had coordinates that are not finite", p.label, shot.lookups.nonfinite));
         }
-        shots.push((p.label.clone(), shot.image));
+        let mut image = shot.image;
+        exposed(&mut image, args.exposure);
+        shots.push((p.label.clone(), image));
     }
-    let image = if args.compare.is_empty() {
-        shots.pop().map(|(_, i)| i).ok_or_else(|| usage(out, "nothing to render"))?
-    } else {
+    write(out, format, shots, !args.compare.is_empty())
+}
+
+/// Colours times 2^ev.
+fn exposed(image: &mut texforge::Image, ev: f32) {
+    if ev != 0.0 {
+        let s = 2f32.powf(ev);
+        image.data_mut().iter_mut().for_each(|v| *v *= s);
+    }
+}
+
+/// The environment map with its mip chain: stored, or built (seamless cube mips, lat-long mips).
+fn env_texture(texture: &Texture, layout: Option<Layout>, force: bool) -> Result<SampledTexture, Error> {
+    let env = EnvMap::from_texture(texture, layout, force)?;
+    let stored = texture.levels.len() > 1 && texture.is_cube();
+    match &env {
+        EnvMap::Cube(_) if stored => SampledTexture::new(texture),
+        EnvMap::Cube(_) => SampledTexture::new(&env::to_texture(&env.mips()?, Layout::Cube)),
+        EnvMap::Panorama { projection, .. } => {
+            SampledTexture::new(&env::to_texture(&env.mips()?, Layout::Panorama(*projection)))?
+                .into_panorama(*projection)
+        }
+    }
+}
+
+/// The shots into one file (side by side under labels for --compare).
+fn write(
+    out: &std::path::Path,
+    format: FileFormat,
+    mut shots: Vec<(String, texforge::Image)>,
+    sheet: bool,
+) -> Result<(), CliError> {
+    let image = if sheet {
         preview::contact_sheet(&shots)
+    } else {
+        shots.pop().map(|(_, i)| i).ok_or_else(|| usage(out, "nothing to render"))?
     };
     // 8-bit sRGB PNG (what viewers expect of a picture), half-float linear EXR
     let encoding = if format == FileFormat::Png { Encoding::Png { bits: 8 } } else { Encoding::Exr { half: true } };

@@ -1,7 +1,8 @@
 //! Preview renders of what texforge makes, on the [`raster`](crate::raster)
 //! rasterizer and the [`sample`](crate::sample) sampler (docs/preview.md).
 //! So far: a colour texture on a floor receding to the horizon, with any
-//! filter, and the level-of-detail and anisotropy debug views.
+//! filter, and the level-of-detail and anisotropy debug views; an
+//! environment map as a mirror ball in front of its own background.
 //!
 //! ```
 //! use texforge::preview::{self, FloorView};
@@ -18,11 +19,13 @@
 //! # }
 //! ```
 
+mod mirror;
 mod sheet;
 
+pub use mirror::{MirrorView, mirror};
 pub use sheet::contact_sheet;
 
-use glam::{DVec3, DVec4};
+use glam::{DMat4, DVec3, DVec4};
 
 use crate::error::{Error, Result};
 use crate::image::{AlphaMode, Image};
@@ -148,9 +151,15 @@ pub struct Shot {
     pub lookups: crate::sample::Stats,
 }
 
-/// The sky behind the floor: linear RGB by the ray's elevation.
-fn sky(camera: &Camera, (x, y): (f64, f64), size: (f64, f64)) -> [f32; 4] {
-    let (_, d) = camera.ray((x, y), size);
+/// The sky behind the floor: linear RGB by the elevation of the ray
+/// through (x, y), from `inv` (clip to world) of a `size` image.
+fn sky(inv: &DMat4, (x, y): (f64, f64), size: (f64, f64)) -> [f32; 4] {
+    let ndc = (2.0 * x / size.0 - 1.0, 1.0 - 2.0 * y / size.1);
+    let at = |z: f64| {
+        let p = *inv * DVec4::new(ndc.0, ndc.1, z, 1.0);
+        p.truncate() / p.w
+    };
+    let d = (at(1.0) - at(0.0)).normalize();
     let t = d.y.clamp(0.0, 1.0).sqrt() as f32;
     let (horizon, zenith) = ([0.62f32, 0.70, 0.78], [0.16f32, 0.30, 0.62]);
     let c = |k: usize| horizon[k] + t * (zenith[k] - horizon[k]);
@@ -180,7 +189,7 @@ pub fn floor(texture: &SampledTexture, sampler: &Sampler, view: &FloorView) -> R
         show: view.show,
         texels: [texture.width() as f32, texture.height() as f32],
         levels: texture.mip_levels(),
-        camera,
+        clip_to_world: vp.inverse(),
         size,
         stats: std::sync::Mutex::new(crate::sample::Stats::default()),
     };
@@ -202,7 +211,7 @@ struct FloorShader<'a> {
     /// Level 0's size, for the anisotropy view.
     texels: [f32; 2],
     levels: usize,
-    camera: Camera,
+    clip_to_world: DMat4,
     size: (f64, f64),
     stats: std::sync::Mutex<crate::sample::Stats>,
 }
@@ -250,7 +259,7 @@ impl Shader<2> for FloorShader<'_> {
     }
 
     fn background(&self, x: f64, y: f64) -> [f32; 4] {
-        sky(&self.camera, (x, y), self.size)
+        sky(&self.clip_to_world, (x, y), self.size)
     }
 }
 

@@ -278,17 +278,20 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
             let [x0, y0, x1, y1] = s.bbox;
             let (x0, x1) = (x0.max(sx0), x1.min(sx0 + sw - 1));
             let (y0, y1) = (y0.max(sy0), y1.min(sy0 + sh - 1));
+            let step = s.edges.map(|e| e.step_x());
             for y in y0..=y1 {
                 let cy = centre(y);
+                // exact integers, stepped along the row
+                let mut e = s.edges.map(|e| e.at(centre(x0), cy));
+                let py = f64::from(y) + 0.5;
+                let row = s.z[1] * py + s.z[2];
                 for x in x0..=x1 {
-                    let cx = centre(x);
-                    let e = s.edges.map(|e| e.at(cx, cy));
-                    if !(s.edges[0].covers(e[0]) && s.edges[1].covers(e[1]) && s.edges[2].covers(e[2])) {
+                    let inside = s.edges[0].covers(e[0]) && s.edges[1].covers(e[1]) && s.edges[2].covers(e[2]);
+                    (e[0], e[1], e[2]) = (e[0] + step[0], e[1] + step[1], e[2] + step[2]);
+                    if !inside {
                         continue;
                     }
-                    let (px, py) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
-                    let l = s.l.map(|l| l[0] * px + l[1] * py + l[2]);
-                    let z = l[0] * s.z[0] + l[1] * s.z[1] + l[2] * s.z[2];
+                    let z = s.z[0] * (f64::from(x) + 0.5) + row;
                     let k = ((y - sy0) * sw + (x - sx0)) as usize;
                     // strictly nearer: of two at one depth, the first drawn stays
                     if z < depth[k] {
@@ -379,18 +382,18 @@ fn interpolate<const A: usize>(
     match how {
         Interpolation::Perspective => {
             // q = sum l_i / w_i, p_k = sum l_i a_ik / w_i: a = p / q, da = (dp - a dq) / q
-            let dot = |c: [f64; 3], f: &dyn Fn(usize) -> f64| c[0] * f(0) + c[1] * f(1) + c[2] * f(2);
-            let w = |i: usize| s.inv_w[i];
-            let (q, qx, qy) = (dot(l, &w), dot(lx, &w), dot(ly, &w));
-            let mut a = [0f64; A];
-            let mut ax = [0f64; A];
-            let mut ay = [0f64; A];
+            let w = &s.inv_w;
+            let q = l[0] * w[0] + l[1] * w[1] + l[2] * w[2];
+            let qx = lx[0] * w[0] + lx[1] * w[1] + lx[2] * w[2];
+            let qy = ly[0] * w[0] + ly[1] * w[1] + ly[2] * w[2];
+            let r = 1.0 / q;
+            let (mut a, mut ax, mut ay) = ([0f64; A], [0f64; A], [0f64; A]);
             for k in 0..A {
-                let aw = |i: usize| s.attrs[i][k] * s.inv_w[i];
-                let v = dot(l, &aw) / q;
+                let aw = [s.aw[0][k], s.aw[1][k], s.aw[2][k]];
+                let v = (l[0] * aw[0] + l[1] * aw[1] + l[2] * aw[2]) * r;
                 a[k] = v;
-                ax[k] = (dot(lx, &aw) - v * qx) / q;
-                ay[k] = (dot(ly, &aw) - v * qy) / q;
+                ax[k] = (lx[0] * aw[0] + lx[1] * aw[1] + lx[2] * aw[2] - v * qx) * r;
+                ay[k] = (ly[0] * aw[0] + ly[1] * aw[1] + ly[2] * aw[2] - v * qy) * r;
             }
             (a, ax, ay)
         }

@@ -35,6 +35,12 @@ impl Edge {
         self.a * x + self.b * y + self.c
     }
 
+    /// The change of `at` from one sample centre to the next along x.
+    #[inline]
+    pub fn step_x(&self) -> i64 {
+        self.a << SUBPIXEL_BITS
+    }
+
     #[inline]
     pub fn covers(&self, e: i64) -> bool {
         e >= self.min
@@ -50,7 +56,7 @@ pub(crate) struct Setup<const A: usize> {
     pub edges: [Edge; 3],
     /// Bounding box in samples, inclusive, clamped to the target.
     pub bbox: [u32; 4],
-    /// Depth (z / w) at each vertex, in the edge functions' order.
+    /// Depth (z / w) as a plane over sample positions: z = z[0] x + z[1] y + z[2].
     pub z: [f64; 3],
     /// Screen-space barycentric planes from the unsnapped positions:
     /// lambda_i(x, y) = l[i][0] x + l[i][1] y + l[i][2].
@@ -58,6 +64,8 @@ pub(crate) struct Setup<const A: usize> {
     /// 1 / w at each vertex.
     pub inv_w: [f64; 3],
     pub attrs: [[f64; A]; 3],
+    /// attrs / w at each vertex.
+    pub aw: [[f64; A]; 3],
 }
 
 /// What became of a triangle at setup (consumed at once, never stored: no box).
@@ -127,10 +135,14 @@ pub(crate) fn setup<const A: usize>(
         front,
         edges,
         bbox: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
-        z: s.map(|s| s[2]),
+        z: {
+            let (p0, p1, p2) = (plane(0), plane(1), plane(2));
+            std::array::from_fn(|k| p0[k] * s[0][2] + p1[k] * s[1][2] + p2[k] * s[2][2])
+        },
         l: [plane(0), plane(1), plane(2)],
         inv_w: s.map(|s| s[3]),
         attrs: order.map(|i| v[i].attrs),
+        aw: order.map(|i| v[i].attrs.map(|a| a * screen[i][3])),
     })
 }
 

@@ -1,0 +1,150 @@
+//! The preview renderer: the floor view (`texforge::preview::floor`) at
+//! 1920x1080 for every filter, ms per frame on one thread and on all, and
+//! the error against a 16 x 16-supersampled EWA reference of the same view.
+//!
+//! The reference does not go through the rasterizer: each of its samples is
+//! the exact ray-floor intersection of the camera's ray (a closed form), its
+//! derivatives central differences of that closed form, looked up with EWA.
+//! It is computed on every 16th pixel across and down whose samples all
+//! land on the floor nearer than the far plane.
+
+use rayon::prelude::*;
+
+use super::sample::scene::Separable;
+use super::{BenchConfig, Table, on_threads, sig, time_best};
+use texforge::filter::Address;
+use texforge::mip::MipOptions;
+use texforge::preview::{self, FloorView};
+use texforge::raster::Camera;
+use texforge::sample::{Footprint, Query, SampledTexture, Sampler};
+
+/// The floor's (u, v) under screen point p (pixels of a `size` image), if the ray meets it
+/// nearer than `far` along the view axis.
+fn floor_uv(cam: &Camera, p: (f64, f64), size: (f64, f64)) -> Option<[f64; 2]> {
+    let (o, d) = cam.ray(p, size);
+    if d.y >= 0.0 {
+        return None;
+    }
+    let hit = o - o.y / d.y * d;
+    let depth = (hit - cam.position).dot((cam.target - cam.position).normalize());
+    (depth < 0.99 * cam.far).then_some([hit.x, hit.z])
+}
+
+/// The reference colour (linear RGB) of pixel (x, y): the mean of `n x n` EWA lookups at
+/// ((i + 1/2) / n, (j + 1/2) / n) with each sample's own footprint; `None` off the floor.
+fn reference_pixel(
+    tex: &SampledTexture,
+    cam: &Camera,
+    (x, y): (u32, u32),
+    size: (f64, f64),
+    n: u32,
+) -> Option<[f64; 3]> {
+    let mut lookup = tex.lookup(&Sampler::ewa(16.0)).expect("EWA on mips");
+    let step = 1.0 / f64::from(n);
+    let h = 1e-3 * step;
+    let mut sum = [0f64; 3];
+    for j in 0..n {
+        for i in 0..n {
+            let p = (f64::from(x) + (f64::from(i) + 0.5) * step, f64::from(y) + (f64::from(j) + 0.5) * step);
+            let uv = floor_uv(cam, p, size)?;
+            // d(uv) per sample step, by central differences of the closed form
+            let d = |dx: f64, dy: f64| -> Option<[f32; 2]> {
+                let (a, b) = (floor_uv(cam, (p.0 - dx, p.1 - dy), size)?, floor_uv(cam, (p.0 + dx, p.1 + dy), size)?);
+                Some([((b[0] - a[0]) / (2.0 * h) * step) as f32, ((b[1] - a[1]) / (2.0 * h) * step) as f32])
+            };
+            let q = Query { uv, duv_dx: d(h, 0.0)?, duv_dy: d(0.0, h)? };
+            let c = lookup.sample(q.uv, q.duv_dx, q.duv_dy);
+            // the floor is opaque over grey (the preview's rule)
+            let rest = 1.0 - f64::from(c[3]);
+            for k in 0..3 {
+                sum[k] += f64::from(c[k]) + 0.5 * rest;
+            }
+        }
+    }
+    let inv = 1.0 / f64::from(n * n);
+    Some(sum.map(|s| s * inv))
+}
+
+/// The filters of the table: name, command-line name.
+const FILTERS: [(&str, &str); 9] = [
+    ("nearest", "nearest"),
+    ("bilinear", "bilinear"),
+    ("trilinear", "trilinear"),
+    ("rip", "rip"),
+    ("aniso 2", "aniso2"),
+    ("aniso 4", "aniso4"),
+    ("aniso 8", "aniso8"),
+    ("aniso 16", "aniso16"),
+    ("EWA 16", "ewa16"),
+];
+
+/// What the issue asks of a filter's frame time on all threads.
+fn target(name: &str, ms: f64) -> String {
+    let under =
+        |want: f64| format!("< {want} ms: {} ({}x)", if ms < want { "met" } else { "not met" }, sig(ms / want, 2));
+    match name {
+        "trilinear" => under(30.0),
+        "aniso 16" => under(100.0),
+        _ => "-".into(),
+    }
+}
+
+/// The `preview` section.
+#[must_use]
+pub fn run(cfg: &BenchConfig) -> Vec<Table> {
+    let (w, h, n, stride, reps) = if cfg.quick { (320, 180, 256, 16, 1) } else { (1920, 1080, 1024, 16, 3) };
+    let image = Separable::busy(n).image();
+    let opts = MipOptions { address_u: Address::Wrap, address_v: Address::Wrap, ..MipOptions::for_image(&image) };
+    let mips = SampledTexture::with_mips(&image, &opts).expect("mip chain");
+    let rips = SampledTexture::with_rips(&image, &opts).expect("rip levels");
+    let view = FloorView { width: w, height: h, ..FloorView::default() };
+    let cam = view.camera();
+    let size = (f64::from(w), f64::from(h));
+    let t = std::time::Instant::now();
+    let pixels: Vec<(u32, u32)> =
+        (0..h).step_by(stride).flat_map(|y| (0..w).step_by(stride).map(move |x| (x, y))).collect();
+    let reference: Vec<Option<[f64; 3]>> =
+        on_threads(cfg.threads, || pixels.par_iter().map(|&p| reference_pixel(&mips, &cam, p, size, 16)).collect());
+    let reference_s = t.elapsed().as_secs_f64();
+    let on_floor = reference.iter().flatten().count();
+    let mut table = Table::new(
+        format!("Preview renders of the floor view ({w}x{h}, a {n}² texture)"),
+        format!(
+            "texforge::preview::floor (the view `texforge preview` renders: 1 m above an endless floor, 15° down, 60° of vertical view, the texture once per metre) of the bench's high-frequency RGB image with Kaiser mips (MipOptions::for_image, wrap), for each filter: ms per frame, whole render (rasterization, lookups in the sampler's batches, resolve), best of {reps}, on 1 thread and on all ({}). Error: linear RGB against a 16x16-supersampled EWA 16 reference of the same view, computed apart from the rasterizer (each sample the closed-form ray-floor intersection, its derivatives by central differences) on every {stride}th pixel across and down whose 256 samples all land on the floor ({on_floor} pixels; {:.1} s on all threads).",
+            cfg.threads, reference_s
+        ),
+        &["filter", "1 thread ms", "all threads ms", "target (all threads)", "RMS err", "max err", "identical"],
+    );
+    for (name, flag) in FILTERS {
+        let sampler = preview::sampler_named(flag).expect("a filter name");
+        let tex = if sampler.footprint == Footprint::Rip { &rips } else { &mips };
+        // EWA's frame takes seconds: once is enough
+        let reps = if sampler.footprint == Footprint::Ewa { 1 } else { reps };
+        let render = || preview::floor(tex, &sampler, &view).expect("render").image;
+        let (s1, one) = on_threads(1, || time_best(reps, render));
+        let (sn, all) = on_threads(cfg.threads, || time_best(reps, render));
+        let identical = one.data().iter().zip(all.data()).all(|(a, b)| a.to_bits() == b.to_bits());
+        let (mut sq, mut max, mut count) = (0f64, 0f64, 0usize);
+        for (&(x, y), r) in pixels.iter().zip(&reference) {
+            let Some(r) = r else { continue };
+            let got = one.texel(x, y);
+            for k in 0..3 {
+                let d = f64::from(got[k]) - r[k];
+                sq += d * d;
+                max = max.max(d.abs());
+            }
+            count += 3;
+        }
+        let rms = (sq / count.max(1) as f64).sqrt();
+        table.row(vec![
+            name.into(),
+            sig(s1 * 1e3, 3),
+            sig(sn * 1e3, 3),
+            target(name, sn * 1e3),
+            sig(rms, 2),
+            sig(max, 2),
+            if identical { "yes".into() } else { "NO".into() },
+        ]);
+    }
+    vec![table]
+}

@@ -1,0 +1,103 @@
+//! Previews against the rest of the project: the orthographic mirror ball
+//! reflects a cube map exactly as the sphere-map layout of `env` lays it
+//! out; the floor view's texture coordinates are the world's.
+
+use texforge::Image;
+use texforge::env::{self, CubeMap, EnvMap, Face, Layout, Projection, Sampling};
+use texforge::preview::{self, FloorView, MirrorView};
+use texforge::sample::{SampledTexture, Sampler};
+
+/// A smooth cube map: each texel the colour of its direction, (0.5 + 0.5 d).
+fn direction_cube(n: u32) -> CubeMap {
+    let faces = Face::ALL
+        .iter()
+        .map(|&face| {
+            Image::from_fn(n, n, 3, |x, y, c| {
+                let d = env::cube_dir(face, (x as f32 + 0.5) / n as f32, (y as f32 + 0.5) / n as f32);
+                0.5 + 0.5 * d[c]
+            })
+        })
+        .collect();
+    CubeMap::new(faces).expect("six square faces")
+}
+
+#[test]
+fn an_orthographic_mirror_ball_reflects_the_cube_as_the_sphere_map_lays_it_out() {
+    let (faces, n) = (64, 96);
+    let cube = direction_cube(faces);
+    let env = EnvMap::Cube(cube.clone());
+    let levels = env.mips().expect("cube mips");
+    let sampled = SampledTexture::new(&env::to_texture(&levels, Layout::Cube)).expect("a cube texture");
+    let view = MirrorView { width: n, height: n, orthographic: true, ..MirrorView::default() };
+    // level 0 bilinear: the lookup env's point sampling makes at each texel centre
+    let shot = preview::mirror(&sampled, &Sampler::bilinear(), &view).expect("render");
+    let sphere = match EnvMap::Cube(cube).convert(Layout::Panorama(Projection::Sphere), n, Sampling::Point) {
+        EnvMap::Panorama { image, .. } => image,
+        EnvMap::Cube(_) => panic!("a sphere map"),
+    };
+    let (mut worst, mut count) = (0f32, 0);
+    for y in 0..n {
+        for x in 0..n {
+            // inside the disc, away from its rim (where the ball's tessellation and footprints part)
+            let (u, v) = (2.0 * (x as f32 + 0.5) / n as f32 - 1.0, 1.0 - 2.0 * (y as f32 + 0.5) / n as f32);
+            if u * u + v * v > 0.85 {
+                continue;
+            }
+            let (a, b) = (shot.image.texel(x, y), sphere.texel(x, y));
+            for c in 0..3 {
+                worst = worst.max((a[c] - b[c]).abs());
+            }
+            count += 1;
+        }
+    }
+    eprintln!("mirror ball vs sphere map: {count} pixels, max difference {worst:e}");
+    assert!(count > 5000);
+    // the same direction through f64 closed forms (ball) and f32 ones (sphere map), one bilinear
+    // lookup each (seen: 2.1e-7)
+    assert!(worst < 1e-5, "max difference {worst}");
+    // seen from +Z the ball's centre reflects +Z: colour (0.5, 0.5, 1)
+    let c = shot.image.texel(n / 2, n / 2);
+    assert!((c[0] - 0.5).abs() < 0.02 && (c[1] - 0.5).abs() < 0.02 && c[2] > 0.98, "{c:?}");
+    // the corners show the background straight ahead: -Z, (0.5, 0.5, 0) plus the corner's offset
+    assert!(shot.image.texel(0, 0)[2] < 0.05, "{:?}", shot.image.texel(0, 0));
+    // culled back faces: about half the sphere's triangles
+    assert!(shot.raster.culled > shot.raster.triangles / 3, "{:?}", shot.raster);
+}
+
+#[test]
+fn a_mirror_ball_wants_a_direction_texture() {
+    let image = Image::from_fn(8, 8, 3, |_, _, _| 0.5);
+    let plane = SampledTexture::with_mips(&image, &texforge::mip::MipOptions::for_image(&image)).expect("mips");
+    let view = MirrorView { width: 16, height: 16, ..MirrorView::default() };
+    let err = preview::mirror(&plane, &Sampler::trilinear(), &view).expect_err("a 2-D texture");
+    assert!(err.to_string().contains("environment map"), "{err}");
+}
+
+#[test]
+fn the_floor_shows_its_texture_once_per_metre() {
+    // a texture whose left half is 0 and right half 1: along a row of the floor the colour
+    // changes where the world x crosses a half metre
+    let image = Image::from_fn(64, 64, 3, |x, _, _| if x < 32 { 0.0 } else { 1.0 });
+    let tex = SampledTexture::with_mips(&image, &texforge::mip::MipOptions::for_image(&image)).expect("mips");
+    let view = FloorView { width: 320, height: 180, ..FloorView::default() };
+    let shot = preview::floor(&tex, &Sampler::bilinear(), &view).expect("render");
+    let cam = view.camera();
+    let row = 170;
+    let mut agree = 0;
+    for x in 0..320 {
+        let (o, d) = cam.ray((x as f64 + 0.5, row as f64 + 0.5), (320.0, 180.0));
+        let hit = o - o.y / d.y * d;
+        let u = hit.x.rem_euclid(1.0);
+        // well inside a half (the bilinear edge is a texel wide)
+        let want = if (0.05..0.45).contains(&u) {
+            0.0
+        } else if (0.55..0.95).contains(&u) {
+            1.0
+        } else {
+            continue;
+        };
+        assert!((shot.image.texel(x, row)[0] - want).abs() < 0.01, "x {x}: u {u}");
+        agree += 1;
+    }
+    assert!(agree > 200, "{agree}");
+}
