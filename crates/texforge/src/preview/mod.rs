@@ -25,7 +25,7 @@ mod sheet;
 pub use mirror::{MirrorView, mirror};
 pub use sheet::contact_sheet;
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DVec3, DVec4};
 
 use crate::error::{Error, Result};
 use crate::image::{AlphaMode, Image};
@@ -152,14 +152,11 @@ pub struct Shot {
 }
 
 /// The sky behind the floor: linear RGB by the elevation of the ray
-/// through (x, y), from `inv` (clip to world) of a `size` image.
-fn sky(inv: &DMat4, (x, y): (f64, f64), size: (f64, f64)) -> [f32; 4] {
-    let ndc = (2.0 * x / size.0 - 1.0, 1.0 - 2.0 * y / size.1);
-    let at = |z: f64| {
-        let p = *inv * DVec4::new(ndc.0, ndc.1, z, 1.0);
-        p.truncate() / p.w
-    };
-    let d = (at(1.0) - at(0.0)).normalize();
+/// through (x, y): `rays` holds the world direction through the image's
+/// top-left corner and its change per pixel across and down (a pinhole's
+/// rays are linear in the image before they are normalized).
+fn sky(rays: &[DVec3; 3], (x, y): (f64, f64)) -> [f32; 4] {
+    let d = (rays[0] + x * rays[1] + y * rays[2]).normalize();
     let t = d.y.clamp(0.0, 1.0).sqrt() as f32;
     let (horizon, zenith) = ([0.62f32, 0.70, 0.78], [0.16f32, 0.30, 0.62]);
     let c = |k: usize| horizon[k] + t * (zenith[k] - horizon[k]);
@@ -189,8 +186,7 @@ pub fn floor(texture: &SampledTexture, sampler: &Sampler, view: &FloorView) -> R
         show: view.show,
         texels: [texture.width() as f32, texture.height() as f32],
         levels: texture.mip_levels(),
-        clip_to_world: vp.inverse(),
-        size,
+        rays: pinhole_rays(&camera, size),
         stats: std::sync::Mutex::new(crate::sample::Stats::default()),
     };
     let (image, raster) = raster::render(&vertices, &[[0, 1, 2], [0, 2, 3]], &opts, &shader)?;
@@ -198,9 +194,35 @@ pub fn floor(texture: &SampledTexture, sampler: &Sampler, view: &FloorView) -> R
     Ok(Shot { image: opaque_rgb(&image), raster, lookups })
 }
 
+/// [`sky`]'s rays of a perspective `camera` for a `size` image: the
+/// direction through pixel corner (0, 0), and its change per pixel across and down.
+fn pinhole_rays(camera: &Camera, size: (f64, f64)) -> [DVec3; 3] {
+    let inv = camera.view_projection(size.0 / size.1).inverse();
+    let dir = |x: f64, y: f64| {
+        let ndc = (2.0 * x / size.0 - 1.0, 1.0 - 2.0 * y / size.1);
+        let at = |z: f64| {
+            let p = inv * DVec4::new(ndc.0, ndc.1, z, 1.0);
+            p.truncate() / p.w
+        };
+        // a direction of depth 1 along the view axis
+        let d = at(1.0) - at(0.0);
+        d / d.dot((camera.target - camera.position).normalize())
+    };
+    let o = dir(0.0, 0.0);
+    [o, dir(1.0, 0.0) - o, dir(0.0, 1.0) - o]
+}
+
 /// The RGB of an opaque premultiplied render.
 fn opaque_rgb(image: &Image) -> Image {
-    let mut rgb = image.to_channels(3);
+    use rayon::prelude::*;
+    let (w, h) = (image.width(), image.height());
+    let mut data = vec![0f32; w as usize * h as usize * 3];
+    data.par_chunks_mut(3 * w as usize).zip(image.data().par_chunks(4 * w as usize)).for_each(|(out, row)| {
+        for (o, p) in out.chunks_exact_mut(3).zip(row.chunks_exact(4)) {
+            o.copy_from_slice(&p[..3]);
+        }
+    });
+    let mut rgb = Image::from_vec(w, h, 3, data);
     rgb.alpha = AlphaMode::None;
     rgb
 }
@@ -211,8 +233,7 @@ struct FloorShader<'a> {
     /// Level 0's size, for the anisotropy view.
     texels: [f32; 2],
     levels: usize,
-    clip_to_world: DMat4,
-    size: (f64, f64),
+    rays: [DVec3; 3],
     stats: std::sync::Mutex<crate::sample::Stats>,
 }
 
@@ -259,7 +280,7 @@ impl Shader<2> for FloorShader<'_> {
     }
 
     fn background(&self, x: f64, y: f64) -> [f32; 4] {
-        sky(&self.clip_to_world, (x, y), self.size)
+        sky(&self.rays, (x, y))
     }
 }
 

@@ -233,21 +233,21 @@ pub fn render<const A: usize>(
     let done: Vec<(Vec<[f32; 4]>, u64)> =
         bins.par_iter().enumerate().map(|(k, bin)| ctx.tile((k as u32 % tiles.0, k as u32 / tiles.0), bin)).collect();
     let (w, h) = (opts.width as usize, opts.height as usize);
+    stats.covered = done.iter().map(|d| d.1).sum();
     let mut data = vec![0f32; w * h * 4];
-    for (k, (pixels, covered)) in done.iter().enumerate() {
-        stats.covered += covered;
-        let (tx, ty) = ((k % tiles.0 as usize) * TILE as usize, (k / tiles.0 as usize) * TILE as usize);
-        let tw = (w - tx).min(TILE as usize);
-        for (row, chunk) in pixels.chunks(TILE as usize).enumerate() {
-            let y = ty + row;
-            if y >= h {
-                break;
-            }
-            for (col, p) in chunk.iter().take(tw).enumerate() {
-                data[(y * w + tx + col) * 4..][..4].copy_from_slice(p);
+    // each band of tile rows from its tiles, in parallel
+    let t = TILE as usize;
+    data.par_chunks_mut(w * 4 * t).enumerate().for_each(|(ty, band)| {
+        for tx in 0..tiles.0 as usize {
+            let pixels = &done[ty * tiles.0 as usize + tx].0;
+            let tw = (w - tx * t).min(t);
+            for (row, out) in band.chunks_mut(w * 4).enumerate() {
+                for (col, p) in pixels[row * t..][..tw].iter().enumerate() {
+                    out[(tx * t + col) * 4..][..4].copy_from_slice(p);
+                }
             }
         }
-    }
+    });
     let mut image = Image::from_vec(opts.width, opts.height, 4, data);
     image.alpha = AlphaMode::Premultiplied;
     Ok((image, stats))
@@ -304,7 +304,7 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
         // shade every covered sample in one call, in sample order
         let at =
             |x: u32, y: u32| ((f64::from(sx0 + x) + 0.5) / f64::from(n), (f64::from(sy0 + y) + 0.5) / f64::from(n));
-        let mut fragments = Vec::new();
+        let mut fragments = Vec::with_capacity(owner.iter().filter(|&&o| o != NONE).count());
         for y in 0..sh {
             for x in 0..sw {
                 let k = (y * sw + x) as usize;
