@@ -127,6 +127,27 @@ fn an_environment_map_previews_as_a_mirror_ball() {
 }
 
 #[test]
+fn a_normal_map_previews_on_a_lit_ball() {
+    let dir = tempfile::tempdir().unwrap();
+    let normal = arg(dir.path(), "n.png");
+    let height = fixture("height-16.png");
+    assert_eq!(texforge(&["normal", &height, "-o", &normal, "--size", "1", "--height-range", "0.05"]).0, 0);
+    let (up, down) = (arg(dir.path(), "up.png"), arg(dir.path(), "down.png"));
+    let (code, _, err) = texforge(&["preview", &normal, "-o", &up, "--normal-map", "--width", "64", "--height", "64"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        texforge(&["preview", &normal, "-o", &down, "--normal-map", "--y-down", "--width", "64", "--height", "64"]).0,
+        0
+    );
+    let (a, b) = (rgb(&up), rgb(&down));
+    // grey shading on a grey background; the ball's lit upper left is brighter than its lower right
+    assert_eq!(a.get_pixel(1, 1), b.get_pixel(1, 1));
+    assert!(a.get_pixel(24, 24)[0] > a.get_pixel(44, 44)[0]);
+    // --y-down reads the same texels with green flipped: some pixels change
+    assert!((0..64).any(|y| (0..64).any(|x| a.get_pixel(x, y) != b.get_pixel(x, y))));
+}
+
+#[test]
 fn bad_arguments_are_one_line_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let input = fixture("card-rgba8.png");
@@ -141,5 +162,9 @@ fn bad_arguments_are_one_line_and_write_nothing() {
     assert_fails(&["preview", &input, "-o", &out, "--env", "sphere"], 2, "--env", "latlong");
     assert_fails(&["preview", &input, "-o", &out, "--orthographic"], 2, "--orthographic", "environment");
     assert_fails(&["preview", &input, "-o", &out, "--env", "latlong"], 1, "card-rgba8.png", "2:1");
+    assert_fails(&["preview", &input, "-o", &out, "--y-down"], 2, "--normal-map", "needs");
+    assert_fails(&["preview", &input, "-o", &out, "--force"], 2, "--env", "needs");
+    assert_fails(&["preview", &input, "-o", &out, "--normal-map", "--env", "latlong"], 2, "--normal-map", "one");
+    assert_fails(&["preview", &input, "-o", &out, "--normal-map", "--filter", "rip"], 2, "--filter rip", "mip levels");
     assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
 }

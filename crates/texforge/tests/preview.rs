@@ -101,3 +101,53 @@ fn the_floor_shows_its_texture_once_per_metre() {
     }
     assert!(agree > 200, "{agree}");
 }
+
+/// Blinn-Phong written out from docs/preview.md's constants, apart from the preview's code.
+fn shade(n: [f64; 3], g: [f64; 3], e: [f64; 3]) -> f64 {
+    let norm = |v: [f64; 3]| {
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        [v[0] / l, v[1] / l, v[2] / l]
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let l = norm(preview::LIGHT);
+    let h = norm([l[0] - e[0], l[1] - e[1], l[2] - e[2]]);
+    let spec = if dot(g, l) > 0.0 { dot(n, h).max(0.0).powf(preview::SHININESS) } else { 0.0 };
+    preview::ALBEDO * (preview::AMBIENT + dot(n, l).max(0.0)) + preview::SPECULAR * spec
+}
+
+/// A constant normal map storing `n` (unit) as n * 0.5 + 0.5.
+fn constant_normals(n: [f32; 3]) -> SampledTexture {
+    let image = Image::from_fn(16, 8, 3, |_, _, c| n[c] * 0.5 + 0.5);
+    let opts = texforge::mip::MipOptions::for_image(&image);
+    SampledTexture::with_mips(&image, &opts).expect("mips")
+}
+
+#[test]
+fn a_normal_map_turns_the_lit_ball_s_normals_in_its_tangent_frame() {
+    // a square image: its centre pixel's ray meets the ball head on at (0, 0, 1), where the
+    // tangent frame is T = +X (east), B = +Y (north), N = +Z
+    let view = preview::LitView { width: 33, height: 33, ..preview::LitView::default() };
+    let centre = |shot: &preview::Shot| f64::from(shot.image.texel(16, 16)[0]);
+    let cam = view.camera();
+    let (_, e) = cam.ray((16.5, 16.5), (33.0, 33.0));
+    let e = [e.x, e.y, e.z];
+    let plain = preview::lit(None, &Sampler::trilinear(), &view).expect("render");
+    // the hit is within 1e-3 of (0, 0, 1) (the pixel centre's ray is on the axis)
+    let g = [0.0, 0.0, 1.0];
+    assert!((centre(&plain) - shade(g, g, e)).abs() < 2e-3, "{} vs {}", centre(&plain), shade(g, g, e));
+    let flat = preview::lit(Some(&constant_normals([0.0, 0.0, 1.0])), &Sampler::trilinear(), &view).expect("render");
+    assert!((centre(&flat) - centre(&plain)).abs() < 1e-3);
+    // tilted towards +X (east, T) and towards +Y (north, B); with --y-down green means south
+    for (stored, y_down, want) in [
+        ([0.6, 0.0, 0.8], false, [0.6, 0.0, 0.8]),
+        ([0.0, 0.6, 0.8], false, [0.0, 0.6, 0.8]),
+        ([0.0, 0.6, 0.8], true, [0.0, -0.6, 0.8]),
+    ] {
+        let v = preview::LitView { y_down, ..view };
+        let shot = preview::lit(Some(&constant_normals(stored)), &Sampler::trilinear(), &v).expect("render");
+        let want_v = shade(want, g, e);
+        // 8-bit-free: the map is f32; the bound covers the hit's offset and f32 texels
+        assert!((centre(&shot) - want_v).abs() < 5e-3, "{stored:?} y_down {y_down}: {} vs {want_v}", centre(&shot));
+        assert!((want_v - shade(g, g, e)).abs() > 0.05, "the tilt must show");
+    }
+}

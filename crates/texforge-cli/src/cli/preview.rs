@@ -13,7 +13,7 @@ use texforge::filter::Address;
 use texforge::image::{Levels, Texture};
 use texforge::io::{self, Encoding, FileFormat};
 use texforge::mip::MipOptions;
-use texforge::preview::{self, FloorView, MirrorView, Show};
+use texforge::preview::{self, FloorView, LitView, MirrorView, Show};
 use texforge::raster::{Derivatives, Interpolation};
 use texforge::sample::{Footprint, SampledTexture};
 
@@ -61,12 +61,20 @@ pub struct PreviewArgs {
     #[arg(long, value_name = "LAYOUT")]
     pub env: Option<String>,
     /// With --env latlong or blinn-newell: take an image that is not 2:1 as it is.
-    #[arg(long, requires = "env")]
+    #[arg(long)]
     pub force: bool,
     /// The mirror ball seen orthographically from +Z, filling the image's
     /// height (a square image then matches `texforge env --to sphere`).
     #[arg(long)]
     pub orthographic: bool,
+    /// Preview a tangent-space normal map (n * 0.5 + 0.5 in RGB, as
+    /// `texforge normal` writes) on a ball lit from the upper left, wrapped
+    /// twice around it.
+    #[arg(long)]
+    pub normal_map: bool,
+    /// With --normal-map: the DirectX convention (+Y down the image, green flipped).
+    #[arg(long)]
+    pub y_down: bool,
     /// Scale colours by 2^EV before they are stored.
     #[arg(long, value_name = "EV", default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
@@ -119,6 +127,16 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
             ))),
         })
         .transpose()?;
+    // (checked here rather than by clap, whose messages take several lines)
+    if args.force && args.env.is_none() {
+        return Err(CliError::Usage("--force needs --env (it takes a panorama that is not 2:1)".into()));
+    }
+    if args.y_down && !args.normal_map {
+        return Err(CliError::Usage("--y-down needs --normal-map".into()));
+    }
+    if args.normal_map && args.env.is_some() {
+        return Err(CliError::Usage("--normal-map and --env preview different things: give one".into()));
+    }
     if !args.exposure.is_finite() {
         return Err(CliError::Usage(format!("--exposure must be a finite number, got {}", args.exposure)));
     }
@@ -135,7 +153,12 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         .check()?;
     }
     super::check_output(out)?;
-    let loaded = io::read(input, &args.input_args.read_options())?;
+    let mut read = args.input_args.read_options();
+    // normal maps are data: linear unless --color says otherwise (as `texforge normal` reads them)
+    if args.normal_map && args.input_args.color == super::ColorArg::Auto {
+        read.assume = Some(texforge::image::ColorSpace::Linear);
+    }
+    let loaded = io::read(input, &read)?;
     let texture = &loaded.texture;
     if texture.is_cube() || layout.is_some() {
         let env = env_texture(texture, layout, args.force).map_err(|e| e.at(input))?;
@@ -155,6 +178,24 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
     }
     if args.orthographic {
         return Err(usage(input, "--orthographic is for environment maps (a cube map, or --env)"));
+    }
+    if args.normal_map {
+        if texture.faces != 1 || texture.layers != 1 {
+            return Err(Error::invalid("a normal map is one 2-D texture").at(input).into());
+        }
+        let normals = mip_texture(texture).map_err(|e| e.at(input))?;
+        let view = LitView { width: args.width, height: args.height, ssaa: args.ssaa, y_down: args.y_down };
+        let mut shots = Vec::new();
+        for p in &panels {
+            let sampler = preview::sampler_named(&p.filter)?;
+            if sampler.footprint == Footprint::Rip {
+                return Err(CliError::Usage("--filter rip: the lit ball reads mip levels".into()));
+            }
+            let mut image = preview::lit(Some(&normals), &sampler, &view).map_err(|e| e.at(input))?.image;
+            exposed(&mut image, args.exposure);
+            shots.push((p.label.clone(), image));
+        }
+        return write(out, format, shots, !args.compare.is_empty());
     }
     if texture.faces != 1 || texture.layers != 1 {
         return Err(Error::unsupported(

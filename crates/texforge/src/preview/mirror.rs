@@ -52,7 +52,7 @@ impl MirrorView {
 
 /// A unit sphere of `rings` x `segments` quads, wound counter-clockwise
 /// seen from outside (front faces).
-fn sphere(rings: u32, segments: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+pub(super) fn sphere(rings: u32, segments: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     let mut points = Vec::new();
     for i in 0..=rings {
         let theta = std::f64::consts::PI * f64::from(i) / f64::from(rings);

@@ -2,7 +2,8 @@
 //! rasterizer and the [`sample`](crate::sample) sampler (docs/preview.md).
 //! So far: a colour texture on a floor receding to the horizon, with any
 //! filter, and the level-of-detail and anisotropy debug views; an
-//! environment map as a mirror ball in front of its own background.
+//! environment map as a mirror ball in front of its own background; a
+//! normal map on a lit ball.
 //!
 //! ```
 //! use texforge::preview::{self, FloorView};
@@ -19,9 +20,11 @@
 //! # }
 //! ```
 
+mod lit;
 mod mirror;
 mod sheet;
 
+pub use lit::{ALBEDO, AMBIENT, BACKGROUND, LIGHT, LitView, SHININESS, SPECULAR, lit};
 pub use mirror::{MirrorView, mirror};
 pub use sheet::contact_sheet;
 

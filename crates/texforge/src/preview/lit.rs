@@ -1,0 +1,206 @@
+//! A normal map on a lit ball (docs/preview.md): the ball's coverage from a
+//! tessellated sphere through the rasterizer, its shading from the exact
+//! ball under each sample's ray: the spherical mapping's (u, v) there, the
+//! normal map's tangent-space normal turned into the ball's tangent frame,
+//! and Blinn-Phong under one directional light.
+
+use glam::{DMat4, DVec3, DVec4};
+
+use super::Shot;
+use crate::error::{Error, Result};
+use crate::raster::{self, Camera, Fragment, Projection, RenderOptions, Shader, Vertex};
+use crate::sample::{Kind, Lookup, SampledTexture, Sampler};
+
+/// The lit-ball view: a unit ball at the origin seen along -Z, lit from the
+/// upper left front; its normal map wraps twice around and once from pole
+/// to pole (square texels at the equator).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LitView {
+    pub width: u32,
+    pub height: u32,
+    pub ssaa: u32,
+    /// The DirectX convention: the map's +Y points down the image (green flipped).
+    pub y_down: bool,
+}
+
+impl Default for LitView {
+    fn default() -> Self {
+        LitView { width: 1280, height: 720, ssaa: 1, y_down: false }
+    }
+}
+
+/// The light and the material (linear RGB, the same in every channel).
+pub const LIGHT: [f64; 3] = [-0.45, 0.6, 0.66];
+pub const ALBEDO: f64 = 0.6;
+pub const AMBIENT: f64 = 0.08;
+pub const SPECULAR: f64 = 0.25;
+pub const SHININESS: f64 = 48.0;
+/// The background, linear grey.
+pub const BACKGROUND: f32 = 0.1;
+
+impl LitView {
+    /// The mirror ball's camera: 3.2 units out on +Z, 45 degrees of vertical view.
+    #[must_use]
+    pub fn camera(&self) -> Camera {
+        Camera {
+            position: DVec3::new(0.0, 0.0, 3.2),
+            target: DVec3::ZERO,
+            up: DVec3::Y,
+            projection: Projection::Perspective { fov_y: 45.0 },
+            near: 0.1,
+            far: 10.0,
+        }
+    }
+}
+
+/// The ball's spherical mapping at unit point p: u = phi / 2 pi around +Y
+/// (p = (sin theta cos phi, cos theta, -sin theta sin phi), u = 0 on +X,
+/// u = 1/4 facing +Z), v = theta / pi from the +Y pole; and the tangent
+/// frame there: T along +u (east), B up the image (north), T x B = p.
+#[must_use]
+pub fn ball_frame(p: DVec3) -> ([f64; 2], DVec3, DVec3) {
+    let phi = (-p.z).atan2(p.x).rem_euclid(std::f64::consts::TAU);
+    let theta = p.y.clamp(-1.0, 1.0).acos();
+    let (sp, cp) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let t = DVec3::new(-sp, 0.0, -cp);
+    let b = DVec3::new(-ct * cp, st, ct * sp);
+    ([phi / std::f64::consts::TAU, theta / std::f64::consts::PI], t, b)
+}
+
+/// Blinn-Phong of normal `n` (unit) seen along `e` (unit, from the eye), under [`LIGHT`]:
+/// albedo (ambient + max(0, n.l)) + specular max(0, n.h)^shininess where the
+/// geometric normal `g` faces the light.
+#[must_use]
+pub fn blinn_phong(n: DVec3, g: DVec3, e: DVec3) -> f64 {
+    let l = DVec3::from(LIGHT).normalize();
+    let h = (l - e).normalize();
+    let diffuse = n.dot(l).max(0.0);
+    let specular = if g.dot(l) > 0.0 { n.dot(h).max(0.0).powf(SHININESS) } else { 0.0 };
+    ALBEDO * (AMBIENT + diffuse) + SPECULAR * specular
+}
+
+/// `normals` (a tangent-space normal map, n * 0.5 + 0.5 in RGB) on the lit
+/// ball through `sampler`; `None`: the plain ball.
+///
+/// # Errors
+/// `Error::Parameter` from the view's sizes or the sampler;
+/// `Error::InvalidInput` for a cube map or panorama.
+pub fn lit(normals: Option<&SampledTexture>, sampler: &Sampler, view: &LitView) -> Result<Shot> {
+    let opts = RenderOptions {
+        width: view.width,
+        height: view.height,
+        ssaa: view.ssaa,
+        cull_back: true,
+        ..Default::default()
+    };
+    opts.check()?;
+    if normals.is_some_and(|t| t.kind() != Kind::Plane) {
+        return Err(Error::invalid("a normal map is a 2-D texture, not a cube map or panorama"));
+    }
+    let lookup = normals.map(|t| t.lookup(sampler)).transpose()?;
+    let camera = view.camera();
+    let size = (f64::from(view.width), f64::from(view.height));
+    let vp = camera.view_projection(size.0 / size.1);
+    let (points, triangles) = super::mirror::sphere(96, 192);
+    let vertices: Vec<Vertex<0>> =
+        points.iter().map(|p| Vertex { clip: (vp * p.extend(1.0)).to_array(), attrs: [] }).collect();
+    let shader = LitShader {
+        lookup,
+        clip_to_world: vp.inverse(),
+        size,
+        step: 1.0 / f64::from(view.ssaa),
+        y_down: view.y_down,
+        stats: std::sync::Mutex::new(crate::sample::Stats::default()),
+    };
+    let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
+    let lookups = *shader.stats.lock().map_err(|_| Error::invalid("a preview tile failed"))?;
+    Ok(Shot { image: super::opaque_rgb(&image), raster, lookups })
+}
+
+struct LitShader<'a> {
+    lookup: Option<Lookup<'a>>,
+    clip_to_world: DMat4,
+    size: (f64, f64),
+    step: f64,
+    y_down: bool,
+    stats: std::sync::Mutex<crate::sample::Stats>,
+}
+
+impl LitShader<'_> {
+    /// The view ray through (x, y) and where it meets the ball.
+    fn hit(&self, (x, y): (f64, f64)) -> Option<(DVec3, DVec3)> {
+        let ndc = (2.0 * x / self.size.0 - 1.0, 1.0 - 2.0 * y / self.size.1);
+        let at = |z: f64| {
+            let p = self.clip_to_world * DVec4::new(ndc.0, ndc.1, z, 1.0);
+            p.truncate() / p.w
+        };
+        let o = at(0.0);
+        let e = (at(1.0) - o).normalize();
+        let b = o.dot(e);
+        let disc = b * b - (o.length_squared() - 1.0);
+        (disc >= 0.0).then(|| (o + (-b - disc.sqrt()) * e, e))
+    }
+
+    /// The map's (u, v) at (x, y): twice around, once pole to pole.
+    fn uv(&self, p: (f64, f64)) -> Option<[f64; 2]> {
+        self.hit(p).map(|(n, _)| {
+            let ([u, v], _, _) = ball_frame(n);
+            [2.0 * u, v]
+        })
+    }
+
+    fn colour(&self, lookup: Option<&mut Lookup<'_>>, p: (f64, f64)) -> [f32; 4] {
+        let Some((g, e)) = self.hit(p) else { return [BACKGROUND, BACKGROUND, BACKGROUND, 1.0] };
+        let n = match lookup {
+            None => g,
+            Some(lookup) => {
+                let ([u, v], t, b) = ball_frame(g);
+                let uv = [2.0 * u, v];
+                // derivatives per sample step by central differences of the mapping, across
+                // the seam at u = 0 by the shorter way round (no smear over the whole map)
+                let h = 1e-3 * self.step;
+                let diff = |dx: f64, dy: f64| {
+                    let (a, c) = (self.uv((p.0 - dx, p.1 - dy)), self.uv((p.0 + dx, p.1 + dy)));
+                    let d = |a: [f64; 2], c: [f64; 2], s: f64| {
+                        let du = (c[0] - a[0] + 1.0).rem_euclid(2.0) - 1.0;
+                        [(du / s * self.step) as f32, ((c[1] - a[1]) / s * self.step) as f32]
+                    };
+                    match (a, c) {
+                        (Some(a), Some(c)) => d(a, c, 2.0 * h),
+                        (None, Some(c)) => d(uv, c, h),
+                        (Some(a), None) => d(a, uv, h),
+                        (None, None) => [0.0; 2],
+                    }
+                };
+                let c = lookup.sample(uv, diff(h, 0.0), diff(0.0, h));
+                let y = if self.y_down { -1.0 } else { 1.0 };
+                let m = DVec3::new(
+                    2.0 * f64::from(c[0]) - 1.0,
+                    y * (2.0 * f64::from(c[1]) - 1.0),
+                    2.0 * f64::from(c[2]) - 1.0,
+                );
+                (m.x * t + m.y * b + m.z * g).try_normalize().unwrap_or(g)
+            }
+        };
+        let v = blinn_phong(n, g, e) as f32;
+        [v, v, v, 1.0]
+    }
+}
+
+impl Shader<0> for LitShader<'_> {
+    fn shade(&self, fragments: &[Fragment<0>], out: &mut [[f32; 4]]) {
+        let mut lookup = self.lookup.clone();
+        for (f, o) in fragments.iter().zip(out) {
+            *o = self.colour(lookup.as_mut(), (f.x, f.y));
+        }
+        if let (Some(l), Ok(mut s)) = (lookup, self.stats.lock()) {
+            s.samples += l.stats().samples;
+            s.nonfinite += l.stats().nonfinite;
+        }
+    }
+
+    fn background(&self, _: f64, _: f64) -> [f32; 4] {
+        [BACKGROUND, BACKGROUND, BACKGROUND, 1.0]
+    }
+}
