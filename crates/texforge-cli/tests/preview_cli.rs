@@ -148,6 +148,31 @@ fn a_normal_map_previews_on_a_lit_ball() {
 }
 
 #[test]
+fn a_height_map_bumps_the_lit_ball_as_its_normal_map_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let height = fixture("height-16.png");
+    let normal = arg(dir.path(), "n.exr");
+    let units = ["--size", "1", "--height-range", "0.05"];
+    let mut make = vec!["normal", &height, "-o", &normal, "--operator", "central"];
+    make.extend(units);
+    assert_eq!(texforge(&make).0, 0);
+    let (bump, mapped) = (arg(dir.path(), "bump.png"), arg(dir.path(), "mapped.png"));
+    let size = ["--width", "96", "--height", "96", "--filter", "nearest"];
+    let mut a = vec!["preview", &height, "-o", &bump, "--height-map"];
+    a.extend(units);
+    a.extend(size);
+    let (code, _, err) = texforge(&a);
+    assert_eq!(code, 0, "{err}");
+    let mut b = vec!["preview", &normal, "-o", &mapped, "--normal-map"];
+    b.extend(size);
+    assert_eq!(texforge(&b).0, 0);
+    // the same normals (the half-float EXR rounds them): within an 8-bit code or two
+    let (x, y) = (rgb(&bump), rgb(&mapped));
+    let worst = x.pixels().zip(y.pixels()).map(|(p, q)| (p[0] as i32 - q[0] as i32).abs()).max().unwrap();
+    assert!(worst <= 2, "{worst} codes apart");
+}
+
+#[test]
 fn bad_arguments_are_one_line_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let input = fixture("card-rgba8.png");
@@ -165,6 +190,7 @@ fn bad_arguments_are_one_line_and_write_nothing() {
     assert_fails(&["preview", &input, "-o", &out, "--y-down"], 2, "--normal-map", "needs");
     assert_fails(&["preview", &input, "-o", &out, "--force"], 2, "--env", "needs");
     assert_fails(&["preview", &input, "-o", &out, "--normal-map", "--env", "latlong"], 2, "--normal-map", "one");
+    assert_fails(&["preview", &input, "-o", &out, "--height-map", "--size", "0"], 2, "--size", "positive");
     assert_fails(&["preview", &input, "-o", &out, "--normal-map", "--filter", "rip"], 2, "--filter rip", "mip levels");
     assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
 }

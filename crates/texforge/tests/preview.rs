@@ -131,11 +131,13 @@ fn a_normal_map_turns_the_lit_ball_s_normals_in_its_tangent_frame() {
     let cam = view.camera();
     let (_, e) = cam.ray((16.5, 16.5), (33.0, 33.0));
     let e = [e.x, e.y, e.z];
-    let plain = preview::lit(None, &Sampler::trilinear(), &view).expect("render");
+    let plain = preview::lit(preview::Surface::Plain, &Sampler::trilinear(), &view).expect("render");
     // the hit is within 1e-3 of (0, 0, 1) (the pixel centre's ray is on the axis)
     let g = [0.0, 0.0, 1.0];
     assert!((centre(&plain) - shade(g, g, e)).abs() < 2e-3, "{} vs {}", centre(&plain), shade(g, g, e));
-    let flat = preview::lit(Some(&constant_normals([0.0, 0.0, 1.0])), &Sampler::trilinear(), &view).expect("render");
+    let flat =
+        preview::lit(preview::Surface::Normals(&constant_normals([0.0, 0.0, 1.0])), &Sampler::trilinear(), &view)
+            .expect("render");
     assert!((centre(&flat) - centre(&plain)).abs() < 1e-3);
     // tilted towards +X (east, T) and towards +Y (north, B); with --y-down green means south
     for (stored, y_down, want) in [
@@ -144,10 +146,47 @@ fn a_normal_map_turns_the_lit_ball_s_normals_in_its_tangent_frame() {
         ([0.0, 0.6, 0.8], true, [0.0, -0.6, 0.8]),
     ] {
         let v = preview::LitView { y_down, ..view };
-        let shot = preview::lit(Some(&constant_normals(stored)), &Sampler::trilinear(), &v).expect("render");
+        let shot = preview::lit(preview::Surface::Normals(&constant_normals(stored)), &Sampler::trilinear(), &v)
+            .expect("render");
         let want_v = shade(want, g, e);
         // 8-bit-free: the map is f32; the bound covers the hit's offset and f32 texels
         assert!((centre(&shot) - want_v).abs() < 5e-3, "{stored:?} y_down {y_down}: {} vs {want_v}", centre(&shot));
         assert!((want_v - shade(g, g, e)).abs() > 0.05, "the tilt must show");
+    }
+}
+
+/// Bump mapping from a height map at render time shades like the normal map
+/// `normal::normals` (the central operator, the same slope scale) makes from it.
+#[test]
+fn bump_mapping_shades_like_the_normal_map_made_from_the_heights() {
+    use texforge::normal::{self, NormalParams, Operator};
+    let (w, h) = (64u32, 32u32);
+    let heights = Image::from_fn(w, h, 1, |x, y, _| {
+        let (u, v) = (f64::from(x) / f64::from(w), f64::from(y) / f64::from(h));
+        (0.5 + 0.25 * (std::f64::consts::TAU * 3.0 * u).sin() * (std::f64::consts::TAU * 2.0 * v).cos()) as f32
+    });
+    let slope = 4.0;
+    for y_down in [false, true] {
+        let params = NormalParams { scale: slope, y_down, ..NormalParams::new(Operator::Central) };
+        let n = normal::normals(&heights, &params);
+        let stored = Image::from_fn(w, h, 3, |x, y, c| n.texel(x, y)[c] * 0.5 + 0.5);
+        let mips = |im: &Image| SampledTexture::with_mips(im, &texforge::mip::MipOptions::for_image(im)).expect("mips");
+        let (normal_map, height_map) = (mips(&stored), mips(&heights));
+        let view = preview::LitView { width: 128, height: 128, y_down, ..preview::LitView::default() };
+        // nearest: both read the texel under the sample (the bump also its neighbours), so the
+        // two normals are the same numbers
+        let s = Sampler::nearest();
+        let a = preview::lit(preview::Surface::Normals(&normal_map), &s, &view).expect("render");
+        let b = preview::lit(preview::Surface::Heights { map: &height_map, slope }, &s, &view).expect("render");
+        let diffs: Vec<f32> = a.image.data().iter().zip(b.image.data()).map(|(p, q)| (p - q).abs()).collect();
+        let off = diffs.iter().filter(|&&d| d > 1e-4).count();
+        let max = diffs.iter().cloned().fold(0f32, f32::max);
+        eprintln!("y_down {y_down}: {off} of {} values differ by more than 1e-4, max {max:e}", diffs.len());
+        // (seen: 6e-8; a sample within rounding of a texel edge could pick another neighbour, none does here)
+        assert_eq!(off, 0, "{off} values differ");
+        assert!(max < 1e-6, "{max:e}");
+        // and the bump does show: against the plain ball
+        let plain = preview::lit(preview::Surface::Plain, &s, &view).expect("render");
+        assert!(b.image.data().iter().zip(plain.image.data()).any(|(p, q)| (p - q).abs() > 0.05));
     }
 }

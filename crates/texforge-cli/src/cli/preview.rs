@@ -75,6 +75,17 @@ pub struct PreviewArgs {
     /// With --normal-map: the DirectX convention (+Y down the image, green flipped).
     #[arg(long)]
     pub y_down: bool,
+    /// Preview a height map (its first channel) bump-mapped on the lit ball
+    /// at render time: the normals `texforge normal --operator central`
+    /// makes of it with the same --height-range and --size.
+    #[arg(long)]
+    pub height_map: bool,
+    /// With --height-map: world units spanned by the height values 0 to 1.
+    #[arg(long, value_name = "H", default_value_t = 1.0, allow_negative_numbers = true)]
+    pub height_range: f64,
+    /// With --height-map: the world width of the whole texture (default: one unit per texel).
+    #[arg(long, value_name = "W", allow_negative_numbers = true)]
+    pub size: Option<f64>,
     /// Scale colours by 2^EV before they are stored.
     #[arg(long, value_name = "EV", default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
@@ -134,8 +145,11 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
     if args.y_down && !args.normal_map {
         return Err(CliError::Usage("--y-down needs --normal-map".into()));
     }
-    if args.normal_map && args.env.is_some() {
-        return Err(CliError::Usage("--normal-map and --env preview different things: give one".into()));
+    if [args.normal_map, args.height_map, args.env.is_some()].iter().filter(|&&b| b).count() > 1 {
+        return Err(CliError::Usage("--normal-map, --height-map and --env preview different things: give one".into()));
+    }
+    if !args.height_range.is_finite() || args.size.is_some_and(|s| !(s > 0.0 && s.is_finite())) {
+        return Err(CliError::Usage("--height-range must be finite and --size a positive number".into()));
     }
     if !args.exposure.is_finite() {
         return Err(CliError::Usage(format!("--exposure must be a finite number, got {}", args.exposure)));
@@ -155,7 +169,7 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
     super::check_output(out)?;
     let mut read = args.input_args.read_options();
     // normal maps are data: linear unless --color says otherwise (as `texforge normal` reads them)
-    if args.normal_map && args.input_args.color == super::ColorArg::Auto {
+    if (args.normal_map || args.height_map) && args.input_args.color == super::ColorArg::Auto {
         read.assume = Some(texforge::image::ColorSpace::Linear);
     }
     let loaded = io::read(input, &read)?;
@@ -179,11 +193,29 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
     if args.orthographic {
         return Err(usage(input, "--orthographic is for environment maps (a cube map, or --env)"));
     }
-    if args.normal_map {
+    if args.normal_map || args.height_map {
         if texture.faces != 1 || texture.layers != 1 {
-            return Err(Error::invalid("a normal map is one 2-D texture").at(input).into());
+            return Err(Error::invalid("a normal or height map is one 2-D texture").at(input).into());
         }
-        let normals = mip_texture(texture).map_err(|e| e.at(input))?;
+        // float normal maps store n itself (`texforge normal` to EXR): to n * 0.5 + 0.5, as 8-bit ones
+        let unorm;
+        let texture = if args.normal_map && loaded.source.float {
+            let mut base = texture.base().clone();
+            let c = base.channels();
+            base.data_mut().chunks_exact_mut(c).for_each(|t| t.iter_mut().take(3).for_each(|v| *v = *v * 0.5 + 0.5));
+            unorm = Texture::single(base);
+            &unorm
+        } else {
+            texture
+        };
+        let map = mip_texture(texture).map_err(|e| e.at(input))?;
+        let width = f64::from(texture.base().width());
+        let slope = texforge::normal::gradient_scale(1.0, args.height_range, args.size.map_or(1.0, |s| s / width));
+        let surface = if args.height_map {
+            preview::Surface::Heights { map: &map, slope }
+        } else {
+            preview::Surface::Normals(&map)
+        };
         let view = LitView { width: args.width, height: args.height, ssaa: args.ssaa, y_down: args.y_down };
         let mut shots = Vec::new();
         for p in &panels {
@@ -191,7 +223,7 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
             if sampler.footprint == Footprint::Rip {
                 return Err(CliError::Usage("--filter rip: the lit ball reads mip levels".into()));
             }
-            let mut image = preview::lit(Some(&normals), &sampler, &view).map_err(|e| e.at(input))?.image;
+            let mut image = preview::lit(surface, &sampler, &view).map_err(|e| e.at(input))?.image;
             exposed(&mut image, args.exposure);
             shots.push((p.label.clone(), image));
         }

@@ -80,13 +80,28 @@ pub fn blinn_phong(n: DVec3, g: DVec3, e: DVec3) -> f64 {
     ALBEDO * (AMBIENT + diffuse) + SPECULAR * specular
 }
 
-/// `normals` (a tangent-space normal map, n * 0.5 + 0.5 in RGB) on the lit
-/// ball through `sampler`; `None`: the plain ball.
+/// What perturbs the lit ball's normals.
+#[derive(Debug, Clone, Copy)]
+pub enum Surface<'a> {
+    /// The ball's own normals.
+    Plain,
+    /// A tangent-space normal map, n * 0.5 + 0.5 in RGB.
+    Normals(&'a SampledTexture),
+    /// Bump mapping at render time (Blinn 1978) from a height map in its
+    /// first channel: the tangent-space normal normalize(-s dh/dx, -s dh/dy, 1)
+    /// with dh/dx, dh/dy central differences of the map's own lookups one
+    /// texel either side (x right, y up the image), `slope` (s) as
+    /// `normal::NormalParams::scale` means it: the normals `texforge normal
+    /// --operator central` stores.
+    Heights { map: &'a SampledTexture, slope: f64 },
+}
+
+/// `surface` on the lit ball through `sampler`.
 ///
 /// # Errors
-/// `Error::Parameter` from the view's sizes or the sampler;
-/// `Error::InvalidInput` for a cube map or panorama.
-pub fn lit(normals: Option<&SampledTexture>, sampler: &Sampler, view: &LitView) -> Result<Shot> {
+/// `Error::Parameter` from the view's sizes or the sampler, or a slope
+/// that is not finite; `Error::InvalidInput` for a cube map or panorama.
+pub fn lit(surface: Surface<'_>, sampler: &Sampler, view: &LitView) -> Result<Shot> {
     let opts = RenderOptions {
         width: view.width,
         height: view.height,
@@ -95,10 +110,24 @@ pub fn lit(normals: Option<&SampledTexture>, sampler: &Sampler, view: &LitView) 
         ..Default::default()
     };
     opts.check()?;
-    if normals.is_some_and(|t| t.kind() != Kind::Plane) {
-        return Err(Error::invalid("a normal map is a 2-D texture, not a cube map or panorama"));
+    let map = match surface {
+        Surface::Plain => None,
+        Surface::Normals(t) => Some(t),
+        Surface::Heights { map, slope } => {
+            if !slope.is_finite() {
+                return Err(Error::parameter("slope", "a finite number", slope));
+            }
+            Some(map)
+        }
+    };
+    if map.is_some_and(|t| t.kind() != Kind::Plane) {
+        return Err(Error::invalid("a normal or height map is a 2-D texture, not a cube map or panorama"));
     }
-    let lookup = normals.map(|t| t.lookup(sampler)).transpose()?;
+    let lookup = map.map(|t| t.lookup(sampler)).transpose()?;
+    let bump = match surface {
+        Surface::Heights { map, slope } => Some((slope, [1.0 / f64::from(map.width()), 1.0 / f64::from(map.height())])),
+        _ => None,
+    };
     let camera = view.camera();
     let size = (f64::from(view.width), f64::from(view.height));
     let vp = camera.view_projection(size.0 / size.1);
@@ -111,6 +140,7 @@ pub fn lit(normals: Option<&SampledTexture>, sampler: &Sampler, view: &LitView) 
         size,
         step: 1.0 / f64::from(view.ssaa),
         y_down: view.y_down,
+        bump,
         stats: std::sync::Mutex::new(crate::sample::Stats::default()),
     };
     let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
@@ -124,6 +154,8 @@ struct LitShader<'a> {
     size: (f64, f64),
     step: f64,
     y_down: bool,
+    /// Bump mapping: the slope scale and one texel in (u, v).
+    bump: Option<(f64, [f64; 2])>,
     stats: std::sync::Mutex<crate::sample::Stats>,
 }
 
@@ -173,13 +205,26 @@ impl LitShader<'_> {
                         (None, None) => [0.0; 2],
                     }
                 };
-                let c = lookup.sample(uv, diff(h, 0.0), diff(0.0, h));
+                let (dx, dy) = (diff(h, 0.0), diff(0.0, h));
                 let y = if self.y_down { -1.0 } else { 1.0 };
-                let m = DVec3::new(
-                    2.0 * f64::from(c[0]) - 1.0,
-                    y * (2.0 * f64::from(c[1]) - 1.0),
-                    2.0 * f64::from(c[2]) - 1.0,
-                );
+                let m = match self.bump {
+                    None => {
+                        let c = lookup.sample(uv, dx, dy);
+                        DVec3::new(
+                            2.0 * f64::from(c[0]) - 1.0,
+                            y * (2.0 * f64::from(c[1]) - 1.0),
+                            2.0 * f64::from(c[2]) - 1.0,
+                        )
+                    }
+                    Some((slope, texel)) => {
+                        let mut at = |du: f64, dv: f64| f64::from(lookup.sample([uv[0] + du, uv[1] + dv], dx, dy)[0]);
+                        let sx = (at(texel[0], 0.0) - at(-texel[0], 0.0)) * 0.5 * slope;
+                        // y up the image: rows (v) grow downwards
+                        let sy = (at(0.0, -texel[1]) - at(0.0, texel[1])) * 0.5 * slope;
+                        // (a height map has no Y convention: y_down is the normal maps')
+                        DVec3::new(-sx, -sy, 1.0)
+                    }
+                };
                 (m.x * t + m.y * b + m.z * g).try_normalize().unwrap_or(g)
             }
         };

@@ -24,7 +24,7 @@ mod lit;
 mod mirror;
 mod sheet;
 
-pub use lit::{ALBEDO, AMBIENT, BACKGROUND, LIGHT, LitView, SHININESS, SPECULAR, lit};
+pub use lit::{ALBEDO, AMBIENT, BACKGROUND, LIGHT, LitView, SHININESS, SPECULAR, Surface, lit};
 pub use mirror::{MirrorView, mirror};
 pub use sheet::contact_sheet;
 
