@@ -124,6 +124,18 @@ fn an_environment_map_previews_as_a_mirror_ball() {
     assert_eq!(texforge(&["preview", &sky, "-o", &a, "--width", "32", "--height", "32"]).0, 0);
     assert_eq!(texforge(&["preview", &sky, "-o", &b, "--width", "32", "--height", "32", "--exposure", "-1"]).0, 0);
     assert!(rgb(&b).get_pixel(16, 4)[2] < rgb(&a).get_pixel(16, 4)[2]);
+    // the sun is far above 1: clipped white over its disc without a tone map; reinhard (the
+    // default for a float input into a PNG) brings all but its brightest texels below white
+    let (none, tone) = (arg(dir.path(), "none.png"), arg(dir.path(), "tone.png"));
+    let size = ["--width", "128", "--height", "128", "--orthographic"];
+    let mut c = vec!["preview", &sky, "-o", &none, "--tonemap", "none"];
+    c.extend(size);
+    assert_eq!(texforge(&c).0, 0);
+    let mut d = vec!["preview", &sky, "-o", &tone];
+    d.extend(size);
+    assert_eq!(texforge(&d).0, 0);
+    let white = |p: &str| rgb(p).pixels().filter(|q| q.0 == [255, 255, 255]).count();
+    assert!(white(&tone) < white(&none), "{} {}", white(&none), white(&tone));
 }
 
 #[test]

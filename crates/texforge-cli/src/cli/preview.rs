@@ -86,11 +86,24 @@ pub struct PreviewArgs {
     /// With --height-map: the world width of the whole texture (default: one unit per texel).
     #[arg(long, value_name = "W", allow_negative_numbers = true)]
     pub size: Option<f64>,
+    /// How linear colour above 1 reaches the file: none (clipped in a PNG),
+    /// reinhard (luminance L to L / (1 + L), hue kept); auto: reinhard for a
+    /// PNG of a float (HDR) texture or environment map, none otherwise (an
+    /// EXR keeps HDR; the lit ball's shading stays below 1).
+    #[arg(long, value_enum, default_value_t = ToneArg::Auto)]
+    pub tonemap: ToneArg,
     /// Scale colours by 2^EV before they are stored.
     #[arg(long, value_name = "EV", default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
     #[command(flatten)]
     pub input_args: InputArgs,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ToneArg {
+    Auto,
+    None,
+    Reinhard,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -173,6 +186,13 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         read.assume = Some(texforge::image::ColorSpace::Linear);
     }
     let loaded = io::read(input, &read)?;
+    let reinhard = match args.tonemap {
+        // (the lit ball's shading stays below 1 whatever the map)
+        ToneArg::Auto => format == FileFormat::Png && loaded.source.float && !(args.normal_map || args.height_map),
+        ToneArg::None => false,
+        ToneArg::Reinhard => true,
+    };
+    let develop = |image: &mut texforge::Image| develop(image, args.exposure, reinhard);
     let texture = &loaded.texture;
     if texture.is_cube() || layout.is_some() {
         let env = env_texture(texture, layout, args.force).map_err(|e| e.at(input))?;
@@ -185,7 +205,7 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
                 return Err(CliError::Usage("--filter rip: environment maps have no rip levels".into()));
             }
             let mut image = preview::mirror(&env, &sampler, &mirror).map_err(|e| e.at(input))?.image;
-            exposed(&mut image, args.exposure);
+            develop(&mut image);
             shots.push((p.label.clone(), image));
         }
         return write(out, format, shots, !args.compare.is_empty());
@@ -224,7 +244,7 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
                 return Err(CliError::Usage("--filter rip: the lit ball reads mip levels".into()));
             }
             let mut image = preview::lit(surface, &sampler, &view).map_err(|e| e.at(input))?.image;
-            exposed(&mut image, args.exposure);
+            develop(&mut image);
             shots.push((p.label.clone(), image));
         }
         return write(out, format, shots, !args.compare.is_empty());
@@ -250,17 +270,23 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
             super::note(format!("{}: {} lookups had coordinates that are not finite", p.label, shot.lookups.nonfinite));
         }
         let mut image = shot.image;
-        exposed(&mut image, args.exposure);
+        develop(&mut image);
         shots.push((p.label.clone(), image));
     }
     write(out, format, shots, !args.compare.is_empty())
 }
 
-/// Colours times 2^ev.
-fn exposed(image: &mut texforge::Image, ev: f32) {
-    if ev != 0.0 {
-        let s = 2f32.powf(ev);
-        image.data_mut().iter_mut().for_each(|v| *v *= s);
+/// Linear RGB times 2^ev, then (`reinhard`) each pixel scaled by 1 / (1 + L), L its luminance (Rec. 709).
+fn develop(image: &mut texforge::Image, ev: f32, reinhard: bool) {
+    let s = 2f32.powf(ev);
+    let c = image.channels();
+    for px in image.data_mut().chunks_exact_mut(c) {
+        px.iter_mut().take(3).for_each(|v| *v *= s);
+        if reinhard && c >= 3 {
+            let l = 0.2126 * px[0] + 0.7152 * px[1] + 0.0722 * px[2];
+            let k = 1.0 / (1.0 + l.max(0.0));
+            px.iter_mut().take(3).for_each(|v| *v *= k);
+        }
     }
 }
 
