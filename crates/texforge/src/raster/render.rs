@@ -328,6 +328,15 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
                 .unwrap_or_else(|| self.shader.background(at(x, y).0, at(x, y).1));
             }
         }
+        if n == 1 {
+            // one sample per pixel: the samples are the pixels (x * 1.0 is x exactly)
+            let mut pixels = vec![[0f32; 4]; (TILE * TILE) as usize];
+            for y in 0..sh {
+                pixels[(y * TILE) as usize..][..sw as usize]
+                    .copy_from_slice(&sample[(y * sw) as usize..][..sw as usize]);
+            }
+            return (pixels, fragments.len() as u64);
+        }
         // average: pixel (px, py) of the tile is samples [px n, px n + n) x [py n, py n + n)
         let (pw, ph) = (sw / n, sh / n);
         let inv = 1.0 / f64::from(n * n);
