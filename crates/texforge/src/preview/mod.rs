@@ -1,4 +1,4 @@
-//! Preview renders of what texforge makes, on the [`raster`](crate::raster)
+//! Preview renders of what texforge makes, on the [`raster`]
 //! rasterizer and the [`sample`](crate::sample) sampler (docs/preview.md).
 //! So far: a colour texture on a floor receding to the horizon, with any
 //! filter, and the level-of-detail and anisotropy debug views; an
