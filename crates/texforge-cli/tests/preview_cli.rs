@@ -157,6 +157,15 @@ fn a_normal_map_previews_on_a_lit_ball() {
     assert!(a.get_pixel(24, 24)[0] > a.get_pixel(44, 44)[0]);
     // --y-down reads the same texels with green flipped: some pixels change
     assert!((0..64).any(|y| (0..64).any(|x| a.get_pixel(x, y) != b.get_pixel(x, y))));
+    // a two-channel map (x, y; z rebuilt) shows the same ball as the three-channel one
+    let rg = arg(dir.path(), "rg.png");
+    let make = ["normal", &height, "-o", &rg, "--encoding", "rg8", "--size", "1", "--height-range", "0.05"];
+    assert_eq!(texforge(&make).0, 0);
+    let from_rg = arg(dir.path(), "from-rg.png");
+    assert_eq!(texforge(&["preview", &rg, "-o", &from_rg, "--normal-map", "--width", "64", "--height", "64"]).0, 0);
+    let c = rgb(&from_rg);
+    let worst = a.pixels().zip(c.pixels()).map(|(p, q)| (p[0] as i32 - q[0] as i32).abs()).max().unwrap();
+    assert!(worst <= 3, "{worst} codes apart");
 }
 
 #[test]

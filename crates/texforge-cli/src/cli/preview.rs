@@ -217,14 +217,16 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         if texture.faces != 1 || texture.layers != 1 {
             return Err(Error::invalid("a normal or height map is one 2-D texture").at(input).into());
         }
-        // float normal maps store n itself (`texforge normal` to EXR): to n * 0.5 + 0.5, as 8-bit ones
-        let unorm;
-        let texture = if args.normal_map && loaded.source.float {
-            let mut base = texture.base().clone();
-            let c = base.channels();
-            base.data_mut().chunks_exact_mut(c).for_each(|t| t.iter_mut().take(3).for_each(|v| *v = *v * 0.5 + 0.5));
-            unorm = Texture::single(base);
-            &unorm
+        // a normal map decoded as `texforge normal --to-height` reads one (2 to 4 channels, 8-bit
+        // or float, either Y convention) and stored again as n * 0.5 + 0.5, +Y up
+        let decoded;
+        let texture = if args.normal_map {
+            let n = texforge::normal::decode(texture.base(), loaded.source.float, args.y_down)
+                .map_err(|m| Error::invalid(m).at(input))?;
+            let (w, h) = (n.width(), n.height());
+            decoded =
+                Texture::single(texforge::Image::from_vec(w, h, 3, n.data().iter().map(|v| v * 0.5 + 0.5).collect()));
+            &decoded
         } else {
             texture
         };
@@ -236,7 +238,8 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         } else {
             preview::Surface::Normals(&map)
         };
-        let view = LitView { width: args.width, height: args.height, ssaa: args.ssaa, y_down: args.y_down };
+        // (the decode above applied --y-down)
+        let view = LitView { width: args.width, height: args.height, ssaa: args.ssaa, y_down: false };
         let mut shots = Vec::new();
         for p in &panels {
             let sampler = preview::sampler_named(&p.filter)?;
