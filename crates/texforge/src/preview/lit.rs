@@ -4,11 +4,12 @@
 //! normal map's tangent-space normal turned into the ball's tangent frame,
 //! and Blinn-Phong under one directional light.
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::DVec3;
 
 use super::Shot;
+use super::mirror::Ball;
 use crate::error::{Error, Result};
-use crate::raster::{self, Camera, Fragment, Projection, RenderOptions, Shader, Vertex};
+use crate::raster::{self, Camera, Fragment, RenderOptions, Shader};
 use crate::sample::{Kind, Lookup, SampledTexture, Sampler};
 
 /// The lit-ball view: a unit ball at the origin seen along -Z, lit from the
@@ -39,17 +40,10 @@ pub const SHININESS: f64 = 48.0;
 pub const BACKGROUND: f32 = 0.1;
 
 impl LitView {
-    /// The mirror ball's camera: 3.2 units out on +Z, 45 degrees of vertical view.
+    /// The mirror ball's perspective camera: 3.2 units out on +Z, 45 degrees of vertical view.
     #[must_use]
     pub fn camera(&self) -> Camera {
-        Camera {
-            position: DVec3::new(0.0, 0.0, 3.2),
-            target: DVec3::ZERO,
-            up: DVec3::Y,
-            projection: Projection::Perspective { fov_y: 45.0 },
-            near: 0.1,
-            far: 10.0,
-        }
+        super::MirrorView { orthographic: false, ..super::MirrorView::default() }.camera()
     }
 }
 
@@ -128,17 +122,10 @@ pub fn lit(surface: Surface<'_>, sampler: &Sampler, view: &LitView) -> Result<Sh
         Surface::Heights { map, slope } => Some((slope, [1.0 / f64::from(map.width()), 1.0 / f64::from(map.height())])),
         _ => None,
     };
-    let camera = view.camera();
-    let size = (f64::from(view.width), f64::from(view.height));
-    let vp = camera.view_projection(size.0 / size.1);
-    let (points, triangles) = super::mirror::sphere(96, 192);
-    let vertices: Vec<Vertex<0>> =
-        points.iter().map(|p| Vertex { clip: (vp * p.extend(1.0)).to_array(), attrs: [] }).collect();
+    let (ball, vertices, triangles) = Ball::new(&view.camera(), (view.width, view.height), view.ssaa);
     let shader = LitShader {
         lookup,
-        clip_to_world: vp.inverse(),
-        size,
-        step: 1.0 / f64::from(view.ssaa),
+        ball,
         y_down: view.y_down,
         bump,
         stats: std::sync::Mutex::new(crate::sample::Stats::default()),
@@ -150,9 +137,7 @@ pub fn lit(surface: Surface<'_>, sampler: &Sampler, view: &LitView) -> Result<Sh
 
 struct LitShader<'a> {
     lookup: Option<Lookup<'a>>,
-    clip_to_world: DMat4,
-    size: (f64, f64),
-    step: f64,
+    ball: Ball,
     y_down: bool,
     /// Bump mapping: the slope scale and one texel in (u, v).
     bump: Option<(f64, [f64; 2])>,
@@ -160,30 +145,16 @@ struct LitShader<'a> {
 }
 
 impl LitShader<'_> {
-    /// The view ray through (x, y) and where it meets the ball.
-    fn hit(&self, (x, y): (f64, f64)) -> Option<(DVec3, DVec3)> {
-        let ndc = (2.0 * x / self.size.0 - 1.0, 1.0 - 2.0 * y / self.size.1);
-        let at = |z: f64| {
-            let p = self.clip_to_world * DVec4::new(ndc.0, ndc.1, z, 1.0);
-            p.truncate() / p.w
-        };
-        let o = at(0.0);
-        let e = (at(1.0) - o).normalize();
-        let b = o.dot(e);
-        let disc = b * b - (o.length_squared() - 1.0);
-        (disc >= 0.0).then(|| (o + (-b - disc.sqrt()) * e, e))
-    }
-
     /// The map's (u, v) at (x, y): twice around, once pole to pole.
     fn uv(&self, p: (f64, f64)) -> Option<[f64; 2]> {
-        self.hit(p).map(|(n, _)| {
+        self.ball.hit(p).map(|(n, _)| {
             let ([u, v], _, _) = ball_frame(n);
             [2.0 * u, v]
         })
     }
 
     fn colour(&self, lookup: Option<&mut Lookup<'_>>, p: (f64, f64)) -> [f32; 4] {
-        let Some((g, e)) = self.hit(p) else { return [BACKGROUND, BACKGROUND, BACKGROUND, 1.0] };
+        let Some((g, e)) = self.ball.hit(p) else { return [BACKGROUND, BACKGROUND, BACKGROUND, 1.0] };
         let n = match lookup {
             None => g,
             Some(lookup) => {
@@ -191,12 +162,12 @@ impl LitShader<'_> {
                 let uv = [2.0 * u, v];
                 // derivatives per sample step by central differences of the mapping, across
                 // the seam at u = 0 by the shorter way round (no smear over the whole map)
-                let h = 1e-3 * self.step;
+                let h = 1e-3 * self.ball.step;
                 let diff = |dx: f64, dy: f64| {
                     let (a, c) = (self.uv((p.0 - dx, p.1 - dy)), self.uv((p.0 + dx, p.1 + dy)));
                     let d = |a: [f64; 2], c: [f64; 2], s: f64| {
                         let du = (c[0] - a[0] + 1.0).rem_euclid(2.0) - 1.0;
-                        [(du / s * self.step) as f32, ((c[1] - a[1]) / s * self.step) as f32]
+                        [(du / s * self.ball.step) as f32, ((c[1] - a[1]) / s * self.ball.step) as f32]
                     };
                     match (a, c) {
                         (Some(a), Some(c)) => d(a, c, 2.0 * h),

@@ -73,6 +73,50 @@ pub(super) fn sphere(rings: u32, segments: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     (points, triangles)
 }
 
+/// What the ball views share: the unit ball's tessellation in clip space
+/// (its coverage), and each sample's ray and where it meets the exact ball.
+pub(super) struct Ball {
+    clip_to_world: DMat4,
+    size: (f64, f64),
+    /// One sample step, in pixels.
+    pub step: f64,
+}
+
+impl Ball {
+    /// The ball seen by `camera` in a `width x height` image with `ssaa`, and its triangles.
+    pub(super) fn new(
+        camera: &Camera,
+        (width, height): (u32, u32),
+        ssaa: u32,
+    ) -> (Ball, Vec<Vertex<0>>, Vec<[u32; 3]>) {
+        let size = (f64::from(width), f64::from(height));
+        let vp = camera.view_projection(size.0 / size.1);
+        let (points, triangles) = sphere(96, 192);
+        let vertices = points.iter().map(|p| Vertex { clip: (vp * p.extend(1.0)).to_array(), attrs: [] }).collect();
+        (Ball { clip_to_world: vp.inverse(), size, step: 1.0 / f64::from(ssaa) }, vertices, triangles)
+    }
+
+    /// The ray through (x, y): origin and unit direction.
+    pub(super) fn ray(&self, (x, y): (f64, f64)) -> (DVec3, DVec3) {
+        let ndc = (2.0 * x / self.size.0 - 1.0, 1.0 - 2.0 * y / self.size.1);
+        let at = |z: f64| {
+            let p = self.clip_to_world * DVec4::new(ndc.0, ndc.1, z, 1.0);
+            p.truncate() / p.w
+        };
+        let a = at(0.0);
+        (a, (at(1.0) - a).normalize())
+    }
+
+    /// Where the ray through (x, y) first meets the unit ball (its normal
+    /// there), and the ray's direction; None where it misses.
+    pub(super) fn hit(&self, p: (f64, f64)) -> Option<(DVec3, DVec3)> {
+        let (o, e) = self.ray(p);
+        let b = o.dot(e);
+        let disc = b * b - (o.length_squared() - 1.0);
+        (disc >= 0.0).then(|| (o + (-b - disc.sqrt()) * e, e))
+    }
+}
+
 /// `env` (a cube map or a panorama, [`Kind`]) on the mirror ball and behind it, through `sampler`.
 ///
 /// # Errors
@@ -91,19 +135,8 @@ pub fn mirror(env: &SampledTexture, sampler: &Sampler, view: &MirrorView) -> Res
         return Err(Error::invalid("a mirror ball reflects an environment map: a cube map or a panorama"));
     }
     let lookup = env.lookup(sampler)?;
-    let camera = view.camera();
-    let size = (f64::from(view.width), f64::from(view.height));
-    let vp = camera.view_projection(size.0 / size.1);
-    let (points, triangles) = sphere(96, 192);
-    let vertices: Vec<Vertex<0>> =
-        points.iter().map(|p| Vertex { clip: (vp * p.extend(1.0)).to_array(), attrs: [] }).collect();
-    let shader = MirrorShader {
-        lookup,
-        clip_to_world: vp.inverse(),
-        size,
-        step: 1.0 / f64::from(view.ssaa),
-        stats: std::sync::Mutex::new(crate::sample::Stats::default()),
-    };
+    let (ball, vertices, triangles) = Ball::new(&view.camera(), (view.width, view.height), view.ssaa);
+    let shader = MirrorShader { lookup, ball, stats: std::sync::Mutex::new(crate::sample::Stats::default()) };
     let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
     let lookups = *shader.stats.lock().map_err(|_| Error::invalid("a preview tile failed"))?;
     Ok(Shot { image: super::opaque_rgb(&image), raster, lookups })
@@ -111,40 +144,18 @@ pub fn mirror(env: &SampledTexture, sampler: &Sampler, view: &MirrorView) -> Res
 
 struct MirrorShader<'a> {
     lookup: Lookup<'a>,
-    clip_to_world: DMat4,
-    size: (f64, f64),
-    /// One sample step, in pixels.
-    step: f64,
+    ball: Ball,
     stats: std::sync::Mutex<crate::sample::Stats>,
 }
 
 impl MirrorShader<'_> {
-    /// The ray through (x, y): origin and unit direction.
-    fn ray(&self, (x, y): (f64, f64)) -> (DVec3, DVec3) {
-        let ndc = (2.0 * x / self.size.0 - 1.0, 1.0 - 2.0 * y / self.size.1);
-        let at = |z: f64| {
-            let p = self.clip_to_world * DVec4::new(ndc.0, ndc.1, z, 1.0);
-            p.truncate() / p.w
-        };
-        let a = at(0.0);
-        (a, (at(1.0) - a).normalize())
-    }
-
     /// The direction seen at (x, y): the view ray itself (`ball` false), or
     /// its reflection off the unit ball (None where the ray misses it).
     fn seen(&self, p: (f64, f64), ball: bool) -> Option<DVec3> {
-        let (o, e) = self.ray(p);
         if !ball {
-            return Some(e);
+            return Some(self.ball.ray(p).1);
         }
-        // |o + t e| = 1, the nearer root
-        let b = o.dot(e);
-        let disc = b * b - (o.length_squared() - 1.0);
-        if disc < 0.0 {
-            return None;
-        }
-        let n = o + (-b - disc.sqrt()) * e;
-        Some(e - 2.0 * n.dot(e) * n)
+        self.ball.hit(p).map(|(n, e)| e - 2.0 * n.dot(e) * n)
     }
 
     /// The lookup at (x, y): the direction and its derivatives per sample
@@ -152,7 +163,7 @@ impl MirrorShader<'_> {
     /// one side misses the ball).
     fn colour(&self, lookup: &mut Lookup<'_>, p: (f64, f64), ball: bool) -> [f32; 4] {
         let Some(d) = self.seen(p, ball) else { return [0.0; 4] };
-        let h = 1e-3 * self.step;
+        let h = 1e-3 * self.ball.step;
         let diff = |dx: f64, dy: f64| {
             let (a, b) = (self.seen((p.0 - dx, p.1 - dy), ball), self.seen((p.0 + dx, p.1 + dy), ball));
             let g = match (a, b) {
@@ -161,7 +172,7 @@ impl MirrorShader<'_> {
                 (Some(a), None) => (d - a) / h,
                 (None, None) => DVec3::ZERO,
             };
-            (g * self.step).as_vec3().to_array()
+            (g * self.ball.step).as_vec3().to_array()
         };
         let c = lookup.sample_dir(d.as_vec3().to_array(), diff(h, 0.0), diff(0.0, h));
         [c[0], c[1], c[2], 1.0]
