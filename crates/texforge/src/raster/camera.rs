@@ -133,3 +133,43 @@ impl Camera {
         (a, (b - a).normalize())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_refuses_cameras_that_make_no_projection() {
+        let good = Camera::perspective(DVec3::new(0.0, 1.0, 3.0), DVec3::ZERO, 60.0);
+        assert!(good.check().is_ok());
+        let bad = [
+            Camera { target: good.position, ..good },
+            Camera { position: DVec3::new(0.0, 5.0, 0.0), target: DVec3::ZERO, ..good }, // along up
+            Camera { near: 0.0, ..good },
+            Camera { near: 2000.0, ..good },
+            Camera { far: f64::INFINITY, ..good },
+            Camera { projection: Projection::Perspective { fov_y: 180.0 }, ..good },
+            Camera { projection: Projection::Orthographic { height: 0.0 }, ..good },
+            Camera { position: DVec3::new(f64::NAN, 0.0, 0.0), ..good },
+        ];
+        for c in bad {
+            assert!(c.check().is_err(), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn the_projection_maps_near_to_depth_0_and_far_to_1() {
+        for projection in [Projection::Perspective { fov_y: 50.0 }, Projection::Orthographic { height: 2.0 }] {
+            let c = Camera { projection, near: 0.5, far: 20.0, ..Camera::perspective(DVec3::ZERO, -DVec3::Z, 50.0) };
+            let vp = c.view_projection(1.5);
+            let depth = |z: f64| {
+                let p = vp * DVec4::new(0.0, 0.0, z, 1.0);
+                p.z / p.w
+            };
+            assert!(depth(-0.5).abs() < 1e-12 && (depth(-20.0) - 1.0).abs() < 1e-12, "{projection:?}");
+            // the ray through the centre looks at the target
+            let (_, d) = c.ray((75.0, 50.0), (150.0, 100.0));
+            assert!((d - -DVec3::Z).length() < 1e-12, "{d:?}");
+        }
+    }
+}
