@@ -57,7 +57,15 @@ fn quad(m: &mut Mesh, o: Vec3, eu: Vec3, ev: Vec3, uv0: Vec2, uv1: Vec2) {
 }
 
 fn empty(name: &str) -> Mesh {
-    Mesh { name: name.into(), positions: vec![], normals: None, uvs: vec![], material_uvs: None, triangles: vec![] }
+    Mesh {
+        name: name.into(),
+        positions: vec![],
+        normals: None,
+        uvs: vec![],
+        material_uvs: None,
+        tangents: None,
+        triangles: vec![],
+    }
 }
 
 /// The plane y = 0 over [-1, 1]^2 facing +y; u along +x, v along +z.
@@ -106,6 +114,7 @@ fn scene_of(meshes: Vec<SceneMesh>, lights: Vec<Light>, sky: f32, res: u32, samp
         sky: Vec3::splat(sky),
         sky_map: None,
         settings: Settings { resolution: Resolution::Fixed(res, res), samples, bounces, ao_distance: None, seed: 1 },
+        camera: None,
     }
 }
 
@@ -430,6 +439,7 @@ fn sun_sky_table(cfg: &BenchConfig) -> Table {
             ao_distance: None,
             seed: 1,
         },
+        camera: None,
     };
     let mut t = Table::new(
         "HDR sun sky: error vs samples",

@@ -27,7 +27,8 @@
 //! - [`normal`]: height maps to tangent-space normal maps and back
 //! - [`env`](mod@env): environment maps: cube faces, nets, lat-long, Blinn-Newell and sphere maps, conversions, cube mips, SH
 //! - [`mesh`]: static meshes from OBJ and glTF, light-map UVs, materials
-//! - [`lightmap`]: light-map baking: scene, BVH ray tracing, integrators, dilation, seams
+//! - [`scene`]: the scene both the light-map baker and the preview renderer read: meshes, materials, lights, sky, camera (TOML or code)
+//! - [`lightmap`]: light-map baking: BVH ray tracing, integrators, dilation, seams
 //! - [`preview`]: preview renders of textures (a floor receding to the horizon, debug views) on `raster` and `sample`
 //! - [`raster`]: a software rasterizer for previews: clipping, fill rule, perspective-correct attributes and their derivatives
 //! - [`error`]: [`Error`], sorted by cause, with the file it is about only where a file was opened
@@ -48,6 +49,7 @@ pub mod normal;
 pub mod preview;
 pub mod raster;
 pub mod sample;
+pub mod scene;
 mod simd;
 
 pub use error::{Error, Result};

@@ -26,6 +26,7 @@ fn plane() -> Mesh {
         normals: None,
         uvs,
         material_uvs: None,
+        tangents: None,
         triangles: vec![[0, 1, 2], [0, 2, 3]],
     }
 }
@@ -37,6 +38,7 @@ fn scene(sky_map: Option<Image>, lights: Vec<Light>, res: u32, samples: u32) -> 
         sky: Vec3::ONE,
         sky_map: sky_map.map(|image| EnvMap::Panorama { projection: Projection::LatLong, image }),
         settings: Settings { resolution: Resolution::Fixed(res, res), samples, bounces: 0, ao_distance: None, seed: 7 },
+        camera: None,
     }
 }
 

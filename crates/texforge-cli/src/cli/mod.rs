@@ -9,6 +9,7 @@ mod lightmap;
 mod mip;
 mod normal;
 mod preview;
+mod preview_scene;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,6 +1,8 @@
-//! `texforge preview TEXTURE -o OUT.png [options]`: the texture on a floor
-//! receding to the horizon, or an environment map on a mirror ball before
-//! its own background, through a chosen filter, or several side by side.
+//! `texforge preview TEXTURE|SCENE.toml -o OUT.png [options]`: a scene
+//! file seen by its camera; or a texture on a floor receding to the
+//! horizon, an environment map on a mirror ball before its own background,
+//! a normal or height map on a lit ball, a light map on its mesh; through a
+//! chosen filter, or several side by side.
 
 use std::path::PathBuf;
 
@@ -19,7 +21,9 @@ use texforge::sample::{Footprint, SampledTexture};
 
 #[derive(Debug, Args)]
 pub struct PreviewArgs {
-    /// The texture to preview (any file texforge reads; a mip chain in it is used as stored).
+    /// A scene file (.toml: meshes, lights, sky, camera; see docs/scene.md),
+    /// or the texture to preview (any file texforge reads; a mip chain in it
+    /// is used as stored).
     pub input: PathBuf,
     #[command(flatten)]
     pub out: OutputArg,
@@ -33,9 +37,10 @@ pub struct PreviewArgs {
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub ssaa: u32,
     /// Texture filter: nearest, bilinear, trilinear, rip, aniso[N] (N probes
-    /// at most, default 16), ewa[N].
-    #[arg(long, value_name = "NAME", default_value = "aniso16")]
-    pub filter: String,
+    /// at most, default 16), ewa[N]. Default: aniso16, or for a scene each
+    /// texture's own.
+    #[arg(long, value_name = "NAME")]
+    pub filter: Option<String>,
     /// Interpolate texture coordinates linearly in screen space (wrong under
     /// perspective: the kink along the floor's diagonal), for comparison.
     #[arg(long)]
@@ -50,7 +55,8 @@ pub struct PreviewArgs {
     #[arg(long, value_enum, default_value_t = ShowArg::Color)]
     pub show: ShowArg,
     /// Render several settings side by side, each labelled: filter names,
-    /// `affine` and `perspective`, `quad` and `exact`, e.g.
+    /// `affine` and `perspective`, `quad` and `exact`, and for scenes
+    /// `gouraud` and `phong`, `shadows` and `no-shadows`, e.g.
     /// `--compare nearest,trilinear,aniso16,ewa`.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub compare: Vec<String>,
@@ -95,6 +101,23 @@ pub struct PreviewArgs {
     /// Scale colours by 2^EV before they are stored.
     #[arg(long, value_name = "EV", default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
+    /// Scenes: light at the vertices, interpolated (Gouraud), instead of per pixel.
+    #[arg(long)]
+    pub gouraud: bool,
+    /// Scenes: no shadow rays.
+    #[arg(long)]
+    pub no_shadows: bool,
+    /// Scenes: cut each displaced triangle into N^2 (default: from the screen,
+    /// edges about a pixel, at most 64).
+    #[arg(long, value_name = "N")]
+    pub tessellation: Option<u32>,
+    /// Preview a light map (INPUT) on its mesh in this scene: the scene's
+    /// mesh named by --mesh, or its only baked one.
+    #[arg(long, value_name = "SCENE")]
+    pub scene: Option<PathBuf>,
+    /// With --scene: the mesh the light map belongs to.
+    #[arg(long, value_name = "NAME")]
+    pub mesh: Option<String>,
     #[command(flatten)]
     pub input_args: InputArgs,
 }
@@ -113,12 +136,31 @@ pub enum ShowArg {
     Aniso,
 }
 
+impl ShowArg {
+    pub(super) fn show(self) -> Show {
+        match self {
+            ShowArg::Color => Show::Color,
+            ShowArg::Lod => Show::Lod,
+            ShowArg::Aniso => Show::Aniso,
+        }
+    }
+}
+
 /// One panel's settings.
 #[derive(Debug, Clone)]
-struct Panel {
-    label: String,
-    filter: String,
-    view: FloorView,
+pub(super) struct Panel {
+    pub(super) label: String,
+    /// None: each texture's own (scenes), aniso16 (the rest).
+    pub(super) filter: Option<String>,
+    pub(super) view: FloorView,
+    pub(super) gouraud: bool,
+    pub(super) shadows: bool,
+}
+
+impl Panel {
+    fn filter(&self) -> &str {
+        self.filter.as_deref().unwrap_or("aniso16")
+    }
 }
 
 pub fn run(args: PreviewArgs) -> Result<(), CliError> {
@@ -134,13 +176,14 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         ssaa: args.ssaa,
         interpolation: if args.affine { Interpolation::Affine } else { Interpolation::Perspective },
         derivatives: if args.quad_derivatives { Derivatives::Quad } else { Derivatives::Analytic },
-        show: match args.show {
-            ShowArg::Color => Show::Color,
-            ShowArg::Lod => Show::Lod,
-            ShowArg::Aniso => Show::Aniso,
-        },
+        show: args.show.show(),
     };
     let panels = panels(&args, view)?;
+    let is_scene = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_scene || args.scene.is_some() {
+        return super::preview_scene::run(&args, &panels, format, is_scene);
+    }
+    refuse_scene_options(&args, &panels)?;
     let layout = args
         .env
         .as_deref()
@@ -170,7 +213,7 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
 
     // every setting is checked before the input is read
     for p in &panels {
-        preview::sampler_named(&p.filter)?;
+        preview::sampler_named(p.filter())?;
         texforge::raster::RenderOptions {
             width: p.view.width,
             height: p.view.height,
@@ -200,7 +243,7 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
             MirrorView { width: args.width, height: args.height, ssaa: args.ssaa, orthographic: args.orthographic };
         let mut shots = Vec::new();
         for p in &panels {
-            let sampler = preview::sampler_named(&p.filter)?;
+            let sampler = preview::sampler_named(p.filter())?;
             if sampler.footprint == Footprint::Rip {
                 return Err(CliError::Usage("--filter rip: environment maps have no rip levels".into()));
             }
@@ -242,7 +285,7 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         let view = LitView { width: args.width, height: args.height, ssaa: args.ssaa, y_down: false };
         let mut shots = Vec::new();
         for p in &panels {
-            let sampler = preview::sampler_named(&p.filter)?;
+            let sampler = preview::sampler_named(p.filter())?;
             if sampler.footprint == Footprint::Rip {
                 return Err(CliError::Usage("--filter rip: the lit ball reads mip levels".into()));
             }
@@ -259,12 +302,12 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         .at(input)
         .into());
     }
-    let wants_rips = |p: &Panel| preview::sampler_named(&p.filter).is_ok_and(|s| s.footprint == Footprint::Rip);
+    let wants_rips = |p: &Panel| preview::sampler_named(p.filter()).is_ok_and(|s| s.footprint == Footprint::Rip);
     let mips = if panels.iter().all(wants_rips) { None } else { Some(mip_texture(texture).map_err(|e| e.at(input))?) };
     let rips = if panels.iter().any(wants_rips) { Some(rip_texture(texture).map_err(|e| e.at(input))?) } else { None };
     let mut shots = Vec::new();
     for p in &panels {
-        let sampler = preview::sampler_named(&p.filter)?;
+        let sampler = preview::sampler_named(p.filter())?;
         let Some(sampled) = (if sampler.footprint == Footprint::Rip { rips.as_ref() } else { mips.as_ref() }) else {
             continue;
         };
@@ -279,8 +322,26 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
     write(out, format, shots, !args.compare.is_empty())
 }
 
+/// The options only scenes take, refused for a texture.
+fn refuse_scene_options(args: &PreviewArgs, panels: &[Panel]) -> Result<(), CliError> {
+    for (flag, set) in [
+        ("--gouraud", args.gouraud),
+        ("--no-shadows", args.no_shadows),
+        ("--tessellation", args.tessellation.is_some()),
+        ("--mesh", args.mesh.is_some()),
+    ] {
+        if set {
+            return Err(CliError::Usage(format!("{flag} is for scenes (a .toml input, or --scene)")));
+        }
+    }
+    if panels.iter().any(|p| p.gouraud || !p.shadows) {
+        return Err(CliError::Usage("--compare gouraud, phong, shadows and no-shadows are for scenes".into()));
+    }
+    Ok(())
+}
+
 /// Linear RGB times 2^ev, then (`reinhard`) each pixel scaled by 1 / (1 + L), L its luminance (Rec. 709).
-fn develop(image: &mut texforge::Image, ev: f32, reinhard: bool) {
+pub(super) fn develop(image: &mut texforge::Image, ev: f32, reinhard: bool) {
     let s = 2f32.powf(ev);
     let c = image.channels();
     for px in image.data_mut().chunks_exact_mut(c) {
@@ -308,7 +369,7 @@ fn env_texture(texture: &Texture, layout: Option<Layout>, force: bool) -> Result
 }
 
 /// The shots into one file (side by side under labels for --compare).
-fn write(
+pub(super) fn write(
     out: &std::path::Path,
     format: FileFormat,
     mut shots: Vec<(String, texforge::Image)>,
@@ -328,15 +389,26 @@ fn write(
 
 /// The panels `--compare` asks for (one without it), each from `view` and `--filter`.
 fn panels(args: &PreviewArgs, view: FloorView) -> Result<Vec<Panel>, CliError> {
+    let one = Panel {
+        label: args.filter.clone().unwrap_or_default(),
+        filter: args.filter.clone(),
+        view,
+        gouraud: args.gouraud,
+        shadows: !args.no_shadows,
+    };
     if args.compare.is_empty() {
-        return Ok(vec![Panel { label: args.filter.clone(), filter: args.filter.clone(), view }]);
+        return Ok(vec![one]);
     }
     args.compare
         .iter()
         .map(|name| {
             let name = name.trim();
-            let mut p = Panel { label: name.to_string(), filter: args.filter.clone(), view };
+            let mut p = Panel { label: name.to_string(), ..one.clone() };
             match name {
+                "gouraud" => p.gouraud = true,
+                "phong" => p.gouraud = false,
+                "shadows" => p.shadows = true,
+                "no-shadows" => p.shadows = false,
                 "affine" => p.view.interpolation = Interpolation::Affine,
                 "perspective" => p.view.interpolation = Interpolation::Perspective,
                 "quad" => p.view.derivatives = Derivatives::Quad,
@@ -344,10 +416,10 @@ fn panels(args: &PreviewArgs, view: FloorView) -> Result<Vec<Panel>, CliError> {
                 f => {
                     preview::sampler_named(f).map_err(|_| {
                         CliError::Usage(format!(
-                            "--compare: '{f}' is none of nearest, bilinear, trilinear, rip, aniso[N], ewa[N], affine, perspective, quad, exact"
+                            "--compare: '{f}' is none of nearest, bilinear, trilinear, rip, aniso[N], ewa[N], affine, perspective, quad, exact, gouraud, phong, shadows, no-shadows"
                         ))
                     })?;
-                    p.filter = f.to_string();
+                    p.filter = Some(f.to_string());
                 }
             }
             Ok(p)

@@ -17,9 +17,9 @@
 use glam::{Vec2, Vec3};
 
 use super::sample::{Rng, SphericalRect, cosine_hemisphere};
-use super::scene::{Light, Scene, SceneMesh};
 use super::sky::{SkyDistribution, SkySampling, power_heuristic};
 use super::trace::{Tracer, inset, interpolate_point, offset_origin};
+use crate::scene::{Light, Scene, SceneMesh};
 
 /// Shadow rays stop this fraction short of the light, so geometry that
 /// touches a light does not shadow it (relative, so scale-free).

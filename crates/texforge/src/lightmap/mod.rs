@@ -1,9 +1,7 @@
 //! Light-map baking for static meshes.
 //!
-//! - `scene`: the scene model (meshes, materials, lights, sky, settings);
-//!   `scene/file` its TOML format, `scene/load` resolving the files it names,
-//!   `scene/validate` the invariants the baker relies on ([`Scene::validate`],
-//!   called by the loader and by [`bake`])
+//! The scene it bakes is [`crate::scene`]'s, shared with the preview renderer.
+//!
 //! - `raster`: UV-space coverage and sample points per texel
 //! - `seams`: least-squares seam stitching between charts that meet in 3D
 //! - `trace`: BVH ray casting with error-bounded ray origins ([`Tracer`])
@@ -21,7 +19,6 @@ mod integrate;
 mod output;
 mod raster;
 mod sample;
-mod scene;
 mod seams;
 mod sky;
 mod trace;
@@ -31,8 +28,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+pub use crate::scene::{Light, Resolution, Scene, SceneMesh, SceneOptions, Settings};
+pub(crate) use integrate::spot_falloff;
 pub use output::{EXR_ATTRIBUTE, encoding_for, write_map};
-pub use scene::{Light, Resolution, Scene, SceneMesh, SceneOptions, Settings};
 pub use sky::SkySampling;
 /// BVH ray casting, public for the bench's ray-throughput table.
 pub use trace::{Hit, Tracer};

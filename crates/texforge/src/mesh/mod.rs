@@ -8,16 +8,18 @@
 //! swaps the winding back so fronts stay fronts.
 
 pub(crate) mod material;
+mod shape;
 pub(crate) mod unwrap;
 mod write;
 
 pub use material::{FileMaterials, Material, TextureRef, Wrap};
+pub use shape::Shape;
 pub use unwrap::{UnwrapOptions, UnwrapReport, unwrap};
 pub use write::{Written, write_glb, write_obj};
 
 use std::path::Path;
 
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
 use crate::error::{Error, Hint, Reason, Result, ResultExt};
 
@@ -64,6 +66,10 @@ pub struct Mesh {
     /// Material (colour-texture) UVs, image convention: OBJ's one set, glTF
     /// TEXCOORD_0; None when the file has none.
     pub material_uvs: Option<Vec<Vec2>>,
+    /// Unit tangents along +u of the material UVs, `w` = +-1 the bitangent's
+    /// sign (`B = w (N x T)`, glTF's TANGENT); None: computed by MikkTSpace
+    /// where a normal map needs them ([`Mesh::mikktspace`]).
+    pub tangents: Option<Vec<Vec4>>,
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -77,6 +83,7 @@ impl Mesh {
             normals: Some(vec![]),
             uvs: vec![],
             material_uvs: None,
+            tangents: None,
             triangles: vec![],
         }
     }
@@ -91,6 +98,7 @@ impl Mesh {
         if (self.uvs.len() != n && !self.uvs.is_empty())
             || self.normals.as_ref().is_some_and(|v| v.len() != n)
             || self.material_uvs.as_ref().is_some_and(|v| v.len() != n)
+            || self.tangents.as_ref().is_some_and(|v| v.len() != n)
         {
             return Err(Error::invalid(format!("mesh '{}': attribute counts differ", self.name)));
         }
@@ -106,6 +114,9 @@ impl Mesh {
         }
         if let Some(i) = self.normals.iter().flatten().position(|p| !p.is_finite()) {
             return Err(Error::invalid(format!("mesh '{}': vertex {i} has a non-finite normal", self.name)));
+        }
+        if let Some(i) = self.tangents.iter().flatten().position(|t| !t.is_finite()) {
+            return Err(Error::invalid(format!("mesh '{}': vertex {i} has a non-finite tangent", self.name)));
         }
         if let Some((t, _)) = self.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&i| i as usize >= n)) {
             return Err(Error::invalid(format!("mesh '{}': triangle {t} indexes past the {n} vertices", self.name)));
@@ -126,6 +137,13 @@ impl Mesh {
         if let Some(ns) = &mut self.normals {
             for n in ns {
                 *n = (normal_m * *n).normalize_or_zero();
+            }
+        }
+        // a mirror turns N x T over: the bitangent's sign follows it
+        let flip = linear.determinant().signum();
+        if let Some(ts) = &mut self.tangents {
+            for t in ts {
+                *t = (linear * t.truncate()).normalize_or_zero().extend(t.w * flip);
             }
         }
         if linear.determinant() < 0.0 {
@@ -356,6 +374,7 @@ fn load_gltf(
                 return Err(Error::invalid(format!("mesh '{name}': {what}: TEXCOORD count differs")));
             }
             let normals: Option<Vec<Vec3>> = reader.read_normals().map(|n| n.map(Vec3::from).collect());
+            let tangents: Option<Vec<Vec4>> = reader.read_tangents().map(|t| t.map(Vec4::from).collect());
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
@@ -370,6 +389,7 @@ fn load_gltf(
                 material_uvs: material_uvs.filter(|m| m.len() == positions.len()),
                 triangles: indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
                 normals: normals.filter(|n| n.len() == positions.len()),
+                tangents: tangents.filter(|t| t.len() == positions.len()),
                 positions,
                 uvs,
             };
@@ -392,6 +412,11 @@ fn load_gltf(
             match (&mut mesh.normals, &part.normals) {
                 (Some(ns), Some(pn)) => ns.extend(pn),
                 _ => mesh.normals = None,
+            }
+            match (&mut mesh.tangents, &part.tangents) {
+                (Some(ts), Some(pt)) => ts.extend(pt),
+                _ if base == 0 => mesh.tangents = part.tangents.clone(),
+                _ => mesh.tangents = None,
             }
             mesh.triangles.extend(part.triangles.iter().map(|t| t.map(|i| i + base)));
             triangle_material.resize(mesh.triangles.len(), prim.material().index());
@@ -430,6 +455,7 @@ mod tests {
             normals: Some(vec![Vec3::Z; 4]),
             uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
             material_uvs: None,
+            tangents: None,
             triangles: vec![[0, 1, 2], [0, 2, 3]],
         }
     }

@@ -283,10 +283,12 @@ pub fn unwrap_ordered(mesh: &mut Mesh, opts: &UnwrapOptions) -> Result<(UnwrapRe
         normals: None,
         uvs: vec![],
         material_uvs: None,
+        tangents: None,
         triangles: vec![],
     };
     let mut normals = mesh.normals.as_ref().map(|_| vec![]);
     let mut material = mesh.material_uvs.as_ref().map(|_| vec![]);
+    let mut tangents = mesh.tangents.as_ref().map(|_| vec![]);
     for (ci, chart) in list.iter().enumerate() {
         for (k, &ti) in chart.tris.iter().enumerate() {
             let base = m.positions.len() as u32;
@@ -298,6 +300,9 @@ pub fn unwrap_ordered(mesh: &mut Mesh, opts: &UnwrapOptions) -> Result<(UnwrapRe
                 if let (Some(out), Some(src)) = (&mut material, &mesh.material_uvs) {
                     out.push(src[vi as usize]);
                 }
+                if let (Some(out), Some(src)) = (&mut tangents, &mesh.tangents) {
+                    out.push(src[vi as usize]);
+                }
                 let texel = offsets[ci] + (chart.uv[k][corner] - chart.lo) * scale;
                 m.uvs.push(texel / Vec2::new(w, h));
             }
@@ -306,6 +311,7 @@ pub fn unwrap_ordered(mesh: &mut Mesh, opts: &UnwrapOptions) -> Result<(UnwrapRe
     }
     m.normals = normals;
     m.material_uvs = material;
+    m.tangents = tangents;
     *mesh = m;
     let order = list.iter().flat_map(|c| c.tris.iter().copied()).collect();
     Ok((UnwrapReport { charts: list.len(), texels_per_unit: scale }, order))
@@ -344,6 +350,7 @@ mod tests {
             normals: None,
             uvs: vec![],
             material_uvs: None,
+            tangents: None,
             triangles: vec![],
         };
         for axis in 0..3 {

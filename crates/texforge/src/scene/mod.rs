@@ -1,6 +1,11 @@
-//! The light-map scene: meshes with materials, lights, a sky and bake
-//! settings, read from a TOML file (serde, unknown keys refused with their
-//! name and line) or built in code.
+//! The scene that the light-map baker and the preview renderer both read:
+//! meshes (files or built-in shapes) with materials, lights, a sky, bake
+//! settings and a camera, from a TOML file (serde, unknown keys refused with
+//! their name and line) or built in code. The file's keys are docs/scene.md's.
+//!
+//! Files (private): `file` the TOML tables, `load` resolving the files they
+//! name, `validate` the invariants the baker relies on, `shading` what a
+//! preview needs beyond the baker ([`Shading`]).
 //!
 //! Units: positions in scene units; point and spot intensity in W/sr;
 //! directional irradiance in W/m^2 on a surface facing the light; rectangle
@@ -9,7 +14,10 @@
 
 mod file;
 mod load;
+mod shading;
 mod validate;
+
+pub use shading::{HeightMap, LightMap, Mapping, Shading, Texels, TextureMode, TextureSlot};
 
 use std::path::Path;
 
@@ -64,6 +72,11 @@ pub struct SceneMesh {
     /// `albedo` / `emission` already put in their place where given; None:
     /// `albedo`, `albedo_texture` and `emission` above hold for every triangle.
     pub materials: Option<FileMaterials>,
+    /// How a preview shades it (the baker reads none of it).
+    pub shading: Shading,
+    /// The transform the mesh was loaded with (already applied to `mesh`):
+    /// generated mappings and solid textures read the position before it.
+    pub transform: glam::Mat4,
 }
 
 /// Choices made when loading a scene file.
@@ -120,6 +133,8 @@ pub struct Scene {
     pub sky_map: Option<crate::env::EnvMap>,
     /// How to bake.
     pub settings: Settings,
+    /// How a preview sees the scene; None: a camera that frames it.
+    pub camera: Option<crate::raster::Camera>,
 }
 
 impl SceneMesh {
@@ -136,6 +151,8 @@ impl SceneMesh {
             resolution: None,
             unwrapped: None,
             materials: None,
+            shading: Shading::default(),
+            transform: glam::Mat4::IDENTITY,
         }
     }
 

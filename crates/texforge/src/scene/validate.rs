@@ -258,6 +258,7 @@ mod tests {
             normals: None,
             uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
             material_uvs: None,
+            tangents: None,
             triangles: vec![[0, 2, 1], [0, 3, 2]],
         })
     }

@@ -67,6 +67,71 @@ pub(super) struct SceneFile {
     pub(super) light: Vec<LightFile>,
     #[serde(default)]
     pub(super) sky: Option<SkyFile>,
+    pub(super) camera: Option<CameraFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CameraFile {
+    pub(super) position: [f64; 3],
+    pub(super) target: Option<[f64; 3]>,
+    pub(super) up: Option<[f64; 3]>,
+    /// Perspective with this vertical field of view (the default, 45 degrees).
+    pub(super) fov_deg: Option<f64>,
+    /// Orthographic, this tall in scene units.
+    pub(super) orthographic_height: Option<f64>,
+    pub(super) near: Option<f64>,
+    pub(super) far: Option<f64>,
+}
+
+/// A texture: a file name, or a table with a file or a procedure and the sampler's settings.
+#[derive(Debug)]
+pub(super) enum TextureFile {
+    Path(PathBuf),
+    Table(TextureTable),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TextureTable {
+    pub(super) file: Option<PathBuf>,
+    /// `checker` or `marble`.
+    pub(super) procedural: Option<String>,
+    /// Checker squares per unit of (u, v), or the marble's frequency per object-space unit.
+    pub(super) scale: Option<f32>,
+    pub(super) colours: Option<[Rgb; 2]>,
+    /// As `texforge preview --filter`: nearest, bilinear, trilinear, rip, aniso[N], ewa[N].
+    pub(super) filter: Option<String>,
+    /// wrap, mirror, clamp or border; one for both axes or [u, v].
+    pub(super) address: Option<AddressFile>,
+    /// The border colour, RGBA (default transparent black).
+    pub(super) border: Option<[f32; 4]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub(super) enum AddressFile {
+    Both(String),
+    Axes([String; 2]),
+}
+
+impl<'de> Deserialize<'de> for TextureFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = TextureFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a texture: a file name, or a table { file = ..., filter = ..., address = ... }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<TextureFile, E> {
+                Ok(TextureFile::Path(PathBuf::from(v)))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, m: A) -> std::result::Result<TextureFile, A::Error> {
+                TextureTable::deserialize(serde::de::value::MapAccessDeserializer::new(m)).map(TextureFile::Table)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -107,11 +172,30 @@ pub(super) enum UvSetFile {
 #[serde(deny_unknown_fields)]
 pub(super) struct MeshFile {
     pub(super) name: Option<String>,
-    pub(super) file: PathBuf,
+    pub(super) file: Option<PathBuf>,
+    /// A built-in shape instead of a file (`mesh::Shape::NAMES`).
+    pub(super) shape: Option<String>,
     pub(super) uv_set: Option<UvSetFile>,
     pub(super) albedo: Option<Rgb>,
-    pub(super) albedo_texture: Option<PathBuf>,
+    pub(super) albedo_texture: Option<TextureFile>,
     pub(super) emission: Option<Rgb>,
+    pub(super) mode: Option<String>,
+    pub(super) ambient: Option<Rgb>,
+    pub(super) specular: Option<Rgb>,
+    pub(super) shininess: Option<f32>,
+    pub(super) reflect: Option<Rgb>,
+    pub(super) normal_map: Option<TextureFile>,
+    #[serde(default)]
+    pub(super) y_down: bool,
+    pub(super) height_map: Option<TextureFile>,
+    pub(super) height_scale: Option<f32>,
+    #[serde(default)]
+    pub(super) displace: bool,
+    pub(super) gloss_map: Option<TextureFile>,
+    /// A file, or "bake".
+    pub(super) light_map: Option<TextureFile>,
+    pub(super) mapping: Option<String>,
+    pub(super) mapping_scale: Option<f32>,
     #[serde(default)]
     pub(super) two_sided: bool,
     pub(super) bake: Option<bool>,
