@@ -215,3 +215,77 @@ fn bad_arguments_are_one_line_and_write_nothing() {
     assert_fails(&["preview", &input, "-o", &out, "--normal-map", "--filter", "rip"], 2, "--filter rip", "mip levels");
     assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
 }
+
+#[test]
+fn a_scene_file_previews_by_its_camera_and_compares_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = arg(dir.path(), "scene.png");
+    let scene = fixture("preview/scene.toml");
+    let (code, stdout, err) = texforge(&["preview", &scene, "-o", &out, "--width", "192", "--height", "108"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(stdout.trim(), format!("wrote {out} (PNG 8-bit RGB, 192x108, 1 level)"));
+    let img = rgb(&out);
+    // the sky above, the checker floor below: its two greys both appear near the bottom
+    let p = img.get_pixel(96, 4);
+    assert!(p[2] > p[0] + 15, "sky at the top: {p:?}");
+    let bottom: Vec<u8> = (0..192).map(|x| img.get_pixel(x, 104)[1]).collect();
+    let (lo, hi) = (bottom.iter().min().unwrap(), bottom.iter().max().unwrap());
+    assert!(hi - lo > 60, "the checker shows at the bottom: {lo}..{hi}");
+    // side by side, labelled: per pixel against per vertex, with and without shadows
+    let sheet = arg(dir.path(), "sheet.png");
+    let (code, _, err) = texforge(&[
+        "preview",
+        &scene,
+        "-o",
+        &sheet,
+        "--width",
+        "96",
+        "--height",
+        "54",
+        "--compare",
+        "phong,gouraud,no-shadows",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (w, h) = rgb(&sheet).dimensions();
+    assert!(w == 3 * 96 + 2 * 4 && h > 54, "{w}x{h}");
+}
+
+#[test]
+fn a_light_map_previews_on_its_mesh_and_a_scene_bakes_what_it_asks_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let light = arg(dir.path(), "floor-light.exr");
+    assert_eq!(texforge(&["lightmap", &fixture("lightmap/scene.toml"), "-o", &light, "--quiet"]).0, 0);
+    let out = arg(dir.path(), "lit.png");
+    let scene = fixture("lightmap/scene.toml");
+    let (code, _, err) =
+        texforge(&["preview", &light, "--scene", &scene, "-o", &out, "--width", "128", "--height", "72"]);
+    assert_eq!(code, 0, "{err}");
+    // a scene asking for the bake: the same picture as the file baked by `texforge lightmap`
+    let baking = dir.path().join("baking.toml");
+    let text = std::fs::read_to_string(&scene)
+        .unwrap()
+        .replace("albedo = [0.7, 0.65, 0.6]", "albedo = [0.7, 0.65, 0.6]\nlight_map = \"bake\"");
+    let text = text.replace("file = \"", &format!("file = \"{}/", fixture("lightmap")));
+    std::fs::write(&baking, text).unwrap();
+    let baked = arg(dir.path(), "baked.png");
+    let (code, _, err) =
+        texforge(&["preview", &baking.to_string_lossy(), "-o", &baked, "--width", "128", "--height", "72"]);
+    assert_eq!(code, 0, "{err}");
+    // (the EXR file holds half floats: a code at most apart)
+    let (a, b) = (rgb(&out), rgb(&baked));
+    let worst = a.pixels().zip(b.pixels()).flat_map(|(p, q)| (0..3).map(move |c| p[c].abs_diff(q[c]))).max();
+    assert!(worst.unwrap() <= 1, "{worst:?}");
+    // bad uses: one line, exit 2, nothing written
+    let bad = arg(dir.path(), "bad.png");
+    assert_fails(
+        &["preview", &light, "--scene", &scene, "-o", &bad, "--mesh", "lamp"],
+        2,
+        "--mesh",
+        "no mesh named 'lamp'",
+    );
+    assert_fails(&["preview", &scene, "-o", &bad, "--normal-map"], 2, "--normal-map", "scene");
+    assert_fails(&["preview", &scene, "-o", &bad, "--tessellation", "0"], 2, "--tessellation", "[1, 64]");
+    assert_fails(&["preview", &scene, "-o", &bad, "--filter", "rip"], 2, "--filter rip", "mip levels");
+    assert_fails(&["preview", &fixture("card-rgba8.png"), "-o", &bad, "--gouraud"], 2, "--gouraud", "scenes");
+    assert!(!files_in(dir.path()).contains(&"bad.png".to_string()));
+}

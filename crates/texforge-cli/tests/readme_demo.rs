@@ -1,6 +1,6 @@
 //! The README's main job, on the committed fixtures, through the real binary:
 //! a mip chain and its preview, a normal map with mips, a cube map with mips from the HDR sky,
-//! and the light map of the demo scene. Checks what each output holds.
+//! the light map of the demo scene and its preview, and the shapes scene's preview. Checks what each output holds.
 
 mod common;
 
@@ -70,4 +70,18 @@ fn the_readme_demo_runs_on_the_fixtures() {
     // the floor is lit, and the box's shadow and foot leave darker texels
     let (lo, hi) = b.channel_ranges()[1].unwrap();
     assert!(hi > 0.5 && lo < 0.1 * hi, "range {lo}..{hi}");
+
+    // the light map on its floor, and the shapes scene, by their cameras
+    let lit = arg(dir.path(), "floor-light-preview.png");
+    run(&["preview", &light, "--scene", &fixture("lightmap/scene.toml"), "-o", &lit]);
+    let shapes = arg(dir.path(), "scene-preview.png");
+    run(&["preview", &fixture("preview/scene.toml"), "-o", &shapes]);
+    for png in [&lit, &shapes] {
+        let img = image::open(png).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (1280, 720));
+        let mut seen: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        assert!(seen.len() > 1000, "{png}: {} colours", seen.len());
+    }
 }

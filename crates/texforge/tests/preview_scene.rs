@@ -314,3 +314,60 @@ fn the_default_camera_frames_every_vertex() {
         }
     }
 }
+
+/// A mirror plane facing the camera reflects the view straight back: each
+/// pixel is the sky map along +Z, times the reflectance and the gloss map.
+#[test]
+fn a_mirror_reflects_the_sky_scaled_by_the_gloss_map() {
+    use texforge::env::{self, CubeMap, EnvMap, Face};
+    let n = 16;
+    let faces = Face::ALL
+        .iter()
+        .map(|&face| {
+            Image::from_fn(n, n, 3, |x, y, c| {
+                0.5 + 0.5 * env::cube_dir(face, (x as f32 + 0.5) / n as f32, (y as f32 + 0.5) / n as f32)[c]
+            })
+        })
+        .collect();
+    let cube = EnvMap::Cube(CubeMap::new(faces).expect("a cube"));
+    let gloss = Image::from_fn(4, 4, 1, |_, _, _| 0.25);
+    let render = |gloss_map: Option<TextureSlot>| {
+        let mut m = SceneMesh::new(Shape::Plane.mesh("mirror"));
+        m.albedo = Vec3::ZERO;
+        m.shading.specular = Vec3::ZERO;
+        m.shading.reflect = Vec3::splat(0.8);
+        m.shading.gloss_map = gloss_map;
+        let mut s = scene(vec![m], vec![], front(2.0));
+        s.sky = Vec3::ONE;
+        s.sky_map = Some(cube.clone());
+        preview::scene(&s, &view(32)).expect("render").image
+    };
+    let plain = render(None);
+    let glossed = render(Some(image_slot(&gloss, Sampler::nearest())));
+    // +Z: the centre of the +Z face, colour (0.5, 0.5, 1)
+    for (c, want) in [0.5f32, 0.5, 1.0].into_iter().enumerate() {
+        let got = px(&plain, 16, 16)[c];
+        assert!((got - 0.8 * want).abs() < 0.02, "channel {c}: {got} vs {}", 0.8 * want);
+        let g = px(&glossed, 16, 16)[c];
+        assert!((g - 0.25 * got).abs() < 1e-6, "gloss: {g} vs {}", 0.25 * got);
+    }
+}
+
+/// Gouraud lights the vertices and interpolates: at a vertex it agrees
+/// with the per-pixel light, between vertices under a close point light it does not.
+#[test]
+fn gouraud_agrees_at_the_vertices_and_not_between() {
+    let mut m = SceneMesh::new(Shape::Plane.mesh("plane"));
+    m.shading.specular = Vec3::ZERO;
+    m.albedo = Vec3::ONE;
+    // a light close over the middle of one grid cell (the plane's grid is 8 x 8 over [-1, 1])
+    let light = Light::Point { position: Vec3::new(0.125, 0.125, 0.2), intensity: Vec3::splat(1.0) };
+    let s = scene(vec![m], vec![light], front(2.0));
+    // 64 pixels over 2 units: the grid's vertices at pixel corners 0, 8, 16, ...
+    let phong = preview::scene(&s, &view(64)).expect("render").image;
+    let gouraud = preview::scene(&s, &SceneView { gouraud: true, ..view(64) }).expect("render").image;
+    let diff = |x, y| (px(&phong, x, y)[0] - px(&gouraud, x, y)[0]).abs() / px(&phong, x, y)[0];
+    // beside a vertex the two meet; under the light (the cell's middle) Gouraud misses the peak
+    assert!(diff(40, 40) < 0.1, "{}", diff(40, 40));
+    assert!(diff(36, 27) > 0.3, "{}", diff(36, 27));
+}

@@ -920,3 +920,86 @@ impl Shader<ATTRS> for SceneShader<'_> {
         [c.x as f32, c.y as f32, c.z as f32, 1.0]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Shape;
+
+    /// The generated mappings are the built-in shapes' own parameterizations.
+    #[test]
+    fn generated_mappings_give_the_shapes_own_uvs() {
+        for (shape, mapping) in [
+            (Shape::Plane, Mapping::Planar),
+            (Shape::Cube, Mapping::Cube),
+            (Shape::Sphere, Mapping::Spherical),
+            (Shape::Cylinder, Mapping::Cylindrical),
+        ] {
+            let m = shape.mesh("m");
+            let (uv, n) = (m.material_uvs.as_ref().unwrap(), m.normals.as_ref().unwrap());
+            let mut checked = 0;
+            for (i, p) in m.positions.iter().enumerate() {
+                let (p, nn) = (p.as_dvec3(), n[i].as_dvec3());
+                // the cylinder's caps are planar, not cylindrical; the seam's u = 1 is u = 0; poles have no phi
+                let on_side = shape != Shape::Cylinder || nn.y.abs() < 0.5;
+                if !on_side || uv[i].x == 1.0 || (shape == Shape::Sphere && p.y.abs() > 0.9999) {
+                    continue;
+                }
+                let got = mapped(mapping, p, nn);
+                let want = uv[i].as_dvec2();
+                assert!(
+                    (got[0] - want.x).abs() < 1e-5 && (got[1] - want.y).abs() < 1e-5,
+                    "{shape:?} vertex {i} at {p}: {got:?} vs {want}"
+                );
+                checked += 1;
+            }
+            assert!(checked > 20, "{shape:?}");
+        }
+    }
+
+    /// The box-filtered checker against the average of a fine grid of point samples.
+    #[test]
+    fn the_filtered_checker_is_the_footprint_average() {
+        let colours = [DVec3::ONE, DVec3::ZERO];
+        let cases = [([0.13, 0.71], [0.3, 0.05]), ([2.5, -1.25], [0.01, 0.9]), ([0.0, 0.0], [1.7, 2.3])];
+        for (uv, w) in cases {
+            let duv = [[w[0], 0.0], [0.0, w[1]]];
+            let got = checker(4.0, uv, duv, &colours).x;
+            let n = 2000;
+            let mut sum = 0.0;
+            for i in 0..n {
+                for j in 0..n {
+                    let u = uv[0] + w[0] * ((f64::from(i) + 0.5) / f64::from(n) - 0.5);
+                    let v = uv[1] + w[1] * ((f64::from(j) + 0.5) / f64::from(n) - 0.5);
+                    let even = ((4.0 * u).floor() + (4.0 * v).floor()).rem_euclid(2.0) == 0.0;
+                    sum += if even { 1.0 } else { 0.0 };
+                }
+            }
+            let want = sum / f64::from(n * n);
+            assert!((got - want).abs() < 2e-3, "{uv:?} {w:?}: {got} vs {want}");
+        }
+        // a point sample is the parity itself
+        assert_eq!(checker(4.0, [0.1, 0.1], [[0.0; 2]; 2], &colours), DVec3::ONE);
+        assert_eq!(checker(4.0, [0.3, 0.1], [[0.0; 2]; 2], &colours), DVec3::ZERO);
+    }
+
+    #[test]
+    fn marble_noise_is_bounded_and_fades_its_octaves_with_the_footprint() {
+        let mut worst = 0f64;
+        for i in 0..5000 {
+            let t = f64::from(i);
+            let p = DVec3::new((t * 0.37).sin() * 9.0, (t * 0.11).cos() * 7.0, t * 0.013);
+            worst = worst.max(noise(p).abs());
+        }
+        assert!(worst <= 1.0 && worst > 0.5, "{worst}");
+        // on lattice points the gradient noise is zero
+        assert_eq!(noise(DVec3::new(3.0, -2.0, 7.0)), 0.0);
+        let colours = [DVec3::ONE, DVec3::ZERO];
+        // a footprint wider than every octave: the plain sine veins
+        let p = DVec3::new(0.3, 0.2, 0.1);
+        let s = (std::f64::consts::TAU * 0.3 * 2.0).sin();
+        let plain = DVec3::ONE * (1.0 - (1.0 - s.abs()).powi(6));
+        assert!((marble(2.0, p, 10.0, &colours) - plain).length() < 1e-12);
+        assert!((marble(2.0, p, 1e-4, &colours) - plain).length() > 1e-3);
+    }
+}

@@ -240,6 +240,77 @@ mod tests {
     }
 
     #[test]
+    fn a_preview_scene_reads_its_camera_shapes_and_materials() {
+        let text = r#"
+[camera]
+position = [0, 2, 5]
+target = [0, 0.5, 0]
+fov_deg = 40
+
+[[mesh]]
+shape = "sphere"
+transform = { translate = [0, 1, 0] }
+albedo_texture = { procedural = "checker", scale = 4, colours = [1, 0], filter = "trilinear", address = ["wrap", "clamp"] }
+mode = "decal"
+specular = [0.2, 0.3, 0.4]
+shininess = 12
+reflect = 0.5
+mapping = "spherical"
+light_map = "bake"
+
+[[mesh]]
+name = "ground"
+shape = "floor"
+albedo = 0.25
+"#;
+        let s = Scene::parse(text, Path::new("s.toml")).unwrap();
+        let c = s.camera.unwrap();
+        assert_eq!(c.position, glam::DVec3::new(0.0, 2.0, 5.0));
+        assert_eq!(c.projection, crate::raster::Projection::Perspective { fov_y: 40.0 });
+        assert_eq!(s.meshes[0].mesh.name, "sphere");
+        assert!((s.meshes[0].mesh.positions.iter().map(|p| p.y).fold(0.0, f32::max) - 2.0).abs() < 1e-6);
+        let sh = &s.meshes[0].shading;
+        assert_eq!((sh.mode, sh.mapping, sh.shininess), (TextureMode::Decal, Mapping::Spherical, 12.0));
+        assert_eq!(sh.specular, Vec3::new(0.2, 0.3, 0.4));
+        assert_eq!(sh.light_map, Some(LightMap::Bake));
+        let base = sh.base.as_ref().unwrap();
+        assert_eq!(base.texels, Texels::Checker { cells: 4.0, colours: [Vec3::ONE, Vec3::ZERO] });
+        assert_eq!(
+            (base.sampler.address_u, base.sampler.address_v),
+            (crate::filter::Address::Wrap, crate::filter::Address::Clamp)
+        );
+        // the baker reads the procedure as its mean colour
+        assert_eq!(s.meshes[0].albedo, Vec3::splat(0.5));
+        assert_eq!((s.meshes[1].mesh.name.as_str(), s.meshes[1].albedo), ("ground", Vec3::splat(0.25)));
+        // a scene without a camera still loads (and bakes)
+        assert!(Scene::parse("[[mesh]]\nshape = \"cube\"\n", Path::new("s.toml")).unwrap().camera.is_none());
+    }
+
+    #[test]
+    fn bad_preview_keys_name_the_mesh_and_the_key() {
+        for (body, want) in [
+            ("shape = \"blob\"", "unknown shape 'blob'"),
+            ("shape = \"cube\"\nfile = \"x.obj\"", "give file or shape"),
+            ("shape = \"cube\"\nmode = \"add\"", "mode 'add'"),
+            ("shape = \"cube\"\nmapping = \"conic\"", "mapping 'conic'"),
+            ("shape = \"cube\"\nalbedo_texture = { procedural = \"checker\", filter = \"cubic\" }", "filter 'cubic'"),
+            ("shape = \"cube\"\nalbedo_texture = { procedural = \"wood\" }", "procedural 'wood'"),
+            ("shape = \"cube\"\nalbedo_texture = { procedural = \"checker\", adress = \"wrap\" }", "adress"),
+            ("shape = \"cube\"\nbake = false\nlight_map = \"bake\"", "needs the mesh baked"),
+            ("shape = \"cube\"\ny_down = true", "y_down needs a normal_map"),
+            ("shape = \"cube\"\ndisplace = true", "need a height_map"),
+            ("shape = \"cube\"\nnormal_map = \"missing.png\"", "missing.png"),
+        ] {
+            let e = Scene::parse(&format!("[[mesh]]\n{body}\n"), Path::new("s.toml")).unwrap_err().to_string();
+            assert!(e.contains(want), "{body}: {e}");
+        }
+        let e = Scene::parse("[camera]\nposition = [0, 0, 0]\n[[mesh]]\nshape = \"cube\"\n", Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("camera"), "{e}");
+    }
+
+    #[test]
     fn no_mesh_is_an_error() {
         let e = Scene::parse("[sky]\nradiance = 1\n", Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("no [[mesh]]"), "{e}");
