@@ -191,6 +191,19 @@ fn a_height_map_bumps_the_lit_ball_as_its_normal_map_does() {
     let (x, y) = (rgb(&bump), rgb(&mapped));
     let worst = x.pixels().zip(y.pixels()).map(|(p, q)| (p[0] as i32 - q[0] as i32).abs()).max().unwrap();
     assert!(worst <= 2, "{worst} codes apart");
+    // and so on the lit plane, which is not the ball
+    let (bump_plane, mapped_plane) = (arg(dir.path(), "bump-plane.png"), arg(dir.path(), "mapped-plane.png"));
+    a[3] = &bump_plane;
+    a.push("--plane");
+    b[3] = &mapped_plane;
+    b.push("--plane");
+    assert_eq!(texforge(&a).0, 0);
+    assert_eq!(texforge(&b).0, 0);
+    let (p, q) = (rgb(&bump_plane), rgb(&mapped_plane));
+    let worst = p.pixels().zip(q.pixels()).map(|(p, q)| (p[0] as i32 - q[0] as i32).abs()).max().unwrap();
+    assert!(worst <= 2, "plane: {worst} codes apart");
+    let unlike = p.pixels().zip(x.pixels()).filter(|(p, q)| p[0].abs_diff(q[0]) > 8).count();
+    assert!(unlike > 1000, "the plane looks like the ball: {unlike}");
 }
 
 #[test]
@@ -213,6 +226,8 @@ fn bad_arguments_are_one_line_and_write_nothing() {
     assert_fails(&["preview", &input, "-o", &out, "--normal-map", "--env", "latlong"], 2, "--normal-map", "one");
     assert_fails(&["preview", &input, "-o", &out, "--height-map", "--size", "0"], 2, "--size", "positive");
     assert_fails(&["preview", &input, "-o", &out, "--normal-map", "--filter", "rip"], 2, "--filter rip", "mip levels");
+    assert_fails(&["preview", &input, "-o", &out, "--plane"], 2, "--plane", "needs");
+    assert_fails(&["preview", &input, "-o", &out, "--normal-map", "--show", "lod"], 2, "--show", "ball");
     assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
 }
 

@@ -81,6 +81,10 @@ pub struct PreviewArgs {
     /// With --normal-map: the DirectX convention (+Y down the image, green flipped).
     #[arg(long)]
     pub y_down: bool,
+    /// With --normal-map or --height-map: on a lit plane (the map once
+    /// across it, seen from the front and above) instead of the ball.
+    #[arg(long)]
+    pub plane: bool,
     /// Preview a height map (its first channel) bump-mapped on the lit ball
     /// at render time: the normals `texforge normal --operator central`
     /// makes of it with the same --height-range and --size.
@@ -194,22 +198,7 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
             ))),
         })
         .transpose()?;
-    // (checked here rather than by clap, whose messages take several lines)
-    if args.force && args.env.is_none() {
-        return Err(CliError::Usage("--force needs --env (it takes a panorama that is not 2:1)".into()));
-    }
-    if args.y_down && !args.normal_map {
-        return Err(CliError::Usage("--y-down needs --normal-map".into()));
-    }
-    if [args.normal_map, args.height_map, args.env.is_some()].iter().filter(|&&b| b).count() > 1 {
-        return Err(CliError::Usage("--normal-map, --height-map and --env preview different things: give one".into()));
-    }
-    if !args.height_range.is_finite() || args.size.is_some_and(|s| !(s > 0.0 && s.is_finite())) {
-        return Err(CliError::Usage("--height-range must be finite and --size a positive number".into()));
-    }
-    if !args.exposure.is_finite() {
-        return Err(CliError::Usage(format!("--exposure must be a finite number, got {}", args.exposure)));
-    }
+    check_texture_options(&args)?;
 
     // every setting is checked before the input is read
     for p in &panels {
@@ -238,6 +227,9 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
     let develop = |image: &mut texforge::Image| develop(image, args.exposure, reinhard);
     let texture = &loaded.texture;
     if texture.is_cube() || layout.is_some() {
+        if args.show != ShowArg::Color {
+            return Err(usage(input, "--show lod and aniso are for 2-D textures and scenes, not the mirror ball"));
+        }
         let env = env_texture(texture, layout, args.force).map_err(|e| e.at(input))?;
         let mirror =
             MirrorView { width: args.width, height: args.height, ssaa: args.ssaa, orthographic: args.orthographic };
@@ -289,7 +281,12 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
             if sampler.footprint == Footprint::Rip {
                 return Err(CliError::Usage("--filter rip: the lit ball reads mip levels".into()));
             }
-            let mut image = preview::lit(surface, &sampler, &view).map_err(|e| e.at(input))?.image;
+            let shot = if args.plane {
+                preview::lit_plane(surface, &sampler, &view)
+            } else {
+                preview::lit(surface, &sampler, &view)
+            };
+            let mut image = shot.map_err(|e| e.at(input))?.image;
             develop(&mut image);
             shots.push((p.label.clone(), image));
         }
@@ -320,6 +317,35 @@ pub fn run(args: PreviewArgs) -> Result<(), CliError> {
         shots.push((p.label.clone(), image));
     }
     write(out, format, shots, !args.compare.is_empty())
+}
+
+/// The texture previews' option combinations.
+// (checked here rather than by clap, whose messages take several lines)
+fn check_texture_options(args: &PreviewArgs) -> Result<(), CliError> {
+    if args.force && args.env.is_none() {
+        return Err(CliError::Usage("--force needs --env (it takes a panorama that is not 2:1)".into()));
+    }
+    if args.y_down && !args.normal_map {
+        return Err(CliError::Usage("--y-down needs --normal-map".into()));
+    }
+    if args.plane && !(args.normal_map || args.height_map) {
+        return Err(CliError::Usage("--plane needs --normal-map or --height-map".into()));
+    }
+    if args.show != ShowArg::Color && (args.normal_map || args.height_map || args.env.is_some()) {
+        return Err(CliError::Usage(
+            "--show lod and aniso are for 2-D textures on the floor and for scenes, not the ball views".into(),
+        ));
+    }
+    if [args.normal_map, args.height_map, args.env.is_some()].iter().filter(|&&b| b).count() > 1 {
+        return Err(CliError::Usage("--normal-map, --height-map and --env preview different things: give one".into()));
+    }
+    if !args.height_range.is_finite() || args.size.is_some_and(|s| !(s > 0.0 && s.is_finite())) {
+        return Err(CliError::Usage("--height-range must be finite and --size a positive number".into()));
+    }
+    if !args.exposure.is_finite() {
+        return Err(CliError::Usage(format!("--exposure must be a finite number, got {}", args.exposure)));
+    }
+    Ok(())
 }
 
 /// The options only scenes take, refused for a texture.

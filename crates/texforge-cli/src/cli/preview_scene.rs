@@ -25,6 +25,7 @@ pub(super) fn run(args: &PreviewArgs, panels: &[Panel], format: FileFormat, is_s
         ("--orthographic", args.orthographic),
         ("--normal-map", args.normal_map),
         ("--y-down", args.y_down),
+        ("--plane", args.plane),
         ("--height-map", args.height_map),
         ("--size", args.size.is_some()),
     ] {

@@ -220,3 +220,62 @@ impl Shader<0> for LitShader<'_> {
         [BACKGROUND, BACKGROUND, BACKGROUND, 1.0]
     }
 }
+
+/// `surface` on a lit plane: the 2 x 2 plane of `mesh::Shape::Plane` (the
+/// map once across it) seen from (0, 1.6, 2.6) looking at its centre with
+/// 45 degrees of view, under [`LIGHT`] with the lit ball's material, drawn by
+/// the scene renderer ([`super::scene`]): a height map is bump-mapped with
+/// the same `slope` (the plane's texel is 2 / width units wide).
+///
+/// # Errors
+/// As [`lit`].
+pub fn lit_plane(surface: Surface<'_>, sampler: &Sampler, view: &LitView) -> Result<Shot> {
+    use std::sync::Arc;
+
+    use glam::Vec3;
+
+    use crate::scene::{HeightMap, Light, Scene, SceneMesh, Texels, TextureSlot};
+    let slot = |t: &SampledTexture| {
+        if t.kind() != Kind::Plane {
+            return Err(Error::invalid("a normal or height map is a 2-D texture, not a cube map or panorama"));
+        }
+        Ok(TextureSlot { texels: Texels::Image(Arc::new(t.clone())), sampler: *sampler })
+    };
+    let mut m = SceneMesh::new(crate::mesh::Shape::Plane.mesh("plane"));
+    m.albedo = Vec3::splat(ALBEDO as f32);
+    m.shading.specular = Vec3::splat(SPECULAR as f32);
+    m.shading.shininess = SHININESS as f32;
+    m.shading.y_down = view.y_down;
+    match surface {
+        Surface::Plain => {}
+        Surface::Normals(t) => m.shading.normal_map = Some(slot(t)?),
+        Surface::Heights { map, slope } => {
+            if !slope.is_finite() {
+                return Err(Error::parameter("slope", "a finite number", slope));
+            }
+            let scale = (slope * 2.0 / f64::from(map.width())) as f32;
+            m.shading.height_map = Some(HeightMap { slot: slot(map)?, scale, displace: false });
+        }
+    }
+    let light = Light::Directional {
+        direction: -DVec3::from(LIGHT).normalize().as_vec3(),
+        // E / pi = 1: the ball's unit light
+        irradiance: Vec3::splat(std::f32::consts::PI),
+    };
+    let camera = Camera::perspective(DVec3::new(0.0, 1.6, 2.6), DVec3::ZERO, 45.0);
+    let scene = Scene {
+        meshes: vec![m],
+        lights: vec![light],
+        sky: Vec3::splat(AMBIENT as f32),
+        camera: Some(Camera { near: 0.1, far: 10.0, ..camera }),
+        ..Scene::default()
+    };
+    let scene_view = super::SceneView {
+        width: view.width,
+        height: view.height,
+        ssaa: view.ssaa,
+        shadows: false,
+        ..super::SceneView::default()
+    };
+    super::scene(&scene, &scene_view)
+}

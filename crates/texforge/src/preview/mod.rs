@@ -25,7 +25,7 @@ mod mirror;
 mod scene;
 mod sheet;
 
-pub use lit::{ALBEDO, AMBIENT, BACKGROUND, LIGHT, LitView, SHININESS, SPECULAR, Surface, lit};
+pub use lit::{ALBEDO, AMBIENT, BACKGROUND, LIGHT, LitView, SHININESS, SPECULAR, Surface, lit, lit_plane};
 pub use mirror::{MirrorView, mirror};
 pub use scene::{MAX_TESSELLATED, MAX_TESSELLATION, SceneView, bake_light_maps, default_camera, environment, scene};
 pub use sheet::contact_sheet;
