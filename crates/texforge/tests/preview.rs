@@ -190,3 +190,29 @@ fn bump_mapping_shades_like_the_normal_map_made_from_the_heights() {
         assert!(b.image.data().iter().zip(plain.image.data()).any(|(p, q)| (p - q).abs() > 0.05));
     }
 }
+
+/// A 1x1 texture (its one level) is its colour everywhere on the floor, with
+/// every filter: every footprint, from magnified to the horizon's, reads the one texel.
+#[test]
+fn a_one_texel_texture_is_its_colour_on_the_whole_floor() {
+    let image = Image::from_fn(1, 1, 3, |_, _, c| [0.25, 0.5, 0.75][c]);
+    let tex = SampledTexture::with_mips(&image, &texforge::mip::MipOptions::for_image(&image)).expect("mips");
+    let view = FloorView { width: 96, height: 54, ..FloorView::default() };
+    for name in ["nearest", "bilinear", "trilinear", "aniso16", "ewa"] {
+        let shot = preview::floor(&tex, &preview::sampler_named(name).unwrap(), &view).expect("render");
+        let mut floor = 0;
+        for y in 0..54 {
+            for x in 0..96 {
+                let (o, d) = view.camera().ray((x as f64 + 0.5, y as f64 + 0.5), (96.0, 54.0));
+                // (rows well below the horizon: the sky blends in near it)
+                if d.y > -0.05 || (o - o.y / d.y * d).length() > 1000.0 {
+                    continue;
+                }
+                let p = shot.image.texel(x, y);
+                assert!((p[0] - 0.25).abs() < 1e-6 && (p[2] - 0.75).abs() < 1e-6, "{name} at ({x}, {y}): {p:?}");
+                floor += 1;
+            }
+        }
+        assert!(floor > 1500, "{floor}");
+    }
+}

@@ -132,7 +132,7 @@ pub fn lit(surface: Surface<'_>, sampler: &Sampler, view: &LitView) -> Result<Sh
     };
     let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
     let lookups = *shader.stats.lock().map_err(|_| Error::invalid("a preview tile failed"))?;
-    Ok(Shot { image: super::opaque_rgb(&image), raster, lookups })
+    Ok(Shot { image: super::opaque_rgb(image), raster, lookups })
 }
 
 struct LitShader<'a> {

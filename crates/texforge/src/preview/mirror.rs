@@ -139,7 +139,7 @@ pub fn mirror(env: &SampledTexture, sampler: &Sampler, view: &MirrorView) -> Res
     let shader = MirrorShader { lookup, ball, stats: std::sync::Mutex::new(crate::sample::Stats::default()) };
     let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
     let lookups = *shader.stats.lock().map_err(|_| Error::invalid("a preview tile failed"))?;
-    Ok(Shot { image: super::opaque_rgb(&image), raster, lookups })
+    Ok(Shot { image: super::opaque_rgb(image), raster, lookups })
 }
 
 struct MirrorShader<'a> {

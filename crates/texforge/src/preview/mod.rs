@@ -196,7 +196,7 @@ pub fn floor(texture: &SampledTexture, sampler: &Sampler, view: &FloorView) -> R
     };
     let (image, raster) = raster::render(&vertices, &[[0, 1, 2], [0, 2, 3]], &opts, &shader)?;
     let lookups = *shader.stats.lock().map_err(|_| Error::invalid("a preview tile failed"))?;
-    Ok(Shot { image: opaque_rgb(&image), raster, lookups })
+    Ok(Shot { image: opaque_rgb(image), raster, lookups })
 }
 
 /// [`sky`]'s rays of a perspective `camera` for a `size` image: the
@@ -217,16 +217,16 @@ fn pinhole_rays(camera: &Camera, size: (f64, f64)) -> [DVec3; 3] {
     [o, dir(1.0, 0.0) - o, dir(0.0, 1.0) - o]
 }
 
-/// The RGB of an opaque premultiplied render.
-fn opaque_rgb(image: &Image) -> Image {
-    use rayon::prelude::*;
+/// The RGB of an opaque premultiplied render, in place (each pixel moves
+/// down to its RGB slot, which never lies after its RGBA one).
+fn opaque_rgb(image: Image) -> Image {
     let (w, h) = (image.width(), image.height());
-    let mut data = vec![0f32; w as usize * h as usize * 3];
-    data.par_chunks_mut(3 * w as usize).zip(image.data().par_chunks(4 * w as usize)).for_each(|(out, row)| {
-        for (o, p) in out.chunks_exact_mut(3).zip(row.chunks_exact(4)) {
-            o.copy_from_slice(&p[..3]);
-        }
-    });
+    let mut data = image.into_data();
+    let n = data.len() / 4;
+    for i in 0..n {
+        data.copy_within(4 * i..4 * i + 3, 3 * i);
+    }
+    data.truncate(3 * n);
     let mut rgb = Image::from_vec(w, h, 3, data);
     rgb.alpha = AlphaMode::None;
     rgb

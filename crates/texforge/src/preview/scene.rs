@@ -238,7 +238,7 @@ pub fn scene(scene: &Scene, view: &SceneView) -> Result<Shot> {
         world.iter().map(|a| Vertex { clip: (vp * DVec4::new(a[0], a[1], a[2], 1.0)).to_array(), attrs: *a }).collect();
     let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
     let lookups = *shader.stats.get_mut().map_err(|_| Error::invalid("a preview tile failed"))?;
-    Ok(Shot { image: opaque_rgb(&image), raster, lookups })
+    Ok(Shot { image: opaque_rgb(image), raster, lookups })
 }
 
 /// The mean sky radiance (the ambient light): the constant sky, or the

@@ -1,9 +1,10 @@
-//! Tiles rendered in parallel: each tile of 16 x 16 pixels rasterizes the
-//! triangles binned to it in their order into a visibility buffer (depth
-//! and triangle per sample), then shades the one visible triangle of each
-//! sample from the plane equations, then averages a pixel's samples. Every
-//! tile's work is fixed by its position, so the image has the same bits on
-//! any number of threads.
+//! Bands of tiles rendered in parallel: each tile of 16 x 16 pixels
+//! rasterizes the triangles binned to it in their order into a visibility
+//! buffer (depth and triangle per sample), then shades the one visible
+//! triangle of each sample from the plane equations, then averages a
+//! pixel's samples into the band's rows of the image. Every tile's work is
+//! fixed by its position, so the image has the same bits on any number of
+//! threads.
 
 use rayon::prelude::*;
 
@@ -230,24 +231,29 @@ pub fn render<const A: usize>(
         }
     }
     let ctx = Ctx { setups: &setups, opts, grid, shader };
-    let done: Vec<(Vec<[f32; 4]>, u64)> =
-        bins.par_iter().enumerate().map(|(k, bin)| ctx.tile((k as u32 % tiles.0, k as u32 / tiles.0), bin)).collect();
     let (w, h) = (opts.width as usize, opts.height as usize);
-    stats.covered = done.iter().map(|d| d.1).sum();
     let mut data = vec![0f32; w * h * 4];
-    // each band of tile rows from its tiles, in parallel
+    // each band of tile rows rendered tile by tile into its rows of the image, bands in parallel
     let t = TILE as usize;
-    data.par_chunks_mut(w * 4 * t).enumerate().for_each(|(ty, band)| {
-        for tx in 0..tiles.0 as usize {
-            let pixels = &done[ty * tiles.0 as usize + tx].0;
-            let tw = (w - tx * t).min(t);
-            for (row, out) in band.chunks_mut(w * 4).enumerate() {
-                for (col, p) in pixels[row * t..][..tw].iter().enumerate() {
-                    out[(tx * t + col) * 4..][..4].copy_from_slice(p);
+    stats.covered = data
+        .par_chunks_mut(w * 4 * t)
+        .enumerate()
+        .map(|(ty, band)| {
+            let mut covered = 0;
+            let mut scratch = Scratch::default();
+            for tx in 0..tiles.0 as usize {
+                covered += ctx.tile((tx as u32, ty as u32), &bins[ty * tiles.0 as usize + tx], &mut scratch);
+                let pixels = &scratch.pixels;
+                let tw = (w - tx * t).min(t);
+                for (row, out) in band.chunks_mut(w * 4).enumerate() {
+                    for (col, p) in pixels[row * t..][..tw].iter().enumerate() {
+                        out[(tx * t + col) * 4..][..4].copy_from_slice(p);
+                    }
                 }
             }
-        }
-    });
+            covered
+        })
+        .sum();
     let mut image = Image::from_vec(opts.width, opts.height, 4, data);
     image.alpha = AlphaMode::Premultiplied;
     Ok((image, stats))
@@ -264,15 +270,42 @@ struct Ctx<'a, const A: usize, S> {
 /// No triangle.
 const NONE: u32 = u32::MAX;
 
+/// A tile's buffers, kept from one tile to the next of a band.
+struct Scratch<const A: usize> {
+    depth: Vec<f64>,
+    owner: Vec<u32>,
+    fragments: Vec<Fragment<A>>,
+    colours: Vec<[f32; 4]>,
+    sample: Vec<[f32; 4]>,
+    /// The tile's pixels, row by row, TILE wide.
+    pixels: Vec<[f32; 4]>,
+}
+
+impl<const A: usize> Default for Scratch<A> {
+    fn default() -> Self {
+        Scratch {
+            depth: vec![],
+            owner: vec![],
+            fragments: vec![],
+            colours: vec![],
+            sample: vec![],
+            pixels: vec![[0.0; 4]; (TILE * TILE) as usize],
+        }
+    }
+}
+
 impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
-    /// Tile (tx, ty): its 16 x 16 pixels row by row, and the samples covered.
-    fn tile(&self, (tx, ty): (u32, u32), bin: &[u32]) -> (Vec<[f32; 4]>, u64) {
+    /// Tile (tx, ty): its 16 x 16 pixels row by row into `scratch.pixels`; returns the samples covered.
+    fn tile(&self, (tx, ty): (u32, u32), bin: &[u32], scratch: &mut Scratch<A>) -> u64 {
         let n = self.opts.ssaa;
         let side = TILE * n;
         let (sx0, sy0) = (tx * side, ty * side);
         let (sw, sh) = (side.min(self.grid.0 - sx0), side.min(self.grid.1 - sy0));
-        let mut depth = vec![f64::INFINITY; (sw * sh) as usize];
-        let mut owner = vec![NONE; (sw * sh) as usize];
+        let Scratch { depth, owner, fragments, colours, sample, pixels } = scratch;
+        depth.clear();
+        depth.resize((sw * sh) as usize, f64::INFINITY);
+        owner.clear();
+        owner.resize((sw * sh) as usize, NONE);
         for &i in bin {
             let s = &self.setups[i as usize];
             let [x0, y0, x1, y1] = s.bbox;
@@ -304,7 +337,7 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
         // shade every covered sample in one call, in sample order
         let at =
             |x: u32, y: u32| ((f64::from(sx0 + x) + 0.5) / f64::from(n), (f64::from(sy0 + y) + 0.5) / f64::from(n));
-        let mut fragments = Vec::with_capacity(owner.iter().filter(|&&o| o != NONE).count());
+        fragments.clear();
         for y in 0..sh {
             for x in 0..sw {
                 let k = (y * sw + x) as usize;
@@ -314,9 +347,11 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
                 }
             }
         }
-        let mut colours = vec![[0f32; 4]; fragments.len()];
-        self.shader.shade(&fragments, &mut colours);
-        let mut sample = vec![[0f32; 4]; (sw * sh) as usize];
+        colours.clear();
+        colours.resize(fragments.len(), [0.0; 4]);
+        self.shader.shade(fragments, colours);
+        sample.clear();
+        sample.resize((sw * sh) as usize, [0.0; 4]);
         let mut shaded = colours.iter();
         for y in 0..sh {
             for x in 0..sw {
@@ -330,17 +365,15 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
         }
         if n == 1 {
             // one sample per pixel: the samples are the pixels (x * 1.0 is x exactly)
-            let mut pixels = vec![[0f32; 4]; (TILE * TILE) as usize];
             for y in 0..sh {
                 pixels[(y * TILE) as usize..][..sw as usize]
                     .copy_from_slice(&sample[(y * sw) as usize..][..sw as usize]);
             }
-            return (pixels, fragments.len() as u64);
+            return fragments.len() as u64;
         }
         // average: pixel (px, py) of the tile is samples [px n, px n + n) x [py n, py n + n)
         let (pw, ph) = (sw / n, sh / n);
         let inv = 1.0 / f64::from(n * n);
-        let mut pixels = vec![[0f32; 4]; (TILE * TILE) as usize];
         for py in 0..ph {
             for px in 0..pw {
                 let mut sum = [0f64; 4];
@@ -355,7 +388,7 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
                 pixels[(py * TILE + px) as usize] = sum.map(|s| (s * inv) as f32);
             }
         }
-        (pixels, fragments.len() as u64)
+        fragments.len() as u64
     }
 
     /// The fragment of `s` at sample (x, y) of the grid, at `at` in output pixels.
@@ -386,27 +419,25 @@ fn interpolate<const A: usize>(
     (px, py): (f64, f64),
     how: Interpolation,
 ) -> ([f64; A], [f64; A], [f64; A]) {
-    let l = s.l.map(|l| l[0] * px + l[1] * py + l[2]);
-    let (lx, ly) = (s.l.map(|l| l[0]), s.l.map(|l| l[1]));
     match how {
         Interpolation::Perspective => {
-            // q = sum l_i / w_i, p_k = sum l_i a_ik / w_i: a = p / q, da = (dp - a dq) / q
-            let w = &s.inv_w;
-            let q = l[0] * w[0] + l[1] * w[1] + l[2] * w[2];
-            let qx = lx[0] * w[0] + lx[1] * w[1] + lx[2] * w[2];
-            let qy = ly[0] * w[0] + ly[1] * w[1] + ly[2] * w[2];
-            let r = 1.0 / q;
+            // q = sum l_i / w_i, p_k = sum l_i (a_ik - b_k) / w_i (planes): a = b + p / q, da = (dp - (a - b) dq) / q
+            let (x, y) = (px - s.origin[0], py - s.origin[1]);
+            let q = &s.q;
+            let r = 1.0 / (q[0] * x + q[1] * y + q[2]);
             let (mut a, mut ax, mut ay) = ([0f64; A], [0f64; A], [0f64; A]);
             for k in 0..A {
-                let aw = [s.aw[0][k], s.aw[1][k], s.aw[2][k]];
-                let v = (l[0] * aw[0] + l[1] * aw[1] + l[2] * aw[2]) * r;
-                a[k] = v;
-                ax[k] = (lx[0] * aw[0] + lx[1] * aw[1] + lx[2] * aw[2] - v * qx) * r;
-                ay[k] = (ly[0] * aw[0] + ly[1] * aw[1] + ly[2] * aw[2] - v * qy) * r;
+                let p = &s.qa[k];
+                let v = (p[0] * x + p[1] * y + p[2]) * r;
+                a[k] = s.base[k] + v;
+                ax[k] = (p[0] - v * q[0]) * r;
+                ay[k] = (p[1] - v * q[1]) * r;
             }
             (a, ax, ay)
         }
         Interpolation::Affine => {
+            let l = s.l.map(|l| l[0] * px + l[1] * py + l[2]);
+            let (lx, ly) = (s.l.map(|l| l[0]), s.l.map(|l| l[1]));
             let f = |c: [f64; 3], k: usize| c[0] * s.attrs[0][k] + c[1] * s.attrs[1][k] + c[2] * s.attrs[2][k];
             (std::array::from_fn(|k| f(l, k)), std::array::from_fn(|k| f(lx, k)), std::array::from_fn(|k| f(ly, k)))
         }

@@ -61,11 +61,19 @@ pub(crate) struct Setup<const A: usize> {
     /// Screen-space barycentric planes from the unsnapped positions:
     /// lambda_i(x, y) = l[i][0] x + l[i][1] y + l[i][2].
     pub l: [[f64; 3]; 3],
-    /// 1 / w at each vertex.
-    pub inv_w: [f64; 3],
     pub attrs: [[f64; A]; 3],
-    /// attrs / w at each vertex.
-    pub aw: [[f64; A]; 3],
+    /// The planes of 1 / w and of each attrs / w over sample positions
+    /// (sum_i lambda_i / w_i, sum_i lambda_i a_i / w_i) about `origin`, the
+    /// centre of the (clamped) bounding box: value = c[0] (x - origin x) +
+    /// c[1] (y - origin y) + c[2], with c[2] the value there from the
+    /// barycentric planes (so no large constant cancels against the slopes
+    /// over the screen, as it would at u = 1e5 about the screen's corner).
+    /// Of attrs - `base` (the first vertex's attrs), so a large common
+    /// offset (u = 1e5) is added back once instead of cancelling in the slopes.
+    pub origin: [f64; 2],
+    pub q: [f64; 3],
+    pub qa: [[f64; 3]; A],
+    pub base: [f64; A],
 }
 
 /// What became of a triangle at setup (consumed at once, never stored: no box).
@@ -130,7 +138,21 @@ pub(crate) fn setup<const A: usize>(
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
         [-dy / det, dx / det, (dy * a[0] - dx * a[1]) / det]
     };
+    let l = [plane(0), plane(1), plane(2)];
+    let inv_w = s.map(|s| s[3]);
+    let base = v[order[0]].attrs;
+    let aw = order.map(|i| std::array::from_fn::<f64, A, _>(|k| (v[i].attrs[k] - base[k]) * screen[i][3]));
+    let origin = [(x0 + x1 + 1) as f64 * 0.5, (y0 + y1 + 1) as f64 * 0.5];
+    let at = l.map(|l| l[0] * origin[0] + l[1] * origin[1] + l[2]);
+    let slopes = |c: [f64; 3]| -> [f64; 3] {
+        let d = |k: usize| l[0][k] * c[0] + l[1][k] * c[1] + l[2][k] * c[2];
+        [d(0), d(1), at[0] * c[0] + at[1] * c[1] + at[2] * c[2]]
+    };
     Outcome::Drawn(Setup {
+        origin,
+        base,
+        q: slopes(inv_w),
+        qa: std::array::from_fn(|a| slopes([aw[0][a], aw[1][a], aw[2][a]])),
         triangle,
         front,
         edges,
@@ -139,10 +161,8 @@ pub(crate) fn setup<const A: usize>(
             let (p0, p1, p2) = (plane(0), plane(1), plane(2));
             std::array::from_fn(|k| p0[k] * s[0][2] + p1[k] * s[1][2] + p2[k] * s[2][2])
         },
-        l: [plane(0), plane(1), plane(2)],
-        inv_w: s.map(|s| s[3]),
+        l,
         attrs: order.map(|i| v[i].attrs),
-        aw: order.map(|i| v[i].attrs.map(|a| a * screen[i][3])),
     })
 }
 
