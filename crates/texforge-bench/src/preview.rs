@@ -6,7 +6,8 @@
 //! the exact ray-floor intersection of the camera's ray (a closed form), its
 //! derivatives central differences of that closed form, looked up with EWA.
 //! It is computed on every 16th pixel across and down whose samples all
-//! land on the floor nearer than the far plane.
+//! land on the floor nearer than the far plane. A second table times the
+//! README's shapes scene (`texforge::preview::scene`).
 
 use rayon::prelude::*;
 
@@ -146,5 +147,43 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             if identical { "yes".into() } else { "NO".into() },
         ]);
     }
-    vec![table]
+    vec![table, scene_table(cfg)]
+}
+
+/// The README's shapes scene (fixtures/preview/scene.toml: five shapes with
+/// checker, texture, marble, bump and mirror, two lights and an HDR sky) as
+/// `texforge preview SCENE.toml` renders it, per light setting.
+fn scene_table(cfg: &BenchConfig) -> Table {
+    use texforge::preview::SceneView;
+    use texforge::scene::Scene;
+    let (w, h, reps) = if cfg.quick { (320, 180, 1) } else { (1920, 1080, 3) };
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/preview/scene.toml"));
+    let t = std::time::Instant::now();
+    let scene = Scene::load(path).expect("the fixture scene");
+    let load_s = t.elapsed().as_secs_f64();
+    let mut table = Table::new(
+        format!("Preview renders of a scene ({w}x{h})"),
+        format!(
+            "texforge::preview::scene of fixtures/preview/scene.toml (the README's demo: floor, sphere, cube, cylinder and torus, {} triangles, a point light and a sun, an HDR lat-long sky for background, ambient and reflections; textures with anisotropic x16 filtering): ms per frame (a frame includes building the sky's mip chain and, with shadows, the BVH of the triangles), best of {reps}, on 1 thread and on all ({}), for per-pixel (Phong) and per-vertex (Gouraud) light, with and without shadow rays. Loading the scene (reading the textures, building their mips) took {:.0} ms.",
+            scene.meshes.iter().map(|m| m.mesh.triangles.len()).sum::<usize>(),
+            cfg.threads,
+            load_s * 1e3
+        ),
+        &["light", "shadows", "1 thread ms", "all threads ms", "identical"],
+    );
+    for (gouraud, shadows) in [(false, true), (false, false), (true, true)] {
+        let view = SceneView { width: w, height: h, gouraud, shadows, ..SceneView::default() };
+        let render = || preview::scene(&scene, &view).expect("render").image;
+        let (s1, one) = on_threads(1, || time_best(reps, render));
+        let (sn, all) = on_threads(cfg.threads, || time_best(reps, render));
+        let identical = one.data().iter().zip(all.data()).all(|(a, b)| a.to_bits() == b.to_bits());
+        table.row(vec![
+            if gouraud { "Gouraud" } else { "Phong" }.into(),
+            if shadows { "yes" } else { "no" }.into(),
+            sig(s1 * 1e3, 3),
+            sig(sn * 1e3, 3),
+            if identical { "yes".into() } else { "NO".into() },
+        ]);
+    }
+    table
 }
