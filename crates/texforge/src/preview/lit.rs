@@ -130,9 +130,9 @@ pub fn lit(surface: Surface<'_>, sampler: &Sampler, view: &LitView) -> Result<Sh
         bump,
         stats: std::sync::Mutex::new(crate::sample::Stats::default()),
     };
-    let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
+    let (image, raster) = raster::render_opaque(&vertices, &triangles, &opts, &shader)?;
     let lookups = *shader.stats.lock().map_err(|_| Error::invalid("a preview tile failed"))?;
-    Ok(Shot { image: super::opaque_rgb(image), raster, lookups })
+    Ok(Shot { image, raster, lookups })
 }
 
 struct LitShader<'a> {

@@ -137,9 +137,9 @@ pub fn mirror(env: &SampledTexture, sampler: &Sampler, view: &MirrorView) -> Res
     let lookup = env.lookup(sampler)?;
     let (ball, vertices, triangles) = Ball::new(&view.camera(), (view.width, view.height), view.ssaa);
     let shader = MirrorShader { lookup, ball, stats: std::sync::Mutex::new(crate::sample::Stats::default()) };
-    let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
+    let (image, raster) = raster::render_opaque(&vertices, &triangles, &opts, &shader)?;
     let lookups = *shader.stats.lock().map_err(|_| Error::invalid("a preview tile failed"))?;
-    Ok(Shot { image: super::opaque_rgb(image), raster, lookups })
+    Ok(Shot { image, raster, lookups })
 }
 
 struct MirrorShader<'a> {

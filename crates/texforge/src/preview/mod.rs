@@ -33,7 +33,7 @@ pub use sheet::contact_sheet;
 use glam::{DVec3, DVec4};
 
 use crate::error::{Error, Result};
-use crate::image::{AlphaMode, Image};
+use crate::image::Image;
 use crate::raster::{self, Camera, Derivatives, Fragment, Interpolation, Projection, RenderOptions, Shader, Vertex};
 use crate::sample::{Lookup, Query, SampledTexture, Sampler};
 
@@ -194,9 +194,9 @@ pub fn floor(texture: &SampledTexture, sampler: &Sampler, view: &FloorView) -> R
         rays: pinhole_rays(&camera, size),
         stats: std::sync::Mutex::new(crate::sample::Stats::default()),
     };
-    let (image, raster) = raster::render(&vertices, &[[0, 1, 2], [0, 2, 3]], &opts, &shader)?;
+    let (image, raster) = raster::render_opaque(&vertices, &[[0, 1, 2], [0, 2, 3]], &opts, &shader)?;
     let lookups = *shader.stats.lock().map_err(|_| Error::invalid("a preview tile failed"))?;
-    Ok(Shot { image: opaque_rgb(image), raster, lookups })
+    Ok(Shot { image, raster, lookups })
 }
 
 /// [`sky`]'s rays of a perspective `camera` for a `size` image: the
@@ -215,21 +215,6 @@ fn pinhole_rays(camera: &Camera, size: (f64, f64)) -> [DVec3; 3] {
     };
     let o = dir(0.0, 0.0);
     [o, dir(1.0, 0.0) - o, dir(0.0, 1.0) - o]
-}
-
-/// The RGB of an opaque premultiplied render, in place (each pixel moves
-/// down to its RGB slot, which never lies after its RGBA one).
-fn opaque_rgb(image: Image) -> Image {
-    let (w, h) = (image.width(), image.height());
-    let mut data = image.into_data();
-    let n = data.len() / 4;
-    for i in 0..n {
-        data.copy_within(4 * i..4 * i + 3, 3 * i);
-    }
-    data.truncate(3 * n);
-    let mut rgb = Image::from_vec(w, h, 3, data);
-    rgb.alpha = AlphaMode::None;
-    rgb
 }
 
 struct FloorShader<'a> {

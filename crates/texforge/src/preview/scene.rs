@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use glam::{DVec3, DVec4, Vec3};
 
-use super::{Shot, Show, aniso_colour, lod_colour, opaque_rgb, pinhole_rays};
+use super::{Shot, Show, aniso_colour, lod_colour, pinhole_rays};
 use crate::error::{Error, Result};
 use crate::lightmap::Tracer;
 use crate::raster::{self, Camera, Derivatives, Fragment, Interpolation, Projection, RenderOptions, Shader, Vertex};
@@ -236,9 +236,9 @@ pub fn scene(scene: &Scene, view: &SceneView) -> Result<Shot> {
     }
     let vertices: Vec<Vertex<ATTRS>> =
         world.iter().map(|a| Vertex { clip: (vp * DVec4::new(a[0], a[1], a[2], 1.0)).to_array(), attrs: *a }).collect();
-    let (image, raster) = raster::render(&vertices, &triangles, &opts, &shader)?;
+    let (image, raster) = raster::render_opaque(&vertices, &triangles, &opts, &shader)?;
     let lookups = *shader.stats.get_mut().map_err(|_| Error::invalid("a preview tile failed"))?;
-    Ok(Shot { image: opaque_rgb(image), raster, lookups })
+    Ok(Shot { image, raster, lookups })
 }
 
 /// The mean sky radiance (the ambient light): the constant sky, or the

@@ -19,5 +19,5 @@ mod setup;
 pub use camera::{Camera, Projection};
 pub use render::{
     Derivatives, FnShader, Fragment, Interpolation, MAX_PIXELS, MAX_SIZE, MAX_SSAA, RenderOptions, Shader, Stats,
-    Vertex, render,
+    Vertex, render, render_opaque,
 };

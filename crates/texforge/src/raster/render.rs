@@ -162,7 +162,7 @@ pub struct Stats {
 }
 
 /// Render `triangles` (indices into `vertices`) through `shader`; a pixel
-/// is the mean of its samples.
+/// is the mean of its samples, premultiplied RGBA.
 ///
 /// # Errors
 /// `Error::Parameter` from [`RenderOptions::check`].
@@ -171,6 +171,30 @@ pub fn render<const A: usize>(
     triangles: &[[u32; 3]],
     opts: &RenderOptions,
     shader: &impl Shader<A>,
+) -> Result<(Image, Stats)> {
+    render_channels(vertices, triangles, opts, shader, 4)
+}
+
+/// [`render`] of an opaque scene, its alpha dropped as the pixels are
+/// written: an RGB image (what a preview stores), without a second pass.
+///
+/// # Errors
+/// As [`render`].
+pub fn render_opaque<const A: usize>(
+    vertices: &[Vertex<A>],
+    triangles: &[[u32; 3]],
+    opts: &RenderOptions,
+    shader: &impl Shader<A>,
+) -> Result<(Image, Stats)> {
+    render_channels(vertices, triangles, opts, shader, 3)
+}
+
+fn render_channels<const A: usize>(
+    vertices: &[Vertex<A>],
+    triangles: &[[u32; 3]],
+    opts: &RenderOptions,
+    shader: &impl Shader<A>,
+    channels: usize,
 ) -> Result<(Image, Stats)> {
     opts.check()?;
     let n = opts.ssaa;
@@ -232,11 +256,11 @@ pub fn render<const A: usize>(
     }
     let ctx = Ctx { setups: &setups, opts, grid, shader };
     let (w, h) = (opts.width as usize, opts.height as usize);
-    let mut data = vec![0f32; w * h * 4];
+    let mut data = vec![0f32; w * h * channels];
     // each band of tile rows rendered tile by tile into its rows of the image, bands in parallel
     let t = TILE as usize;
     stats.covered = data
-        .par_chunks_mut(w * 4 * t)
+        .par_chunks_mut(w * channels * t)
         .enumerate()
         .map(|(ty, band)| {
             let mut covered = 0;
@@ -245,17 +269,17 @@ pub fn render<const A: usize>(
                 covered += ctx.tile((tx as u32, ty as u32), &bins[ty * tiles.0 as usize + tx], &mut scratch);
                 let pixels = &scratch.pixels;
                 let tw = (w - tx * t).min(t);
-                for (row, out) in band.chunks_mut(w * 4).enumerate() {
+                for (row, out) in band.chunks_mut(w * channels).enumerate() {
                     for (col, p) in pixels[row * t..][..tw].iter().enumerate() {
-                        out[(tx * t + col) * 4..][..4].copy_from_slice(p);
+                        out[(tx * t + col) * channels..][..channels].copy_from_slice(&p[..channels]);
                     }
                 }
             }
             covered
         })
         .sum();
-    let mut image = Image::from_vec(opts.width, opts.height, 4, data);
-    image.alpha = AlphaMode::Premultiplied;
+    let mut image = Image::from_vec(opts.width, opts.height, channels as u8, data);
+    image.alpha = if channels == 4 { AlphaMode::Premultiplied } else { AlphaMode::None };
     Ok((image, stats))
 }
 
