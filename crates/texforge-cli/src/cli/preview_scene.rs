@@ -111,11 +111,12 @@ pub(super) fn run(args: &PreviewArgs, panels: &[Panel], format: FileFormat, is_s
     let mut shots = vec![];
     for (label, view) in &views {
         let shot = preview::scene(&scene, view).map_err(|e| e.at(scene_path))?;
-        if shot.raster.degenerate > 0 || shot.lookups.nonfinite > 0 {
+        // (triangles of zero area in fixed point are skipped as a matter of course: edge-on, or
+        // smaller than a sub-pixel after tessellation; lookups that were not finite are news)
+        if shot.lookups.nonfinite > 0 {
             super::note(format!(
-                "{}: {} degenerate or non-finite triangles skipped, {} lookups not finite",
+                "{}: {label}: {} lookups had coordinates that are not finite",
                 scene_path.display(),
-                shot.raster.degenerate,
                 shot.lookups.nonfinite
             ));
         }
