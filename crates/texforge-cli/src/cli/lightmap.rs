@@ -1,7 +1,6 @@
 //! `texforge lightmap SCENE.toml -o OUT [--padding N] [--ao FILE] [--mask FILE]
 //! [--unwrap [--mesh-out FILE]]` plus the shared texture-read options and the global --quiet.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
@@ -125,16 +124,8 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
         mesh_targets.push(Some((path, format)));
     }
     let quiet = super::quiet();
-    let bar = if quiet || !std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::new(lightmap::total_rows(&scene));
-        b.set_style(
-            indicatif::ProgressStyle::with_template("baking {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
-                .expect("valid template"),
-        );
-        b
-    };
+    let bar =
+        super::progress_bar(lightmap::total_rows(&scene), "baking {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})");
     if !quiet && lightmap::emits_nothing(&scene) {
         eprintln!(
             "texforge: warning: {}: no light, sky or emissive mesh: the light map is black",

@@ -2,7 +2,6 @@
 //! (or one that frames it), light maps it asks for baked first; and
 //! `texforge preview LIGHTMAP --scene SCENE.toml`: a baked light map on its mesh.
 
-use std::io::IsTerminal;
 use std::sync::Arc;
 
 use super::preview::{Panel, PreviewArgs, ToneArg, develop, write};
@@ -88,17 +87,8 @@ pub(super) fn run(args: &PreviewArgs, panels: &[Panel], format: FileFormat, is_s
         attach_light_map(&mut scene, args, input, scene_path)?;
     }
     if scene.meshes.iter().any(|m| m.shading.light_map == Some(LightMap::Bake)) {
-        let quiet = super::quiet();
-        let bar = if quiet || !std::io::stderr().is_terminal() {
-            indicatif::ProgressBar::hidden()
-        } else {
-            let b = indicatif::ProgressBar::new(lightmap::total_rows(&scene));
-            b.set_style(
-                indicatif::ProgressStyle::with_template("baking light maps {bar:40} {pos}/{len} rows, {elapsed}")
-                    .expect("valid template"),
-            );
-            b
-        };
+        let bar =
+            super::progress_bar(lightmap::total_rows(&scene), "baking light maps {bar:40} {pos}/{len} rows, {elapsed}");
         preview::bake_light_maps(&mut scene, &BakeOptions::default(), &|n| bar.inc(n)).map_err(|e| e.at(scene_path))?;
         bar.finish_and_clear();
     }
