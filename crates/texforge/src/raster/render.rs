@@ -1,4 +1,4 @@
-//! Bands of tiles rendered in parallel: each tile of 16 x 16 pixels
+//! Bands of tiles, and the tiles of each band, rendered in parallel: each tile of 16 x 16 pixels
 //! rasterizes the triangles binned to it in their order into a visibility
 //! buffer (depth and triangle per sample), then shades the one visible
 //! triangle of each sample from the plane equations, then averages a
@@ -257,17 +257,22 @@ fn render_channels<const A: usize>(
     let ctx = Ctx { setups: &setups, opts, grid, shader };
     let (w, h) = (opts.width as usize, opts.height as usize);
     let mut data = vec![0f32; w * h * channels];
-    // each band of tile rows rendered tile by tile into its rows of the image, bands in parallel
+    // bands of tile rows in parallel, and the tiles of a band in parallel too (the cost of a
+    // tile varies a lot: near a floor's horizon one band holds most of the work); each
+    // worker keeps its buffers from tile to tile, and a band's tiles land in its rows
     let t = TILE as usize;
     stats.covered = data
         .par_chunks_mut(w * channels * t)
         .enumerate()
         .map(|(ty, band)| {
-            let mut covered = 0;
-            let mut scratch = Scratch::default();
-            for tx in 0..tiles.0 as usize {
-                covered += ctx.tile((tx as u32, ty as u32), &bins[ty * tiles.0 as usize + tx], &mut scratch);
-                let pixels = &scratch.pixels;
+            let done: Vec<(Vec<[f32; 4]>, u64)> = (0..tiles.0 as usize)
+                .into_par_iter()
+                .map_init(Scratch::default, |scratch, tx| {
+                    let covered = ctx.tile((tx as u32, ty as u32), &bins[ty * tiles.0 as usize + tx], scratch);
+                    (scratch.pixels.clone(), covered)
+                })
+                .collect();
+            for (tx, (pixels, _)) in done.iter().enumerate() {
                 let tw = (w - tx * t).min(t);
                 for (row, out) in band.chunks_mut(w * channels).enumerate() {
                     for (col, p) in pixels[row * t..][..tw].iter().enumerate() {
@@ -275,7 +280,7 @@ fn render_channels<const A: usize>(
                     }
                 }
             }
-            covered
+            done.iter().map(|d| d.1).sum::<u64>()
         })
         .sum();
     let mut image = Image::from_vec(opts.width, opts.height, channels as u8, data);
