@@ -10,7 +10,7 @@ use clap::{Args, ValueEnum};
 
 use super::{CliError, InputArgs, OutputArg, Outputs, usage};
 use texforge::Error;
-use texforge::env::{self, EnvMap, Layout, Projection};
+use texforge::env::{EnvMap, Layout, Projection};
 use texforge::filter::Address;
 use texforge::image::{Levels, Texture};
 use texforge::io::{self, Encoding, FileFormat};
@@ -383,15 +383,10 @@ pub(super) fn develop(image: &mut texforge::Image, ev: f32, reinhard: bool) {
 /// The environment map with its mip chain: stored, or built (seamless cube mips, lat-long mips).
 fn env_texture(texture: &Texture, layout: Option<Layout>, force: bool) -> Result<SampledTexture, Error> {
     let env = EnvMap::from_texture(texture, layout, force)?;
-    let stored = texture.levels.len() > 1 && texture.is_cube();
-    match &env {
-        EnvMap::Cube(_) if stored => SampledTexture::new(texture),
-        EnvMap::Cube(_) => SampledTexture::new(&env::to_texture(&env.mips()?, Layout::Cube)),
-        EnvMap::Panorama { projection, .. } => {
-            SampledTexture::new(&env::to_texture(&env.mips()?, Layout::Panorama(*projection)))?
-                .into_panorama(*projection)
-        }
+    if texture.levels.len() > 1 && texture.is_cube() {
+        return SampledTexture::new(texture);
     }
+    preview::environment(&env)
 }
 
 /// The shots into one file (side by side under labels for --compare).

@@ -2,18 +2,13 @@
 //! (or one that frames it), light maps it asks for baked first; and
 //! `texforge preview LIGHTMAP --scene SCENE.toml`: a baked light map on its mesh.
 
-use std::sync::Arc;
-
 use super::preview::{Panel, PreviewArgs, ToneArg, develop, write};
 use super::{CliError, usage};
 use texforge::Error;
-use texforge::filter::Address;
 use texforge::io::{self, FileFormat};
 use texforge::lightmap::{self, BakeOptions};
-use texforge::mip::MipOptions;
 use texforge::preview::{self, SceneView};
-use texforge::sample::{SampledTexture, Sampler};
-use texforge::scene::{LightMap, Scene, SceneOptions, Texels, TextureSlot};
+use texforge::scene::{LightMap, Scene, SceneOptions};
 
 pub(super) fn run(args: &PreviewArgs, panels: &[Panel], format: FileFormat, is_scene: bool) -> Result<(), CliError> {
     let input = args.input.as_path();
@@ -148,11 +143,6 @@ fn attach_light_map(
     if loaded.texture.faces != 1 || loaded.texture.layers != 1 {
         return Err(Error::invalid("a light map is one 2-D texture").at(input).into());
     }
-    let sampler = Sampler::trilinear().with_address(Address::Clamp);
-    let base = loaded.texture.base();
-    let opts = MipOptions { address_u: Address::Clamp, address_v: Address::Clamp, ..MipOptions::for_image(base) };
-    let texture = SampledTexture::with_mips(base, &opts).map_err(|e| e.at(input))?;
-    scene.meshes[index].shading.light_map =
-        Some(LightMap::Texture(TextureSlot { texels: Texels::Image(Arc::new(texture)), sampler }));
+    scene.meshes[index].shading.light_map = Some(LightMap::from_image(loaded.texture.base()).map_err(|e| e.at(input))?);
     Ok(())
 }

@@ -5,8 +5,6 @@
 //! rays, its textures looked up with the rasterizer's exact derivatives,
 //! the sky as background and in mirror reflections.
 
-use std::sync::Arc;
-
 use glam::{DVec3, DVec4, Vec3};
 
 use super::{Shot, Show, aniso_colour, lod_colour, pinhole_rays};
@@ -103,17 +101,7 @@ pub fn bake_light_maps(
         let map = maps.iter().find(|l| l.name == m.mesh.name).ok_or_else(|| {
             Error::invalid(format!("mesh '{}': light_map = \"bake\" but the mesh is not baked", m.mesh.name))
         })?;
-        let sampler = Sampler::trilinear().with_address(crate::filter::Address::Clamp);
-        let texture = SampledTexture::with_mips(
-            &map.light,
-            &crate::mip::MipOptions {
-                address_u: sampler.address_u,
-                address_v: sampler.address_v,
-                ..crate::mip::MipOptions::for_image(&map.light)
-            },
-        )?;
-        m.shading.light_map =
-            Some(LightMap::Texture(TextureSlot { texels: Texels::Image(Arc::new(texture)), sampler }));
+        m.shading.light_map = Some(LightMap::from_image(&map.light)?);
     }
     Ok(())
 }
@@ -194,7 +182,8 @@ pub fn scene(scene: &Scene, view: &SceneView) -> Result<Shot> {
         world.extend(v);
         triangles.extend(t.iter().map(|t| t.map(|i| i + base)));
     }
-    let tracer = view.shadows.then(|| {
+    // (no lights, no shadow rays: the tree would go unused)
+    let tracer = (view.shadows && !scene.lights.is_empty()).then(|| {
         let tris: Vec<[Vec3; 3]> =
             triangles.iter().map(|t| t.map(|i| DVec3::from_slice(&world[i as usize][0..3]).as_vec3())).collect();
         Tracer::new(&tris)

@@ -116,6 +116,24 @@ pub enum LightMap {
     Bake,
 }
 
+impl LightMap {
+    /// A baked map as a light map: trilinear, clamped at the edges, with a
+    /// mip chain built clamped (the light-map UVs' charts end inside [0, 1]).
+    ///
+    /// # Errors
+    /// As [`crate::mip::build_mip_chain`].
+    pub fn from_image(image: &crate::Image) -> crate::Result<LightMap> {
+        let sampler = Sampler::trilinear().with_address(crate::filter::Address::Clamp);
+        let opts = crate::mip::MipOptions {
+            address_u: sampler.address_u,
+            address_v: sampler.address_v,
+            ..crate::mip::MipOptions::for_image(image)
+        };
+        let texture = SampledTexture::with_mips(image, &opts)?;
+        Ok(LightMap::Texture(TextureSlot { texels: Texels::Image(Arc::new(texture)), sampler }))
+    }
+}
+
 /// A mesh's look in a preview.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Shading {
