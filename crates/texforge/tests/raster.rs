@@ -338,3 +338,70 @@ fn images_have_the_same_bits_on_any_thread_count() {
     let (one, two) = (on(1), on(3));
     assert!(one.data().iter().zip(two.data()).all(|(a, b)| a.to_bits() == b.to_bits()));
 }
+
+/// Large triangles (whole 16 x 16 tiles inside them, which the rasterizer
+/// fills without testing each sample) cover exactly the sample centres
+/// inside them: a quad split along a diagonal over random rotations, each
+/// pixel checked against the quad and the diagonal in f64 (pixels within
+/// 0.01 of an edge are skipped: the vertices snap to 1/256 of a pixel).
+#[test]
+fn whole_tiles_inside_large_triangles_are_covered_exactly() {
+    let (w, h) = (160u32, 120u32);
+    let opts = RenderOptions { width: w, height: h, ..RenderOptions::default() };
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut checked = 0u64;
+    for case in 0..40 {
+        let (angle, r) = (rnd() * std::f64::consts::TAU, 40.0 + 60.0 * rnd());
+        let (cx, cy) = (80.0 + 10.0 * rnd(), 60.0 + 10.0 * rnd());
+        // counter-clockwise in NDC (y up), so both triangles face the camera
+        let p: Vec<(f64, f64)> = (0..4)
+            .map(|k| {
+                let t = angle + f64::from(k) * std::f64::consts::FRAC_PI_2;
+                (cx + r * t.cos(), cy - r * t.sin())
+            })
+            .collect();
+        let vs: Vec<Vertex<0>> = p
+            .iter()
+            .map(|&(x, y)| Vertex {
+                clip: [2.0 * x / f64::from(w) - 1.0, 1.0 - 2.0 * y / f64::from(h), 0.5, 1.0],
+                attrs: [],
+            })
+            .collect();
+        let (image, _) =
+            draw(&vs, &[[0, 1, 2], [0, 2, 3]], &opts, |f| [1.0 + f.triangle as f32, 0.0, 0.0, 1.0], |_, _| [0.0; 4])
+                .expect("render");
+        // signed distance of (x, y) to the left of a -> b in screen space (y down)
+        let side = |a: (f64, f64), b: (f64, f64), q: (f64, f64)| {
+            ((b.0 - a.0) * (q.1 - a.1) - (b.1 - a.1) * (q.0 - a.0)) / (b.0 - a.0).hypot(b.1 - a.1)
+        };
+        for y in 0..h {
+            for x in 0..w {
+                let q = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+                let edges: Vec<f64> = (0..4).map(|k| side(p[k], p[(k + 1) % 4], q)).collect();
+                let diagonal = side(p[0], p[2], q);
+                if edges.iter().chain([&diagonal]).any(|d| d.abs() < 0.01) {
+                    continue;
+                }
+                // screen y runs down, so the quad's inside is where every side is negative
+                let inside = edges.iter().all(|&d| d < 0.0);
+                let want = if !inside {
+                    0.0
+                } else if (diagonal < 0.0) == (side(p[0], p[2], p[1]) < 0.0) {
+                    // on p1's side: triangle 0, 1, 2
+                    1.0
+                } else {
+                    2.0
+                };
+                assert_eq!(image.texel(x, y)[0], want, "case {case}: pixel ({x}, {y}), {edges:?} {diagonal}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 40 * 15_000, "{checked} pixels checked");
+}

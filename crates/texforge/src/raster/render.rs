@@ -265,22 +265,33 @@ fn render_channels<const A: usize>(
         .par_chunks_mut(w * channels * t)
         .enumerate()
         .map(|(ty, band)| {
-            let done: Vec<(Vec<[f32; 4]>, u64)> = (0..tiles.0 as usize)
-                .into_par_iter()
-                .map_init(Scratch::default, |scratch, tx| {
-                    let covered = ctx.tile((tx as u32, ty as u32), &bins[ty * tiles.0 as usize + tx], scratch);
-                    (scratch.pixels.clone(), covered)
-                })
-                .collect();
-            for (tx, (pixels, _)) in done.iter().enumerate() {
-                let tw = (w - tx * t).min(t);
-                for (row, out) in band.chunks_mut(w * channels).enumerate() {
-                    for (col, p) in pixels[row * t..][..tw].iter().enumerate() {
-                        out[(tx * t + col) * channels..][..channels].copy_from_slice(&p[..channels]);
-                    }
+            // each tile's piece of each of the band's rows: the tiles write their pixels in place
+            let mut pieces: Vec<Vec<&mut [f32]>> = (0..tiles.0).map(|_| Vec::with_capacity(t)).collect();
+            for row in band.chunks_mut(w * channels) {
+                for (tx, piece) in row.chunks_mut(t * channels).enumerate() {
+                    pieces[tx].push(piece);
                 }
             }
-            done.iter().map(|d| d.1).sum::<u64>()
+            pieces
+                .into_par_iter()
+                .enumerate()
+                .map_init(Scratch::default, |scratch, (tx, mut rows)| {
+                    let covered = ctx.tile((tx as u32, ty as u32), &bins[ty * tiles.0 as usize + tx], scratch);
+                    for (row, out) in rows.iter_mut().enumerate() {
+                        let pixels = &scratch.pixels[row * t..];
+                        if channels == 4 {
+                            for (o, p) in out.chunks_exact_mut(4).zip(pixels) {
+                                o.copy_from_slice(p);
+                            }
+                        } else {
+                            for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                                o.copy_from_slice(&p[..3]);
+                            }
+                        }
+                    }
+                    covered
+                })
+                .sum::<u64>()
         })
         .sum();
     let mut image = Image::from_vec(opts.width, opts.height, channels as u8, data);
@@ -341,20 +352,26 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
             let (x0, x1) = (x0.max(sx0), x1.min(sx0 + sw - 1));
             let (y0, y1) = (y0.max(sy0), y1.min(sy0 + sh - 1));
             let step = s.edges.map(|e| e.step_x());
+            // a block whose four corner samples all lie inside covers every sample (edge
+            // functions are linear): no per-sample test
+            let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
+            let all = corners.iter().all(|&(x, y)| s.edges.iter().all(|e| e.covers(e.at(centre(x), centre(y)))));
             for y in y0..=y1 {
                 let cy = centre(y);
                 // exact integers, stepped along the row
                 let mut e = s.edges.map(|e| e.at(centre(x0), cy));
                 let py = f64::from(y) + 0.5;
                 let row = s.z[1] * py + s.z[2];
+                let at = ((y - sy0) * sw) as usize;
+                let (depth, owner) = (&mut depth[at..][..sw as usize], &mut owner[at..][..sw as usize]);
                 for x in x0..=x1 {
-                    let inside = s.edges[0].covers(e[0]) && s.edges[1].covers(e[1]) && s.edges[2].covers(e[2]);
+                    let inside = all || (s.edges[0].covers(e[0]) & s.edges[1].covers(e[1]) & s.edges[2].covers(e[2]));
                     (e[0], e[1], e[2]) = (e[0] + step[0], e[1] + step[1], e[2] + step[2]);
                     if !inside {
                         continue;
                     }
                     let z = s.z[0] * (f64::from(x) + 0.5) + row;
-                    let k = ((y - sy0) * sw + (x - sx0)) as usize;
+                    let k = (x - sx0) as usize;
                     // strictly nearer: of two at one depth, the first drawn stays
                     if z < depth[k] {
                         depth[k] = z;
@@ -363,42 +380,54 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
                 }
             }
         }
-        // shade every covered sample in one call, in sample order
-        let at =
-            |x: u32, y: u32| ((f64::from(sx0 + x) + 0.5) / f64::from(n), (f64::from(sy0 + y) + 0.5) / f64::from(n));
+        // shade every covered sample in one call, in sample order; sample positions in
+        // output pixels (a power of two's reciprocal divides exactly)
+        let inv = 1.0 / f64::from(n);
+        let exact = n.is_power_of_two();
+        let to_pixels = move |k: u32| {
+            let c = f64::from(k) + 0.5;
+            if exact { c * inv } else { c / f64::from(n) }
+        };
+        let at = |x: u32, y: u32| (to_pixels(sx0 + x), to_pixels(sy0 + y));
         fragments.clear();
         for y in 0..sh {
-            for x in 0..sw {
-                let k = (y * sw + x) as usize;
-                if owner[k] != NONE {
-                    let s = &self.setups[owner[k] as usize];
-                    fragments.push(self.fragment(s, (sx0 + x, sy0 + y), at(x, y), depth[k]));
+            let k = (y * sw) as usize;
+            let (owner, depth) = (&owner[k..][..sw as usize], &depth[k..][..sw as usize]);
+            for (x, (&o, &z)) in (0..sw).zip(owner.iter().zip(depth)) {
+                if o != NONE {
+                    let s = &self.setups[o as usize];
+                    fragments.push(self.fragment(s, (sx0 + x, sy0 + y), at(x, y), z));
                 }
             }
         }
         colours.clear();
         colours.resize(fragments.len(), [0.0; 4]);
         self.shader.shade(fragments, colours);
-        sample.clear();
-        sample.resize((sw * sh) as usize, [0.0; 4]);
         let mut shaded = colours.iter();
-        for y in 0..sh {
-            for x in 0..sw {
-                let k = (y * sw + x) as usize;
-                sample[k] = match owner[k] {
-                    NONE => None,
-                    _ => shaded.next().copied(),
-                }
-                .unwrap_or_else(|| self.shader.background(at(x, y).0, at(x, y).1));
+        let mut next = |x: u32, y: u32, k: usize| {
+            match owner[k] {
+                NONE => None,
+                _ => shaded.next().copied(),
             }
-        }
+            .unwrap_or_else(|| {
+                let (bx, by) = at(x, y);
+                self.shader.background(bx, by)
+            })
+        };
         if n == 1 {
             // one sample per pixel: the samples are the pixels (x * 1.0 is x exactly)
             for y in 0..sh {
-                pixels[(y * TILE) as usize..][..sw as usize]
-                    .copy_from_slice(&sample[(y * sw) as usize..][..sw as usize]);
+                for x in 0..sw {
+                    pixels[(y * TILE + x) as usize] = next(x, y, (y * sw + x) as usize);
+                }
             }
             return fragments.len() as u64;
+        }
+        sample.clear();
+        for y in 0..sh {
+            for x in 0..sw {
+                sample.push(next(x, y, (y * sw + x) as usize));
+            }
         }
         // average: pixel (px, py) of the tile is samples [px n, px n + n) x [py n, py n + n)
         let (pw, ph) = (sw / n, sh / n);
@@ -455,12 +484,12 @@ fn interpolate<const A: usize>(
             let q = &s.q;
             let r = 1.0 / (q[0] * x + q[1] * y + q[2]);
             let (mut a, mut ax, mut ay) = ([0f64; A], [0f64; A], [0f64; A]);
+            let [cx, cy, cc] = &s.qa;
             for k in 0..A {
-                let p = &s.qa[k];
-                let v = (p[0] * x + p[1] * y + p[2]) * r;
+                let v = (cx[k] * x + cy[k] * y + cc[k]) * r;
                 a[k] = s.base[k] + v;
-                ax[k] = (p[0] - v * q[0]) * r;
-                ay[k] = (p[1] - v * q[1]) * r;
+                ax[k] = (cx[k] - v * q[0]) * r;
+                ay[k] = (cy[k] - v * q[1]) * r;
             }
             (a, ax, ay)
         }

@@ -72,7 +72,8 @@ pub(crate) struct Setup<const A: usize> {
     /// offset (u = 1e5) is added back once instead of cancelling in the slopes.
     pub origin: [f64; 2],
     pub q: [f64; 3],
-    pub qa: [[f64; 3]; A],
+    /// By coefficient (x, y, constant), then attribute: loops over the attributes vectorize.
+    pub qa: [[f64; A]; 3],
     pub base: [f64; A],
 }
 
@@ -152,7 +153,10 @@ pub(crate) fn setup<const A: usize>(
         origin,
         base,
         q: slopes(inv_w),
-        qa: std::array::from_fn(|a| slopes([aw[0][a], aw[1][a], aw[2][a]])),
+        qa: {
+            let by_attr: [[f64; 3]; A] = std::array::from_fn(|a| slopes([aw[0][a], aw[1][a], aw[2][a]]));
+            std::array::from_fn(|c| std::array::from_fn(|a| by_attr[a][c]))
+        },
         triangle,
         front,
         edges,
