@@ -325,3 +325,71 @@ fn border_colour_reaches_the_library() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--border-color") && err.contains("four finite numbers"), "{err}");
 }
+
+/// The 8-bit path (an 8-bit sRGB PNG into an 8-bit sRGB KTX2, codes in and
+/// out) writes the same bytes as the f32 path computed here through the
+/// library: decode to f32, `build_mip_chain`, encode; for gray, gray + alpha,
+/// RGB and RGBA inputs, an odd size, default and stated texel formats, and
+/// options that change the chain.
+#[test]
+fn the_8_bit_path_writes_the_f32_paths_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = rgba_srgb(37, 22);
+    let cases: [(usize, &[&str]); 6] = [
+        (4, &[]),
+        (3, &[]),
+        (2, &["--filter", "box"]),
+        (1, &["--address", "wrap"]),
+        (4, &["--format", "rgb8-srgb", "--from", "base"]),
+        (3, &["--filter", "lanczos3", "--levels", "3"]),
+    ];
+    for (k, (channels, extra)) in cases.iter().enumerate() {
+        let mut img = base.to_channels(*channels);
+        img.color_space = ColorSpace::Srgb;
+        let input = dir.path().join(format!("in{k}.png"));
+        write_png(&input, &img, 8);
+        let out = dir.path().join(format!("out{k}.ktx2"));
+        let mut args = vec!["mip", p(&input), "-o", p(&out), "-q"];
+        args.extend_from_slice(extra);
+        let (code, _, err) = texforge(&args);
+        assert_eq!(code, 0, "{err}");
+
+        // the f32 path, written apart from the CLI
+        let loaded = io::read(&input, &ReadOptions::default()).unwrap();
+        let has = |flag: &str| extra.iter().position(|a| *a == flag).map(|i| extra[i + 1]);
+        let opts = MipOptions {
+            kernel: match has("--filter") {
+                Some("box") => Kernel::Box,
+                Some("lanczos3") => Kernel::Lanczos3,
+                _ => texforge::filter::KAISER_DEFAULT,
+            },
+            from: if has("--from") == Some("base") { mip::Source::Base } else { mip::Source::Previous },
+            address_u: if has("--address") == Some("wrap") { Address::Wrap } else { Address::Mirror },
+            address_v: if has("--address") == Some("wrap") { Address::Wrap } else { Address::Mirror },
+            max_levels: has("--levels").map(|n| n.parse().unwrap()),
+            ..MipOptions::default()
+        };
+        let chain = mip::build_mip_chain(loaded.texture.base(), &opts).unwrap();
+        let encoding = match has("--format") {
+            Some(f) => Encoding::parse(f, io::FileFormat::Ktx2).unwrap(),
+            None => Encoding::default_for(io::FileFormat::Ktx2, &chain[0], &loaded.source).unwrap(),
+        };
+        let texture = Texture { faces: 1, layers: 1, is_array: false, levels: Levels::Mip(chain).map(|i| vec![i]) };
+        let want = io::encode(&texture, encoding).unwrap();
+        let got = std::fs::read(&out).unwrap();
+        assert!(got == want, "case {k} ({channels} channels, {extra:?}): {} bytes vs {}", got.len(), want.len());
+    }
+}
+
+/// A truncated 8-bit PNG fails by name on the 8-bit path, leaving no output.
+#[test]
+fn a_truncated_8_bit_png_fails_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("cut.png");
+    write_png(&input, &rgba_srgb(64, 64), 8);
+    let bytes = std::fs::read(&input).unwrap();
+    std::fs::write(&input, &bytes[..bytes.len() / 2]).unwrap();
+    let out = dir.path().join("out.ktx2");
+    assert_fails(&["mip", p(&input), "-o", p(&out)], 1, "cut.png", "truncated");
+    assert!(files_in(dir.path()) == ["cut.png"], "{:?}", files_in(dir.path()));
+}

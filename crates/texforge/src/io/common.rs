@@ -23,7 +23,7 @@ use std::io::Cursor;
 
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
 
-use super::{FileFormat, Loaded, ReadOptions, SourceInfo};
+use super::{FileFormat, Loaded, ReadOptions, SourceInfo, Srgb8};
 use crate::error::{Error, Limit, Result};
 use crate::image::{AlphaMode, ColorSpace, Image, Semantic, Texture, srgb};
 
@@ -195,21 +195,35 @@ fn read_png(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         };
         opts.limits.check(w, h, w * h * channels * 4)?;
     }
+    match decode_png(Cursor::new(bytes), opts, false)? {
+        Png::Codes(_) => unreachable!("codes only when asked"),
+        Png::Image(loaded) => Ok(loaded),
+    }
+}
+
+/// A decoded PNG: its 8-bit sRGB codes (when asked for and the file is
+/// such), or the texture.
+pub(super) enum Png {
+    Codes(Srgb8),
+    Image(Loaded),
+}
+
+/// Decode a PNG from `source`; with `codes`, an 8-bit file read as sRGB
+/// stays codes (its budget one byte a sample, not four).
+pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
+    source: R,
+    opts: &ReadOptions,
+    codes: bool,
+) -> Result<Png> {
     let max_alloc = usize::try_from(opts.limits.max_bytes).unwrap_or(usize::MAX);
-    let mut decoder = png::Decoder::new_with_limits(Cursor::new(bytes), png::Limits { bytes: max_alloc });
+    let mut decoder = png::Decoder::new_with_limits(source, png::Limits { bytes: max_alloc });
     // palette -> RGB(A), tRNS -> alpha, 1/2/4-bit gray -> 8-bit; 16 bits stay 16
     decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder.read_info().map_err(|e| png_error(opts, e))?;
     let (w, h) = (reader.info().width, reader.info().height);
     let (colour_type, depth) = reader.output_color_type();
     let channels = colour_type.samples();
-    opts.limits.check(w as u64, h as u64, w as u64 * h as u64 * channels as u64 * 4)?;
     let (transfer, found) = png_transfer(reader.info());
-    let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine"))?;
-    let mut buf = vec![0u8; size];
-    reader.next_frame(&mut buf).map_err(|e| png_error(opts, e))?;
-    reader.finish().map_err(|e| png_error(opts, e))?;
-
     let transfer = match opts.assume {
         Some(ColorSpace::Srgb) => Transfer::Srgb,
         Some(ColorSpace::Linear) => Transfer::Linear,
@@ -217,7 +231,28 @@ fn read_png(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     };
     let found = if opts.assume.is_some() { format!("{found}; overridden: read as {transfer:?}") } else { found };
     let bits: u8 = if depth == png::BitDepth::Sixteen { 16 } else { 8 };
+    let keep = codes && bits == 8 && transfer == Transfer::Srgb;
+    let per_sample = if keep { 1 } else { 4 };
+    opts.limits.check(w as u64, h as u64, w as u64 * h as u64 * channels as u64 * per_sample)?;
+    let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine"))?;
+    let mut buf = vec![0u8; size];
+    reader.next_frame(&mut buf).map_err(|e| png_error(opts, e))?;
+    reader.finish().map_err(|e| png_error(opts, e))?;
+
+    let names = ["", "L", "LA", "RGB", "RGBA"];
     let alpha = channels == 2 || channels == 4;
+    let color_space = if transfer == Transfer::Srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
+    let source = SourceInfo {
+        format: FileFormat::Png,
+        encoding: format!("{}{bits}", names[channels]),
+        bits_per_channel: bits,
+        float: false,
+        color_space,
+        color_source: Some(found),
+    };
+    if keep {
+        return Ok(Png::Codes(Srgb8 { width: w, height: h, channels, codes: buf, source }));
+    }
     let colour = |i: usize| !(alpha && i % channels == channels - 1);
     let max = if bits == 16 { 65535.0 } else { 255.0 };
     let table = srgb::decode_u8_table();
@@ -239,20 +274,21 @@ fn read_png(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     } else {
         buf.iter().enumerate().map(|(i, &c)| decode(i, c as u16)).collect()
     };
-    let names = ["", "L", "LA", "RGB", "RGBA"];
     let mut image = Image::from_vec(w, h, channels as u8, data);
-    image.color_space = if transfer == Transfer::Srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
+    image.color_space = color_space;
     image.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
     image.semantic = if transfer == Transfer::Linear { Semantic::Data } else { Semantic::Color };
-    let source = SourceInfo {
-        format: FileFormat::Png,
-        encoding: format!("{}{bits}", names[channels]),
-        bits_per_channel: bits,
-        float: false,
-        color_space: image.color_space,
-        color_source: Some(found),
-    };
-    Ok(Loaded { texture: Texture::single(image), source })
+    Ok(Png::Image(Loaded { texture: Texture::single(image), source }))
+}
+
+/// `codes` decoded as [`decode_png`] decodes an 8-bit sRGB file.
+pub(super) fn srgb8_loaded(codes: Srgb8) -> Loaded {
+    let Srgb8 { width, height, channels, codes, source } = codes;
+    let mut image = Image::from_vec(width, height, channels as u8, decode8(&codes, channels, true));
+    image.color_space = ColorSpace::Srgb;
+    image.alpha = if channels == 2 || channels == 4 { AlphaMode::Straight } else { AlphaMode::None };
+    image.semantic = Semantic::Color;
+    Loaded { texture: Texture::single(image), source }
 }
 
 /// Decode the integer or float samples of `dynamic` into linear f32.

@@ -22,8 +22,8 @@ pub use atomic::{OutputSet, check_parent, write_bytes as write_file};
 pub use ktx2::{
     HeaderSummary as Ktx2HeaderSummary, decode_rgb9e5, encode_rgb9e5, header_summary as ktx2_header_summary,
 };
-pub use reader::{Reader, read, read_bytes};
-pub use writer::{encode, write, write_to, write_to_with_metadata, write_with_metadata};
+pub use reader::{Reader, read, read_bytes, read_keeping_srgb8};
+pub use writer::{encode, write, write_ktx2_encoded, write_to, write_to_with_metadata, write_with_metadata};
 
 use std::path::Path;
 
@@ -228,6 +228,37 @@ pub struct SourceInfo {
 pub struct Loaded {
     pub texture: Texture,
     pub source: SourceInfo,
+}
+
+/// An 8-bit image whose colour channels are sRGB-encoded, as its codes:
+/// what [`read`](fn@read) decodes through the sRGB table (colour) and /255
+/// (alpha, straight), kept as bytes (one a sample instead of four).
+#[derive(Debug, Clone)]
+pub struct Srgb8 {
+    pub width: u32,
+    pub height: u32,
+    /// 1 to 4; the last of 2 or 4 is alpha.
+    pub channels: usize,
+    /// Row by row, `width * height * channels` bytes.
+    pub codes: Vec<u8>,
+    pub source: SourceInfo,
+}
+
+impl Srgb8 {
+    /// The image [`read`](fn@read) would have given: linear f32.
+    #[must_use]
+    pub fn into_loaded(self) -> Loaded {
+        common::srgb8_loaded(self)
+    }
+}
+
+/// What [`read_keeping_srgb8`] gives.
+#[derive(Debug, Clone)]
+pub enum Decoded {
+    /// An 8-bit sRGB file, as its codes.
+    Srgb8(Srgb8),
+    /// Any other file, as [`read`](fn@read) decodes it.
+    Texture(Loaded),
 }
 
 /// Texel formats of the KTX2 writer (Vulkan names) that texforge writes.

@@ -5,7 +5,7 @@
 use std::io::{BufRead, Cursor, Read, Seek, SeekFrom};
 use std::path::Path;
 
-use super::{FileFormat, Loaded, NonFinite, ReadOptions, common, exr, ktx2};
+use super::{Decoded, FileFormat, Loaded, NonFinite, ReadOptions, common, exr, ktx2};
 use crate::error::{Error, Hint, Reason, Result, ResultExt};
 use crate::image::Texture;
 
@@ -108,6 +108,30 @@ pub fn read(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Loaded> {
         reader = reader.with_format(FileFormat::from_path(path)?);
     }
     reader.with_guessed_format().and_then(|r| r.read(opts)).at(path)
+}
+
+/// [`read`](fn@read), except that an 8-bit PNG read as sRGB (its colour
+/// chunks, or `opts.assume`) stays its codes, decoded straight from the file
+/// without holding its compressed bytes: the input of the 8-bit paths
+/// ([`build_mip_levels_srgb8`](crate::mip::build_mip_levels_srgb8)). The
+/// size limit then counts one byte a sample.
+///
+/// # Errors
+/// As [`read`](fn@read).
+pub fn read_keeping_srgb8(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Decoded> {
+    let path = path.as_ref();
+    let mut file = std::io::BufReader::new(std::fs::File::open(path).at(path)?);
+    let head = std::io::BufRead::fill_buf(&mut file).at(path)?;
+    if FileFormat::sniff(head) != Some(FileFormat::Png) {
+        return read(path, opts).map(Decoded::Texture);
+    }
+    match common::decode_png(file, opts, true).at(path)? {
+        common::Png::Codes(codes) => Ok(Decoded::Srgb8(codes)),
+        common::Png::Image(mut loaded) => {
+            apply_nonfinite(&mut loaded.texture, opts.nonfinite).at(path)?;
+            Ok(Decoded::Texture(loaded))
+        }
+    }
 }
 
 /// Decode a file's bytes already in memory (an image embedded in a glTF,

@@ -5,7 +5,7 @@
 use std::io::{Cursor, Seek, Write};
 use std::path::Path;
 
-use super::{Encoding, FileFormat, atomic, common, exr, ktx2};
+use super::{Encoding, FileFormat, PixelFormat, atomic, common, exr, ktx2};
 use crate::error::{Error, Result, ResultExt};
 use crate::image::Texture;
 
@@ -98,4 +98,24 @@ pub fn write_with_metadata(
             atomic::write_bytes(path, bytes.get_ref())
         }
     }
+}
+
+/// A 2-D mip chain already encoded in the KTX2 texel format `format` (level
+/// 0 first, each `max(1, w >> l) x max(1, h >> l)` texels row by row, with
+/// straight alpha), written to `path` as a KTX2 file: the same bytes as
+/// [`write`](fn@write) of those levels. Streamed into a temporary file, then
+/// renamed into place.
+///
+/// # Errors
+/// [`Error::InvalidInput`] when the levels are not such a chain; errors of
+/// the file system. All are about `path`.
+pub fn write_ktx2_encoded(path: &Path, size: (u32, u32), format: PixelFormat, levels: &[&[u8]]) -> Result<()> {
+    if FileFormat::from_path(path)? != FileFormat::Ktx2 {
+        return Err(Error::unsupported("write_ktx2_encoded writes .ktx2 files").at(path));
+    }
+    atomic::write_with(path, |tmp| {
+        let mut file = std::io::BufWriter::new(std::fs::File::create(tmp).at(path)?);
+        ktx2::write_encoded(&mut file, size, format, levels, &[]).at(path)?;
+        file.flush().at(path)
+    })
 }

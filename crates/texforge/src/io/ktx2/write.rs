@@ -2,6 +2,7 @@
 //! header, level index, DFD, key/value data and the levels (smallest first).
 
 use std::borrow::Cow;
+use std::io::{Read, Write};
 
 use ktx2::dfd::{Basic, Block};
 use ktx2::{Header, Index, LevelIndex};
@@ -101,58 +102,70 @@ pub(super) fn key_value_data(metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Encode `texture` as KTX2 in `format`.
-/// `metadata` pairs go into the key/value data (keys must not start with "KTX").
-pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
-    if let Some((key, _)) = metadata.iter().find(|(k, _)| k.starts_with("KTX") || k.is_empty() || k.contains('\0')) {
+/// A file's layout: everything before the first level (header, level
+/// index, DFD, key/value data) and where each level goes.
+struct Layout {
+    prefix: Vec<u8>,
+    index: Vec<LevelIndex>,
+    total: u64,
+}
+
+/// What the header describes besides the levels' bytes.
+struct Describe<'a> {
+    width: u32,
+    height: u32,
+    faces: u32,
+    layers: u32,
+    is_array: bool,
+    level_count: usize,
+    format: PixelFormat,
+    premultiplied: bool,
+    metadata: &'a [(&'a str, &'a str)],
+}
+
+fn layout(d: &Describe<'_>) -> Result<Layout> {
+    if let Some((key, _)) = d.metadata.iter().find(|(k, _)| k.starts_with("KTX") || k.is_empty() || k.contains('\0')) {
         return Err(Error::invalid(format!(
             "metadata key '{key}' is reserved or malformed (KTX2 reserves keys starting with 'KTX')"
         )));
     }
-    let shape = check_shape(texture)?;
-    let vk = vk_format(format);
-    let kind = samples(format);
-    let channels = format.channels();
-    let block = texel_block_size(format);
-    let align = level_alignment(format);
-    let level_count = shape.levels.len();
-
-    let premultiplied = channels == 4 && texture.base().alpha == AlphaMode::Premultiplied;
-    let (basic, type_size) = Basic::from_format_with(vk, premultiplied, None, None, None)
-        .map_err(|e| Error::encode(format!("data format descriptor for {}: {e}", format.vk_name())))?;
+    let vk = vk_format(d.format);
+    let block = texel_block_size(d.format);
+    let align = level_alignment(d.format);
+    let (basic, type_size) = Basic::from_format_with(vk, d.premultiplied, None, None, None)
+        .map_err(|e| Error::encode(format!("data format descriptor for {}: {e}", d.format.vk_name())))?;
     let dfd_block = Block::Basic(basic).to_vec();
     let dfd_len = 4 + dfd_block.len();
-    let kvd = key_value_data(metadata)?;
+    let kvd = key_value_data(d.metadata)?;
 
     // Section offsets: header, level index, DFD, KVD (all 4-aligned by size).
-    let dfd_offset = Header::LENGTH + level_count * LevelIndex::LENGTH;
+    let dfd_offset = Header::LENGTH + d.level_count * LevelIndex::LENGTH;
     let kvd_offset = dfd_offset + dfd_len;
-    let images_per_level = texture.faces as u64 * texture.layers as u64;
+    let images_per_level = u64::from(d.faces) * u64::from(d.layers);
     let level_bytes = |l: usize| {
         let l32 = u32::try_from(l).expect("at most 33 levels");
-        let (w, h) = (u64::from(level_size(shape.width, l32)), u64::from(level_size(shape.height, l32)));
+        let (w, h) = (u64::from(level_size(d.width, l32)), u64::from(level_size(d.height, l32)));
         w * h * block as u64 * images_per_level
     };
     // Levels go into the file smallest first, each at a multiple of `align`.
-    let mut index = vec![LevelIndex { byte_offset: 0, byte_length: 0, uncompressed_byte_length: 0 }; level_count];
+    let mut index = vec![LevelIndex { byte_offset: 0, byte_length: 0, uncompressed_byte_length: 0 }; d.level_count];
     let mut end = (kvd_offset + kvd.len()) as u64;
-    for l in (0..level_count).rev() {
+    for l in (0..d.level_count).rev() {
         end = end.next_multiple_of(align as u64);
         let len = level_bytes(l);
         index[l] = LevelIndex { byte_offset: end, byte_length: len, uncompressed_byte_length: len };
         end += len;
     }
-    let total = usize::try_from(end).map_err(|_| Error::encode("texture too large for this machine"))?;
 
     let header = Header {
         format: Some(vk),
         type_size,
-        pixel_width: shape.width,
-        pixel_height: shape.height,
+        pixel_width: d.width,
+        pixel_height: d.height,
         pixel_depth: 0,
-        layer_count: if texture.is_array || texture.layers > 1 { texture.layers } else { 0 },
-        face_count: texture.faces,
-        level_count: u32_field(level_count, "the level count")?,
+        layer_count: if d.is_array || d.layers > 1 { d.layers } else { 0 },
+        face_count: d.faces,
+        level_count: u32_field(d.level_count, "the level count")?,
         supercompression_scheme: None,
         index: Index {
             dfd_byte_offset: u32_field(dfd_offset, "the DFD offset")?,
@@ -163,18 +176,41 @@ pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &
             sgd_byte_length: 0,
         },
     };
-
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(&header.as_bytes());
+    let mut prefix = Vec::with_capacity(kvd_offset + kvd.len());
+    prefix.extend_from_slice(&header.as_bytes());
     for entry in &index {
-        out.extend_from_slice(&entry.as_bytes());
+        prefix.extend_from_slice(&entry.as_bytes());
     }
-    out.extend_from_slice(&u32_field(dfd_len, "the DFD length")?.to_le_bytes());
-    out.extend_from_slice(&dfd_block);
-    out.extend_from_slice(&kvd);
-    for l in (0..level_count).rev() {
+    prefix.extend_from_slice(&u32_field(dfd_len, "the DFD length")?.to_le_bytes());
+    prefix.extend_from_slice(&dfd_block);
+    prefix.extend_from_slice(&kvd);
+    Ok(Layout { prefix, index, total: end })
+}
+
+/// Encode `texture` as KTX2 in `format`.
+/// `metadata` pairs go into the key/value data (keys must not start with "KTX").
+pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
+    let shape = check_shape(texture)?;
+    let kind = samples(format);
+    let channels = format.channels();
+    let block = texel_block_size(format);
+    let layout = layout(&Describe {
+        width: shape.width,
+        height: shape.height,
+        faces: texture.faces,
+        layers: texture.layers,
+        is_array: texture.is_array,
+        level_count: shape.levels.len(),
+        format,
+        premultiplied: channels == 4 && texture.base().alpha == AlphaMode::Premultiplied,
+        metadata,
+    })?;
+    let total = usize::try_from(layout.total).map_err(|_| Error::encode("texture too large for this machine"))?;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(&layout.prefix);
+    for l in (0..shape.levels.len()).rev() {
         // zero mip padding; every offset is below `total`, which fits usize
-        out.resize(usize::try_from(index[l].byte_offset).expect("offset below total"), 0);
+        out.resize(usize::try_from(layout.index[l].byte_offset).expect("offset below total"), 0);
         for img in &shape.levels[l] {
             let img: Cow<'_, Image> =
                 if img.channels() == channels { Cow::Borrowed(img) } else { Cow::Owned(img.to_channels(channels)) };
@@ -193,6 +229,50 @@ pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &
     }
     debug_assert_eq!(out.len(), total);
     Ok(out)
+}
+
+/// A 2-D mip chain already encoded in `format` (level 0 first, each level's
+/// texels row by row, straight alpha), streamed into `w` as a KTX2 file with
+/// the same layout as [`write`] gives.
+pub(crate) fn write_encoded<W: Write>(
+    mut w: W,
+    (width, height): (u32, u32),
+    format: PixelFormat,
+    levels: &[&[u8]],
+    metadata: &[(&str, &str)],
+) -> Result<()> {
+    if width == 0 || height == 0 || levels.is_empty() || levels.len() > full_chain_len(width, height) as usize {
+        return Err(Error::invalid(format!("{} levels of a {width}x{height} mip chain", levels.len())));
+    }
+    let block = texel_block_size(format);
+    for (l, bytes) in levels.iter().enumerate() {
+        let l32 = u32::try_from(l).expect("at most 33 levels");
+        let want = level_size(width, l32) as usize * level_size(height, l32) as usize * block;
+        if bytes.len() != want {
+            return Err(Error::invalid(format!("level {l} holds {} bytes, expected {want}", bytes.len())));
+        }
+    }
+    let layout = layout(&Describe {
+        width,
+        height,
+        faces: 1,
+        layers: 1,
+        is_array: false,
+        level_count: levels.len(),
+        format,
+        premultiplied: false,
+        metadata,
+    })?;
+    w.write_all(&layout.prefix)?;
+    let mut at = layout.prefix.len() as u64;
+    for l in (0..levels.len()).rev() {
+        let pad = layout.index[l].byte_offset - at;
+        std::io::copy(&mut std::io::repeat(0).take(pad), &mut w)?;
+        w.write_all(levels[l])?;
+        at = layout.index[l].byte_offset + levels[l].len() as u64;
+    }
+    debug_assert_eq!(at, layout.total);
+    Ok(())
 }
 
 /// A header field of 32 bits: a value beyond is refused, never truncated.
