@@ -14,7 +14,9 @@
 //! - [`lightmap`]: light-map bakes against closed forms, and the ray caster
 //! - [`sample`]: texture lookups, every footprint filter, against exact footprint integrals
 //! - [`preview`]: preview renders of the floor view per filter, against a supersampled EWA reference
+//! - [`e2e`]: whole commands as a user times them, against the time to decode their input
 
+pub mod e2e;
 pub mod env;
 pub mod lightmap;
 pub mod mip;
@@ -100,6 +102,7 @@ pub const SECTIONS: &[Section] = &[
     Section { name: "lightmap", title: "Light-map baking", run: lightmap::run },
     Section { name: "sample", title: "Texture sampling", run: sample::run },
     Section { name: "preview", title: "Preview renders", run: preview::run },
+    Section { name: "e2e", title: "End to end", run: e2e::run_section },
 ];
 
 /// Run `f` on a pool of `threads` threads.

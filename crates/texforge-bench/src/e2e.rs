@@ -1,0 +1,213 @@
+//! Whole commands as a user times them: `texforge mip` on a photograph-like
+//! 8-bit RGBA PNG, the process's wall time, CPU time and peak memory, against
+//! the time to decode the same file (the floor no command can beat).
+//!
+//! The input is made here (no fetched files): smooth structure at several
+//! scales plus per-pixel grain, so that it compresses like a photograph (2
+//! to 3 bytes a pixel) rather than like a flat test pattern. The commands run
+//! as child processes of the running `texforge` binary; peak memory is the
+//! child's maximum resident set (`wait4`).
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+use super::{BenchConfig, Table, sig, time_best};
+
+/// `n x n` RGBA codes: value noise at five octaves in each channel, grain
+/// of +-12 codes, alpha a smooth field (so that it filters as alpha does).
+fn photo(n: u32) -> Vec<u8> {
+    let hash = |x: u32, y: u32, k: u32| {
+        let mut h = x.wrapping_mul(0x9E37_79B1) ^ y.wrapping_mul(0x85EB_CA77) ^ k.wrapping_mul(0xC2B2_AE3D);
+        h ^= h >> 15;
+        h = h.wrapping_mul(0x2C1B_3C6D);
+        h ^= h >> 12;
+        h
+    };
+    let unit = |h: u32| f64::from(h >> 8) / f64::from(1u32 << 24);
+    // bilinear value noise of cell `cell` pixels
+    let noise = |x: u32, y: u32, cell: u32, k: u32| {
+        let (cx, cy) = (x / cell, y / cell);
+        let (fx, fy) = (f64::from(x % cell) / f64::from(cell), f64::from(y % cell) / f64::from(cell));
+        let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
+        let v = |i: u32, j: u32| unit(hash(cx + i, cy + j, k));
+        let top = v(0, 0) + sx * (v(1, 0) - v(0, 0));
+        let bottom = v(0, 1) + sx * (v(1, 1) - v(0, 1));
+        top + sy * (bottom - top)
+    };
+    let mut out = vec![0u8; n as usize * n as usize * 4];
+    use rayon::prelude::*;
+    out.par_chunks_mut(n as usize * 4).enumerate().for_each(|(y, row)| {
+        let y = y as u32;
+        for (x, px) in row.chunks_exact_mut(4).enumerate() {
+            let x = x as u32;
+            for c in 0..4u32 {
+                let mut v = 0.0;
+                let mut amp = 0.5;
+                for (o, cell) in [512u32, 128, 32, 8, 2].into_iter().enumerate() {
+                    v += amp * noise(x, y, cell, c * 8 + o as u32);
+                    amp *= 0.55;
+                }
+                let grain = if c == 3 { 0.0 } else { (unit(hash(x, y, 100 + c)) - 0.5) * 24.0 };
+                px[c as usize] = (v / 1.05 * 255.0 + grain).clamp(0.0, 255.0) as u8;
+            }
+        }
+    });
+    out
+}
+
+/// `tile` (`t x t` RGBA codes) repeated to `n x n` (a multiple of t), every
+/// other copy mirrored across and down, so that no row repeats within zlib's
+/// 32 KiB window (a plain repeat 16 KiB back would compress like no photograph).
+fn mirrored(tile: &[u8], t: u32, n: u32) -> Vec<u8> {
+    let (t, n) = (t as usize, n as usize);
+    let mut out = vec![0u8; n * n * 4];
+    for (y, row) in out.chunks_exact_mut(n * 4).enumerate() {
+        let (ty, flip_y) = (y % t, (y / t) % 2 == 1);
+        let src = &tile[(if flip_y { t - 1 - ty } else { ty }) * t * 4..][..t * 4];
+        for (k, dst) in row.chunks_exact_mut(t * 4).enumerate() {
+            if k % 2 == 0 {
+                dst.copy_from_slice(src);
+            } else {
+                for (d, s) in dst.chunks_exact_mut(4).zip(src.chunks_exact(4).rev()) {
+                    d.copy_from_slice(s);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// `codes` as an RGBA 8-bit PNG at `path` (zlib's default level, as photographs are stored).
+fn write_png(path: &Path, n: u32, codes: &[u8]) -> std::io::Result<()> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut enc = png::Encoder::new(file, n, n);
+    enc.set_color(png::ColorType::Rgba);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    let mut w = enc.write_header().map_err(std::io::Error::other)?;
+    // IDAT chunks of 64 KiB, as libpng and Pillow write them (one chunk of the whole
+    // stream is legal, but a decoder may hold all of it)
+    let mut stream = w.stream_writer_with_size(1 << 16).map_err(std::io::Error::other)?;
+    std::io::Write::write_all(&mut stream, codes)?;
+    stream.finish().map_err(std::io::Error::other)
+}
+
+/// A finished child: wall seconds, CPU seconds (user + system), peak resident bytes.
+struct Run {
+    wall: f64,
+    cpu: f64,
+    peak: u64,
+}
+
+#[cfg(unix)]
+// reaped by wait4, which (unlike Child::wait) reports the child's rusage
+#[allow(clippy::zombie_processes)]
+fn run(cmd: &mut Command) -> Run {
+    let t = Instant::now();
+    let child = cmd.spawn().expect("start texforge");
+    let mut status = 0;
+    // SAFETY: rusage is plain data (all zeros is valid); wait4 reaps our own child.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = libc::pid_t::try_from(child.id()).expect("a pid");
+    // SAFETY: `status` and `ru` outlive the call.
+    let r = unsafe { libc::wait4(pid, &mut status, 0, &mut ru) };
+    let wall = t.elapsed().as_secs_f64();
+    assert!(r == pid && libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0, "texforge failed: {cmd:?}");
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    // Linux reports ru_maxrss in KiB
+    Run { wall, cpu: secs(ru.ru_utime) + secs(ru.ru_stime), peak: ru.ru_maxrss as u64 * 1024 }
+}
+
+#[cfg(not(unix))]
+fn run(cmd: &mut Command) -> Run {
+    let t = Instant::now();
+    let status = cmd.status().expect("start texforge");
+    assert!(status.success(), "texforge failed: {cmd:?}");
+    Run { wall: t.elapsed().as_secs_f64(), cpu: f64::NAN, peak: 0 }
+}
+
+/// The best of `reps` runs by wall time.
+fn best(reps: usize, mut f: impl FnMut() -> Run) -> Run {
+    (0..reps.max(1)).map(|_| f()).min_by(|a, b| a.wall.total_cmp(&b.wall)).expect("a run")
+}
+
+/// The `e2e` section.
+#[must_use]
+pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
+    let exe = std::env::current_exe().ok().filter(|p| p.file_stem().is_some_and(|s| s == "texforge"));
+    let sizes: &[u32] = if cfg.quick { &[512] } else { &[4096, 16384] };
+    let mut table = Table::new(
+        "Whole commands (8-bit RGBA PNG in)",
+        "",
+        &["job", "input", "threads", "wall s", "CPU s", "peak MiB", "decode-only s", "wall / decode", "target"],
+    );
+    let Some(exe) = exe else {
+        table.note = "Not measured: these jobs run the texforge binary, and this is another program.".into();
+        return vec![table];
+    };
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let reps = if cfg.quick { 1 } else { 3 };
+    let mut made = vec![];
+    for &n in sizes {
+        let input = dir.path().join(format!("photo{n}.png"));
+        let t = Instant::now();
+        let base = n.min(4096);
+        let codes = if n == base { photo(n) } else { mirrored(&photo(base), base, n) };
+        write_png(&input, n, &codes).expect("write the input");
+        drop(codes);
+        let png_bytes = std::fs::metadata(&input).map(|m| m.len()).unwrap_or(0);
+        made.push(format!(
+            "{n}² {:.1} MB ({:.2} bytes a pixel, made in {:.0} s)",
+            png_bytes as f64 / 1e6,
+            png_bytes as f64 / f64::from(n) / f64::from(n),
+            t.elapsed().as_secs_f64()
+        ));
+        let (decode, _) = time_best(reps, || {
+            texforge::io::read_keeping_srgb8(&input, &texforge::io::ReadOptions::default()).expect("decode")
+        });
+        let output = dir.path().join("out.ktx2");
+        // 16k: one run each (a run takes seconds and its figures are stable)
+        let reps = if n > 4096 { 1 } else { reps };
+        for (job, filter) in [("mip, box chain -> KTX2", "box"), ("mip, Kaiser chain -> KTX2", "kaiser")] {
+            for threads in [1, cfg.threads] {
+                let r =
+                    best(reps, || {
+                        run(Command::new(&exe)
+                            .args(["--threads", &threads.to_string(), "-q", "mip"])
+                            .arg(&input)
+                            .args(["-o", output.to_str().expect("a UTF-8 path"), "--filter", filter]))
+                    });
+                let ratio = r.wall / decode;
+                let target = match (filter, n) {
+                    _ if threads != cfg.threads => "-".to_string(),
+                    ("box", 4096) => format!(
+                        "< 0.7 s and < 1.3x decode: {}",
+                        if r.wall < 0.7 && ratio < 1.3 { "met" } else { "not met" }
+                    ),
+                    ("box", 16384) => format!(
+                        "< 12 s, < 2 GB: {}",
+                        if r.wall < 12.0 && r.peak < 2_000_000_000 { "met" } else { "not met" }
+                    ),
+                    _ => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
+                };
+                table.row(vec![
+                    job.into(),
+                    format!("{n}²"),
+                    threads.to_string(),
+                    sig(r.wall, 3),
+                    sig(r.cpu, 3),
+                    sig(r.peak as f64 / 1048576.0, 3),
+                    sig(decode, 3),
+                    sig(ratio, 3),
+                    target,
+                ]);
+            }
+        }
+    }
+    table.note = format!(
+        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` as a child process of this binary: wall time, CPU time (user + system) and peak resident memory of the process, best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Both jobs take the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB).",
+        made.join("; ")
+    );
+    vec![table]
+}
