@@ -6,7 +6,7 @@
 //! scales plus per-pixel grain, so that it compresses like a photograph (2
 //! to 3 bytes a pixel) rather than like a flat test pattern. The commands run
 //! as child processes of the running `texforge` binary; peak memory is the
-//! child's maximum resident set (`wait4`).
+//! child's own high-water mark, which it reports at exit.
 
 use std::path::Path;
 use std::process::Command;
@@ -100,31 +100,42 @@ struct Run {
     peak: u64,
 }
 
-#[cfg(unix)]
-// reaped by wait4, which (unlike Child::wait) reports the child's rusage
-#[allow(clippy::zombie_processes)]
+/// Run `cmd` (a texforge command) to its end: the wall time, the CPU time
+/// from `wait4` (where the system has it), and the peak memory the process
+/// reports itself (`TEXFORGE_REPORT_PEAK_MEMORY`: on Linux a parent's
+/// rusage of its child also counts the parent's resident set at the spawn).
 fn run(cmd: &mut Command) -> Run {
+    cmd.env("TEXFORGE_REPORT_PEAK_MEMORY", "1").stderr(std::process::Stdio::piped());
     let t = Instant::now();
-    let child = cmd.spawn().expect("start texforge");
+    let mut child = cmd.spawn().expect("start texforge");
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().expect("piped stderr"), &mut stderr).expect("stderr");
+    let (ok, cpu) = reap(&mut child);
+    let wall = t.elapsed().as_secs_f64();
+    assert!(ok, "texforge failed: {cmd:?}: {stderr}");
+    let peak = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("texforge: peak resident memory ")?.strip_suffix(" bytes")?.parse().ok())
+        .unwrap_or(0);
+    Run { wall, cpu, peak }
+}
+
+/// Wait for `child`: whether it succeeded, and its CPU seconds (user + system).
+#[cfg(unix)]
+fn reap(child: &mut std::process::Child) -> (bool, f64) {
     let mut status = 0;
-    // SAFETY: rusage is plain data (all zeros is valid); wait4 reaps our own child.
+    // SAFETY: rusage is plain data (all zeros is valid).
     let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
     let pid = libc::pid_t::try_from(child.id()).expect("a pid");
-    // SAFETY: `status` and `ru` outlive the call.
+    // SAFETY: `status` and `ru` outlive the call; the child is ours and not yet reaped.
     let r = unsafe { libc::wait4(pid, &mut status, 0, &mut ru) };
-    let wall = t.elapsed().as_secs_f64();
-    assert!(r == pid && libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0, "texforge failed: {cmd:?}");
     let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    // Linux reports ru_maxrss in KiB
-    Run { wall, cpu: secs(ru.ru_utime) + secs(ru.ru_stime), peak: ru.ru_maxrss as u64 * 1024 }
+    (r == pid && libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0, secs(ru.ru_utime) + secs(ru.ru_stime))
 }
 
 #[cfg(not(unix))]
-fn run(cmd: &mut Command) -> Run {
-    let t = Instant::now();
-    let status = cmd.status().expect("start texforge");
-    assert!(status.success(), "texforge failed: {cmd:?}");
-    Run { wall: t.elapsed().as_secs_f64(), cpu: f64::NAN, peak: 0 }
+fn reap(child: &mut std::process::Child) -> (bool, f64) {
+    (child.wait().is_ok_and(|s| s.success()), f64::NAN)
 }
 
 /// The best of `reps` runs by wall time.
@@ -206,7 +217,7 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
         }
     }
     table.note = format!(
-        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` as a child process of this binary: wall time, CPU time (user + system) and peak resident memory of the process, best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Both jobs take the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB).",
+        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set), best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Both jobs take the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB).",
         made.join("; ")
     );
     vec![table]

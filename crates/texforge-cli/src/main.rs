@@ -24,11 +24,31 @@ fn main() -> ExitCode {
         }
         Err(e) => e.exit(), // --help, --version
     };
-    match cli.run() {
+    let code = match cli.run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{e}");
             ExitCode::from(e.exit_code())
         }
+    };
+    report_peak_memory();
+    code
+}
+
+/// With `TEXFORGE_REPORT_PEAK_MEMORY` set, the process's peak resident
+/// memory on stderr at exit (`texforge bench e2e` reads it: a parent's
+/// rusage of its child counts the parent's own memory at the spawn, on Linux).
+fn report_peak_memory() {
+    if std::env::var_os("TEXFORGE_REPORT_PEAK_MEMORY").is_none() {
+        return;
+    }
+    // VmHWM, the high-water mark of this process's resident set (Linux)
+    let peak = std::fs::read_to_string("/proc/self/status").ok().and_then(|s| {
+        s.lines().find_map(|l| {
+            l.strip_prefix("VmHWM:").and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        })
+    });
+    if let Some(kib) = peak {
+        eprintln!("texforge: peak resident memory {} bytes", kib * 1024);
     }
 }
