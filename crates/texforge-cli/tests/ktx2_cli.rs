@@ -263,3 +263,39 @@ fn ktx2_mip_chain_through_openexr_and_back_keeps_every_sample() {
     b[flags] = 0;
     assert!(a == b, "KTX2 -> EXR -> KTX2 is otherwise byte-identical");
 }
+
+/// `convert` of an 8-bit sRGB PNG to 8-bit sRGB KTX2 (the codes, never f32)
+/// writes the bytes the f32 path writes (decoded, then encoded, through the
+/// library here), for gray, gray + alpha, RGB and RGBA, default and stated formats.
+#[test]
+fn converting_8_bit_png_to_ktx2_matches_the_f32_path() {
+    use texforge::io::{self, Encoding, FileFormat, ReadOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let (rgba, _) = rgba_png(dir.path());
+    let img = image::open(&rgba).unwrap();
+    let inputs = [
+        ("l.png", image::DynamicImage::ImageLuma8(img.to_luma8())),
+        ("la.png", image::DynamicImage::ImageLumaA8(img.to_luma_alpha8())),
+        ("rgb.png", image::DynamicImage::ImageRgb8(img.to_rgb8())),
+        ("rgba.png", img.clone()),
+    ];
+    for (name, im) in inputs {
+        let input = dir.path().join(name);
+        im.save(&input).unwrap();
+        for format in [None, Some("rgba8-srgb"), Some("rgb8-srgb"), Some("r8-srgb")] {
+            let out = dir.path().join("out.ktx2");
+            let mut args = vec!["convert", p(&input), "-o", p(&out), "-q"];
+            if let Some(f) = format {
+                args.extend(["--format", f]);
+            }
+            ok(&args);
+            let loaded = io::read(&input, &ReadOptions::default()).unwrap();
+            let encoding = match format {
+                Some(f) => Encoding::parse(f, FileFormat::Ktx2).unwrap(),
+                None => Encoding::default_for(FileFormat::Ktx2, loaded.texture.base(), &loaded.source).unwrap(),
+            };
+            let want = io::encode(&loaded.texture, encoding).unwrap();
+            assert!(std::fs::read(&out).unwrap() == want, "{name} as {format:?}");
+        }
+    }
+}

@@ -63,7 +63,27 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
         super::check_output(out)?;
     }
 
-    let loaded = io::read(&args.input, &args.input_args.read_options())?;
+    let read = args.input_args.read_options();
+    // an 8-bit sRGB PNG into an 8-bit sRGB KTX2: the codes, never f32
+    let whole = out_format == FileFormat::Ktx2
+        && args.level.is_none()
+        && args.face.is_none()
+        && args.layer.is_none()
+        && ![LEVEL, FACE_TOKEN, LAYER].iter().any(|t| has_token(out, t));
+    let loaded = if whole {
+        match io::read_keeping_srgb8(&args.input, &read)? {
+            io::Decoded::Srgb8(src) => match super::srgb8_ktx2_format(encoding, &src) {
+                Some(format) => {
+                    let (size, channels) = ((src.width, src.height), src.channels);
+                    return super::write_srgb8_ktx2(out, format, channels, size, vec![src.codes]);
+                }
+                None => src.into_loaded(),
+            },
+            io::Decoded::Texture(loaded) => loaded,
+        }
+    } else {
+        io::read(&args.input, &read)?
+    };
     let t = &loaded.texture;
     let input = &args.input;
     let n_levels = t.levels.len();

@@ -335,75 +335,14 @@ fn srgb8_chain(
     encoding: Option<Encoding>,
     src: io::Srgb8,
 ) -> Result<Option<io::Srgb8>, CliError> {
-    let (c, input) = (src.channels, &args.input);
-    let format = match encoding {
-        Some(Encoding::Ktx2(f)) => f,
-        Some(_) => return Ok(Some(src)),
-        None => {
-            // the f32 path's default for this image (an image of its kind stands in)
-            let mut probe = texforge::Image::new(1, 1, c as u8);
-            probe.color_space = texforge::image::ColorSpace::Srgb;
-            probe.alpha =
-                if c == 2 || c == 4 { texforge::image::AlphaMode::Straight } else { texforge::image::AlphaMode::None };
-            match Encoding::default_for(FileFormat::Ktx2, &probe, &src.source) {
-                Some(Encoding::Ktx2(f)) => f,
-                _ => return Ok(Some(src)),
-            }
-        }
-    };
-    let out_channels = format.channels();
-    // the channel changes that `Image::to_channels` makes without arithmetic
-    let expand = match (c, out_channels) {
-        (a, b) if a == b => None,
-        (3, 4) | (2, 4) | (1, 3) | (1, 4) | (4, 3) | (2, 3) => Some(out_channels),
-        _ => return Ok(Some(src)),
-    };
-    if !format.is_srgb() || format.texel_block_size() != out_channels {
+    let Some(format) = super::srgb8_ktx2_format(encoding, &src) else {
         return Ok(Some(src));
-    }
-    let (w, h) = (src.width, src.height);
-    let chain = mip::build_mip_levels_srgb8(&src.codes, w, h, c, opts).at(input)?;
-    let mut levels: Vec<Vec<u8>> = Vec::with_capacity(chain.len() + 1);
-    match expand {
-        None => {
-            levels.push(src.codes);
-            levels.extend(chain);
-        }
-        Some(n) => {
-            levels.push(to_channels(&src.codes, c, n));
-            levels.extend(chain.iter().map(|l| to_channels(l, c, n)));
-        }
-    }
-    let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
-    let out = &args.output;
-    let mut outputs = Outputs::begin();
-    io::write_ktx2_encoded(out, (w, h), format, &refs)?;
-    let n = levels.len();
-    outputs.wrote(format!(
-        "wrote {} (KTX2 {}, {w}x{h}, {n} level{})",
-        out.display(),
-        format.vk_name().trim_start_matches("VK_FORMAT_"),
-        if n == 1 { "" } else { "s" }
-    ));
-    outputs.finish()?;
+    };
+    let chain = mip::build_mip_levels_srgb8(&src.codes, src.width, src.height, src.channels, opts).at(&args.input)?;
+    let (size, channels) = ((src.width, src.height), src.channels);
+    let mut levels = Vec::with_capacity(chain.len() + 1);
+    levels.push(src.codes);
+    levels.extend(chain);
+    super::write_srgb8_ktx2(&args.output, format, channels, size, levels)?;
     Ok(None)
-}
-
-/// 8-bit codes of `from` channels as `to` channels, as `Image::to_channels`
-/// maps them: gray to R = G = B, a new alpha opaque (255), alpha dropped.
-fn to_channels(codes: &[u8], from: usize, to: usize) -> Vec<u8> {
-    let mut out = Vec::with_capacity(codes.len() / from * to);
-    for px in codes.chunks_exact(from) {
-        let (rgb, a) = match from {
-            1 => ([px[0]; 3], 255),
-            2 => ([px[0]; 3], px[1]),
-            3 => ([px[0], px[1], px[2]], 255),
-            _ => ([px[0], px[1], px[2]], px[3]),
-        };
-        out.extend_from_slice(&rgb);
-        if to == 4 {
-            out.push(a);
-        }
-    }
-    out
 }

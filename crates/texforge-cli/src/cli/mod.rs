@@ -421,3 +421,77 @@ pub(crate) fn parse_face(s: &str) -> Result<usize, String> {
         "unknown face '{s}' (0-5, +x -x +y -y +z -z, px nx ..., posx negx ..., right left top bottom front back)"
     ))
 }
+
+/// The 8-bit sRGB KTX2 texel format that `src`'s codes go into unchanged
+/// (`encoding`, or the f32 path's default for such an image), where the
+/// channels map without arithmetic (as `Image::to_channels` maps them);
+/// `None` for any other output, which the f32 path writes.
+pub(crate) fn srgb8_ktx2_format(encoding: Option<Encoding>, src: &io::Srgb8) -> Option<io::PixelFormat> {
+    let c = src.channels;
+    let format = match encoding {
+        Some(Encoding::Ktx2(f)) => f,
+        Some(_) => return None,
+        None => {
+            // the default for an image of this kind (one texel stands in)
+            let mut probe = texforge::Image::new(1, 1, c as u8);
+            probe.color_space = ColorSpace::Srgb;
+            probe.alpha =
+                if c == 2 || c == 4 { texforge::image::AlphaMode::Straight } else { texforge::image::AlphaMode::None };
+            match Encoding::default_for(io::FileFormat::Ktx2, &probe, &src.source)? {
+                Encoding::Ktx2(f) => f,
+                _ => return None,
+            }
+        }
+    };
+    let n = format.channels();
+    let exact = c == n || matches!((c, n), (3, 4) | (2, 4) | (1, 3) | (1, 4) | (4, 3) | (2, 3));
+    (exact && format.is_srgb() && format.texel_block_size() == n).then_some(format)
+}
+
+/// Levels of 8-bit sRGB codes of `channels` channels (level 0 first) as the
+/// KTX2 file `out` in `format` ([`srgb8_ktx2_format`]'s), channels mapped as
+/// `Image::to_channels` maps them; one `wrote` line.
+pub(crate) fn write_srgb8_ktx2(
+    out: &Path,
+    format: io::PixelFormat,
+    channels: usize,
+    (w, h): (u32, u32),
+    mut levels: Vec<Vec<u8>>,
+) -> Result<(), CliError> {
+    let n = format.channels();
+    if n != channels {
+        for level in &mut levels {
+            *level = to_channels(level, channels, n);
+        }
+    }
+    let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
+    let mut outputs = Outputs::begin();
+    io::write_ktx2_encoded(out, (w, h), format, &refs)?;
+    let count = levels.len();
+    outputs.wrote(format!(
+        "wrote {} (KTX2 {}, {w}x{h}, {count} level{})",
+        out.display(),
+        format.vk_name().trim_start_matches("VK_FORMAT_"),
+        if count == 1 { "" } else { "s" }
+    ));
+    outputs.finish()
+}
+
+/// 8-bit codes of `from` channels as `to` channels, as `Image::to_channels`
+/// maps them: gray to R = G = B, a new alpha opaque (255), alpha dropped.
+fn to_channels(codes: &[u8], from: usize, to: usize) -> Vec<u8> {
+    let mut out = Vec::with_capacity(codes.len() / from * to);
+    for px in codes.chunks_exact(from) {
+        let (rgb, a) = match from {
+            1 => ([px[0]; 3], 255),
+            2 => ([px[0]; 3], px[1]),
+            3 => ([px[0], px[1], px[2]], 255),
+            _ => ([px[0], px[1], px[2]], px[3]),
+        };
+        out.extend_from_slice(&rgb);
+        if to == 4 {
+            out.push(a);
+        }
+    }
+    out
+}
