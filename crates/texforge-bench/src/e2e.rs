@@ -180,15 +180,21 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
         let output = dir.path().join("out.ktx2");
         // 16k: one run each (a run takes seconds and its figures are stable)
         let reps = if n > 4096 { 1 } else { reps };
-        for (job, filter) in [("mip, box chain -> KTX2", "box"), ("mip, Kaiser chain -> KTX2", "kaiser")] {
+        let jobs = [
+            ("mip, box chain -> KTX2", "mip", "box"),
+            ("mip, Kaiser chain -> KTX2", "mip", "kaiser"),
+            ("convert -> KTX2", "convert", "-"),
+        ];
+        for (job, command, filter) in jobs {
             for threads in [1, cfg.threads] {
-                let r =
-                    best(reps, || {
-                        run(Command::new(&exe)
-                            .args(["--threads", &threads.to_string(), "-q", "mip"])
-                            .arg(&input)
-                            .args(["-o", output.to_str().expect("a UTF-8 path"), "--filter", filter]))
-                    });
+                let r = best(reps, || {
+                    let mut cmd = Command::new(&exe);
+                    cmd.args(["--threads", &threads.to_string(), "-q", command]).arg(&input).arg("-o").arg(&output);
+                    if command == "mip" {
+                        cmd.args(["--filter", filter]);
+                    }
+                    run(&mut cmd)
+                });
                 let ratio = r.wall / decode;
                 let target = match (filter, n) {
                     _ if threads != cfg.threads => "-".to_string(),
@@ -217,7 +223,7 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
         }
     }
     table.note = format!(
-        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set), best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Both jobs take the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB).",
+        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` (and `convert IN -o OUT.ktx2`) as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set), best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Every job takes the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB, codes in and out).",
         made.join("; ")
     );
     vec![table]
