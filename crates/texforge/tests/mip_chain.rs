@@ -506,3 +506,25 @@ fn border_colour_enters_as_its_weight_outside_the_image() {
         }
     }
 }
+
+/// The chain of an image given away is the chain of the image lent, level 0
+/// included (moved instead of copied), for colour with alpha and for normal maps.
+#[test]
+fn the_owned_chain_is_the_borrowed_chain() {
+    let mut colour = Image::from_fn(19, 12, 4, |x, y, c| ((x * 7 + y * 3 + c as u32 * 5) % 17) as f32 / 16.0);
+    colour.alpha = AlphaMode::Straight;
+    let mut normals =
+        Image::from_fn(16, 9, 3, |x, y, c| [0.2 + 0.03 * x as f32, 0.1 * y as f32 / 9.0, 1.0][c as usize]);
+    normals.semantic = Semantic::NormalMap;
+    for (image, opts) in
+        [(colour, MipOptions::default()), (normals, MipOptions { normal_map: true, ..MipOptions::default() })]
+    {
+        let lent = mip::build_mip_chain(&image, &opts).unwrap();
+        let given = mip::build_mip_chain_owned(image, &opts).unwrap();
+        assert_eq!(lent.len(), given.len());
+        for (a, b) in lent.iter().zip(&given) {
+            assert_eq!((a.width(), a.height(), a.channels()), (b.width(), b.height(), b.channels()));
+            assert!(a.data().iter().zip(b.data()).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
+}

@@ -273,7 +273,12 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         .at(input)
         .into());
     }
-    let mut image = loaded.texture.base().clone();
+    let source = loaded.source;
+    // the image itself, not a copy: the f32 path holds enough full-size buffers
+    let mut image = match loaded.texture.levels {
+        Levels::Singular(mut images) => images.swap_remove(0),
+        Levels::Mip(mut levels) | Levels::Rip { mut levels, .. } => levels.swap_remove(0).swap_remove(0),
+    };
     if args.normal_map {
         image.semantic = Semantic::NormalMap;
     } else if args.data {
@@ -283,11 +288,11 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
     let levels = if args.rip {
         mip::build_rip_levels(&image, &opts).at(input)?
     } else {
-        Levels::Mip(mip::build_mip_chain(&image, &opts).at(input)?)
+        Levels::Mip(mip::build_mip_chain_owned(image, &opts).at(input)?)
     };
     let encoding = match encoding {
         Some(e) => e,
-        None => Encoding::default_for(out_format, levels.base(), &loaded.source).expect("writable format"),
+        None => Encoding::default_for(out_format, levels.base(), &source).expect("writable format"),
     };
     let out = &args.output;
     let mut outputs = Outputs::begin();

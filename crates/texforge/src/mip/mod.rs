@@ -348,6 +348,25 @@ fn axis(kernel: &Kernel, src: u32, dst: u32, address: Address) -> Polyphase {
 /// # Errors
 /// As [`MipOptions::validate`]: a parameter out of range, or an image without what an option needs.
 pub fn build_mip_chain(image: &Image, opts: &MipOptions) -> Result<Vec<Image>> {
+    chain(image, opts, true)
+}
+
+/// [`build_mip_chain`] of an image given away: level 0 is the image itself,
+/// moved, not copied (a full-size copy less at the peak).
+///
+/// # Errors
+/// As [`build_mip_chain`].
+pub fn build_mip_chain_owned(image: Image, opts: &MipOptions) -> Result<Vec<Image>> {
+    let mut out = chain(&image, opts, false)?;
+    if out[0].texel_count() == 0 {
+        out[0] = image;
+    }
+    Ok(out)
+}
+
+/// The chain; level 0 an empty stand-in where it would be a plain copy of
+/// `image` and `copy` is false (the caller moves the image there).
+fn chain(image: &Image, opts: &MipOptions, copy: bool) -> Result<Vec<Image>> {
     opts.validate(image)?;
     let repr = Repr::of(image, opts);
     let c = repr.channels(image);
@@ -359,7 +378,8 @@ pub fn build_mip_chain(image: &Image, opts: &MipOptions) -> Result<Vec<Image>> {
     let mut out = Vec::with_capacity(count as usize);
     out.push(match repr {
         Repr::Normal { .. } => finish(base.to_vec(), w, h, repr, image, opts, None),
-        _ => image.clone(),
+        _ if copy => image.clone(),
+        _ => Image::new(0, 0, 1),
     });
     let mut prev: Option<(Vec<f32>, u32, u32)> = None;
     for l in 1..count {
