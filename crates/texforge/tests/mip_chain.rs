@@ -513,8 +513,7 @@ fn border_colour_enters_as_its_weight_outside_the_image() {
 fn the_owned_chain_is_the_borrowed_chain() {
     let mut colour = Image::from_fn(19, 12, 4, |x, y, c| ((x * 7 + y * 3 + c as u32 * 5) % 17) as f32 / 16.0);
     colour.alpha = AlphaMode::Straight;
-    let mut normals =
-        Image::from_fn(16, 9, 3, |x, y, c| [0.2 + 0.03 * x as f32, 0.1 * y as f32 / 9.0, 1.0][c as usize]);
+    let mut normals = Image::from_fn(16, 9, 3, |x, y, c| [0.2 + 0.03 * x as f32, 0.1 * y as f32 / 9.0, 1.0][c]);
     normals.semantic = Semantic::NormalMap;
     for (image, opts) in
         [(colour, MipOptions::default()), (normals, MipOptions { normal_map: true, ..MipOptions::default() })]
