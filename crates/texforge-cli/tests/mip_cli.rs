@@ -393,3 +393,28 @@ fn a_truncated_8_bit_png_fails_cleanly() {
     assert_fails(&["mip", p(&input), "-o", p(&out)], 1, "cut.png", "truncated");
     assert!(files_in(dir.path()) == ["cut.png"], "{:?}", files_in(dir.path()));
 }
+
+/// The 8-bit path into one PNG a level writes the f32 path's files: each
+/// level decoded, chained and encoded through the library here.
+#[test]
+fn the_8_bit_path_writes_the_f32_paths_pngs() {
+    let dir = tempfile::tempdir().unwrap();
+    for channels in [1, 2, 3, 4] {
+        let mut img = rgba_srgb(29, 18).to_channels(channels);
+        img.color_space = ColorSpace::Srgb;
+        let input = dir.path().join(format!("in{channels}.png"));
+        write_png(&input, &img, 8);
+        let pattern = dir.path().join(format!("c{channels}_{{level}}.png"));
+        let (code, out, err) = texforge(&["mip", p(&input), "-o", p(&pattern), "--filter", "box"]);
+        assert_eq!(code, 0, "{err}");
+        let loaded = io::read(&input, &ReadOptions::default()).unwrap();
+        let opts = MipOptions { kernel: Kernel::Box, ..MipOptions::default() };
+        let chain = mip::build_mip_chain(loaded.texture.base(), &opts).unwrap();
+        assert_eq!(out.lines().count(), chain.len(), "one line a level: {out}");
+        for (l, level) in chain.iter().enumerate() {
+            let want = io::encode(&Texture::single(level.clone()), Encoding::Png { bits: 8 }).unwrap();
+            let got = std::fs::read(dir.path().join(format!("c{channels}_{l}.png"))).unwrap();
+            assert!(got == want, "{channels} channels, level {l}");
+        }
+    }
+}

@@ -249,14 +249,14 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         read.assume = Some(texforge::image::ColorSpace::Linear);
     }
     let eligible = !args.rip
-        && matches!(target, Target::File(FileFormat::Ktx2))
+        && matches!(target, Target::File(FileFormat::Ktx2) | Target::Pattern(FileFormat::Png))
         && !args.normal_map
         && !args.data
         && opts.coverage.is_none()
         && [opts.address_u, opts.address_v].iter().all(|a| a.border().is_none_or(|b| b.is_zero()));
     let loaded = if eligible {
         match io::read_keeping_srgb8(input, &read)? {
-            io::Decoded::Srgb8(codes) => match srgb8_chain(&args, &opts, encoding, codes)? {
+            io::Decoded::Srgb8(codes) => match srgb8_chain(&args, &opts, encoding, codes, &target)? {
                 None => return Ok(()),
                 Some(codes) => codes.into_loaded(),
             },
@@ -330,24 +330,50 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
     outputs.finish()
 }
 
-/// The 8-bit path: an 8-bit sRGB input into an 8-bit sRGB KTX2 chain, codes
-/// in and codes out ([`mip::build_mip_levels_srgb8`]: the same bytes as the
-/// f32 path, a byte a sample instead of sixteen). The codes back when the
-/// output's texel format is not one that the codes map onto exactly.
+/// The 8-bit path: an 8-bit sRGB input into an 8-bit sRGB KTX2 chain or
+/// 8-bit PNGs, codes in and codes out ([`mip::build_mip_levels_srgb8`]: the
+/// same bytes as the f32 path, a byte a sample instead of sixteen). The
+/// codes back when the output's texel format is not one that the codes map
+/// onto exactly.
 fn srgb8_chain(
     args: &MipArgs,
     opts: &MipOptions,
     encoding: Option<Encoding>,
     src: io::Srgb8,
+    target: &Target,
 ) -> Result<Option<io::Srgb8>, CliError> {
-    let Some(format) = super::srgb8_ktx2_format(encoding, &src) else {
-        return Ok(Some(src));
+    let ktx2 = match target {
+        Target::File(_) => match super::srgb8_ktx2_format(encoding, &src) {
+            Some(format) => Some(format),
+            None => return Ok(Some(src)),
+        },
+        // PNG keeps the input's channels; 8 bits is the default for 8-bit input
+        Target::Pattern(_) if matches!(encoding, None | Some(Encoding::Png { bits: 8 })) => None,
+        Target::Pattern(_) => return Ok(Some(src)),
     };
-    let chain = mip::build_mip_levels_srgb8(&src.codes, src.width, src.height, src.channels, opts).at(&args.input)?;
     let (size, channels) = ((src.width, src.height), src.channels);
+    let chain = mip::build_mip_levels_srgb8(&src.codes, size.0, size.1, channels, opts).at(&args.input)?;
     let mut levels = Vec::with_capacity(chain.len() + 1);
     levels.push(src.codes);
     levels.extend(chain);
+    let Some(format) = ktx2 else {
+        let pattern = args.output.to_string_lossy().into_owned();
+        let paths: Vec<PathBuf> =
+            (0..levels.len()).map(|l| PathBuf::from(pattern.replace("{level}", &l.to_string()))).collect();
+        for path in &paths {
+            super::check_output(path)?;
+        }
+        let label = format!("PNG 8-bit {}", ["Gray", "Gray+alpha", "RGB", "RGBA"][channels - 1]);
+        let mut outputs = Outputs::begin();
+        for (l, (path, codes)) in paths.iter().zip(&levels).enumerate() {
+            let l = u32::try_from(l).expect("at most 33 levels");
+            let (w, h) = (texforge::image::level_size(size.0, l), texforge::image::level_size(size.1, l));
+            io::write_png_srgb8(path, (w, h), channels, codes)?;
+            outputs.wrote(format!("wrote {} ({label}, {w}x{h}, 1 level)", path.display()));
+        }
+        outputs.finish()?;
+        return Ok(None);
+    };
     super::write_srgb8_ktx2(&args.output, format, channels, size, levels)?;
     Ok(None)
 }

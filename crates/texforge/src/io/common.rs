@@ -401,6 +401,18 @@ pub(super) fn encode_png(texture: &Texture, bits: u8) -> Result<Vec<u8>> {
         }
         other => return Err(Error::unsupported(format!("PNG has 8 or 16 bits per channel, not {other}"))),
     };
+    png_file(w, h, c, depth, srgb_curve, &raw)
+}
+
+/// 8-bit sRGB codes (colour by the sRGB curve, the last of 2 or 4 channels
+/// linear alpha) as the PNG [`encode_png`] writes of the same image.
+pub(super) fn encode_png_srgb8(w: u32, h: u32, channels: usize, codes: &[u8]) -> Result<Vec<u8>> {
+    png_file(w, h, channels, png::BitDepth::Eight, true, codes)
+}
+
+/// The PNG file of `raw` samples: colour type by the channel count, the sRGB
+/// chunk for colour (`srgb_curve`), else gAMA 1.0.
+fn png_file(w: u32, h: u32, c: usize, depth: png::BitDepth, srgb_curve: bool, raw: &[u8]) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     let mut encoder = png::Encoder::new(&mut out, w, h);
     encoder.set_color(match c {
@@ -416,7 +428,7 @@ pub(super) fn encode_png(texture: &Texture, bits: u8) -> Result<Vec<u8>> {
         encoder.set_source_gamma(png::ScaledFloat::from_scaled(100_000));
     }
     let mut writer = encoder.write_header().map_err(Error::encode)?;
-    writer.write_image_data(&raw).map_err(Error::encode)?;
+    writer.write_image_data(raw).map_err(Error::encode)?;
     writer.finish().map_err(Error::encode)?;
     Ok(out)
 }

@@ -119,3 +119,23 @@ pub fn write_ktx2_encoded(path: &Path, size: (u32, u32), format: PixelFormat, le
         file.flush().at(path)
     })
 }
+
+/// An image of 8-bit sRGB codes (`channels` 1-4, the last of 2 or 4 linear
+/// straight alpha; row by row) as an 8-bit PNG at `path`: the same bytes as
+/// [`write`](fn@write) of the decoded image with `Encoding::Png { bits: 8 }`.
+///
+/// # Errors
+/// [`Error::InvalidInput`] when `codes` is not `w x h x channels` bytes;
+/// errors of the encoder and the file system. All are about `path`.
+pub fn write_png_srgb8(path: &Path, (w, h): (u32, u32), channels: usize, codes: &[u8]) -> Result<()> {
+    if !(1..=4).contains(&channels) || codes.len() as u64 != u64::from(w) * u64::from(h) * channels as u64 {
+        return Err(
+            Error::invalid(format!("{} bytes are not {w}x{h} texels of {channels} channels", codes.len())).at(path)
+        );
+    }
+    if FileFormat::from_path(path)? != FileFormat::Png {
+        return Err(Error::unsupported("write_png_srgb8 writes .png files").at(path));
+    }
+    let bytes = common::encode_png_srgb8(w, h, channels, codes).at(path)?;
+    atomic::write_bytes(path, &bytes)
+}
