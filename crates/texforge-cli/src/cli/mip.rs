@@ -363,13 +363,13 @@ fn srgb8_chain(
         for path in &paths {
             super::check_output(path)?;
         }
-        let label = format!("PNG 8-bit {}", ["Gray", "Gray+alpha", "RGB", "RGBA"][channels - 1]);
+        let label = super::png_label(8, channels);
         let mut outputs = Outputs::begin();
         for (l, (path, codes)) in paths.iter().zip(&levels).enumerate() {
             let l = u32::try_from(l).expect("at most 33 levels");
             let (w, h) = (texforge::image::level_size(size.0, l), texforge::image::level_size(size.1, l));
             io::write_png_srgb8(path, (w, h), channels, codes)?;
-            outputs.wrote(format!("wrote {} ({label}, {w}x{h}, 1 level)", path.display()));
+            outputs.wrote(super::wrote_plain(path, &label, (w, h), 1));
         }
         outputs.finish()?;
         return Ok(None);

@@ -182,10 +182,7 @@ pub fn format_label(texture: &Texture, encoding: Encoding) -> String {
     let base = texture.base();
     let c = base.channels();
     match encoding {
-        Encoding::Png { bits } => {
-            let ch = ["Gray", "Gray+alpha", "RGB", "RGBA"][c.clamp(1, 4) - 1];
-            format!("PNG {bits}-bit {ch}")
-        }
+        Encoding::Png { bits } => png_label(bits, c),
         Encoding::Exr { half } => {
             let ch = match c {
                 1 => "Y",
@@ -196,21 +193,25 @@ pub fn format_label(texture: &Texture, encoding: Encoding) -> String {
             };
             format!("OpenEXR {} {ch}", if half { "half" } else { "float" })
         }
-        Encoding::Ktx2(pf) => format!("KTX2 {}", pf.vk_name().trim_start_matches("VK_FORMAT_")),
+        Encoding::Ktx2(pf) => ktx2_label(pf),
     }
+}
+
+/// `PNG 8-bit RGBA` and the like.
+pub fn png_label(bits: u8, channels: usize) -> String {
+    format!("PNG {bits}-bit {}", ["Gray", "Gray+alpha", "RGB", "RGBA"][channels.clamp(1, 4) - 1])
+}
+
+/// `KTX2 R8G8B8A8_SRGB` and the like.
+pub fn ktx2_label(format: io::PixelFormat) -> String {
+    format!("KTX2 {}", format.vk_name().trim_start_matches("VK_FORMAT_"))
 }
 
 /// `wrote PATH (FORMAT, WxH, N level[s][, 6 faces][, L layers])`.
 pub fn wrote_line(path: &Path, format: &str, texture: &Texture) -> String {
     let base = texture.base();
-    let n = texture.levels.len();
-    let mut s = format!(
-        "wrote {} ({format}, {}x{}, {n} level{}",
-        path.display(),
-        base.width(),
-        base.height(),
-        if n == 1 { "" } else { "s" }
-    );
+    let mut s = wrote_plain(path, format, (base.width(), base.height()), texture.levels.len());
+    s.pop();
     if texture.faces == 6 {
         s += ", 6 faces";
     }
@@ -218,6 +219,11 @@ pub fn wrote_line(path: &Path, format: &str, texture: &Texture) -> String {
         s += &format!(", {} layer{}", texture.layers, if texture.layers == 1 { "" } else { "s" });
     }
     s + ")"
+}
+
+/// [`wrote_line`] of one 2-D image with `levels` levels: `wrote PATH (FORMAT, WxH, N level[s])`.
+pub fn wrote_plain(path: &Path, format: &str, (w, h): (u32, u32), levels: usize) -> String {
+    format!("wrote {} ({format}, {w}x{h}, {levels} level{})", path.display(), if levels == 1 { "" } else { "s" })
 }
 
 /// The outputs of one command, written as one set (see
@@ -467,13 +473,7 @@ pub(crate) fn write_srgb8_ktx2(
     let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
     let mut outputs = Outputs::begin();
     io::write_ktx2_encoded(out, (w, h), format, &refs)?;
-    let count = levels.len();
-    outputs.wrote(format!(
-        "wrote {} (KTX2 {}, {w}x{h}, {count} level{})",
-        out.display(),
-        format.vk_name().trim_start_matches("VK_FORMAT_"),
-        if count == 1 { "" } else { "s" }
-    ));
+    outputs.wrote(wrote_plain(out, &ktx2_label(format), (w, h), levels.len()));
     outputs.finish()
 }
 
