@@ -14,27 +14,45 @@ use std::time::Instant;
 
 use super::{BenchConfig, Table, sig, time_best};
 
+fn hash(x: u32, y: u32, k: u32) -> u32 {
+    let mut h = x.wrapping_mul(0x9E37_79B1) ^ y.wrapping_mul(0x85EB_CA77) ^ k.wrapping_mul(0xC2B2_AE3D);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x2C1B_3C6D);
+    h ^= h >> 12;
+    h
+}
+
+/// A hash as a number in [0, 1).
+fn unit(h: u32) -> f64 {
+    f64::from(h >> 8) / f64::from(1u32 << 24)
+}
+
+/// Bilinear (smoothstep) value noise of cells of `cell` pixels, in [0, 1), stream `k`.
+fn noise(x: u32, y: u32, cell: u32, k: u32) -> f64 {
+    let (cx, cy) = (x / cell, y / cell);
+    let (fx, fy) = (f64::from(x % cell) / f64::from(cell), f64::from(y % cell) / f64::from(cell));
+    let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
+    let v = |i: u32, j: u32| unit(hash(cx + i, cy + j, k));
+    let top = v(0, 0) + sx * (v(1, 0) - v(0, 0));
+    let bottom = v(0, 1) + sx * (v(1, 1) - v(0, 1));
+    top + sy * (bottom - top)
+}
+
+/// Five octaves of [`noise`] (cells of 512 to 2 pixels, amplitudes falling by
+/// 0.55), about [0, 1], stream `k`.
+fn octaves(x: u32, y: u32, k: u32) -> f64 {
+    let mut v = 0.0;
+    let mut amp = 0.5;
+    for (o, cell) in [512u32, 128, 32, 8, 2].into_iter().enumerate() {
+        v += amp * noise(x, y, cell, k * 8 + o as u32);
+        amp *= 0.55;
+    }
+    v / 1.05
+}
+
 /// `n x n` RGBA codes: value noise at five octaves in each channel, grain
 /// of +-12 codes, alpha a smooth field (so that it filters as alpha does).
 fn photo(n: u32) -> Vec<u8> {
-    let hash = |x: u32, y: u32, k: u32| {
-        let mut h = x.wrapping_mul(0x9E37_79B1) ^ y.wrapping_mul(0x85EB_CA77) ^ k.wrapping_mul(0xC2B2_AE3D);
-        h ^= h >> 15;
-        h = h.wrapping_mul(0x2C1B_3C6D);
-        h ^= h >> 12;
-        h
-    };
-    let unit = |h: u32| f64::from(h >> 8) / f64::from(1u32 << 24);
-    // bilinear value noise of cell `cell` pixels
-    let noise = |x: u32, y: u32, cell: u32, k: u32| {
-        let (cx, cy) = (x / cell, y / cell);
-        let (fx, fy) = (f64::from(x % cell) / f64::from(cell), f64::from(y % cell) / f64::from(cell));
-        let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
-        let v = |i: u32, j: u32| unit(hash(cx + i, cy + j, k));
-        let top = v(0, 0) + sx * (v(1, 0) - v(0, 0));
-        let bottom = v(0, 1) + sx * (v(1, 1) - v(0, 1));
-        top + sy * (bottom - top)
-    };
     let mut out = vec![0u8; n as usize * n as usize * 4];
     use rayon::prelude::*;
     out.par_chunks_mut(n as usize * 4).enumerate().for_each(|(y, row)| {
@@ -42,18 +60,68 @@ fn photo(n: u32) -> Vec<u8> {
         for (x, px) in row.chunks_exact_mut(4).enumerate() {
             let x = x as u32;
             for c in 0..4u32 {
-                let mut v = 0.0;
-                let mut amp = 0.5;
-                for (o, cell) in [512u32, 128, 32, 8, 2].into_iter().enumerate() {
-                    v += amp * noise(x, y, cell, c * 8 + o as u32);
-                    amp *= 0.55;
-                }
                 let grain = if c == 3 { 0.0 } else { (unit(hash(x, y, 100 + c)) - 0.5) * 24.0 };
-                px[c as usize] = (v / 1.05 * 255.0 + grain).clamp(0.0, 255.0) as u8;
+                px[c as usize] = (octaves(x, y, c) * 255.0 + grain).clamp(0.0, 255.0) as u8;
             }
         }
     });
     out
+}
+
+/// An `n x n` 16-bit height map as a gray PNG at `path`: terrain-like
+/// octaves of noise over the full range plus grain of +-40 codes (as a
+/// scanned or sculpted height map has), stored big-endian as PNG wants.
+fn write_height_png(path: &Path, n: u32) -> std::io::Result<()> {
+    use rayon::prelude::*;
+    let mut bytes = vec![0u8; n as usize * n as usize * 2];
+    bytes.par_chunks_mut(n as usize * 2).enumerate().for_each(|(y, row)| {
+        let y = y as u32;
+        for (x, px) in row.chunks_exact_mut(2).enumerate() {
+            let x = x as u32;
+            let grain = (unit(hash(x, y, 200)) - 0.5) * 80.0;
+            let v = (octaves(x, y, 9) * 65535.0 + grain).clamp(0.0, 65535.0) as u16;
+            px.copy_from_slice(&v.to_be_bytes());
+        }
+    });
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut enc = png::Encoder::new(file, n, n);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Sixteen);
+    let mut w = enc.write_header().map_err(std::io::Error::other)?;
+    let mut stream = w.stream_writer_with_size(1 << 16).map_err(std::io::Error::other)?;
+    std::io::Write::write_all(&mut stream, &bytes)?;
+    stream.finish().map_err(std::io::Error::other)
+}
+
+/// A `2n x n` lat-long HDR panorama as a half-float EXR at `path`: a sky of
+/// noise over three decades (exp of the octaves), grain, and a sun (a disc
+/// of 0.5 degrees, 20000 times the sky) with its rim partly covering texels.
+fn write_panorama_exr(path: &Path, n: u32) -> texforge::Result<()> {
+    use rayon::prelude::*;
+    let (w, h) = (2 * n, n);
+    let mut data = vec![0.0f32; w as usize * h as usize * 3];
+    let sun = (f64::from(w) * 0.7, f64::from(h) * 0.3);
+    let radius = f64::from(h) / 360.0;
+    data.par_chunks_mut(w as usize * 3).enumerate().for_each(|(y, row)| {
+        let y = y as u32;
+        for (x, px) in row.chunks_exact_mut(3).enumerate() {
+            let x = x as u32;
+            // the sun's share of the texel, by 4 x 4 sub-samples
+            let mut cover = 0.0;
+            for k in 0..16u32 {
+                let (dx, dy) =
+                    (f64::from(x) + (f64::from(k % 4) + 0.5) / 4.0, f64::from(y) + (f64::from(k / 4) + 0.5) / 4.0);
+                cover += f64::from(u8::from((dx - sun.0).hypot(dy - sun.1) < radius)) / 16.0;
+            }
+            for (c, v) in px.iter_mut().enumerate() {
+                let sky = (6.9 * (octaves(x, y, 20 + c as u32) - 0.5)).exp()
+                    * (1.0 + 0.1 * (unit(hash(x, y, 300 + c as u32)) - 0.5));
+                *v = (sky * (1.0 - cover) + 20000.0 * cover) as f32;
+            }
+        }
+    });
+    let image = texforge::Image::from_vec(w, h, 3, data);
+    texforge::io::write(path, &texforge::Texture::single(image), texforge::io::Encoding::Exr { half: true })
 }
 
 /// `tile` (`t x t` RGBA codes) repeated to `n x n` (a multiple of t), every
@@ -226,5 +294,97 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
         "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` (and `convert IN -o OUT.ktx2`) as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set), best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Every job takes the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB, codes in and out).",
         made.join("; ")
     );
-    vec![table]
+    vec![table, other_inputs(cfg, &exe, reps)]
+}
+
+/// One command of [`other_inputs`]: its row's name, input file and label,
+/// the input's decode-only seconds, the arguments before `-o`, the output's
+/// extension, and a target in seconds (else 1.3x the decode, except for PNG output).
+struct Job<'a> {
+    name: &'a str,
+    input: &'a Path,
+    label: &'a str,
+    decode: f64,
+    args: Vec<&'a str>,
+    ext: &'a str,
+    seconds: Option<f64>,
+}
+
+/// The second table: a 16-bit height map through `normal`, an HDR panorama
+/// through `env` and `mip` (the f32 paths).
+fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
+    let mut table = Table::new(
+        "Whole commands (16-bit height map, HDR panorama)",
+        "",
+        &["job", "input", "threads", "wall s", "CPU s", "peak MiB", "decode-only s", "wall / decode", "target"],
+    );
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let n = if cfg.quick { 512 } else { 4096 };
+    let height = dir.path().join(format!("height{n}.png"));
+    write_height_png(&height, n).expect("write the height map");
+    let pano = dir.path().join(format!("panorama{}x{}.exr", n, n / 2));
+    write_panorama_exr(&pano, n / 2).expect("write the panorama");
+    let sizes = [&height, &pano].map(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0) as f64 / 1e6);
+    let decode =
+        |p: &Path| time_best(reps, || texforge::io::read(p, &texforge::io::ReadOptions::default()).expect("decode")).0;
+    let (height_decode, pano_decode) = (decode(&height), decode(&pano));
+    let face = (n / 4).to_string();
+    let (height_label, pano_label) = (format!("{n}² L16"), format!("{}x{} RGB half", n, n / 2));
+    let job = |name, input, label, decode, args, ext, seconds| Job { name, input, label, decode, args, ext, seconds };
+    let jobs = [
+        job("normal -> KTX2 (rgba8)", &*height, &*height_label, height_decode, vec!["normal"], "ktx2", None),
+        job("normal -> PNG (rgb8)", &*height, &*height_label, height_decode, vec!["normal"], "png", None),
+        job(
+            "env latlong -> cube (area) -> KTX2",
+            &*pano,
+            &*pano_label,
+            pano_decode,
+            vec!["env", "--to", "cube", "--size", &face],
+            "ktx2",
+            Some(1.5),
+        ),
+        job("mip, Kaiser chain -> KTX2 (rgba16f)", &*pano, &*pano_label, pano_decode, vec!["mip"], "ktx2", None),
+    ];
+    for Job { name, input, label, decode, args, ext, seconds } in jobs {
+        let output = dir.path().join(format!("out.{ext}"));
+        for threads in [1, cfg.threads] {
+            let r = best(reps, || {
+                let mut cmd = Command::new(exe);
+                cmd.args(["--threads", &threads.to_string(), "-q"])
+                    .arg(args[0])
+                    .arg(input)
+                    .args(&args[1..])
+                    .arg("-o")
+                    .arg(&output);
+                run(&mut cmd)
+            });
+            let ratio = r.wall / decode;
+            let target = match seconds {
+                _ if threads != cfg.threads => "-".to_string(),
+                Some(limit) if !cfg.quick => format!("< {limit} s: {}", if r.wall < limit { "met" } else { "not met" }),
+                Some(_) => "-".to_string(),
+                None if ext == "png" => "- (serial zlib output)".to_string(),
+                None => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
+            };
+            table.row(vec![
+                name.into(),
+                label.into(),
+                threads.to_string(),
+                sig(r.wall, 3),
+                sig(r.cpu, 3),
+                sig(r.peak as f64 / 1048576.0, 3),
+                sig(decode, 3),
+                sig(ratio, 3),
+                target,
+            ]);
+        }
+    }
+    table.note = format!(
+        "As the table above: `texforge --threads T -q normal IN -o OUT` (default Sobel, wrap, rgba8 for KTX2, rgb8 for PNG), `env IN --to cube --size {face} -o OUT.ktx2` (area sampling, rgba16f) and `mip IN -o OUT.ktx2` (Kaiser, rgba16f), best of {reps} by wall time. The inputs are made here: a {n}² 16-bit gray PNG height map (five octaves of value noise over the full range plus grain of +-40 codes; {:.1} MB) and a {}x{} lat-long panorama as a half-float EXR (ZIP; a sky of noise over three decades and a 0.5-degree sun 20000 times brighter, its rim partly covering texels; {:.1} MB). Decode-only: `io::read` of the same file in this process (f32 out, the precision these jobs work in), best of {reps}. The PNG output row is the same job as the KTX2 one with zlib's serial compression of the output added: its ratio is not held to the decode.",
+        sizes[0],
+        n,
+        n / 2,
+        sizes[1]
+    );
+    table
 }

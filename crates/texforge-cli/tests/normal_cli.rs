@@ -283,3 +283,60 @@ fn bench_normal_quick_runs_every_operator() {
         assert!(md.contains(&format!("| {op} |")), "missing {op}");
     }
 }
+
+#[test]
+fn the_8_bit_outputs_are_the_f32_paths_bytes() {
+    use texforge::io::PixelFormat;
+    use texforge::normal::{self, HeightChannel, MipMode, NormalEncoding, NormalParams, Operator};
+    let dir = tmp();
+    let input = dir.path().join("h.png");
+    // 67 x 45: bands of rows that do not divide the height, texel noise over a slope
+    gray_png(&input, 67, 45, 16, |x, y| ((x * 900 + y * 700 + (x * 7919 + y * 104_729) % 5000) % 65536) as u16);
+    let cases: [(&str, NormalEncoding, &[&str]); 6] = [
+        ("ktx2", NormalEncoding::Rgba8, &[]),
+        ("ktx2", NormalEncoding::Rgb8, &["--encoding", "rgb8", "--operator", "sobel5"]),
+        ("ktx2", NormalEncoding::Rg8, &["--encoding", "rg8", "--address", "clamp"]),
+        ("png", NormalEncoding::Rgb8, &["--operator", "multiscale"]),
+        ("png", NormalEncoding::Rg8, &["--encoding", "rg8", "--address", "mirror"]),
+        ("ktx2", NormalEncoding::Rgba8, &["--mips"]),
+    ];
+    for (k, (ext, encoding, extra)) in cases.iter().enumerate() {
+        let out = dir.path().join(format!("n{k}.{ext}"));
+        let mut args = vec!["normal", s(&input), "-o", s(&out), "-q"];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+
+        // the f32 path, written apart from the CLI: normals, their f32 encoding, the writer's quantization
+        let opts = ReadOptions { assume: Some(texforge::image::ColorSpace::Linear), ..ReadOptions::default() };
+        let loaded = io::read(&input, &opts).unwrap();
+        let height = normal::height_channel(loaded.texture.base(), HeightChannel::Luma).unwrap();
+        let has = |flag: &str| extra.iter().position(|a| *a == flag).map(|i| extra[i + 1]);
+        let operator = match has("--operator") {
+            Some("sobel5") => Operator::Sobel5,
+            Some("multiscale") => Operator::Multiscale,
+            _ => Operator::Sobel,
+        };
+        let address = match has("--address") {
+            Some("clamp") => texforge::filter::Address::Clamp,
+            Some("mirror") => texforge::filter::Address::Mirror,
+            _ => texforge::filter::Address::Wrap,
+        };
+        let params = NormalParams { address, ..NormalParams::new(operator) };
+        let texture = if extra.contains(&"--mips") {
+            let levels = normal::normal_mips(&height, &params, MipMode::Average, None).unwrap();
+            Texture::mip(levels.iter().map(|l| normal::encode(&l.normals, *encoding)).collect())
+        } else {
+            Texture::single(normal::encode(&normal::normals(&height, &params), *encoding))
+        };
+        let encoding = match (*ext, encoding) {
+            ("png", _) => Encoding::Png { bits: 8 },
+            (_, NormalEncoding::Rgb8) => Encoding::Ktx2(PixelFormat::R8G8B8_UNORM),
+            (_, NormalEncoding::Rg8) => Encoding::Ktx2(PixelFormat::R8G8_UNORM),
+            _ => Encoding::Ktx2(PixelFormat::R8G8B8A8_UNORM),
+        };
+        let reference = dir.path().join(format!("r{k}.{ext}"));
+        io::write(&reference, &texture, encoding).unwrap();
+        assert!(std::fs::read(&out).unwrap() == std::fs::read(&reference).unwrap(), "{ext} {extra:?}: bytes differ");
+    }
+}

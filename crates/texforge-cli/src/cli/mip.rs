@@ -275,10 +275,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
     }
     let source = loaded.source;
     // the image itself, not a copy: the f32 path holds enough full-size buffers
-    let mut image = match loaded.texture.levels {
-        Levels::Singular(mut images) => images.swap_remove(0),
-        Levels::Mip(mut levels) | Levels::Rip { mut levels, .. } => levels.swap_remove(0).swap_remove(0),
-    };
+    let mut image = loaded.texture.into_base();
     if args.normal_map {
         image.semantic = Semantic::NormalMap;
     } else if args.data {

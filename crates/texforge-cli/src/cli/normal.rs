@@ -197,7 +197,9 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
         return write_height(out, out_format, height, height_range);
     }
 
-    let height = normal::height_channel(image, channel(args.channel)).map_err(|m| Error::invalid(m).at(input))?;
+    // (moved: a gray height map is its own height field)
+    let height = normal::into_height_channel(loaded.texture.into_base(), channel(args.channel))
+        .map_err(|m| Error::invalid(m).at(input))?;
     if let Some((lo, hi)) = height.channel_ranges()[0]
         && (hi as f64 - lo as f64) * 256.0 >= f32::MAX as f64
     {
@@ -222,6 +224,13 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
         };
         let levels = normal::normal_mips(&height, &params, mode, args.toksvig.then_some(args.roughness))
             .map_err(|e| e.at(input))?;
+        let (w, h) = (height.width(), height.height());
+        drop(height);
+        if let Some(codes) = unorm8_levels(&levels, encoding, out_format) {
+            write_codes(outputs, out, out_format, encoding, (w, h), &codes)?;
+            report_slopes(input, &levels[0].normals);
+            return Ok(());
+        }
         let images =
             levels.iter().map(|l| normal::encode_with_alpha(&l.normals, encoding, l.roughness.as_deref())).collect();
         outputs.write(out, &Texture::mip(images), io_encoding(encoding, out_format))?;
@@ -229,7 +238,18 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
         report_slopes(input, &levels[0].normals);
         return Ok(());
     }
+    if out_format != FileFormat::Exr && encoding.bits() == 8 {
+        let (codes, slopes) = normal_codes(&height, &params, encoding);
+        let size = (height.width(), height.height());
+        drop(height);
+        write_codes(outputs, out, out_format, encoding, size, &[codes])?;
+        if let Some(figures) = slopes {
+            report_slope_figures(input, figures);
+        }
+        return Ok(());
+    }
     let normals = normal::normals(&height, &params);
+    drop(height);
     let stored = normal::encode(&normals, encoding);
     outputs.write(out, &Texture::single(stored), io_encoding(encoding, out_format))?;
     outputs.finish()?;
@@ -237,21 +257,94 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The slope angles (degrees from flat) of unit normals: (max, mean).
-fn slope_range(normals: &Image) -> (f64, f64) {
+/// The 8-bit codes of every level, where the encoding is 8-bit unorm with
+/// no roughness channel and the file not EXR.
+fn unorm8_levels(levels: &[normal::NormalLevel], encoding: NormalEncoding, format: FileFormat) -> Option<Vec<Vec<u8>>> {
+    if format == FileFormat::Exr || levels.iter().any(|l| l.roughness.is_some()) {
+        return None;
+    }
+    levels.iter().map(|l| normal::encode_unorm8(&l.normals, encoding)).collect()
+}
+
+/// Levels of 8-bit unorm codes (level 0 first; one for PNG) written as the
+/// f32 path writes the encoded image: the same bytes, without the f32 copy.
+fn write_codes(
+    mut outputs: Outputs,
+    out: &Path,
+    format: FileFormat,
+    encoding: NormalEncoding,
+    size: (u32, u32),
+    levels: &[Vec<u8>],
+) -> Result<(), CliError> {
+    let c = encoding.channels();
+    let label = match io_encoding(encoding, format) {
+        Encoding::Ktx2(pf) => {
+            let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
+            io::write_ktx2_encoded(out, size, pf, &refs)?;
+            super::ktx2_label(pf)
+        }
+        _ => {
+            io::write_png_linear8(out, size, c, &levels[0])?;
+            super::png_label(8, c)
+        }
+    };
+    outputs.wrote(super::wrote_plain(out, &label, size, levels.len()));
+    outputs.finish()
+}
+
+/// The 8-bit codes of the normal map of `height` in `encoding`, made band by
+/// band (no full-size f32 normals: 192 MiB at 4096^2), and the slope figures
+/// of [`report_slopes`] unless `--quiet`.
+fn normal_codes(height: &Image, params: &NormalParams, encoding: NormalEncoding) -> (Vec<u8>, Option<(f64, f64)>) {
+    use rayon::prelude::*;
+    // (a band's normals stay in the core's cache until they are encoded)
+    const ROWS: usize = 8;
+    let (w, h, c) = (height.width() as usize, height.height() as usize, encoding.channels());
+    let slopes = !super::quiet();
+    let mut codes = vec![0u8; w * h * c];
+    let sums: Vec<(f64, f64)> = codes
+        .par_chunks_mut(ROWS * w * c)
+        .enumerate()
+        .map(|(band, out)| {
+            let mut normals = vec![0.0f32; out.len() / c * 3];
+            normal::normals_rows(height, params, band * ROWS, &mut normals);
+            normal::encode_unorm8_into(&normals, encoding, out);
+            if slopes { slope_sums(&normals) } else { (0.0, 0.0) }
+        })
+        .collect();
+    (codes, slopes.then(|| slope_figures(sums, w * h)))
+}
+
+/// The largest slope angle (degrees from flat) of a run of unit normals, and their sum.
+fn slope_sums(normals: &[f32]) -> (f64, f64) {
     let (mut max, mut sum) = (0f64, 0f64);
-    for n in normals.data().chunks_exact(3) {
+    for n in normals.chunks_exact(3) {
         let a = (n[2] as f64).clamp(-1.0, 1.0).acos().to_degrees();
         max = max.max(a);
         sum += a;
     }
-    (max, sum / (normals.texel_count().max(1) as f64))
+    (max, sum)
+}
+
+/// (max, mean) of the slope angles from [`slope_sums`] of runs in order (the
+/// same figures on any thread count) of `count` normals in all.
+fn slope_figures(runs: Vec<(f64, f64)>, count: usize) -> (f64, f64) {
+    let (max, sum) = runs.into_iter().fold((0f64, 0f64), |(m, s), (rm, rs)| (m.max(rm), s + rs));
+    (max, sum / count.max(1) as f64)
 }
 
 /// One line on stderr saying how steep the map came out, so a nearly flat
 /// result (8-bit heights at the default units) shows at once.
 fn report_slopes(input: &Path, normals: &Image) {
-    let (max, mean) = slope_range(normals);
+    use rayon::prelude::*;
+    if super::quiet() {
+        return;
+    }
+    let runs = normals.data().par_chunks(3 << 16).map(slope_sums).collect();
+    report_slope_figures(input, slope_figures(runs, normals.texel_count()));
+}
+
+fn report_slope_figures(input: &Path, (max, mean): (f64, f64)) {
     let hint = if max < 5.0 { " (nearly flat: raise --height-range or lower --texel-size / --size)" } else { "" };
     super::note(format!("{}: slopes up to {max:.2} degrees, mean {mean:.2}{hint}", input.display()));
 }

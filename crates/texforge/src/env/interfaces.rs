@@ -153,9 +153,25 @@ pub(super) struct Interfaces {
     pub(super) row_start: Vec<u32>,
     /// (column, interface), by row, then column
     list: Vec<(u32, Interface)>,
+    /// one bit per texel, set at interfaces, `row_words` words a row: most
+    /// lookups are of plain texels, and a photograph has many interfaces a
+    /// row, which a binary search alone pays for on every piece
+    mask: Vec<u64>,
+    row_words: usize,
 }
 
 impl Interfaces {
+    fn new(w: usize, row_start: Vec<u32>, list: Vec<(u32, Interface)>) -> Interfaces {
+        let row_words = w.div_ceil(64);
+        let mut mask = vec![0u64; row_words * (row_start.len() - 1)];
+        for (y, span) in row_start.windows(2).enumerate() {
+            for &(x, _) in &list[span[0] as usize..span[1] as usize] {
+                mask[y * row_words + x as usize / 64] |= 1 << (x % 64);
+            }
+        }
+        Interfaces { row_start, list, mask, row_words }
+    }
+
     /// The interface texels of a panorama, away from its pole rows
     /// (longitude wraps).
     pub(super) fn panorama(image: &Image) -> Interfaces {
@@ -186,7 +202,7 @@ impl Interfaces {
             },
             |y, _, (_, v)| sin_weight(&rows, h as u32, y as f32 + v, y as i32).0,
         );
-        Interfaces { row_start, list }
+        Interfaces::new(w, row_start, list)
     }
 
     /// The interface texels of a cube (rows face by face), with the
@@ -212,12 +228,15 @@ impl Interfaces {
             },
             |row, x, (u, v)| face_weight(n as u32, x as f32 + u, (row % n) as f32 + v).0,
         );
-        Interfaces { row_start, list }
+        Interfaces::new(n, row_start, list)
     }
 
     /// The interface of row `y`, column `x`, if that texel is one.
     #[inline]
     pub(super) fn get(&self, x: usize, y: usize) -> Option<&Interface> {
+        if self.mask[y * self.row_words + x / 64] & (1 << (x % 64)) == 0 {
+            return None;
+        }
         let (a, b) = (self.row_start[y] as usize, self.row_start[y + 1] as usize);
         if a == b {
             return None;

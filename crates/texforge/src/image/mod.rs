@@ -172,19 +172,32 @@ impl Image {
     /// Per channel (min, max) over finite values; None where a channel has none.
     #[must_use]
     pub fn channel_ranges(&self) -> Vec<Option<(f32, f32)>> {
+        use rayon::prelude::*;
         let c = self.channels as usize;
-        let mut ranges = vec![None::<(f32, f32)>; c];
-        for px in self.data.chunks_exact(c) {
-            for (r, &v) in ranges.iter_mut().zip(px) {
-                if v.is_finite() {
-                    *r = Some(match *r {
-                        None => (v, v),
-                        Some((lo, hi)) => (lo.min(v), hi.max(v)),
-                    });
+        let run = |texels: &[f32]| {
+            let (mut lo, mut hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
+            for px in texels.chunks_exact(c) {
+                for (k, &v) in px.iter().enumerate() {
+                    if v.is_finite() {
+                        lo[k] = lo[k].min(v);
+                        hi[k] = hi[k].max(v);
+                    }
                 }
             }
-        }
-        ranges
+            (lo, hi)
+        };
+        // runs of a fixed size, joined in order: the same result on any thread count
+        let (lo, hi) = self.data.par_chunks(c << 16).map(run).collect::<Vec<_>>().into_iter().fold(
+            ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]),
+            |(mut lo, mut hi), (l, h)| {
+                for k in 0..4 {
+                    lo[k] = lo[k].min(l[k]);
+                    hi[k] = hi[k].max(h[k]);
+                }
+                (lo, hi)
+            },
+        );
+        (0..c).map(|k| (lo[k] <= hi[k]).then_some((lo[k], hi[k]))).collect()
     }
 }
 

@@ -36,7 +36,9 @@ fn quantize(v: f64, max: f64) -> f64 {
     } else if v >= 1.0 {
         max
     } else {
-        (v * max + 0.5).floor()
+        // v * max + 0.5 is positive here, so truncation is the floor (and
+        // takes no libm call: the x86-64 baseline has no rounding instruction)
+        ((v * max + 0.5) as u64) as f64
     }
 }
 
@@ -171,19 +173,48 @@ pub fn encode_u16(l: f32) -> u16 {
 #[inline]
 #[must_use]
 pub fn unorm_u8(v: f32) -> u8 {
-    quantize(v as f64, 255.0) as u8
+    unorm(v, 255.0) as u8
+}
+
+/// quantize's result without its branches, so that loops of it compile to
+/// vector code (tested against quantize): v * max + 0.5 clamped to [0, max]
+/// (NaN to 0), then truncated, which is the floor of a positive value.
+#[inline(always)]
+fn unorm(v: f32, max: f64) -> i32 {
+    let t = v as f64 * max + 0.5;
+    let t = if t > 0.0 { t } else { 0.0 };
+    let t = if t < max { t } else { max };
+    // SAFETY: t is in [0, 65535], which i32 holds (the cast takes no saturation steps, which stop vectorizing)
+    unsafe { t.to_int_unchecked::<i32>() }
 }
 
 /// Linear value -> 16-bit unorm code, round to nearest, clamped.
 #[inline]
 #[must_use]
 pub fn unorm_u16(v: f32) -> u16 {
-    quantize(v as f64, 65535.0) as u16
+    unorm(v, 65535.0) as u16
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unorm_codes_are_the_branchy_quantizer() {
+        // specials, every 4099th f32 bit pattern up to 1.1, and 64 ulps around each rounding boundary
+        let mut values = vec![f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0, f32::MIN_POSITIVE, 1.0, -1.0, 2.0];
+        values.extend((0..=1.1f32.to_bits()).step_by(4099).map(f32::from_bits));
+        let near = |b: f64| (-64..=64).map(move |d: i32| f32::from_bits(((b as f32).to_bits() as i32 + d) as u32));
+        let mut v8 = values.clone();
+        v8.extend((0..256).flat_map(|k| near((k as f64 + 0.5) / 255.0)));
+        for v in v8 {
+            assert_eq!(unorm_u8(v), quantize(v as f64, 255.0) as u8, "{v:e}");
+        }
+        values.extend((0..65536).step_by(7).flat_map(|k| near((k as f64 + 0.5) / 65535.0)));
+        for v in values {
+            assert_eq!(unorm_u16(v), quantize(v as f64, 65535.0) as u16, "{v:e}");
+        }
+    }
 
     #[test]
     fn curve_is_continuous_at_the_breakpoint() {

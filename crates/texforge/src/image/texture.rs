@@ -103,6 +103,15 @@ impl Texture {
         &self.levels.base()[0]
     }
 
+    /// The first image of the largest level, moved out (the rest dropped).
+    #[must_use]
+    pub fn into_base(self) -> Image {
+        match self.levels {
+            Levels::Singular(mut images) => images.swap_remove(0),
+            Levels::Mip(mut levels) | Levels::Rip { mut levels, .. } => levels.swap_remove(0).swap_remove(0),
+        }
+    }
+
     /// Every image, level by level.
     pub fn images(&self) -> impl Iterator<Item = &Image> {
         self.levels.as_slice().iter().flatten()

@@ -22,6 +22,7 @@
 use std::io::Cursor;
 
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
+use rayon::prelude::*;
 
 use super::{FileFormat, Loaded, ReadOptions, SourceInfo, Srgb8};
 use crate::error::{Error, Limit, Result};
@@ -269,11 +270,33 @@ pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
             _ => code as f32 / max,
         }
     };
-    let data: Vec<f32> = if bits == 16 {
-        buf.chunks_exact(2).enumerate().map(|(i, c)| decode(i, u16::from_be_bytes([c[0], c[1]]))).collect()
-    } else {
-        buf.iter().enumerate().map(|(i, &c)| decode(i, c as u16)).collect()
-    };
+    // runs of whole texels in parallel (i counts samples within a run, which starts on a texel)
+    let linear = !matches!(transfer, Transfer::Srgb | Transfer::Gamma(_));
+    let run = channels << 14;
+    let bytes = usize::from(bits / 8);
+    let mut data = vec![0.0f32; buf.len() / bytes];
+    data.par_chunks_mut(run).zip(buf.par_chunks(run * bytes)).for_each(|(out, codes)| {
+        if linear {
+            // (the common case of data maps, as one loop the compiler can widen)
+            if bits == 16 {
+                for (o, c) in out.iter_mut().zip(codes.chunks_exact(2)) {
+                    *o = f32::from(u16::from_be_bytes([c[0], c[1]])) / max;
+                }
+            } else {
+                for (o, &c) in out.iter_mut().zip(codes) {
+                    *o = f32::from(c) / max;
+                }
+            }
+        } else if bits == 16 {
+            for (i, (o, c)) in out.iter_mut().zip(codes.chunks_exact(2)).enumerate() {
+                *o = decode(i, u16::from_be_bytes([c[0], c[1]]));
+            }
+        } else {
+            for (i, (o, &c)) in out.iter_mut().zip(codes).enumerate() {
+                *o = decode(i, u16::from(c));
+            }
+        }
+    });
     let mut image = Image::from_vec(w, h, channels as u8, data);
     image.color_space = color_space;
     image.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
@@ -404,10 +427,11 @@ pub(super) fn encode_png(texture: &Texture, bits: u8) -> Result<Vec<u8>> {
     png_file(w, h, c, depth, srgb_curve, &raw)
 }
 
-/// 8-bit sRGB codes (colour by the sRGB curve, the last of 2 or 4 channels
-/// linear alpha) as the PNG [`encode_png`] writes of the same image.
-pub(super) fn encode_png_srgb8(w: u32, h: u32, channels: usize, codes: &[u8]) -> Result<Vec<u8>> {
-    png_file(w, h, channels, png::BitDepth::Eight, true, codes)
+/// 8-bit codes as the PNG [`encode_png`] writes of the same image: sRGB
+/// codes (`srgb`: colour by the sRGB curve, the last of 2 or 4 channels
+/// linear alpha) or linear unorm ones.
+pub(super) fn encode_png8(w: u32, h: u32, channels: usize, srgb: bool, codes: &[u8]) -> Result<Vec<u8>> {
+    png_file(w, h, channels, png::BitDepth::Eight, srgb, codes)
 }
 
 /// The PNG file of `raw` samples: colour type by the channel count, the sRGB

@@ -24,7 +24,8 @@ pub use ktx2::{
 };
 pub use reader::{Reader, read, read_bytes, read_keeping_srgb8};
 pub use writer::{
-    encode, write, write_ktx2_encoded, write_png_srgb8, write_to, write_to_with_metadata, write_with_metadata,
+    encode, write, write_ktx2_encoded, write_png_linear8, write_png_srgb8, write_to, write_to_with_metadata,
+    write_with_metadata,
 };
 
 use std::path::Path;

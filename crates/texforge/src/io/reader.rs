@@ -90,7 +90,10 @@ fn decode(bytes: &[u8], format: Option<FileFormat>, opts: &ReadOptions) -> Resul
         FileFormat::Exr => exr::read(bytes, opts)?,
         FileFormat::Ktx2 => ktx2::read(bytes, opts)?,
     };
-    apply_nonfinite(&mut loaded.texture, opts.nonfinite)?;
+    // (integer samples decode to finite values: nothing to check)
+    if loaded.source.float {
+        apply_nonfinite(&mut loaded.texture, opts.nonfinite)?;
+    }
     Ok(loaded)
 }
 
@@ -128,7 +131,9 @@ pub fn read_keeping_srgb8(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<
     match common::decode_png(file, opts, true).at(path)? {
         common::Png::Codes(codes) => Ok(Decoded::Srgb8(codes)),
         common::Png::Image(mut loaded) => {
-            apply_nonfinite(&mut loaded.texture, opts.nonfinite).at(path)?;
+            if loaded.source.float {
+                apply_nonfinite(&mut loaded.texture, opts.nonfinite).at(path)?;
+            }
             Ok(Decoded::Texture(loaded))
         }
     }

@@ -127,15 +127,30 @@ pub fn write_ktx2_encoded(path: &Path, size: (u32, u32), format: PixelFormat, le
 /// # Errors
 /// [`Error::InvalidInput`] when `codes` is not `w x h x channels` bytes;
 /// errors of the encoder and the file system. All are about `path`.
-pub fn write_png_srgb8(path: &Path, (w, h): (u32, u32), channels: usize, codes: &[u8]) -> Result<()> {
+pub fn write_png_srgb8(path: &Path, size: (u32, u32), channels: usize, codes: &[u8]) -> Result<()> {
+    write_png8(path, size, channels, true, codes)
+}
+
+/// An image of 8-bit linear unorm codes (`channels` 1-4, row by row; data
+/// such as a normal map) as an 8-bit PNG at `path`: the same bytes as
+/// [`write`](fn@write) of the image of `code / 255` (linear colour space)
+/// with `Encoding::Png { bits: 8 }`.
+///
+/// # Errors
+/// As [`write_png_srgb8`].
+pub fn write_png_linear8(path: &Path, size: (u32, u32), channels: usize, codes: &[u8]) -> Result<()> {
+    write_png8(path, size, channels, false, codes)
+}
+
+fn write_png8(path: &Path, (w, h): (u32, u32), channels: usize, srgb: bool, codes: &[u8]) -> Result<()> {
     if !(1..=4).contains(&channels) || codes.len() as u64 != u64::from(w) * u64::from(h) * channels as u64 {
         return Err(
             Error::invalid(format!("{} bytes are not {w}x{h} texels of {channels} channels", codes.len())).at(path)
         );
     }
     if FileFormat::from_path(path)? != FileFormat::Png {
-        return Err(Error::unsupported("write_png_srgb8 writes .png files").at(path));
+        return Err(Error::unsupported("the 8-bit PNG writer writes .png files").at(path));
     }
-    let bytes = common::encode_png_srgb8(w, h, channels, codes).at(path)?;
+    let bytes = common::encode_png8(w, h, channels, srgb, codes).at(path)?;
     atomic::write_bytes(path, &bytes)
 }

@@ -19,7 +19,7 @@ mod integrate;
 /// The scalar f64 reference of [`normals`] (every tap through the address
 /// mode): a real API item, the exact slow path to check fast output against.
 pub use gradient::normals_reference;
-pub use gradient::{normals, normals_into};
+pub use gradient::{normals, normals_into, normals_rows};
 pub use integrate::{CgReport, Solver, to_height};
 
 use crate::filter::Address;
@@ -205,6 +205,22 @@ pub enum HeightChannel {
 ///
 /// # Errors
 /// A message when the image has no such channel (alpha of an image without alpha).
+pub fn into_height_channel(image: Image, channel: HeightChannel) -> Result<Image, String> {
+    if image.channels() != 1 || channel == HeightChannel::A {
+        return height_channel(&image, channel);
+    }
+    // (every channel choice of a gray image is its one channel)
+    let mut out = image;
+    out.color_space = ColorSpace::Linear;
+    out.semantic = Semantic::Height;
+    out.alpha = AlphaMode::None;
+    Ok(out)
+}
+
+/// The height field (one channel, linear) of `image`: see [`into_height_channel`].
+///
+/// # Errors
+/// As [`into_height_channel`].
 pub fn height_channel(image: &Image, channel: HeightChannel) -> Result<Image, String> {
     let c = image.channels();
     // index of the channel in the texel, or None for luma
@@ -325,6 +341,54 @@ pub fn encode(normals: &Image, encoding: NormalEncoding) -> Image {
     // the image semantic means n * 0.5 + 0.5; signed float vectors are plain data
     out.semantic = if unorm { Semantic::NormalMap } else { Semantic::Data };
     out
+}
+
+/// Unit normals (3 channels) as the 8-bit codes that [`encode`] and an 8-bit
+/// unorm writer give together (n * 0.5 + 0.5 rounded to nearest, alpha 255),
+/// texel by texel, without the f32 image between them (a 4096^2 RGBA one is
+/// 256 MiB); rows in parallel. None for encodings that are not 8-bit unorm
+/// (rgb8, rgba8, rg8).
+#[must_use]
+pub fn encode_unorm8(normals: &Image, encoding: NormalEncoding) -> Option<Vec<u8>> {
+    use rayon::prelude::*;
+    assert_eq!(normals.channels(), 3, "normals are 3-channel images");
+    let c = match encoding {
+        NormalEncoding::Rgb8 | NormalEncoding::Rgba8 | NormalEncoding::Rg8 => encoding.channels(),
+        _ => return None,
+    };
+    let w = (normals.width() as usize).max(1);
+    let mut out = vec![0u8; normals.texel_count() * c];
+    out.par_chunks_mut(w * c).zip(normals.data().par_chunks(w * 3)).for_each(|(row, n)| {
+        encode_unorm8_into(n, encoding, row);
+    });
+    Some(out)
+}
+
+/// [`encode_unorm8`] of a run of texels: unit normals (3 values each) into
+/// `out` (2-4 codes each, as `encoding` has channels; nothing for an
+/// encoding that is not 8-bit unorm).
+pub fn encode_unorm8_into(normals: &[f32], encoding: NormalEncoding, out: &mut [u8]) {
+    // (written as whole texels of lanes, so that they compile to vector code;
+    // alpha is the code of 1.0: 255)
+    let code = |x: f32| crate::image::srgb::unorm_u8(x * 0.5 + 0.5);
+    match encoding {
+        NormalEncoding::Rg8 => {
+            for (o, n) in out.chunks_exact_mut(2).zip(normals.chunks_exact(3)) {
+                o.copy_from_slice(&[n[0], n[1]].map(code));
+            }
+        }
+        NormalEncoding::Rgb8 => {
+            for (o, &n) in out.iter_mut().zip(normals) {
+                *o = code(n);
+            }
+        }
+        NormalEncoding::Rgba8 => {
+            for (o, n) in out.chunks_exact_mut(4).zip(normals.chunks_exact(3)) {
+                o.copy_from_slice(&[n[0], n[1], n[2], 1.0].map(code));
+            }
+        }
+        _ => {}
+    }
 }
 
 /// A stored normal map (2-4 channels) back to unit normals in the +Y-up

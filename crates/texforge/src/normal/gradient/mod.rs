@@ -270,6 +270,28 @@ pub fn normals_into(height: &Image, p: &NormalParams, out: &mut Image) {
     });
 }
 
+/// Rows `y0..` of [`normals`] (as many as `out` holds: a multiple of
+/// 3 x width values), the same bits as those rows of the whole image: a
+/// caller that consumes the normals band by band (encoding them) needs no
+/// full-size f32 image.
+pub fn normals_rows(height: &Image, p: &NormalParams, y0: usize, out: &mut [f32]) {
+    assert_eq!(height.channels(), 1, "height fields have one channel");
+    let w = height.width() as usize;
+    assert!(
+        out.len().is_multiple_of(3 * w) && y0 + out.len() / (3 * w) <= height.height() as usize,
+        "rows of the image"
+    );
+    let (pairs, norm) = stencil(p.operator);
+    let fin = Finish::new(p, norm);
+    #[cfg(target_arch = "x86_64")]
+    if p.cpu.avx2() {
+        // SAFETY: `avx2()` says the CPU has AVX2
+        unsafe { avx2::band(height, p, &pairs, &fin, y0, out) };
+        return;
+    }
+    band(height, p, &pairs, &fin, y0, out, false)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
