@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::cube::BorderedCube;
 use super::polygon::Poly;
-use super::remap::{face_weight, row_weights, sin_weight};
+use super::remap::{face_weight, row_angle, row_weights, sin_weight};
 use crate::image::Image;
 
 /// An interface texel: the two levels of each channel, split by the line
@@ -47,6 +47,7 @@ fn find_interfaces<'a>(
         .into_par_iter()
         .map(|y| {
             let mut found = vec![];
+            let mut cut = UnitCut::new();
             if !has_neighbours(y) {
                 return found;
             }
@@ -119,14 +120,19 @@ fn find_interfaces<'a>(
                     let (mut a, mut b) = (nx.min(0.0) + ny.min(0.0), nx.max(0.0) + ny.max(0.0));
                     for _ in 0..40 {
                         let m = 0.5 * (a + b);
-                        if cut_weight(nx, ny, m, &wt) > frac {
+                        let at_end = m == a || m == b;
+                        if cut.weight(nx, ny, m, &wt) > frac {
                             a = m;
                         } else {
                             b = m;
                         }
+                        // a and b are neighbouring floats (or equal): no later step changes them
+                        if at_end {
+                            break;
+                        }
                     }
                     // the high level that keeps the texel's (weighted) mean with the cut's actual share
-                    let share = cut_weight(nx, ny, 0.5 * (a + b), &wt);
+                    let share = cut.weight(nx, ny, 0.5 * (a + b), &wt);
                     it.k[q] = 0.5 * (a + b);
                     it.lo[q] = l;
                     it.hi[q] = if share > 0.0 { l + (v - l) * whole / share } else { v };
@@ -176,7 +182,7 @@ impl Interfaces {
     /// (longitude wraps).
     pub(super) fn panorama(image: &Image) -> Interfaces {
         let (w, h, c) = (image.width() as usize, image.height() as usize, image.channels());
-        let rows = row_weights(h as u32);
+        let (rows, k) = (row_weights(h as u32), row_angle(h as u32));
         let src = image.data();
         let (row_start, list) = find_interfaces(
             h,
@@ -200,7 +206,7 @@ impl Interfaces {
                 let y = (y as isize + dy) as usize;
                 &src[y * w * c..(y + 1) * w * c]
             },
-            |y, _, (_, v)| sin_weight(&rows, h as u32, y as f32 + v, y as i32).0,
+            |y, _, (_, v)| sin_weight(&rows, k, y as f32 + v, y as i32).0,
         );
         Interfaces::new(w, row_start, list)
     }
@@ -246,18 +252,36 @@ impl Interfaces {
     }
 }
 
-/// The part of the unit square where nx x + ny y >= k, weighted by the area
-/// element as the integrator weighs a piece: its area times `weight` at its
-/// centroid.
+/// [`UnitCut::weight`] of a fresh square.
+#[cfg(test)]
 fn cut_weight(nx: f32, ny: f32, k: f32, weight: &impl Fn(f32, f32) -> f32) -> f32 {
-    let mut sq = Poly::empty();
-    for q in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
-        sq.push(q);
+    UnitCut::new().weight(nx, ny, k, weight)
+}
+
+/// The unit square and room for its cut, made once for the many cuts of a
+/// bisection (a polygon is a few hundred bytes to fill).
+struct UnitCut {
+    square: Poly,
+    cut: Poly,
+}
+
+impl UnitCut {
+    fn new() -> UnitCut {
+        let mut square = Poly::empty();
+        for q in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+            square.push(q);
+        }
+        UnitCut { square, cut: Poly::empty() }
     }
-    let mut cut = Poly::empty();
-    sq.clip_into(nx, ny, k, &mut cut);
-    let m = cut.moments::<false>((0.0, 0.0));
-    if m.area > 0.0 { m.area * weight(m.cx, m.cy) } else { 0.0 }
+
+    /// The part of the unit square where nx x + ny y >= k, weighted by the
+    /// area element as the integrator weighs a piece: its area times
+    /// `weight` at its centroid.
+    fn weight(&mut self, nx: f32, ny: f32, k: f32, weight: &impl Fn(f32, f32) -> f32) -> f32 {
+        self.square.clip_into(nx, ny, k, &mut self.cut);
+        let m = self.cut.moments::<false>((0.0, 0.0));
+        if m.area > 0.0 { m.area * weight(m.cx, m.cy) } else { 0.0 }
+    }
 }
 
 /// The fraction of an interface texel's neighbours that must lie near its
@@ -268,6 +292,7 @@ const TWO_LEVEL_NEIGHBOURS: usize = 6;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::env::remap::row_angle;
 
     #[test]
     fn an_interface_texel_keeps_its_mean_and_finds_a_straight_edge() {
@@ -294,7 +319,7 @@ mod tests {
                 seen += 1;
                 let v = img.texel(x, y)[0];
                 // the whole texel: low over the rest, high over the cut, weighted as the integrator weighs them
-                let wt = |_u: f32, t: f32| sin_weight(&rows, h, y as f32 + t, y as i32).0;
+                let wt = |_u: f32, t: f32| sin_weight(&rows, row_angle(h), y as f32 + t, y as i32).0;
                 let share = cut_weight(it.nx, it.ny, it.k[0], &wt) / wt(0.5, 0.5);
                 let mean = it.lo[0] + (it.hi[0] - it.lo[0]) * share;
                 assert!((mean - v).abs() < 1e-4 * v, "({x}, {y}): {mean} vs {v}");

@@ -45,12 +45,17 @@ pub(super) fn row_weights(h: u32) -> Vec<(f32, f32)> {
     (0..h).map(|j| (std::f32::consts::PI * (j as f32 + 0.5) / h as f32).sin_cos()).collect()
 }
 
+/// The angle a panorama's row spans, pi / h.
+pub(super) fn row_angle(h: u32) -> f32 {
+    std::f32::consts::PI / h as f32
+}
+
 /// A panorama's area element sin(pi y / h), to second order about the middle
-/// of row j (which holds y), and its derivative.
+/// of row j (which holds y), and its derivative; `k` is the row angle
+/// ([`row_angle`]), computed once by the caller.
 #[inline]
-pub(super) fn sin_weight(rows: &[(f32, f32)], h: u32, y: f32, j: i32) -> (f32, f32) {
+pub(super) fn sin_weight(rows: &[(f32, f32)], k: f32, y: f32, j: i32) -> (f32, f32) {
     let (s0, c0) = rows[j as usize];
-    let k = std::f32::consts::PI / h as f32;
     let t = k * (y - j as f32 - 0.5);
     (s0 * (1.0 - 0.5 * t * t) + c0 * t, k * (c0 - s0 * t))
 }
@@ -179,6 +184,8 @@ pub struct Remap<'a> {
     interfaces: &'a Interfaces,
     /// per row: sin and cos of pi (y + 1/2) / h
     rows: Vec<(f32, f32)>,
+    /// pi / h
+    row_angle: f32,
 }
 
 impl Grid for Remap<'_> {
@@ -191,7 +198,7 @@ impl Grid for Remap<'_> {
     /// sin(pi y / h), to second order about the middle of y's row.
     #[inline]
     fn weight(&self, _x: f32, y: f32, j: i32) -> (f32, f32, f32) {
-        let (w, dy) = sin_weight(&self.rows, self.h, y, j);
+        let (w, dy) = sin_weight(&self.rows, self.row_angle, y, j);
         (w, 0.0, dy)
     }
 
@@ -226,7 +233,7 @@ impl<'a> Remap<'a> {
             return None;
         }
         let rows = row_weights(h);
-        Some(Remap { lin, projection, w, h, interfaces, rows })
+        Some(Remap { lin, projection, w, h, interfaces, rows, row_angle: row_angle(h) })
     }
 
     /// The position of direction `d` in the source's texel coordinates.
