@@ -335,6 +335,15 @@ fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
         job("normal -> KTX2 (rgba8)", &*height, &*height_label, height_decode, vec!["normal"], "ktx2", None),
         job("normal -> PNG (rgb8)", &*height, &*height_label, height_decode, vec!["normal"], "png", None),
         job(
+            "normal -> PNG (rgb8), --png-compression fast",
+            &*height,
+            &*height_label,
+            height_decode,
+            vec!["normal", "--png-compression", "fast"],
+            "png",
+            None,
+        ),
+        job(
             "env latlong -> cube (area) -> KTX2",
             &*pano,
             &*pano_label,
@@ -363,7 +372,7 @@ fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
                 _ if threads != cfg.threads => "-".to_string(),
                 Some(limit) if !cfg.quick => format!("< {limit} s: {}", if r.wall < limit { "met" } else { "not met" }),
                 Some(_) => "-".to_string(),
-                None if ext == "png" => "- (serial zlib output)".to_string(),
+                None if ext == "png" && !args.contains(&"fast") => "- (zlib's default level, serial)".to_string(),
                 None => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
             };
             table.row(vec![
@@ -380,7 +389,7 @@ fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
         }
     }
     table.note = format!(
-        "As the table above: `texforge --threads T -q normal IN -o OUT` (default Sobel, wrap, rgba8 for KTX2, rgb8 for PNG), `env IN --to cube --size {face} -o OUT.ktx2` (area sampling, rgba16f) and `mip IN -o OUT.ktx2` (Kaiser, rgba16f), best of {reps} by wall time. The inputs are made here: a {n}² 16-bit gray PNG height map (five octaves of value noise over the full range plus grain of +-40 codes; {:.1} MB) and a {}x{} lat-long panorama as a half-float EXR (ZIP; a sky of noise over three decades and a 0.5-degree sun 20000 times brighter, its rim partly covering texels; {:.1} MB). Decode-only: `io::read` of the same file in this process (f32 out, the precision these jobs work in), best of {reps}. The PNG output row is the same job as the KTX2 one with zlib's serial compression of the output added: its ratio is not held to the decode.",
+        "As the table above: `texforge --threads T -q normal IN -o OUT` (default Sobel, wrap, rgba8 for KTX2, rgb8 for PNG), `env IN --to cube --size {face} -o OUT.ktx2` (area sampling, rgba16f) and `mip IN -o OUT.ktx2` (Kaiser, rgba16f), best of {reps} by wall time. The inputs are made here: a {n}² 16-bit gray PNG height map (five octaves of value noise over the full range plus grain of +-40 codes; {:.1} MB) and a {}x{} lat-long panorama as a half-float EXR (ZIP; a sky of noise over three decades and a 0.5-degree sun 20000 times brighter, its rim partly covering texels; {:.1} MB). Decode-only: `io::read` of the same file in this process (f32 out, the precision these jobs work in), best of {reps}. The PNG output rows are the same job as the KTX2 one with the output's compression added: at the default `--png-compression balanced` (zlib's default level, serial; not held to the decode) and at `fast` (the same pixels in a file 10-20% larger).",
         sizes[0],
         n,
         n / 2,

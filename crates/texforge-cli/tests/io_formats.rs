@@ -443,3 +443,40 @@ fn a_png_claiming_a_huge_side_names_the_limit() {
     assert_fails(&["info", p.to_str().unwrap()], 1, "wide.png", "the limit of 32768 texels per side");
     assert_fails(&["info", p.to_str().unwrap()], 1, "wide.png", "--max-side");
 }
+
+#[test]
+fn png_compression_changes_the_file_not_the_pixels() {
+    let dir = tempfile::tempdir().unwrap();
+    // grain over gradients: something each level compresses differently
+    let img = Image::from_fn(96, 64, 4, |x, y, c| {
+        let grain = ((x * 7919 + y * 104_729 + c as u32 * 31) % 97) as f32 / 97.0;
+        0.6 * (x as f32 / 96.0) + 0.3 * (y as f32 / 64.0) * grain + 0.1 * grain
+    });
+    let d = dir.path();
+    let input = d.join("in.exr");
+    io::write(&input, &Texture::single(img), Encoding::Exr { half: false }).unwrap();
+    let mut files = vec![];
+    for level in ["fast", "balanced", "high"] {
+        let out = d.join(format!("{level}.png"));
+        ok(&[
+            "--png-compression",
+            level,
+            "convert",
+            &arg(d, "in.exr"),
+            "-o",
+            &arg(d, &format!("{level}.png")),
+            "--format",
+            "16",
+        ]);
+        files.push((std::fs::read(&out).unwrap(), io::read(&out, &ReadOptions::default()).unwrap()));
+    }
+    // the default is balanced
+    let default = d.join("default.png");
+    ok(&["convert", &arg(d, "in.exr"), "-o", &arg(d, "default.png"), "--format", "16"]);
+    assert!(std::fs::read(&default).unwrap() == files[1].0, "the default is balanced");
+    for (bytes, loaded) in &files[1..] {
+        assert!(loaded.texture.base() == files[0].1.texture.base(), "the same pixels at every level");
+        assert!(*bytes != files[0].0, "fast writes another stream than balanced and high");
+    }
+    assert!(files[0].0.len() > files[2].0.len(), "fast {} bytes, high {}", files[0].0.len(), files[2].0.len());
+}

@@ -32,8 +32,19 @@ pub struct Cli {
     #[arg(long, short, global = true)]
     pub quiet: bool,
 
+    /// How PNG outputs are compressed (the same pixels either way): fast is about 20x faster with files 10-20% larger than balanced; high is about 3x slower than balanced for files a few per cent smaller.
+    #[arg(long, global = true, value_enum, default_value_t = PngCompressionArg::Balanced)]
+    pub png_compression: PngCompressionArg,
+
     #[command(subcommand)]
     pub command: Command,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PngCompressionArg {
+    Fast,
+    Balanced,
+    High,
 }
 
 #[derive(Debug, Subcommand)]
@@ -268,6 +279,11 @@ impl Outputs {
 impl Cli {
     pub fn run(self) -> Result<(), CliError> {
         QUIET.store(self.quiet, Ordering::Relaxed);
+        io::set_png_compression(match self.png_compression {
+            PngCompressionArg::Fast => io::PngCompression::Fast,
+            PngCompressionArg::Balanced => io::PngCompression::Balanced,
+            PngCompressionArg::High => io::PngCompression::High,
+        });
         if let Some(n) = self.threads {
             if n == 0 {
                 return Err(CliError::Usage("--threads must be at least 1".into()));

@@ -446,6 +446,11 @@ fn png_file(w: u32, h: u32, c: usize, depth: png::BitDepth, srgb_curve: bool, ra
         _ => png::ColorType::Rgba,
     });
     encoder.set_depth(depth);
+    encoder.set_compression(match super::png_compression() {
+        super::PngCompression::Fast => png::Compression::Fast,
+        super::PngCompression::Balanced => png::Compression::Balanced,
+        super::PngCompression::High => png::Compression::High,
+    });
     if srgb_curve {
         encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
     } else {

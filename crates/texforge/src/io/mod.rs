@@ -287,6 +287,40 @@ pub enum PixelFormat {
     E5B9G9R9_UFLOAT_PACK32,
 }
 
+/// How hard the PNG writer compresses: the same pixels at every level, in
+/// files of different sizes written at different speeds. Measured on a
+/// 4096² photograph-like RGBA image and a 4096² normal map (AMD EPYC, one
+/// thread): `Fast` 0.19 s / 0.09 s for 0.65 / 0.35 bytes a pixel,
+/// `Balanced` 3.3 s / 2.2 s for 0.59 / 0.29, `High` 9.8 s / 7.3 s for 0.57 / 0.28.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PngCompression {
+    /// fdeflate's PNG-tuned encoder: about 20x faster than `Balanced`, files 10-20% larger.
+    Fast,
+    /// zlib's default trade-off (miniz_oxide): the files texforge has always written.
+    #[default]
+    Balanced,
+    /// Slow, a few per cent smaller than `Balanced`.
+    High,
+}
+
+static PNG_COMPRESSION: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(1);
+
+/// Set how every PNG this process writes from now on is compressed (a
+/// process-wide choice, as a command line makes it once; `Balanced` unless set).
+pub fn set_png_compression(c: PngCompression) {
+    PNG_COMPRESSION.store(c as u8, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The compression [`set_png_compression`] chose.
+#[must_use]
+pub fn png_compression() -> PngCompression {
+    match PNG_COMPRESSION.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => PngCompression::Fast,
+        2 => PngCompression::High,
+        _ => PngCompression::Balanced,
+    }
+}
+
 /// How to encode the output file's samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Encoding {
