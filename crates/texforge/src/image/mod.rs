@@ -206,6 +206,24 @@ mod tests {
     use super::*;
 
     #[test]
+    fn rows_convert_as_the_whole_image_does() {
+        for c in 1..=4u8 {
+            for semantic in [Semantic::Color, Semantic::Data] {
+                let mut img = Image::from_fn(5, 3, c, |x, y, k| (x * 10 + y * 100) as f32 + k as f32 * 0.25);
+                img.semantic = semantic;
+                for n in 1..=4 {
+                    let whole = img.to_channels(n);
+                    let mut row = vec![f32::NAN; 5 * n];
+                    for y in 0..3 {
+                        img.row_to_channels(y, n, &mut row);
+                        assert_eq!(row, whole.row(y), "{c} -> {n} channels, {semantic:?}, row {y}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn texel_addressing_is_row_major_interleaved() {
         let img = Image::from_fn(3, 2, 2, |x, y, c| (y * 100 + x * 10) as f32 + c as f32);
         assert_eq!(img.texel(2, 1), &[120.0, 121.0]);
@@ -240,11 +258,38 @@ impl Image {
             return self.clone();
         }
         assert!((1..=4).contains(&n), "channels must be 1-4, got {n}");
+        let mut data = vec![0.0; self.texel_count() * n];
+        self.texels_to_channels(&self.data, n, &mut data);
+        let src_alpha = self.has_alpha();
+        let gray_alpha = c == 2 && src_alpha;
+        let mut out = Image::from_vec(self.width, self.height, n as u8, data);
+        out.color_space = self.color_space;
+        out.semantic = self.semantic;
+        out.alpha = match n {
+            2 if gray_alpha => self.alpha,
+            4 if src_alpha => self.alpha,
+            4 => AlphaMode::Straight, // the new alpha channel is 1
+            _ => AlphaMode::None,
+        };
+        out
+    }
+
+    /// Row `y` as [`to_channels`](Self::to_channels) makes it, into `out`
+    /// (width x `n` values): for writers that convert a row at a time instead
+    /// of holding a converted copy of the image.
+    pub(crate) fn row_to_channels(&self, y: u32, n: usize, out: &mut [f32]) {
+        assert!((1..=4).contains(&n), "channels must be 1-4, got {n}");
+        self.texels_to_channels(self.row(y), n, out);
+    }
+
+    /// Texels of this image (`src`) as `n` channels into `out`, by
+    /// [`to_channels`](Self::to_channels)' rules.
+    fn texels_to_channels(&self, src: &[f32], n: usize, out: &mut [f32]) {
+        let c = self.channels();
         let colour = self.semantic == Semantic::Color;
         let src_alpha = self.has_alpha();
         let gray_alpha = c == 2 && src_alpha;
-        let mut data = Vec::with_capacity(self.texel_count() * n);
-        for px in self.data.chunks_exact(c) {
+        for (px, o) in src.chunks_exact(c).zip(out.chunks_exact_mut(n)) {
             // (rgb, alpha) of the source texel
             let (rgb, a) = match c {
                 1 => ([px[0]; 3], None),
@@ -259,23 +304,13 @@ impl Image {
                 rgb[0]
             };
             match n {
-                1 => data.push(gray),
-                2 if gray_alpha => data.extend_from_slice(&[gray, a.unwrap_or(1.0)]),
-                2 => data.extend_from_slice(&rgb[..2]),
-                3 => data.extend_from_slice(&rgb),
-                _ => data.extend_from_slice(&[rgb[0], rgb[1], rgb[2], a.unwrap_or(1.0)]),
+                1 => o[0] = gray,
+                2 if gray_alpha => o.copy_from_slice(&[gray, a.unwrap_or(1.0)]),
+                2 => o.copy_from_slice(&rgb[..2]),
+                3 => o.copy_from_slice(&rgb),
+                _ => o.copy_from_slice(&[rgb[0], rgb[1], rgb[2], a.unwrap_or(1.0)]),
             }
         }
-        let mut out = Image::from_vec(self.width, self.height, n as u8, data);
-        out.color_space = self.color_space;
-        out.semantic = self.semantic;
-        out.alpha = match n {
-            2 if gray_alpha => self.alpha,
-            4 if src_alpha => self.alpha,
-            4 => AlphaMode::Straight, // the new alpha channel is 1
-            _ => AlphaMode::None,
-        };
-        out
     }
 }
 

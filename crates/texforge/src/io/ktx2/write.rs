@@ -1,7 +1,6 @@
 //! The KTX2 writer: checks that the texture fits the container, then lays out
 //! header, level index, DFD, key/value data and the levels (smallest first).
 
-use std::borrow::Cow;
 use std::io::{Read, Write};
 
 use ktx2::dfd::{Basic, Block};
@@ -212,18 +211,25 @@ pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &
         // zero mip padding; every offset is below `total`, which fits usize
         out.resize(usize::try_from(layout.index[l].byte_offset).expect("offset below total"), 0);
         for img in &shape.levels[l] {
-            let img: Cow<'_, Image> =
-                if img.channels() == channels { Cow::Borrowed(img) } else { Cow::Owned(img.to_channels(channels)) };
             let start = out.len();
             let row_bytes = img.width() as usize * block;
             out.resize(start + row_bytes * img.height() as usize, 0);
-            let encode = |(y, row): (usize, &mut [u8])| {
-                encode_row(img.row(u32::try_from(y).expect("a row of the image")), channels, kind, row);
+            // rows of another channel count are converted one at a time (no converted copy of the level)
+            let scratch = || vec![0.0f32; if img.channels() == channels { 0 } else { img.width() as usize * channels }];
+            let encode = |converted: &mut Vec<f32>, (y, row): (usize, &mut [u8])| {
+                let y = u32::try_from(y).expect("a row of the image");
+                if converted.is_empty() {
+                    encode_row(img.row(y), channels, kind, row);
+                } else {
+                    img.row_to_channels(y, channels, converted);
+                    encode_row(converted, channels, kind, row);
+                }
             };
             if img.texel_count() * channels < PARALLEL_SAMPLES {
-                out[start..].chunks_mut(row_bytes).enumerate().for_each(encode);
+                let mut converted = scratch();
+                out[start..].chunks_mut(row_bytes).enumerate().for_each(|r| encode(&mut converted, r));
             } else {
-                out[start..].par_chunks_mut(row_bytes).enumerate().for_each(encode);
+                out[start..].par_chunks_mut(row_bytes).enumerate().for_each_init(scratch, encode);
             }
         }
     }
