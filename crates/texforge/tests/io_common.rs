@@ -289,3 +289,20 @@ fn the_encoding_alone_picks_the_codec_and_write_checks_the_extension() {
     let e = io::encode(&Texture::mip(vec![t.base().clone(), t.base().clone()]), Encoding::Png { bits: 8 }).unwrap_err();
     assert!(e.path().is_none() && matches!(e, Error::Unsupported(_)), "{e}");
 }
+
+#[test]
+fn a_streamed_ktx2_write_is_whole_or_absent() {
+    let dir = tempfile::tempdir().unwrap();
+    let img = Image::from_fn(33, 17, 3, |x, y, c| (x * 3 + y * 5 + c as u32) as f32 / 200.0);
+    let t = Texture::single(img);
+    let rgba16f = Encoding::Ktx2(io::PixelFormat::R16G16B16A16_SFLOAT);
+    // refused metadata: no file, no temporary file
+    let bad = dir.path().join("bad.ktx2");
+    assert!(io::write_with_metadata(&bad, &t, rgba16f, &[("KTXreserved", "v")]).is_err());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing left behind");
+    // the streamed file is the in-memory encoding's bytes
+    let good = dir.path().join("good.ktx2");
+    io::write(&good, &t, rgba16f).unwrap();
+    assert!(std::fs::read(&good).unwrap() == io::encode(&t, rgba16f).unwrap());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}

@@ -38,7 +38,7 @@ pub fn write_to_with_metadata<W: Write + Seek>(
     match encoding {
         Encoding::Png { bits } => w.write_all(&common::encode_png(texture, bits)?)?,
         Encoding::Exr { half } => exr::write_to(&mut w, texture, half, metadata)?,
-        Encoding::Ktx2(pf) => w.write_all(&ktx2::write(texture, pf, metadata)?)?,
+        Encoding::Ktx2(pf) => ktx2::write_to(&mut w, texture, pf, metadata)?,
     }
     Ok(())
 }
@@ -85,9 +85,10 @@ pub fn write_with_metadata(
     if format != encoding.file_format() {
         return Err(Error::unsupported(format!("cannot write {encoding:?} into a {} file", format.name())).at(path));
     }
-    // PNG and KTX2 encode in memory, so a failed encode never creates the temporary file
+    // PNG encodes in memory, so a failed encode never creates the temporary file; EXR and KTX2
+    // stream into it (KTX2 checks everything before its first byte), and a failure removes it
     match encoding {
-        Encoding::Exr { .. } => atomic::write_with(path, |tmp| {
+        Encoding::Exr { .. } | Encoding::Ktx2(_) => atomic::write_with(path, |tmp| {
             let mut file = std::io::BufWriter::new(std::fs::File::create(tmp).at(path)?);
             write_to_with_metadata(&mut file, texture, encoding, metadata).at(path)?;
             file.flush().at(path)

@@ -35,7 +35,7 @@ pub(crate) use format::default_format;
 pub use format::{decode_rgb9e5, encode_rgb9e5};
 pub(crate) use read::read;
 pub use read::{HeaderSummary, header_summary};
-pub(crate) use write::{write, write_encoded};
+pub(crate) use write::{write_encoded, write_to};
 
 /// The value of the `KTXwriter` key.
 pub(crate) const WRITER: &str = concat!("texforge ", env!("CARGO_PKG_VERSION"));

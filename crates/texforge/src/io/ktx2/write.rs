@@ -188,7 +188,23 @@ fn layout(d: &Describe<'_>) -> Result<Layout> {
 
 /// Encode `texture` as KTX2 in `format`.
 /// `metadata` pairs go into the key/value data (keys must not start with "KTX").
+#[cfg(test)]
 pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    write_to(&mut out, texture, format, metadata)?;
+    Ok(out)
+}
+
+/// Encode `texture` as KTX2 in `format` into `w` (`metadata` as for
+/// `write`), streamed: every check is made before the first byte,
+/// then the levels are encoded a band of rows at a time (in parallel) and
+/// written, so no encoded copy of the file is held.
+pub(crate) fn write_to<W: Write>(
+    mut w: W,
+    texture: &Texture,
+    format: PixelFormat,
+    metadata: &[(&str, &str)],
+) -> Result<()> {
     let shape = check_shape(texture)?;
     let kind = samples(format);
     let channels = format.channels();
@@ -204,42 +220,56 @@ pub(crate) fn write(texture: &Texture, format: PixelFormat, metadata: &[(&str, &
         premultiplied: channels == 4 && texture.base().alpha == AlphaMode::Premultiplied,
         metadata,
     })?;
-    let total = usize::try_from(layout.total).map_err(|_| Error::encode("texture too large for this machine"))?;
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(&layout.prefix);
+    usize::try_from(layout.total).map_err(|_| Error::encode("texture too large for this machine"))?;
+    w.write_all(&layout.prefix)?;
+    let mut at = layout.prefix.len() as u64;
+    // bands of about 4 MiB of output: enough rows for every thread, little memory
+    let mut band = Vec::new();
     for l in (0..shape.levels.len()).rev() {
-        // zero mip padding; every offset is below `total`, which fits usize
-        out.resize(usize::try_from(layout.index[l].byte_offset).expect("offset below total"), 0);
+        // zero mip padding
+        let pad = layout.index[l].byte_offset - at;
+        std::io::copy(&mut std::io::repeat(0).take(pad), &mut w)?;
+        at += pad;
         for img in &shape.levels[l] {
-            let start = out.len();
             let row_bytes = img.width() as usize * block;
-            out.resize(start + row_bytes * img.height() as usize, 0);
+            let band_rows = ((4 << 20) / row_bytes.max(1)).max(1);
             // rows of another channel count are converted one at a time (no converted copy of the level)
             let scratch = || vec![0.0f32; if img.channels() == channels { 0 } else { img.width() as usize * channels }];
-            let encode = |converted: &mut Vec<f32>, (y, row): (usize, &mut [u8])| {
-                let y = u32::try_from(y).expect("a row of the image");
-                if converted.is_empty() {
-                    encode_row(img.row(y), channels, kind, row);
-                } else {
-                    img.row_to_channels(y, channels, converted);
-                    encode_row(converted, channels, kind, row);
+            let encode = |y0: usize| {
+                move |converted: &mut Vec<f32>, (dy, row): (usize, &mut [u8])| {
+                    let y = u32::try_from(y0 + dy).expect("a row of the image");
+                    if converted.is_empty() {
+                        encode_row(img.row(y), channels, kind, row);
+                    } else {
+                        img.row_to_channels(y, channels, converted);
+                        encode_row(converted, channels, kind, row);
+                    }
                 }
             };
-            if img.texel_count() * channels < PARALLEL_SAMPLES {
-                let mut converted = scratch();
-                out[start..].chunks_mut(row_bytes).enumerate().for_each(|r| encode(&mut converted, r));
-            } else {
-                out[start..].par_chunks_mut(row_bytes).enumerate().for_each_init(scratch, encode);
+            let height = img.height() as usize;
+            for y0 in (0..height).step_by(band_rows) {
+                let rows = band_rows.min(height - y0);
+                band.clear();
+                band.resize(rows * row_bytes, 0);
+                if rows * row_bytes < PARALLEL_SAMPLES * block / channels {
+                    let mut converted = scratch();
+                    let encode = encode(y0);
+                    band.chunks_mut(row_bytes).enumerate().for_each(|r| encode(&mut converted, r));
+                } else {
+                    band.par_chunks_mut(row_bytes).enumerate().for_each_init(scratch, encode(y0));
+                }
+                w.write_all(&band)?;
+                at += band.len() as u64;
             }
         }
     }
-    debug_assert_eq!(out.len(), total);
-    Ok(out)
+    debug_assert_eq!(at, layout.total);
+    Ok(())
 }
 
 /// A 2-D mip chain already encoded in `format` (level 0 first, each level's
 /// texels row by row, straight alpha), streamed into `w` as a KTX2 file with
-/// the same layout as [`write`] gives.
+/// the same layout as [`write_to`] gives.
 pub(crate) fn write_encoded<W: Write>(
     mut w: W,
     (width, height): (u32, u32),
