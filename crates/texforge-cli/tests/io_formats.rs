@@ -480,3 +480,27 @@ fn png_compression_changes_the_file_not_the_pixels() {
     }
     assert!(files[0].0.len() > files[2].0.len(), "fast {} bytes, high {}", files[0].0.len(), files[2].0.len());
 }
+
+#[test]
+fn exr_compression_changes_the_file_not_the_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let img = Image::from_fn(80, 48, 3, |x, y, c| {
+        let grain = ((x * 7919 + y * 104_729 + c as u32 * 31) % 97) as f32 / 97.0;
+        (4.0 * x as f32 / 80.0).exp() * (0.5 + grain) + y as f32 * 0.01
+    });
+    io::write(d.join("in.exr"), &Texture::single(img), Encoding::Exr { half: false }).unwrap();
+    let mut files = vec![];
+    for level in ["zip", "piz", "rle", "none"] {
+        let name = format!("{level}.exr");
+        ok(&["--exr-compression", level, "convert", &arg(d, "in.exr"), "-o", &arg(d, &name), "--format", "half"]);
+        files.push((std::fs::read(d.join(&name)).unwrap(), io::read(d.join(&name), &ReadOptions::default()).unwrap()));
+    }
+    ok(&["convert", &arg(d, "in.exr"), "-o", &arg(d, "default.exr"), "--format", "half"]);
+    assert!(std::fs::read(d.join("default.exr")).unwrap() == files[0].0, "the default is zip");
+    for (k, (bytes, loaded)) in files.iter().enumerate().skip(1) {
+        assert!(loaded.texture.base() == files[0].1.texture.base(), "choice {k}: the same values");
+        assert!(*bytes != files[0].0, "choice {k}: another file");
+    }
+    assert!(files[3].0.len() > files[0].0.len(), "uncompressed is larger than zip");
+}

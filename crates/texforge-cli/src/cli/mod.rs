@@ -36,6 +36,10 @@ pub struct Cli {
     #[arg(long, global = true, value_enum, default_value_t = PngCompressionArg::Balanced)]
     pub png_compression: PngCompressionArg,
 
+    /// How OpenEXR outputs are compressed, all lossless: zip (deflate, the best general ratio), piz (wavelet: faster to write, often smaller on noisy half data), rle, none.
+    #[arg(long, global = true, value_enum, default_value_t = ExrCompressionArg::Zip)]
+    pub exr_compression: ExrCompressionArg,
+
     #[command(subcommand)]
     pub command: Command,
 }
@@ -45,6 +49,14 @@ pub enum PngCompressionArg {
     Fast,
     Balanced,
     High,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExrCompressionArg {
+    Zip,
+    Piz,
+    Rle,
+    None,
 }
 
 #[derive(Debug, Subcommand)]
@@ -283,6 +295,12 @@ impl Cli {
             PngCompressionArg::Fast => io::PngCompression::Fast,
             PngCompressionArg::Balanced => io::PngCompression::Balanced,
             PngCompressionArg::High => io::PngCompression::High,
+        });
+        io::set_exr_compression(match self.exr_compression {
+            ExrCompressionArg::Zip => io::ExrCompression::Zip,
+            ExrCompressionArg::Piz => io::ExrCompression::Piz,
+            ExrCompressionArg::Rle => io::ExrCompression::Rle,
+            ExrCompressionArg::None => io::ExrCompression::None,
         });
         if let Some(n) = self.threads {
             if n == 0 {

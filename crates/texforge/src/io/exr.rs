@@ -52,10 +52,12 @@
 //!   floor(log2(max(w, h))) + 1 levels, rip level (i, j) is max(1, w >> i) x
 //!   max(1, h >> j). Cube maps and arrays (faces or layers > 1) are refused:
 //!   KTX2 holds those. A one-layer "array" is written as a plain 2D image.
-//! - Compression ZIP (deflate over 16 scanlines, or per tile): lossless, the
-//!   best general ratio for float as well as half data, fast to decode, and
-//!   read by every OpenEXR implementation. PIZ (wavelet) wins on noisy half
-//!   photographs but decodes slower and gains little on float or smooth data.
+//! - Compression ZIP (deflate over 16 scanlines, or per tile) by default:
+//!   lossless, the best general ratio for float as well as half data, fast to
+//!   decode, and read by every OpenEXR implementation. PIZ (wavelet) wins on
+//!   noisy half photographs but decodes slower and gains little on float or
+//!   smooth data. [`set_exr_compression`](super::set_exr_compression) picks
+//!   PIZ, RLE or none instead (all lossless).
 //! - Channels by count: 1 -> Y; 2 -> Y,A (R,G when the image's alpha mode is
 //!   `None`, i.e. RG data); 3 -> R,G,B; 4 -> R,G,B,A.
 //! - Straight alpha is premultiplied on the way out (colour x alpha, rounded
@@ -667,7 +669,13 @@ fn build(texture: &Texture, half: bool, metadata: &[(&str, &str)]) -> Result<Exr
             Blocks::Tiles(Vec2(tile, tile))
         }
     };
-    let encoding = exr::image::Encoding { compression: Compression::ZIP16, blocks, line_order: LineOrder::Increasing };
+    let compression = match super::exr_compression() {
+        super::ExrCompression::Zip => Compression::ZIP16,
+        super::ExrCompression::Piz => Compression::PIZ,
+        super::ExrCompression::Rle => Compression::RLE,
+        super::ExrCompression::None => Compression::Uncompressed,
+    };
+    let encoding = exr::image::Encoding { compression, blocks, line_order: LineOrder::Increasing };
     let mut attributes = LayerAttributes { software_name: Some("texforge".into()), ..Default::default() };
     for (key, value) in metadata {
         attributes.other.insert(Text::from(*key), AttributeValue::Text(Text::from(*value)));

@@ -321,6 +321,41 @@ pub fn png_compression() -> PngCompression {
     }
 }
 
+/// The lossless compression of OpenEXR outputs (the same values at every
+/// choice; see BENCHMARKS.md and the README for their speed and size).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ExrCompression {
+    /// Deflate over 16 scanlines (or per tile): the best general ratio,
+    /// read everywhere; the files texforge has always written.
+    #[default]
+    Zip,
+    /// Wavelet and Huffman: faster to write than ZIP, often smaller on noisy half data.
+    Piz,
+    /// Run lengths: fast, large on photographic data.
+    Rle,
+    /// Stored as they are.
+    None,
+}
+
+static EXR_COMPRESSION: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// Set how every OpenEXR file this process writes from now on is compressed
+/// (a process-wide choice, as [`set_png_compression`]; `Zip` unless set).
+pub fn set_exr_compression(c: ExrCompression) {
+    EXR_COMPRESSION.store(c as u8, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The compression [`set_exr_compression`] chose.
+#[must_use]
+pub fn exr_compression() -> ExrCompression {
+    match EXR_COMPRESSION.load(std::sync::atomic::Ordering::Relaxed) {
+        1 => ExrCompression::Piz,
+        2 => ExrCompression::Rle,
+        3 => ExrCompression::None,
+        _ => ExrCompression::Zip,
+    }
+}
+
 /// How to encode the output file's samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Encoding {
