@@ -108,7 +108,14 @@ pub(crate) fn horizontal_dyn(cpu: CpuExtensions, out: &mut [f32], src: &[f32], p
     match channels {
         1 => portable::horizontal_row::<1>(out, src, px),
         2 => portable::horizontal_row::<2>(out, src, px),
-        3 => portable::horizontal_row::<3>(out, src, px),
+        3 => {
+            #[cfg(target_arch = "x86_64")]
+            if cpu.avx2() {
+                // SAFETY: `avx2()` says the CPU has AVX2.
+                return unsafe { avx2::horizontal3(out, src, px) };
+            }
+            portable::horizontal_row::<3>(out, src, px)
+        }
         4 => {
             #[cfg(target_arch = "x86_64")]
             if cpu.avx2() {
@@ -276,12 +283,14 @@ mod tests {
             (Kernel::Mitchell, 3, 1, Address::Mirror),
         ] {
             let px = Polyphase::new(&kernel, src_len, dst_len, address);
-            let src: Vec<f32> = (0..src_len * 4).map(|k| ((k * 7919) % 1000) as f32 * 0.37 - 90.0).collect();
-            let mut a = vec![0f32; dst_len * 4];
-            let mut b = a.clone();
-            horizontal_dyn(cpu, &mut a, &src, &px, 4);
-            horizontal_dyn(CpuExtensions::None, &mut b, &src, &px, 4);
-            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{kernel} {src_len}->{dst_len}");
+            for c in [3, 4] {
+                let src: Vec<f32> = (0..src_len * c).map(|k| ((k * 7919) % 1000) as f32 * 0.37 - 90.0).collect();
+                let mut a = vec![0f32; dst_len * c];
+                let mut b = a.clone();
+                horizontal_dyn(cpu, &mut a, &src, &px, c);
+                horizontal_dyn(CpuExtensions::None, &mut b, &src, &px, c);
+                assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{kernel} {src_len}->{dst_len}, {c}");
+            }
         }
     })
     );
