@@ -137,3 +137,39 @@ fn thread_counts_agree(w: u32, h: u32) {
         }
     }
 }
+
+#[test]
+fn arriving_rows_give_the_chain_of_the_whole_codes() {
+    use texforge::image::ArrivingRows;
+    // bands on 1-3 threads, each waiting for rows a slow writer hands over a few at a time
+    let (w, h) = (61u32, 2100u32);
+    let src = codes(w, h, 4, 9);
+    let row = w as usize * 4;
+    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    for (threads, kernel, address) in
+        [(1, Kernel::Box, Address::Mirror), (2, KAISER_DEFAULT, Address::Mirror), (3, KAISER_DEFAULT, Address::Wrap)]
+    {
+        let o = MipOptions { kernel, address_u: address, address_v: address, ..Default::default() };
+        let want = mip::build_mip_levels_srgb8(&src, w, h, 4, &o).unwrap();
+        let rows = ArrivingRows::new(h as usize, row);
+        let got = std::thread::scope(|s| {
+            s.spawn(|| {
+                let mut writer = rows.writer();
+                for (y, codes) in src.chunks_exact(row).enumerate() {
+                    writer
+                        .push::<()>(|r| {
+                            r.copy_from_slice(codes);
+                            Ok(())
+                        })
+                        .unwrap();
+                    if y % 97 == 0 {
+                        std::thread::sleep(std::time::Duration::from_micros(200));
+                    }
+                }
+            });
+            pool(threads).install(|| mip::build_mip_levels_srgb8_arriving(&rows, w, h, 4, &o).unwrap())
+        });
+        assert!(got == want, "{threads} threads, {kernel} {address:?}");
+        assert!(rows.into_vec() == src);
+    }
+}

@@ -72,7 +72,7 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
         && ![LEVEL, FACE_TOKEN, LAYER].iter().any(|t| has_token(out, t));
     let loaded = if whole {
         match io::read_keeping_srgb8(&args.input, &read)? {
-            io::Decoded::Srgb8(src) => match super::srgb8_ktx2_format(encoding, &src) {
+            io::Decoded::Srgb8(src) => match super::srgb8_ktx2_format(encoding, src.channels, &src.source) {
                 Some(format) => {
                     let (size, channels) = ((src.width, src.height), src.channels);
                     return super::write_srgb8_ktx2(out, format, channels, size, vec![src.codes]);

@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use super::{CliError, ColorArg, InputArgs, Outputs, usage};
 use texforge::error::{Error, ResultExt};
 use texforge::filter::{Address, Border, Kernel};
-use texforge::image::{Levels, Semantic, Texture};
+use texforge::image::{ArrivingRows, Levels, Semantic, Texture};
 use texforge::io::{self, Encoding, FileFormat};
 use texforge::mip::{self, MipOptions, Source, Toksvig};
 
@@ -255,12 +255,19 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         && opts.coverage.is_none()
         && [opts.address_u, opts.address_v].iter().all(|a| a.border().is_none_or(|b| b.is_zero()));
     let loaded = if eligible {
-        match io::read_keeping_srgb8(input, &read)? {
-            io::Decoded::Srgb8(codes) => match srgb8_chain(&args, &opts, encoding, codes, &target)? {
+        if let Some(rows) = io::open_keeping_srgb8(input, &read)? {
+            match srgb8_chain_arriving(&args, &opts, encoding, rows, &target)? {
                 None => return Ok(()),
                 Some(codes) => codes.into_loaded(),
-            },
-            io::Decoded::Texture(loaded) => loaded,
+            }
+        } else {
+            match io::read_keeping_srgb8(input, &read)? {
+                io::Decoded::Srgb8(codes) => match srgb8_chain(&args, &opts, encoding, codes, &target)? {
+                    None => return Ok(()),
+                    Some(codes) => codes.into_loaded(),
+                },
+                io::Decoded::Texture(loaded) => loaded,
+            }
         }
     } else {
         io::read(input, &read)?
@@ -339,19 +346,74 @@ fn srgb8_chain(
     src: io::Srgb8,
     target: &Target,
 ) -> Result<Option<io::Srgb8>, CliError> {
-    let ktx2 = match target {
-        Target::File(_) => match super::srgb8_ktx2_format(encoding, &src) {
-            Some(format) => Some(format),
-            None => return Ok(Some(src)),
-        },
-        // PNG keeps the input's channels; 8 bits is the default for 8-bit input
-        Target::Pattern(_) if matches!(encoding, None | Some(Encoding::Png { bits: 8 })) => None,
-        Target::Pattern(_) => return Ok(Some(src)),
+    let Some(ktx2) = srgb8_output(encoding, src.channels, &src.source, target) else {
+        return Ok(Some(src));
     };
     let (size, channels) = ((src.width, src.height), src.channels);
     let chain = mip::build_mip_levels_srgb8(&src.codes, size.0, size.1, channels, opts).at(&args.input)?;
+    write_srgb8_levels(args, ktx2, channels, size, src.codes, chain)?;
+    Ok(None)
+}
+
+/// [`srgb8_chain`] of a PNG whose rows are still to be decoded: the decoder
+/// runs on a thread of its own beside the chain's bands, which start on the
+/// first rows as soon as they arrive (the same bytes).
+fn srgb8_chain_arriving(
+    args: &MipArgs,
+    opts: &MipOptions,
+    encoding: Option<Encoding>,
+    rows: io::Srgb8Rows,
+    target: &Target,
+) -> Result<Option<io::Srgb8>, CliError> {
+    let (w, h, channels) = (rows.width, rows.height, rows.channels);
+    let source = rows.source.clone();
+    let arriving = ArrivingRows::new(h as usize, w as usize * channels);
+    let Some(ktx2) = srgb8_output(encoding, channels, &source, target) else {
+        // not this path: the codes whole, for the f32 path
+        rows.decode_into(arriving.writer()).at(&args.input)?;
+        return Ok(Some(io::Srgb8 { width: w, height: h, channels, codes: arriving.into_vec(), source }));
+    };
+    let chain = std::thread::scope(|s| {
+        let decoder = s.spawn(|| rows.decode_into(arriving.writer()));
+        let chain = mip::build_mip_levels_srgb8_arriving(&arriving, w, h, channels, opts);
+        let decoded = decoder.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        // a decode error first: the chain of a truncated file is of zeros
+        decoded.and(chain)
+    })
+    .at(&args.input)?;
+    write_srgb8_levels(args, ktx2, channels, (w, h), arriving.into_vec(), chain)?;
+    Ok(None)
+}
+
+/// Where the 8-bit path writes: `Some(Some(format))` a KTX2 file in that
+/// format, `Some(None)` one 8-bit PNG a level, None when the output is not
+/// one that the codes map onto exactly (the f32 path then).
+fn srgb8_output(
+    encoding: Option<Encoding>,
+    channels: usize,
+    source: &io::SourceInfo,
+    target: &Target,
+) -> Option<Option<io::PixelFormat>> {
+    match target {
+        Target::File(_) => super::srgb8_ktx2_format(encoding, channels, source).map(Some),
+        // PNG keeps the input's channels; 8 bits is the default for 8-bit input
+        Target::Pattern(_) if matches!(encoding, None | Some(Encoding::Png { bits: 8 })) => Some(None),
+        Target::Pattern(_) => None,
+    }
+}
+
+/// Level 0 (`codes`) and the levels below it (`chain`) into the KTX2 file
+/// in `ktx2`'s format, or one PNG a level.
+fn write_srgb8_levels(
+    args: &MipArgs,
+    ktx2: Option<io::PixelFormat>,
+    channels: usize,
+    size: (u32, u32),
+    codes: Vec<u8>,
+    chain: Vec<Vec<u8>>,
+) -> Result<(), CliError> {
     let mut levels = Vec::with_capacity(chain.len() + 1);
-    levels.push(src.codes);
+    levels.push(codes);
     levels.extend(chain);
     let Some(format) = ktx2 else {
         let pattern = args.output.to_string_lossy().into_owned();
@@ -368,9 +430,7 @@ fn srgb8_chain(
             io::write_png_srgb8(path, (w, h), channels, codes)?;
             outputs.wrote(super::wrote_plain(path, &label, (w, h), 1));
         }
-        outputs.finish()?;
-        return Ok(None);
+        return outputs.finish();
     };
-    super::write_srgb8_ktx2(&args.output, format, channels, size, levels)?;
-    Ok(None)
+    super::write_srgb8_ktx2(&args.output, format, channels, size, levels)
 }

@@ -466,8 +466,11 @@ pub(crate) fn parse_face(s: &str) -> Result<usize, String> {
 /// (`encoding`, or the f32 path's default for such an image), where the
 /// channels map without arithmetic (as `Image::to_channels` maps them);
 /// `None` for any other output, which the f32 path writes.
-pub(crate) fn srgb8_ktx2_format(encoding: Option<Encoding>, src: &io::Srgb8) -> Option<io::PixelFormat> {
-    let c = src.channels;
+pub(crate) fn srgb8_ktx2_format(
+    encoding: Option<Encoding>,
+    c: usize,
+    source: &io::SourceInfo,
+) -> Option<io::PixelFormat> {
     let format = match encoding {
         Some(Encoding::Ktx2(f)) => f,
         Some(_) => return None,
@@ -477,7 +480,7 @@ pub(crate) fn srgb8_ktx2_format(encoding: Option<Encoding>, src: &io::Srgb8) -> 
             probe.color_space = ColorSpace::Srgb;
             probe.alpha =
                 if c == 2 || c == 4 { texforge::image::AlphaMode::Straight } else { texforge::image::AlphaMode::None };
-            match Encoding::default_for(io::FileFormat::Ktx2, &probe, &src.source)? {
+            match Encoding::default_for(io::FileFormat::Ktx2, &probe, source)? {
                 Encoding::Ktx2(f) => f,
                 _ => return None,
             }

@@ -2,9 +2,11 @@
 //! with what it means (colour space it came from / goes to, alpha mode,
 //! semantic), and the texture container of levels, faces and layers.
 
+mod arriving;
 pub mod srgb;
 mod texture;
 
+pub use arriving::{ArrivingRows, RowWriter};
 pub use texture::{Levels, Texture, full_chain_len, level_size};
 
 /// How the values were (or will be) encoded in a file. Pixels in an [`Image`]

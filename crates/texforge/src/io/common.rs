@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 use super::{FileFormat, Loaded, ReadOptions, SourceInfo, Srgb8};
 use crate::error::{Error, Limit, Result};
-use crate::image::{AlphaMode, ColorSpace, Image, Semantic, Texture, srgb};
+use crate::image::{AlphaMode, ColorSpace, Image, RowWriter, Semantic, Texture, srgb};
 
 fn image_format(format: FileFormat) -> ImageFormat {
     match format {
@@ -209,18 +209,26 @@ pub(super) enum Png {
     Image(Loaded),
 }
 
-/// Decode a PNG from `source`; with `codes`, an 8-bit file read as sRGB
-/// stays codes (its budget one byte a sample, not four).
-pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
-    source: R,
-    opts: &ReadOptions,
-    codes: bool,
-) -> Result<Png> {
+/// A PNG's header as the decoder reads it: the reader at the first row, the
+/// size and samples, the transfer that applies (and how it was found), and
+/// whether an 8-bit sRGB file stays codes (`keep`), its size checked.
+struct PngHeader<R: std::io::BufRead + std::io::Seek> {
+    reader: png::Reader<R>,
+    w: u32,
+    h: u32,
+    channels: usize,
+    bits: u8,
+    transfer: Transfer,
+    found: String,
+    keep: bool,
+}
+
+fn png_header<R: std::io::BufRead + std::io::Seek>(source: R, opts: &ReadOptions, codes: bool) -> Result<PngHeader<R>> {
     let max_alloc = usize::try_from(opts.limits.max_bytes).unwrap_or(usize::MAX);
     let mut decoder = png::Decoder::new_with_limits(source, png::Limits { bytes: max_alloc });
     // palette -> RGB(A), tRNS -> alpha, 1/2/4-bit gray -> 8-bit; 16 bits stay 16
     decoder.set_transformations(png::Transformations::EXPAND);
-    let mut reader = decoder.read_info().map_err(|e| png_error(opts, e))?;
+    let reader = decoder.read_info().map_err(|e| png_error(opts, e))?;
     let (w, h) = (reader.info().width, reader.info().height);
     let (colour_type, depth) = reader.output_color_type();
     let channels = colour_type.samples();
@@ -235,25 +243,85 @@ pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
     let keep = codes && bits == 8 && transfer == Transfer::Srgb;
     let per_sample = if keep { 1 } else { 4 };
     opts.limits.check(w as u64, h as u64, w as u64 * h as u64 * channels as u64 * per_sample)?;
-    let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine"))?;
-    let mut buf = vec![0u8; size];
-    reader.next_frame(&mut buf).map_err(|e| png_error(opts, e))?;
-    reader.finish().map_err(|e| png_error(opts, e))?;
+    Ok(PngHeader { reader, w, h, channels, bits, transfer, found, keep })
+}
 
+/// What a PNG's samples are, for [`Loaded::source`].
+fn png_source(channels: usize, bits: u8, transfer: Transfer, found: String) -> SourceInfo {
     let names = ["", "L", "LA", "RGB", "RGBA"];
-    let alpha = channels == 2 || channels == 4;
-    let color_space = if transfer == Transfer::Srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
-    let source = SourceInfo {
+    SourceInfo {
         format: FileFormat::Png,
         encoding: format!("{}{bits}", names[channels]),
         bits_per_channel: bits,
         float: false,
-        color_space,
+        color_space: if transfer == Transfer::Srgb { ColorSpace::Srgb } else { ColorSpace::Linear },
         color_source: Some(found),
-    };
+    }
+}
+
+/// An 8-bit PNG read as sRGB (not interlaced), its header read and its rows
+/// still to come: the codes [`read_keeping_srgb8`](super::read_keeping_srgb8)
+/// gives, decoded row by row into an [`ArrivingRows`](crate::image::ArrivingRows) while other threads
+/// already work on the rows that have arrived.
+pub struct Srgb8Rows {
+    pub width: u32,
+    pub height: u32,
+    pub channels: usize,
+    pub source: SourceInfo,
+    reader: png::Reader<std::io::BufReader<std::fs::File>>,
+    opts: ReadOptions,
+}
+
+impl Srgb8Rows {
+    /// The file's header, when it is such a PNG (else None: decode it whole).
+    pub(super) fn open(file: std::io::BufReader<std::fs::File>, opts: &ReadOptions) -> Result<Option<Srgb8Rows>> {
+        let head = png_header(file, opts, true)?;
+        if !head.keep || head.reader.info().interlaced {
+            return Ok(None);
+        }
+        let PngHeader { reader, w, h, channels, bits, transfer, found, .. } = head;
+        let source = png_source(channels, bits, transfer, found);
+        Ok(Some(Srgb8Rows { width: w, height: h, channels, source, reader, opts: *opts }))
+    }
+
+    /// Every row, in order, into `rows` (`height` rows of `width x channels`
+    /// bytes), then the rest of the file to its end. On an error the writer is
+    /// dropped, which releases every reader (the rows not decoded stay zero).
+    ///
+    /// # Errors
+    /// As [`read_keeping_srgb8`](super::read_keeping_srgb8) (not yet about the path).
+    pub fn decode_into(mut self, mut rows: RowWriter<'_>) -> Result<()> {
+        let opts = &self.opts;
+        for _ in 0..self.height {
+            let reader = &mut self.reader;
+            rows.push(|row| match reader.read_row(row).map_err(|e| png_error(opts, e))? {
+                Some(_) => Ok(()),
+                None => Err(Error::decode("the PNG ends before its last row")),
+            })?;
+        }
+        drop(rows);
+        self.reader.finish().map_err(|e| png_error(opts, e))
+    }
+}
+
+/// Decode a PNG from `source`; with `codes`, an 8-bit file read as sRGB
+/// stays codes (its budget one byte a sample, not four).
+pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
+    source: R,
+    opts: &ReadOptions,
+    codes: bool,
+) -> Result<Png> {
+    let PngHeader { mut reader, w, h, channels, bits, transfer, found, keep } = png_header(source, opts, codes)?;
+    let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine"))?;
+    let mut buf = vec![0u8; size];
+    reader.next_frame(&mut buf).map_err(|e| png_error(opts, e))?;
+    reader.finish().map_err(|e| png_error(opts, e))?;
+    let source = png_source(channels, bits, transfer, found);
     if keep {
         return Ok(Png::Codes(Srgb8 { width: w, height: h, channels, codes: buf, source }));
     }
+    let alpha = channels == 2 || channels == 4;
+    let color_space = source.color_space;
     let colour = |i: usize| !(alpha && i % channels == channels - 1);
     let max = if bits == 16 { 65535.0 } else { 255.0 };
     let table = srgb::decode_u8_table();

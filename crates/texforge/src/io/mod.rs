@@ -19,10 +19,11 @@ mod reader;
 mod writer;
 
 pub use atomic::{OutputSet, check_parent, write_bytes as write_file};
+pub use common::Srgb8Rows;
 pub use ktx2::{
     HeaderSummary as Ktx2HeaderSummary, decode_rgb9e5, encode_rgb9e5, header_summary as ktx2_header_summary,
 };
-pub use reader::{Reader, read, read_bytes, read_keeping_srgb8};
+pub use reader::{Reader, open_keeping_srgb8, read, read_bytes, read_keeping_srgb8};
 pub use writer::{
     encode, write, write_ktx2_encoded, write_png_linear8, write_png_srgb8, write_to, write_to_with_metadata,
     write_with_metadata,

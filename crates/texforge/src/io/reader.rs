@@ -113,6 +113,23 @@ pub fn read(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Loaded> {
     reader.with_guessed_format().and_then(|r| r.read(opts)).at(path)
 }
 
+/// The start of [`read_keeping_srgb8`] for a decoder that runs beside the
+/// work on its rows: an 8-bit PNG read as sRGB (not interlaced) as its
+/// header, its rows to come through [`Srgb8Rows::decode_into`](super::Srgb8Rows::decode_into); None for any
+/// other file (read it with [`read_keeping_srgb8`] or [`read`](fn@read)).
+///
+/// # Errors
+/// As [`read`](fn@read), for the header.
+pub fn open_keeping_srgb8(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Option<common::Srgb8Rows>> {
+    let path = path.as_ref();
+    let mut file = std::io::BufReader::new(std::fs::File::open(path).at(path)?);
+    let head = std::io::BufRead::fill_buf(&mut file).at(path)?;
+    if FileFormat::sniff(head) != Some(FileFormat::Png) {
+        return Ok(None);
+    }
+    common::Srgb8Rows::open(file, opts).at(path)
+}
+
 /// [`read`](fn@read), except that an 8-bit PNG read as sRGB (its colour
 /// chunks, or `opts.assume`) stays its codes, decoded straight from the file
 /// without holding its compressed bytes: the input of the 8-bit paths

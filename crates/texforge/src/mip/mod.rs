@@ -23,7 +23,7 @@ use crate::image::{AlphaMode, Image, Levels, Semantic, full_chain_len, level_siz
 pub use crate::simd::CpuExtensions;
 /// The alpha-test coverage of an image (the fraction of texels with alpha > threshold): what `coverage` keeps.
 pub use coverage::alpha_coverage;
-pub use srgb8::build_mip_levels_srgb8;
+pub use srgb8::{build_mip_levels_srgb8, build_mip_levels_srgb8_arriving};
 
 /// Which level each level is filtered from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use super::kernels::{encode_row, pair_row_dyn, pair_row_linear_dyn};
 use super::rows::RowCache;
-use super::{Pair, decode_row, encode_level};
+use super::{Codes, Pair, decode_row, encode_level};
 use crate::filter::{Polyphase, horizontal_dyn, resample_2d, vertical_blocked};
 use crate::image::level_size;
 use crate::mip::MipOptions;
@@ -20,7 +20,7 @@ use crate::simd::CpuExtensions;
 /// independently (in parallel) and rows recomputed where bands meet.
 struct Stream<'a> {
     cpu: CpuExtensions,
-    codes: &'a [u8],
+    codes: Codes<'a>,
     channels: usize,
     /// Texels across, per level.
     widths: Vec<usize>,
@@ -38,7 +38,7 @@ struct Stream<'a> {
 impl Stream<'_> {
     fn new<'a>(
         cpu: CpuExtensions,
-        codes: &'a [u8],
+        codes: Codes<'a>,
         channels: usize,
         widths: Vec<usize>,
         axes: &'a [(Polyphase, Polyphase)],
@@ -81,11 +81,11 @@ impl Stream<'_> {
         let len = self.widths[l] * c;
         let (slot, mut buf) = self.caches[l].take(len);
         if l == 0 {
-            decode_row(&self.codes[i * len..][..len], &mut buf, c);
+            decode_row(self.codes.rows(i, 1, len), &mut buf, c);
         } else if let Some(pair) = self.pairs[l - 1] {
             if l == 1 {
                 let src_len = self.widths[0] * c;
-                let (a, b) = self.codes[2 * i * src_len..][..2 * src_len].split_at(src_len);
+                let (a, b) = self.codes.rows(2 * i, 2, src_len).split_at(src_len);
                 pair_row_dyn(self.cpu, &mut buf, a, b, pair, c);
             } else {
                 // both rows resident at once (the cache holds 3)
@@ -132,7 +132,7 @@ impl Stream<'_> {
 /// The previous-level chain of levels 1.. into `out` (one slice per level, rows
 /// [lo, hi) of it per band), streamed band by band.
 pub(crate) fn stream_chain(
-    codes: &[u8],
+    codes: Codes<'_>,
     channels: usize,
     w: u32,
     h: u32,

@@ -18,7 +18,7 @@ use rayon::prelude::*;
 
 use super::{MipOptions, Source, mip_level_count};
 use crate::filter::{Polyphase, horizontal_dyn, rows_first, rows_per_task, vertical_row};
-use crate::image::{Image, level_size};
+use crate::image::{ArrivingRows, Image, level_size};
 use crate::simd::CpuExtensions;
 use codec::decode_row;
 use kernels::encode_row;
@@ -150,6 +150,57 @@ pub fn build_mip_levels_srgb8(
     opts: &MipOptions,
 ) -> crate::Result<Vec<Vec<u8>>> {
     assert!((1..=4).contains(&channels) && codes.len() == w as usize * h as usize * channels, "codes size");
+    build(Codes::Ready(codes), w, h, channels, opts)
+}
+
+/// [`build_mip_levels_srgb8`] of codes that are still arriving (a decoder
+/// filling `rows` on another thread, `h` rows of `w x channels` bytes):
+/// each band of the chain starts on its first rows as soon as they are
+/// there, so the work overlaps the decoding. The same bytes.
+///
+/// # Errors
+/// As [`build_mip_levels_srgb8`].
+///
+/// # Panics
+/// When `channels` is not 1-4.
+pub fn build_mip_levels_srgb8_arriving(
+    rows: &ArrivingRows,
+    w: u32,
+    h: u32,
+    channels: usize,
+    opts: &MipOptions,
+) -> crate::Result<Vec<Vec<u8>>> {
+    assert!((1..=4).contains(&channels), "1-4 channels");
+    build(Codes::Arriving { rows, len: w as usize * h as usize * channels }, w, h, channels, opts)
+}
+
+/// The codes of level 0, whole or arriving.
+#[derive(Clone, Copy)]
+pub(crate) enum Codes<'a> {
+    Ready(&'a [u8]),
+    Arriving { rows: &'a ArrivingRows, len: usize },
+}
+
+impl<'a> Codes<'a> {
+    /// Rows `first..first + count` of `row_len` bytes each, once they are there.
+    fn rows(self, first: usize, count: usize, row_len: usize) -> &'a [u8] {
+        let all = match self {
+            Codes::Ready(codes) => codes,
+            Codes::Arriving { rows, .. } => rows.wait(first + count),
+        };
+        &all[first * row_len..][..count * row_len]
+    }
+
+    /// Every code (waiting for them all).
+    fn all(self) -> &'a [u8] {
+        match self {
+            Codes::Ready(codes) => codes,
+            Codes::Arriving { rows, len } => &rows.wait(usize::MAX)[..len],
+        }
+    }
+}
+
+fn build(codes: Codes<'_>, w: u32, h: u32, channels: usize, opts: &MipOptions) -> crate::Result<Vec<Vec<u8>>> {
     if opts.coverage.is_some() || opts.normal_map {
         return Err(crate::Error::unsupported("the 8-bit sRGB path has no coverage or normal-map handling"));
     }
@@ -161,6 +212,7 @@ pub fn build_mip_levels_srgb8(
     if opts.from == Source::Previous {
         return Ok(bands::stream_chain(codes, channels, w, h, count, opts));
     }
+    let codes = codes.all();
     let mut out = Vec::with_capacity(count as usize - 1);
     for l in 1..count {
         let (lw, lh) = (level_size(w, l), level_size(h, l));
