@@ -25,8 +25,8 @@ pub use ktx2::{
 };
 pub use reader::{Reader, open_keeping_srgb8, read, read_bytes, read_keeping_srgb8};
 pub use writer::{
-    encode, write, write_ktx2_encoded, write_png_linear8, write_png_srgb8, write_to, write_to_with_metadata,
-    write_with_metadata,
+    encode, write, write_ktx2_encoded, write_ktx2_encoded_arriving, write_png_linear8, write_png_srgb8, write_to,
+    write_to_with_metadata, write_with_metadata,
 };
 
 use std::path::Path;

@@ -121,6 +121,42 @@ pub fn write_ktx2_encoded(path: &Path, size: (u32, u32), format: PixelFormat, le
     })
 }
 
+/// [`write_ktx2_encoded`] of a chain whose level 0 is still arriving (a
+/// decoder filling `level0` with its rows, in the texel format) while
+/// `rest` makes levels 1..`level_count`: level 0 goes to its place in the
+/// temporary file as its rows arrive, so writing it overlaps the decoding.
+/// The same bytes. Where positional writes are not available (not Unix),
+/// level 0 is written after `rest`.
+///
+/// # Errors
+/// As [`write_ktx2_encoded`]; `rest`'s error (then nothing is written).
+pub fn write_ktx2_encoded_arriving(
+    path: &Path,
+    size: (u32, u32),
+    format: PixelFormat,
+    level_count: usize,
+    level0: &crate::image::ArrivingRows,
+    rest: impl FnOnce() -> Result<Vec<Vec<u8>>>,
+) -> Result<()> {
+    if FileFormat::from_path(path)? != FileFormat::Ktx2 {
+        return Err(Error::unsupported("write_ktx2_encoded writes .ktx2 files").at(path));
+    }
+    #[cfg(unix)]
+    return atomic::write_with(path, |tmp| {
+        let file = std::fs::File::create(tmp).at(path)?;
+        ktx2::write_encoded_arriving(&file, size, format, level_count, level0, rest).at(path)
+    });
+    #[cfg(not(unix))]
+    {
+        let rest = rest().at(path)?;
+        let level0 = level0.wait(usize::MAX);
+        let mut levels: Vec<&[u8]> = vec![level0];
+        levels.extend(rest.iter().map(Vec::as_slice));
+        let _ = level_count;
+        write_ktx2_encoded(path, size, format, &levels)
+    }
+}
+
 /// An image of 8-bit sRGB codes (`channels` 1-4, the last of 2 or 4 linear
 /// straight alpha; row by row) as an 8-bit PNG at `path`: the same bytes as
 /// [`write`](fn@write) of the decoded image with `Encoding::Png { bits: 8 }`.

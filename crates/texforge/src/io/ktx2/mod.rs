@@ -35,6 +35,8 @@ pub(crate) use format::default_format;
 pub use format::{decode_rgb9e5, encode_rgb9e5};
 pub(crate) use read::read;
 pub use read::{HeaderSummary, header_summary};
+#[cfg(unix)]
+pub(crate) use write::write_encoded_arriving;
 pub(crate) use write::{write_encoded, write_to};
 
 /// The value of the `KTXwriter` key.

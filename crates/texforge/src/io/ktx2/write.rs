@@ -311,6 +311,76 @@ pub(crate) fn write_encoded<W: Write>(
     Ok(())
 }
 
+/// [`write_encoded`] into `file`, with level 0 arriving (`level0`: its rows
+/// in the texel format, `height` of them) while `rest` makes the levels
+/// below it: level 0 is written at its place in the file (positional
+/// writes) by a thread of its own as its rows arrive, then the header and
+/// the smaller levels once `rest` returns them. The same bytes; the gaps
+/// between levels are the file's own zeros.
+#[cfg(unix)]
+pub(crate) fn write_encoded_arriving(
+    file: &std::fs::File,
+    (width, height): (u32, u32),
+    format: PixelFormat,
+    level_count: usize,
+    level0: &crate::image::ArrivingRows,
+    rest: impl FnOnce() -> Result<Vec<Vec<u8>>>,
+) -> Result<()> {
+    use std::os::unix::fs::FileExt;
+    if width == 0 || height == 0 || level_count == 0 || level_count > full_chain_len(width, height) as usize {
+        return Err(Error::invalid(format!("{level_count} levels of a {width}x{height} mip chain")));
+    }
+    let layout = layout(&Describe {
+        width,
+        height,
+        faces: 1,
+        layers: 1,
+        is_array: false,
+        level_count,
+        format,
+        premultiplied: false,
+        metadata: &[],
+    })?;
+    let row_bytes = width as usize * texel_block_size(format);
+    let at0 = layout.index[0].byte_offset;
+    let (written, levels) = std::thread::scope(|s| {
+        let writer = s.spawn(|| -> std::io::Result<()> {
+            // about 4 MiB a write
+            let batch = ((4 << 20) / row_bytes).max(1);
+            let h = height as usize;
+            let mut done = 0;
+            while done < h {
+                let next = (done + batch).min(h);
+                let rows = level0.wait(next);
+                file.write_all_at(&rows[done * row_bytes..next * row_bytes], at0 + (done * row_bytes) as u64)?;
+                done = next;
+            }
+            Ok(())
+        });
+        let levels = rest();
+        (writer.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)), levels)
+    });
+    let levels = levels?;
+    written?;
+    if levels.len() + 1 != level_count {
+        return Err(Error::invalid(format!("{} levels made, {level_count} described", levels.len() + 1)));
+    }
+    for (l, bytes) in levels.iter().enumerate() {
+        let l32 = u32::try_from(l + 1).expect("at most 33 levels");
+        let want = level_size(width, l32) as usize * level_size(height, l32) as usize * texel_block_size(format);
+        if bytes.len() != want {
+            return Err(Error::invalid(format!("level {} holds {} bytes, expected {want}", l + 1, bytes.len())));
+        }
+    }
+    file.write_all_at(&layout.prefix, 0)?;
+    for (l, bytes) in levels.iter().enumerate() {
+        file.write_all_at(bytes, layout.index[l + 1].byte_offset)?;
+    }
+    // (level 0 ends the file, so its length is the layout's total)
+    debug_assert_eq!(at0 + (row_bytes * height as usize) as u64, layout.total);
+    Ok(())
+}
+
 /// A header field of 32 bits: a value beyond is refused, never truncated.
 pub(super) fn u32_field(v: usize, what: &str) -> Result<u32> {
     u32::try_from(v).map_err(|_| Error::encode(format!("{what} ({v}) does not fit the 32-bit KTX2 header field")))
