@@ -7,7 +7,8 @@ use clap::Args;
 
 use super::{CliError, FACE_TOKEN, FaceNames, InputArgs, Outputs, fill, has_token, parse_face, usage};
 use texforge::Error;
-use texforge::image::{Image, Levels, Texture};
+use texforge::error::ResultExt;
+use texforge::image::{ArrivingRows, Image, Levels, Texture};
 use texforge::io::{self, Encoding, FileFormat};
 
 #[derive(Debug, Args)]
@@ -70,7 +71,34 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
         && args.face.is_none()
         && args.layer.is_none()
         && ![LEVEL, FACE_TOKEN, LAYER].iter().any(|t| has_token(out, t));
-    let loaded = if whole {
+    let loaded = if whole && let Some(rows) = io::open_keeping_srgb8(&args.input, &read)? {
+        // (decoded on a thread of its own; rows in the format's channels go to the file as they arrive)
+        let (w, h, channels) = (rows.width, rows.height, rows.channels);
+        let source = rows.source.clone();
+        let arriving = ArrivingRows::new(h as usize, w as usize * channels);
+        match super::srgb8_ktx2_format(encoding, channels, &source) {
+            Some(format) if format.channels() == channels => {
+                let mut outputs = Outputs::begin();
+                std::thread::scope(|s| {
+                    let decoder = s.spawn(|| rows.decode_into(arriving.writer()));
+                    io::write_ktx2_encoded_arriving(out, (w, h), format, 1, &arriving, || {
+                        let decoded = decoder.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                        decoded.at(&args.input).map(|()| vec![])
+                    })
+                })?;
+                outputs.wrote(super::wrote_plain(out, &super::ktx2_label(format), (w, h), 1));
+                return outputs.finish();
+            }
+            format => {
+                rows.decode_into(arriving.writer()).at(&args.input)?;
+                let codes = arriving.into_vec();
+                if let Some(format) = format {
+                    return super::write_srgb8_ktx2(out, format, channels, (w, h), vec![codes]);
+                }
+                io::Srgb8 { width: w, height: h, channels, codes, source }.into_loaded()
+            }
+        }
+    } else if whole {
         match io::read_keeping_srgb8(&args.input, &read)? {
             io::Decoded::Srgb8(src) => match super::srgb8_ktx2_format(encoding, src.channels, &src.source) {
                 Some(format) => {
