@@ -206,6 +206,22 @@ fn reap(child: &mut std::process::Child) -> (bool, f64) {
     (child.wait().is_ok_and(|s| s.success()), f64::NAN)
 }
 
+/// A row of the end-to-end tables: the job, its input, threads, the run's
+/// figures against the decode-only seconds, and the target's cell.
+fn row(job: &str, input: &str, threads: usize, r: &Run, decode: f64, target: String) -> Vec<String> {
+    vec![
+        job.into(),
+        input.into(),
+        threads.to_string(),
+        sig(r.wall, 3),
+        sig(r.cpu, 3),
+        sig(r.peak as f64 / 1048576.0, 3),
+        sig(decode, 3),
+        sig(r.wall / decode, 3),
+        target,
+    ]
+}
+
 /// The best of `reps` runs by wall time.
 fn best(reps: usize, mut f: impl FnMut() -> Run) -> Run {
     (0..reps.max(1)).map(|_| f()).min_by(|a, b| a.wall.total_cmp(&b.wall)).expect("a run")
@@ -276,17 +292,7 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
                     ),
                     _ => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
                 };
-                table.row(vec![
-                    job.into(),
-                    format!("{n}²"),
-                    threads.to_string(),
-                    sig(r.wall, 3),
-                    sig(r.cpu, 3),
-                    sig(r.peak as f64 / 1048576.0, 3),
-                    sig(decode, 3),
-                    sig(ratio, 3),
-                    target,
-                ]);
+                table.row(row(job, &format!("{n}²"), threads, &r, decode, target));
             }
         }
     }
@@ -375,17 +381,7 @@ fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
                 None if ext == "png" && !args.contains(&"fast") => "- (zlib's default level, serial)".to_string(),
                 None => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
             };
-            table.row(vec![
-                name.into(),
-                label.into(),
-                threads.to_string(),
-                sig(r.wall, 3),
-                sig(r.cpu, 3),
-                sig(r.peak as f64 / 1048576.0, 3),
-                sig(decode, 3),
-                sig(ratio, 3),
-                target,
-            ]);
+            table.row(row(name, label, threads, &r, decode, target));
         }
     }
     table.note = format!(

@@ -78,16 +78,7 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
         let arriving = ArrivingRows::new(h as usize, w as usize * channels);
         match super::srgb8_ktx2_format(encoding, channels, &source) {
             Some(format) if format.channels() == channels => {
-                let mut outputs = Outputs::begin();
-                std::thread::scope(|s| {
-                    let decoder = s.spawn(|| rows.decode_into(arriving.writer()));
-                    io::write_ktx2_encoded_arriving(out, (w, h), format, 1, &arriving, || {
-                        let decoded = decoder.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-                        decoded.at(&args.input).map(|()| vec![])
-                    })
-                })?;
-                outputs.wrote(super::wrote_plain(out, &super::ktx2_label(format), (w, h), 1));
-                return outputs.finish();
+                return super::write_arriving_ktx2(&args.input, out, rows, &arriving, format, 1, || Ok(vec![]));
             }
             format => {
                 rows.decode_into(arriving.writer()).at(&args.input)?;

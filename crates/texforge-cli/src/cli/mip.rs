@@ -376,18 +376,9 @@ fn srgb8_chain_arriving(
     if let Some(format) = ktx2.filter(|f| f.channels() == channels) {
         // level 0 is the input's codes as they are: it goes to the file while the PNG decodes
         let count = mip::mip_level_count(w, h, opts) as usize;
-        let mut outputs = Outputs::begin();
-        std::thread::scope(|s| {
-            let decoder = s.spawn(|| rows.decode_into(arriving.writer()));
-            io::write_ktx2_encoded_arriving(&args.output, (w, h), format, count, &arriving, || {
-                let chain = mip::build_mip_levels_srgb8_arriving(&arriving, w, h, channels, opts);
-                let decoded = decoder.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-                // a decode error first (the chain of a truncated file is of zeros): nothing is written
-                decoded.at(&args.input).and(chain.at(&args.input))
-            })
+        super::write_arriving_ktx2(&args.input, &args.output, rows, &arriving, format, count, || {
+            mip::build_mip_levels_srgb8_arriving(&arriving, w, h, channels, opts)
         })?;
-        outputs.wrote(super::wrote_plain(&args.output, &super::ktx2_label(format), (w, h), count));
-        outputs.finish()?;
         return Ok(None);
     }
     let chain = std::thread::scope(|s| {

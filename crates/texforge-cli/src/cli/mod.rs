@@ -514,6 +514,35 @@ pub(crate) fn write_srgb8_ktx2(
     outputs.finish()
 }
 
+/// An 8-bit sRGB PNG (`rows`, from `input`) decoded on a thread of its own
+/// into `arriving` and written, as its rows arrive, as level 0 of the KTX2
+/// file `out` in `format` (the input's channel count), with the `count - 1`
+/// levels `chain` makes meanwhile (from `arriving`); a decode error comes
+/// first (the chain of a truncated file is of zeros) and nothing is written.
+pub(crate) fn write_arriving_ktx2(
+    input: &Path,
+    out: &Path,
+    rows: io::Srgb8Rows,
+    arriving: &texforge::image::ArrivingRows,
+    format: io::PixelFormat,
+    count: usize,
+    chain: impl FnOnce() -> texforge::Result<Vec<Vec<u8>>>,
+) -> Result<(), CliError> {
+    use texforge::error::ResultExt;
+    let size = (rows.width, rows.height);
+    let mut outputs = Outputs::begin();
+    std::thread::scope(|s| {
+        let decoder = s.spawn(|| rows.decode_into(arriving.writer()));
+        io::write_ktx2_encoded_arriving(out, size, format, count, arriving, || {
+            let levels = chain();
+            let decoded = decoder.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            decoded.at(input).and(levels.at(input))
+        })
+    })?;
+    outputs.wrote(wrote_plain(out, &ktx2_label(format), size, count));
+    outputs.finish()
+}
+
 /// 8-bit codes of `from` channels as `to` channels, as `Image::to_channels`
 /// maps them: gray to R = G = B, a new alpha opaque (255), alpha dropped.
 fn to_channels(codes: &[u8], from: usize, to: usize) -> Vec<u8> {

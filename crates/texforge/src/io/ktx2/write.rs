@@ -288,17 +288,7 @@ pub(crate) fn write_encoded<W: Write>(
             return Err(Error::invalid(format!("level {l} holds {} bytes, expected {want}", bytes.len())));
         }
     }
-    let layout = layout(&Describe {
-        width,
-        height,
-        faces: 1,
-        layers: 1,
-        is_array: false,
-        level_count: levels.len(),
-        format,
-        premultiplied: false,
-        metadata,
-    })?;
+    let layout = chain_layout((width, height), format, levels.len(), metadata)?;
     w.write_all(&layout.prefix)?;
     let mut at = layout.prefix.len() as u64;
     for l in (0..levels.len()).rev() {
@@ -330,17 +320,7 @@ pub(crate) fn write_encoded_arriving(
     if width == 0 || height == 0 || level_count == 0 || level_count > full_chain_len(width, height) as usize {
         return Err(Error::invalid(format!("{level_count} levels of a {width}x{height} mip chain")));
     }
-    let layout = layout(&Describe {
-        width,
-        height,
-        faces: 1,
-        layers: 1,
-        is_array: false,
-        level_count,
-        format,
-        premultiplied: false,
-        metadata: &[],
-    })?;
+    let layout = chain_layout((width, height), format, level_count, &[])?;
     let row_bytes = width as usize * texel_block_size(format);
     let at0 = layout.index[0].byte_offset;
     let (written, levels) = std::thread::scope(|s| {
@@ -379,6 +359,26 @@ pub(crate) fn write_encoded_arriving(
     // (level 0 ends the file, so its length is the layout's total)
     debug_assert_eq!(at0 + (row_bytes * height as usize) as u64, layout.total);
     Ok(())
+}
+
+/// The layout of a plain 2-D mip chain (one face, one layer, straight alpha).
+fn chain_layout(
+    (width, height): (u32, u32),
+    format: PixelFormat,
+    level_count: usize,
+    metadata: &[(&str, &str)],
+) -> Result<Layout> {
+    layout(&Describe {
+        width,
+        height,
+        faces: 1,
+        layers: 1,
+        is_array: false,
+        level_count,
+        format,
+        premultiplied: false,
+        metadata,
+    })
 }
 
 /// A header field of 32 bits: a value beyond is refused, never truncated.
