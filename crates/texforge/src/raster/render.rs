@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 use super::clip::{ClipVertex, clip};
-use super::setup::{Outcome, Setup, centre, setup};
+use super::setup::{Edge, Outcome, Setup, centre, setup};
 use crate::error::{Error, Result};
 use crate::image::{AlphaMode, Image};
 
@@ -276,20 +276,7 @@ fn render_channels<const A: usize>(
                 .into_par_iter()
                 .enumerate()
                 .map_init(Scratch::default, |scratch, (tx, mut rows)| {
-                    let covered = ctx.tile((tx as u32, ty as u32), &bins[ty * tiles.0 as usize + tx], scratch);
-                    for (row, out) in rows.iter_mut().enumerate() {
-                        let pixels = &scratch.pixels[row * t..];
-                        if channels == 4 {
-                            for (o, p) in out.chunks_exact_mut(4).zip(pixels) {
-                                o.copy_from_slice(p);
-                            }
-                        } else {
-                            for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
-                                o.copy_from_slice(&p[..3]);
-                            }
-                        }
-                    }
-                    covered
+                    ctx.tile((tx as u32, ty as u32), &bins[ty * tiles.0 as usize + tx], scratch, &mut rows, channels)
                 })
                 .sum::<u64>()
         })
@@ -317,69 +304,35 @@ struct Scratch<const A: usize> {
     fragments: Vec<Fragment<A>>,
     colours: Vec<[f32; 4]>,
     sample: Vec<[f32; 4]>,
-    /// The tile's pixels, row by row, TILE wide.
-    pixels: Vec<[f32; 4]>,
 }
 
 impl<const A: usize> Default for Scratch<A> {
     fn default() -> Self {
-        Scratch {
-            depth: vec![],
-            owner: vec![],
-            fragments: vec![],
-            colours: vec![],
-            sample: vec![],
-            pixels: vec![[0.0; 4]; (TILE * TILE) as usize],
-        }
+        Scratch { depth: vec![], owner: vec![], fragments: vec![], colours: vec![], sample: vec![] }
     }
 }
 
 impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
-    /// Tile (tx, ty): its 16 x 16 pixels row by row into `scratch.pixels`; returns the samples covered.
-    fn tile(&self, (tx, ty): (u32, u32), bin: &[u32], scratch: &mut Scratch<A>) -> u64 {
+    /// Tile (tx, ty): its pixels into `rows` (its piece of each row of the
+    /// image, `channels` floats a pixel); returns the samples covered.
+    fn tile(
+        &self,
+        (tx, ty): (u32, u32),
+        bin: &[u32],
+        scratch: &mut Scratch<A>,
+        rows: &mut [&mut [f32]],
+        channels: usize,
+    ) -> u64 {
         let n = self.opts.ssaa;
         let side = TILE * n;
         let (sx0, sy0) = (tx * side, ty * side);
         let (sw, sh) = (side.min(self.grid.0 - sx0), side.min(self.grid.1 - sy0));
-        let Scratch { depth, owner, fragments, colours, sample, pixels } = scratch;
+        let Scratch { depth, owner, fragments, colours, sample } = scratch;
         depth.clear();
         depth.resize((sw * sh) as usize, f64::INFINITY);
         owner.clear();
         owner.resize((sw * sh) as usize, NONE);
-        for &i in bin {
-            let s = &self.setups[i as usize];
-            let [x0, y0, x1, y1] = s.bbox;
-            let (x0, x1) = (x0.max(sx0), x1.min(sx0 + sw - 1));
-            let (y0, y1) = (y0.max(sy0), y1.min(sy0 + sh - 1));
-            let step = s.edges.map(|e| e.step_x());
-            // a block whose four corner samples all lie inside covers every sample (edge
-            // functions are linear): no per-sample test
-            let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
-            let all = corners.iter().all(|&(x, y)| s.edges.iter().all(|e| e.covers(e.at(centre(x), centre(y)))));
-            for y in y0..=y1 {
-                let cy = centre(y);
-                // exact integers, stepped along the row
-                let mut e = s.edges.map(|e| e.at(centre(x0), cy));
-                let py = f64::from(y) + 0.5;
-                let row = s.z[1] * py + s.z[2];
-                let at = ((y - sy0) * sw) as usize;
-                let (depth, owner) = (&mut depth[at..][..sw as usize], &mut owner[at..][..sw as usize]);
-                for x in x0..=x1 {
-                    let inside = all || (s.edges[0].covers(e[0]) & s.edges[1].covers(e[1]) & s.edges[2].covers(e[2]));
-                    (e[0], e[1], e[2]) = (e[0] + step[0], e[1] + step[1], e[2] + step[2]);
-                    if !inside {
-                        continue;
-                    }
-                    let z = s.z[0] * (f64::from(x) + 0.5) + row;
-                    let k = (x - sx0) as usize;
-                    // strictly nearer: of two at one depth, the first drawn stays
-                    if z < depth[k] {
-                        depth[k] = z;
-                        owner[k] = i;
-                    }
-                }
-            }
-        }
+        self.visibility(bin, (sx0, sy0), (sw, sh), depth, owner);
         // shade every covered sample in one call, in sample order; sample positions in
         // output pixels (a power of two's reciprocal divides exactly)
         let inv = 1.0 / f64::from(n);
@@ -390,35 +343,76 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
         };
         let at = |x: u32, y: u32| (to_pixels(sx0 + x), to_pixels(sy0 + y));
         fragments.clear();
+        fragments.reserve((sw * sh) as usize);
         for y in 0..sh {
             let k = (y * sw) as usize;
             let (owner, depth) = (&owner[k..][..sw as usize], &depth[k..][..sw as usize]);
-            for (x, (&o, &z)) in (0..sw).zip(owner.iter().zip(depth)) {
-                if o != NONE {
-                    let s = &self.setups[o as usize];
-                    fragments.push(self.fragment(s, (sx0 + x, sy0 + y), at(x, y), z));
+            if self.opts.interpolation == Interpolation::Perspective && self.opts.derivatives == Derivatives::Analytic {
+                // runs of one triangle, their planes evaluated in lanes
+                let mut x = 0;
+                while x < sw as usize {
+                    let o = owner[x];
+                    let end = x + owner[x..].iter().take_while(|&&w| w == o).count();
+                    if o != NONE {
+                        let s = &self.setups[o as usize];
+                        let row = Row::new(s, f64::from(sy0 + y) + 0.5);
+                        for start in (x..end).step_by(LANES) {
+                            let len = LANES.min(end - start);
+                            row.run(
+                                s,
+                                sx0 + start as u32,
+                                len,
+                                |i, (attrs, ddx, ddy)| {
+                                    let x = start + i;
+                                    let (px, py) = at(x as u32, y);
+                                    Fragment {
+                                        x: px,
+                                        y: py,
+                                        triangle: s.triangle,
+                                        front: s.front,
+                                        depth: depth[x],
+                                        attrs,
+                                        ddx,
+                                        ddy,
+                                    }
+                                },
+                                fragments,
+                            );
+                        }
+                    }
+                    x = end;
                 }
+                continue;
+            }
+            for (x, (&o, &z)) in (0..sw).zip(owner.iter().zip(depth)) {
+                if o == NONE {
+                    continue;
+                }
+                let s = &self.setups[o as usize];
+                fragments.push(self.fragment(s, (sx0 + x, sy0 + y), at(x, y), z));
             }
         }
-        colours.clear();
-        colours.resize(fragments.len(), [0.0; 4]);
+        // (the shader writes every colour: no need to clear the old ones)
+        if colours.len() < fragments.len() {
+            colours.resize(fragments.len(), [0.0; 4]);
+        }
+        let colours = &mut colours[..fragments.len()];
         self.shader.shade(fragments, colours);
         let mut shaded = colours.iter();
-        let mut next = |x: u32, y: u32, k: usize| {
-            match owner[k] {
-                NONE => None,
-                _ => shaded.next().copied(),
-            }
-            .unwrap_or_else(|| {
-                let (bx, by) = at(x, y);
-                self.shader.background(bx, by)
-            })
-        };
         if n == 1 {
             // one sample per pixel: the samples are the pixels (x * 1.0 is x exactly)
             for y in 0..sh {
-                for x in 0..sw {
-                    pixels[(y * TILE + x) as usize] = next(x, y, (y * sw + x) as usize);
+                let k = (y * sw) as usize;
+                let owner = &owner[k..][..sw as usize];
+                let background = |x: u32| {
+                    let (bx, by) = at(x, y);
+                    self.shader.background(bx, by)
+                };
+                let out = &mut *rows[y as usize];
+                if channels == 4 {
+                    fill::<4>(out, owner, &mut shaded, background);
+                } else {
+                    fill::<3>(out, owner, &mut shaded, background);
                 }
             }
             return fragments.len() as u64;
@@ -426,7 +420,14 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
         sample.clear();
         for y in 0..sh {
             for x in 0..sw {
-                sample.push(next(x, y, (y * sw + x) as usize));
+                let c = match owner[(y * sw + x) as usize] {
+                    NONE => None,
+                    _ => shaded.next().copied(),
+                };
+                sample.push(c.unwrap_or_else(|| {
+                    let (bx, by) = at(x, y);
+                    self.shader.background(bx, by)
+                }));
             }
         }
         // average: pixel (px, py) of the tile is samples [px n, px n + n) x [py n, py n + n)
@@ -443,10 +444,70 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
                         }
                     }
                 }
-                pixels[(py * TILE + px) as usize] = sum.map(|s| (s * inv) as f32);
+                let pixel = sum.map(|s| (s * inv) as f32);
+                rows[py as usize][(px as usize) * channels..][..channels].copy_from_slice(&pixel[..channels]);
             }
         }
         fragments.len() as u64
+    }
+
+    /// The visibility pass of the tile whose samples start at (sx0, sy0),
+    /// `sw x sh` of them: each sample's nearest triangle of `bin` into
+    /// `owner` (NONE where none covers it), its depth into `depth`.
+    fn visibility(
+        &self,
+        bin: &[u32],
+        (sx0, sy0): (u32, u32),
+        (sw, sh): (u32, u32),
+        depth: &mut [f64],
+        owner: &mut [u32],
+    ) {
+        for &i in bin {
+            let s = &self.setups[i as usize];
+            let [x0, y0, x1, y1] = s.bbox;
+            let (x0, x1) = (x0.max(sx0), x1.min(sx0 + sw - 1));
+            let (y0, y1) = (y0.max(sy0), y1.min(sy0 + sh - 1));
+            let step = s.edges.map(|e| e.step_x());
+            // a block whose four corner samples all lie inside covers every sample (edge
+            // functions are linear): no per-sample test
+            let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
+            let inside = |e: &Edge, &(x, y): &(u32, u32)| e.covers(e.at(centre(x), centre(y)));
+            let all = s.edges.iter().all(|e| corners.iter().all(|c| inside(e, c)));
+            // and one whose four corners all lie outside one edge covers none
+            if s.edges.iter().any(|e| !corners.iter().any(|c| inside(e, c))) {
+                continue;
+            }
+            for y in y0..=y1 {
+                let py = f64::from(y) + 0.5;
+                let row = s.z[1] * py + s.z[2];
+                let at = ((y - sy0) * sw) as usize;
+                let span = at + (x0 - sx0) as usize..=at + (x1 - sx0) as usize;
+                let (depth, owner) = (&mut depth[span.clone()], &mut owner[span]);
+                let zx = s.z[0];
+                // strictly nearer: of two at one depth, the first drawn stays (as selects, not branches)
+                let owner = &mut owner[..depth.len()];
+                if all {
+                    for j in 0..depth.len() {
+                        // (sample indices are below 2^21; x86 converts i32 to f64 in one instruction, not u32)
+                        let z = zx * (f64::from(x0 as i32 + j as i32) + 0.5) + row;
+                        let nearer = z < depth[j];
+                        depth[j] = if nearer { z } else { depth[j] };
+                        owner[j] = if nearer { i } else { owner[j] };
+                    }
+                    continue;
+                }
+                // exact integers, stepped along the row
+                let mut e = s.edges.map(|e| e.at(centre(x0), centre(y)));
+                for j in 0..depth.len() {
+                    let inside = s.edges[0].covers(e[0]) & s.edges[1].covers(e[1]) & s.edges[2].covers(e[2]);
+                    (e[0], e[1], e[2]) = (e[0] + step[0], e[1] + step[1], e[2] + step[2]);
+                    let z = zx * (f64::from(x0 + j as u32) + 0.5) + row;
+                    let nearer = inside & (z < depth[j]);
+                    depth[j] = if nearer { z } else { depth[j] };
+                    owner[j] = if nearer { i } else { owner[j] };
+                }
+            }
+        }
     }
 
     /// The fragment of `s` at sample (x, y) of the grid, at `at` in output pixels.
@@ -469,6 +530,71 @@ impl<const A: usize, S: Shader<A>> Ctx<'_, A, S> {
         Fragment { x: at.0, y: at.1, triangle: s.triangle, front: s.front, depth, attrs, ddx, ddy }
     }
 }
+
+/// One row of a tile without supersampling: pixel x gets the next colour of
+/// `shaded` where `owner[x]` is a triangle, else `background(x)`.
+#[inline]
+fn fill<const C: usize>(
+    out: &mut [f32],
+    owner: &[u32],
+    shaded: &mut std::slice::Iter<'_, [f32; 4]>,
+    background: impl Fn(u32) -> [f32; 4],
+) {
+    let (out, _) = out.as_chunks_mut::<C>();
+    for (x, (o, &w)) in (0..).zip(out.iter_mut().zip(owner)) {
+        let c = match w {
+            NONE => background(x),
+            _ => *shaded.next().expect("a colour for every fragment"),
+        };
+        *o = std::array::from_fn(|k| c[k]);
+    }
+}
+
+/// The terms of [`interpolate`]'s perspective planes that depend on y alone,
+/// computed once for a row of samples: the same operations in the same
+/// order, so the same bits as evaluating each sample whole.
+struct Row<const A: usize> {
+    /// y - origin y, q[1] y, and cy[k] y.
+    qy: f64,
+    ay: [f64; A],
+}
+
+impl<const A: usize> Row<A> {
+    fn new(s: &Setup<A>, py: f64) -> Row<A> {
+        let y = py - s.origin[1];
+        Row { qy: s.q[1] * y, ay: std::array::from_fn(|k| s.qa[1][k] * y) }
+    }
+
+    /// [`interpolate`]'s perspective case at samples `x0 .. x0 + len` of
+    /// this row (`len` at most [`LANES`]), worked out in lanes (the
+    /// reciprocals overlap), each sample's result through `make` into `out`.
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    fn run<F>(
+        &self,
+        s: &Setup<A>,
+        x0: u32,
+        len: usize,
+        make: impl Fn(usize, ([f64; A], [f64; A], [f64; A])) -> F,
+        out: &mut Vec<F>,
+    ) {
+        let q = &s.q;
+        let [cx, cy, cc] = &s.qa;
+        let x: [f64; LANES] = std::array::from_fn(|i| f64::from(x0 + i as u32) + 0.5 - s.origin[0]);
+        let r: [f64; LANES] = std::array::from_fn(|i| 1.0 / (q[0] * x[i] + self.qy + q[2]));
+        let v: [[f64; LANES]; A] =
+            std::array::from_fn(|k| std::array::from_fn(|i| (cx[k] * x[i] + self.ay[k] + cc[k]) * r[i]));
+        for i in 0..len {
+            let attrs = std::array::from_fn(|k| s.base[k] + v[k][i]);
+            let ddx = std::array::from_fn(|k| (cx[k] - v[k][i] * q[0]) * r[i]);
+            let ddy = std::array::from_fn(|k| (cy[k] - v[k][i] * q[1]) * r[i]);
+            out.push(make(i, (attrs, ddx, ddy)));
+        }
+    }
+}
+
+/// Samples of a row whose planes [`Row::run`] evaluates together.
+const LANES: usize = 16;
 
 /// The attributes of `s` at sample position p and their derivatives along x and y.
 #[allow(clippy::type_complexity)]
