@@ -93,7 +93,8 @@ fn target(name: &str, ms: f64) -> String {
 /// The `preview` section.
 #[must_use]
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
-    let (w, h, n, stride, reps) = if cfg.quick { (320, 180, 256, 16, 1) } else { (1920, 1080, 1024, 16, 3) };
+    // frames are short and the machine is shared: the best of many is the least disturbed
+    let (w, h, n, stride, reps) = if cfg.quick { (320, 180, 256, 16, 1) } else { (1920, 1080, 1024, 16, 9) };
     let image = Separable::busy(n).image();
     let opts = MipOptions { address_u: Address::Wrap, address_v: Address::Wrap, ..MipOptions::for_image(&image) };
     let mips = SampledTexture::with_mips(&image, &opts).expect("mip chain");
