@@ -161,11 +161,13 @@ fn write_png(path: &Path, n: u32, codes: &[u8]) -> std::io::Result<()> {
     stream.finish().map_err(std::io::Error::other)
 }
 
-/// A finished child: wall seconds, CPU seconds (user + system), peak resident bytes.
+/// A finished child: wall seconds, CPU seconds (user + system), peak
+/// resident bytes, and the memory the job stated it needs before starting.
 struct Run {
     wall: f64,
     cpu: f64,
     peak: u64,
+    estimate: u64,
 }
 
 /// Run `cmd` (a texforge command) to its end: the wall time, the CPU time
@@ -185,7 +187,11 @@ fn run(cmd: &mut Command) -> Run {
         .lines()
         .find_map(|l| l.strip_prefix("texforge: peak resident memory ")?.strip_suffix(" bytes")?.parse().ok())
         .unwrap_or(0);
-    Run { wall, cpu, peak }
+    let estimate = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("texforge: estimated memory ")?.strip_suffix(" bytes")?.parse().ok())
+        .unwrap_or(0);
+    Run { wall, cpu, peak, estimate }
 }
 
 /// Wait for `child`: whether it succeeded, and its CPU seconds (user + system).
@@ -216,6 +222,13 @@ fn row(job: &str, input: &str, threads: usize, r: &Run, decode: f64, target: Str
         sig(r.wall, 3),
         sig(r.cpu, 3),
         sig(r.peak as f64 / 1048576.0, 3),
+        // the estimate is meant as an upper bound of the images' memory: say so where a run went
+        // past it by more than the program itself takes (about 10 MiB: code, stacks, allocator)
+        if r.estimate + (16 << 20) >= r.peak {
+            sig(r.estimate as f64 / 1048576.0, 3)
+        } else {
+            format!("{} (below the peak)", sig(r.estimate as f64 / 1048576.0, 3))
+        },
         sig(decode, 3),
         sig(r.wall / decode, 3),
         target,
@@ -235,7 +248,18 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
     let mut table = Table::new(
         "Whole commands (8-bit RGBA PNG in)",
         "",
-        &["job", "input", "threads", "wall s", "CPU s", "peak MiB", "decode-only s", "wall / decode", "target"],
+        &[
+            "job",
+            "input",
+            "threads",
+            "wall s",
+            "CPU s",
+            "peak MiB",
+            "estimate MiB",
+            "decode-only s",
+            "wall / decode",
+            "target",
+        ],
     );
     let Some(exe) = exe else {
         table.note = "Not measured: these jobs run the texforge binary, and this is another program.".into();
@@ -297,7 +321,7 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
         }
     }
     table.note = format!(
-        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` (and `convert IN -o OUT.ktx2`) as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set), best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Every job takes the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB, codes in and out).",
+        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` (and `convert IN -o OUT.ktx2`) as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set) beside the memory the job stated its images need, from the input's header before it started (the estimate --max-bytes is checked against: README, Memory; the peak also counts the program itself, about 10 MiB, and a cell says so where the peak passes the estimate by more than 16 MiB), best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Every job takes the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB, codes in and out).",
         made.join("; ")
     );
     vec![table, other_inputs(cfg, &exe, reps)]
@@ -322,7 +346,18 @@ fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
     let mut table = Table::new(
         "Whole commands (16-bit height map, HDR panorama)",
         "",
-        &["job", "input", "threads", "wall s", "CPU s", "peak MiB", "decode-only s", "wall / decode", "target"],
+        &[
+            "job",
+            "input",
+            "threads",
+            "wall s",
+            "CPU s",
+            "peak MiB",
+            "estimate MiB",
+            "decode-only s",
+            "wall / decode",
+            "target",
+        ],
     );
     let dir = tempfile::tempdir().expect("a temporary folder");
     let n = if cfg.quick { 512 } else { 4096 };

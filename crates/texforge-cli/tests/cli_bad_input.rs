@@ -122,11 +122,41 @@ fn dimensions_over_the_limits() {
     // a decompression bomb: a header claiming 30000 x 30000 RGBA (13 GiB as f32), refused before decoding
     let bomb = arg(dir.path(), "bomb.png");
     std::fs::write(&bomb, png_header_only(30000, 30000)).unwrap();
-    assert_fails(&["info", &bomb], 1, "bomb.png", "over the limit");
+    assert_fails(&["info", &bomb, "--max-bytes", "8G"], 1, "bomb.png", "over the limit");
     let huge = arg(dir.path(), "huge.png");
     std::fs::write(&huge, png_header_only(40000, 8)).unwrap();
     assert_fails(&["info", &huge], 1, "huge.png", "32768 texels per side");
     assert!(!files_in(dir.path()).contains(&"out.png".to_string()));
+}
+
+#[test]
+fn a_job_that_needs_more_memory_than_max_bytes_is_refused_before_decoding() {
+    let dir = tempfile::tempdir().unwrap();
+    // a 16384^2 RGBA8 header: the 8-bit chain needs 0.5x of its 4 GiB as f32 (2 GiB) and the file
+    let big = arg(dir.path(), "big.png");
+    std::fs::write(&big, png_header_only(16384, 16384)).unwrap();
+    let out = arg(dir.path(), "out.ktx2");
+    let (code, _, err) = texforge(&["mip", &big, "-o", &out, "--max-bytes", "1G"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("big.png") && err.contains("the mip job needs about 2.0 GiB") && err.contains("--max-bytes"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    let (code, _, err) = texforge(&["convert", &big, "-o", &out, "--max-bytes", "1G"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("the convert job needs about 1.2 GiB"), "{err}");
+    // the f32 path of the same file (a rip chain: KTX2 refuses it, so to EXR) needs 3x its 4 GiB
+    let exr = arg(dir.path(), "out.exr");
+    let (code, _, err) = texforge(&["mip", &big, "-o", &exr, "--max-bytes", "8G"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("the mip job needs about 12.0 GiB") && err.contains("f32 path"), "{err}");
+    // with the default (three quarters of this machine's memory, at least 2 GiB) the job starts,
+    // and the missing data stops it
+    let (code, _, err) = texforge(&["mip", &big, "-o", &out]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("cannot decode") && !err.contains("over the limit"), "{err}");
+    assert!(!files_in(dir.path()).iter().any(|f| f.starts_with("out")));
 }
 
 #[test]

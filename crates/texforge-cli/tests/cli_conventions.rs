@@ -207,7 +207,14 @@ fn env_output_sizes_are_checked_first() {
         "--size 64",
         "--max-bytes",
     );
-    ok(&["env", &sky, "-o", &o, "--to", "latlong", "--size", "64", "--max-bytes", "98304"]);
+    // the whole job, input side included, needs more than its output: refused once the size is known
+    assert_fails(
+        &["env", &sky, "-o", &o, "--to", "latlong", "--size", "64", "--max-bytes", "120000"],
+        1,
+        "the env job needs about",
+        "--max-bytes",
+    );
+    ok(&["env", &sky, "-o", &o, "--to", "latlong", "--size", "64", "--max-bytes", "250000"]);
     assert_eq!(read(&o).base().width(), 128);
 }
 

@@ -71,6 +71,7 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
         && args.face.is_none()
         && args.layer.is_none()
         && ![LEVEL, FACE_TOKEN, LAYER].iter().any(|t| has_token(out, t));
+    super::memory::check(&args.input, super::memory::Job::Convert { codes: whole }, &read)?;
     let loaded = if whole && let Some(rows) = io::open_keeping_srgb8(&args.input, &read)? {
         // (decoded on a thread of its own; rows in the format's channels go to the file as they arrive)
         let (w, h, channels) = (rows.width, rows.height, rows.channels);

@@ -96,7 +96,7 @@ fn output_shape(to: Layout, size: u32) -> (u64, u64, u64) {
 
 /// The output's size against the input limits (--max-side, --max-pixels,
 /// --max-bytes as f32 texels, every level), before anything is allocated.
-fn check_output_size(args: &EnvArgs, size: u32, channels: usize, default: bool) -> Result<(), CliError> {
+fn check_output_size(args: &EnvArgs, size: u32, channels: usize, default: bool) -> Result<u64, CliError> {
     let limits = args.input_args.read_options().limits;
     let (w, h, count) = output_shape(args.to, size);
     let what =
@@ -131,7 +131,7 @@ fn check_output_size(args: &EnvArgs, size: u32, channels: usize, default: bool) 
             ),
         ));
     }
-    Ok(())
+    Ok(bytes)
 }
 
 /// A mip chain of more than one level does not fit a PNG: refused before
@@ -204,10 +204,11 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     }
 
     let opts = args.input_args.read_options();
-    let (map, source) = read_map(&args, &opts)?;
+    let (map, source, input_side) = read_map(&args, &opts)?;
 
     let size = convert.size_for(&map);
-    check_output_size(&args, size, map.channels(), args.size.is_none())?;
+    let output_bytes = check_output_size(&args, size, map.channels(), args.size.is_none())?;
+    super::memory::check_env(&args.inputs[0], input_side, output_bytes, &opts)?;
     check_png_chain(&args, size)?;
     let converted = map.convert(args.to, size, sampling);
     let levels = if args.mips { converted.mips().at(out)? } else { vec![converted] };
@@ -298,7 +299,7 @@ fn face_files(pattern: &Path) -> Result<Vec<PathBuf>, CliError> {
 
 /// Read the input file(s) into a map, and how the samples were stored (of
 /// six faces: the widest, which the default output encoding must hold).
-fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::SourceInfo), CliError> {
+fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::SourceInfo, u64), CliError> {
     let inputs: Vec<PathBuf> = match args.inputs.as_slice() {
         [one] if has_token(one, FACE_TOKEN) => face_files(one)?,
         v => v.to_vec(),
@@ -315,6 +316,8 @@ fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::Sourc
         .at(&inputs[0])
         .into());
     }
+    let paths: Vec<&std::path::Path> = inputs.iter().map(PathBuf::as_path).collect();
+    let input_side = super::memory::check_all(&paths, super::memory::Job::Env, opts)?;
     match inputs.len() {
         6 => {
             let mut faces = Vec::with_capacity(6);
@@ -337,7 +340,7 @@ fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::Sourc
             if let Some((i, e)) = CubeMap::faulty_face(&faces) {
                 return Err(e.at(&inputs[i]).into());
             }
-            Ok((EnvMap::Cube(CubeMap::new(faces)?), widest.expect("six faces")))
+            Ok((EnvMap::Cube(CubeMap::new(faces)?), widest.expect("six faces"), input_side))
         }
         1 => {
             let path = &inputs[0];
@@ -375,7 +378,7 @@ fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::Sourc
                     _ => {}
                 }
             }
-            Ok((EnvMap::from_texture(&texture, args.from, args.force).at(path)?, source))
+            Ok((EnvMap::from_texture(&texture, args.from, args.force).at(path)?, source, input_side))
         }
         n => Err(Error::invalid(format!(
             "got {n} input files: give one map, or six faces in the order +X -X +Y -Y +Z -Z (or a path with {{face}})"

@@ -254,6 +254,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         && !args.data
         && opts.coverage.is_none()
         && [opts.address_u, opts.address_v].iter().all(|a| a.border().is_none_or(|b| b.is_zero()));
+    super::memory::check(input, super::memory::Job::Mip { codes: eligible }, &read)?;
     let loaded = if eligible {
         if let Some(rows) = io::open_keeping_srgb8(input, &read)? {
             match srgb8_chain_arriving(&args, &opts, encoding, rows, &target)? {

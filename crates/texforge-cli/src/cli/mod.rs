@@ -6,6 +6,7 @@ mod convert;
 mod env;
 mod info;
 mod lightmap;
+mod memory;
 mod mip;
 mod normal;
 mod preview;
@@ -370,8 +371,8 @@ pub struct InputArgs {
     /// Refuse images of more texels (width x height) than this.
     #[arg(long, value_name = "N", default_value_t = Limits::default().max_pixels)]
     pub max_pixels: u64,
-    /// Refuse files whose decoded size (f32 per channel, all levels) is above this many bytes.
-    #[arg(long, value_name = "BYTES", default_value_t = Limits::default().max_bytes)]
+    /// Refuse a job whose images need more memory than this, and a file whose decoded size (f32 per channel, all levels) is larger: checked from the header, before any texel is decoded (README, Memory). Bytes, or with K, M, G, T (powers of 1024: 512M, 8G); auto: three quarters of this machine's memory.
+    #[arg(long, value_name = "BYTES", default_value = "auto", value_parser = memory::parse_max_bytes)]
     pub max_bytes: u64,
     /// NaN / Inf in float inputs: refuse, or repair by clamping or zeroing.
     #[arg(long, value_enum, default_value_t = NonFiniteArg::Refuse)]

@@ -164,6 +164,10 @@ pub fn run(args: NormalArgs) -> Result<(), CliError> {
     if args.input_args.color == ColorArg::Auto {
         opts.assume = Some(ColorSpace::Linear);
     }
+    if let Some(e) = encoding {
+        let unorm8 = !args.mips && out_format != FileFormat::Exr && e.bits() == 8;
+        super::memory::check(input, super::memory::Job::Normal { unorm8, mips: args.mips }, &opts)?;
+    }
     let loaded = io::read(input, &opts)?;
     let count = loaded.texture.images().count();
     if count != 1 {

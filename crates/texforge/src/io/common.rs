@@ -246,6 +246,24 @@ fn png_header<R: std::io::BufRead + std::io::Seek>(source: R, opts: &ReadOptions
     Ok(PngHeader { reader, w, h, channels, bits, transfer, found, keep })
 }
 
+/// A PNG's channels and bits as the readers return them, and whether its
+/// samples are read as sRGB, from the chunks before the image data.
+pub(super) fn png_probe<R: std::io::BufRead + std::io::Seek>(
+    source: R,
+    assume: Option<ColorSpace>,
+) -> Result<(u32, u32, usize, u8, bool)> {
+    let mut decoder = png::Decoder::new(source);
+    decoder.set_transformations(png::Transformations::EXPAND);
+    let reader = decoder.read_info().map_err(|e| Error::decode(format!("PNG header: {e}")))?;
+    let (w, h) = (reader.info().width, reader.info().height);
+    let (colour_type, depth) = reader.output_color_type();
+    let srgb = match assume {
+        Some(c) => c == ColorSpace::Srgb,
+        None => png_transfer(reader.info()).0 == Transfer::Srgb,
+    };
+    Ok((w, h, colour_type.samples(), if depth == png::BitDepth::Sixteen { 16 } else { 8 }, srgb))
+}
+
 /// What a PNG's samples are, for [`Loaded::source`].
 fn png_source(channels: usize, bits: u8, transfer: Transfer, found: String) -> SourceInfo {
     let names = ["", "L", "LA", "RGB", "RGBA"];

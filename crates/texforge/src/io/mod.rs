@@ -6,6 +6,7 @@
 //! - `common`: PNG, JPEG, TGA, Radiance HDR through the `image` and `png` crates
 //! - `exr`: OpenEXR through `exr` (single, mip and rip levels)
 //! - `ktx2`: KTX 2.0, read with the `ktx2` crate, written by us on its types
+//! - `probe`: [`probe`], a file's sizes and samples from its header alone
 //! - `atomic`: write to a temporary file beside the target, then rename ([`OutputSet`] for several)
 //!
 //! The decoders and encoders work on memory and name no file; [`read`] and
@@ -15,6 +16,7 @@ pub(crate) mod atomic;
 mod common;
 mod exr;
 mod ktx2;
+mod probe;
 mod reader;
 mod writer;
 
@@ -23,6 +25,7 @@ pub use common::Srgb8Rows;
 pub use ktx2::{
     HeaderSummary as Ktx2HeaderSummary, decode_rgb9e5, encode_rgb9e5, header_summary as ktx2_header_summary,
 };
+pub use probe::{Probe, probe};
 pub use reader::{Reader, open_keeping_srgb8, read, read_bytes, read_keeping_srgb8};
 pub use writer::{
     encode, write, write_ktx2_encoded, write_ktx2_encoded_arriving, write_png_linear8, write_png_srgb8, write_to,
