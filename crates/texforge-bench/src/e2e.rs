@@ -324,7 +324,25 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
         "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` (and `convert IN -o OUT.ktx2`) as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set) beside the memory the job stated its images need, from the input's header before it started (the estimate --max-bytes is checked against: README, Memory; the peak also counts the program itself, about 10 MiB, and a cell says so where the peak passes the estimate by more than 16 MiB), best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Every job takes the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB, codes in and out).",
         made.join("; ")
     );
-    vec![table, other_inputs(cfg, &exe, reps)]
+    let other = other_inputs(cfg, &exe, reps);
+    // the decoders on the first table's photograph, a height map as the second's, and a synthetic image
+    let n = sizes[0];
+    let photo = dir.path().join(format!("photo{n}.png"));
+    let height = dir.path().join("height.png");
+    write_height_png(&height, n).expect("write the height map");
+    let synthetic = dir.path().join("synthetic.png");
+    write_png(&synthetic, n, &crate::png_decoders::synthetic(n)).expect("write the synthetic image");
+    let (photo_label, height_label, synthetic_label) =
+        (format!("photograph RGBA8 {n}²"), format!("height map L16 {n}²"), format!("synthetic RGBA8 {n}²"));
+    let decoders = crate::png_decoders::table(
+        cfg,
+        &[
+            (&photo_label, &photo, 4, false),
+            (&height_label, &height, 1, true),
+            (&synthetic_label, &synthetic, 4, false),
+        ],
+    );
+    vec![table, other, decoders]
 }
 
 /// One command of [`other_inputs`]: its row's name, input file and label,

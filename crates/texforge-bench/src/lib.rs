@@ -21,6 +21,7 @@ pub mod env;
 pub mod lightmap;
 pub mod mip;
 pub mod normal;
+pub mod png_decoders;
 pub mod preview;
 pub mod sample;
 pub mod srgb;
