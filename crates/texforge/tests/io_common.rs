@@ -71,6 +71,24 @@ fn png_round_trips_every_layout_and_depth_bit_exactly() {
 }
 
 #[test]
+fn png_rows_decoded_in_bands_are_the_codes_written() {
+    // io::read decodes a PNG's rows in bands of about 1 MiB: 700 x 401 RGBA16 rows (5600 bytes)
+    // make bands of 187 rows and a last one of 27, gray16 and RGB8 one band each
+    let dir = tempfile::tempdir().unwrap();
+    for (bits, c) in [(16u8, 4u8), (16, 1), (8, 3)] {
+        for space in [ColorSpace::Srgb, ColorSpace::Linear] {
+            let (w, h) = (700, 401);
+            let img = image_from_codes(w, h, c, bits, space, &codes((w * h) as usize * c as usize, 7 + c as u32));
+            let p = dir.path().join(format!("big{bits}-{c}-{space:?}.png"));
+            io::write(&p, &Texture::single(img.clone()), Encoding::Png { bits }).unwrap();
+            let opts = ReadOptions { assume: Some(space), ..Default::default() };
+            let back = io::read(&p, &opts).unwrap();
+            assert!(back.texture.base().data() == img.data(), "{bits}-bit {c} channels {space:?}");
+        }
+    }
+}
+
+#[test]
 fn png_8bit_codes_are_the_srgb_codes() {
     // An independent check of the encoder: linear 0.5 is sRGB code 188 (0.7354 * 255).
     let dir = tempfile::tempdir().unwrap();

@@ -152,7 +152,8 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     }
 
     let mut jobs: Vec<(PathBuf, Texture)> = vec![];
-    for &l in &level_sel {
+    let whole_file = [&level_sel, &face_sel, &layer_sel].iter().all(|s| s[..] == [None]);
+    for &l in level_sel.iter().filter(|_| !whole_file) {
         for &f in &face_sel {
             for &a in &layer_sel {
                 let mut path = out.clone();
@@ -168,6 +169,10 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
                 jobs.push((path, select(t, l, f, a)));
             }
         }
+    }
+    if whole_file {
+        // (moved, not copied: the texture as read is the one written)
+        jobs.push((out.clone(), loaded.texture));
     }
     for (path, _) in &jobs {
         super::check_output(path)?;
@@ -226,7 +231,13 @@ pub(super) fn select(t: &Texture, level: Option<usize>, face: Option<usize>, lay
     };
     let levels = match level {
         Some(l) => Levels::Singular(keep(&t.levels.as_slice()[l])),
-        None => t.levels.clone().map(|images| keep(&images)),
+        None => match &t.levels {
+            Levels::Singular(images) => Levels::Singular(keep(images)),
+            Levels::Mip(levels) => Levels::Mip(levels.iter().map(keep).collect()),
+            Levels::Rip { x_count, y_count, levels } => {
+                Levels::Rip { x_count: *x_count, y_count: *y_count, levels: levels.iter().map(keep).collect() }
+            }
+        },
     };
     Texture {
         faces: if face.is_some() { 1 } else { t.faces },

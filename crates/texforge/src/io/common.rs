@@ -183,8 +183,18 @@ fn png_error(opts: &ReadOptions, e: png::DecodingError) -> Error {
 }
 
 fn read_png(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
-    // The IHDR chunk comes first (8-byte signature, length, "IHDR", width,
-    // height, depth, colour type): check its size before the decoder sizes any buffer.
+    check_ihdr(bytes, opts)?;
+    match decode_png(Cursor::new(bytes), opts, false)? {
+        Png::Codes(_) => unreachable!("codes only when asked"),
+        Png::Image(loaded) => Ok(loaded),
+    }
+}
+
+/// The size a PNG's first bytes (`head`) announce against the limits, as
+/// f32 samples: the IHDR chunk comes first (8-byte signature, length,
+/// "IHDR", width, height, depth, colour type), so this comes before the
+/// decoder reads (or checks the CRC of) any chunk or sizes any buffer.
+pub(super) fn check_ihdr(bytes: &[u8], opts: &ReadOptions) -> Result<()> {
     if bytes.len() >= 26 && &bytes[12..16] == b"IHDR" {
         let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]) as u64;
         let (w, h) = (be(16), be(20));
@@ -196,10 +206,7 @@ fn read_png(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         };
         opts.limits.check(w, h, w * h * channels * 4)?;
     }
-    match decode_png(Cursor::new(bytes), opts, false)? {
-        Png::Codes(_) => unreachable!("codes only when asked"),
-        Png::Image(loaded) => Ok(loaded),
-    }
+    Ok(())
 }
 
 /// A decoded PNG: its 8-bit sRGB codes (when asked for and the file is
@@ -330,16 +337,54 @@ pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
     codes: bool,
 ) -> Result<Png> {
     let PngHeader { mut reader, w, h, channels, bits, transfer, found, keep } = png_header(source, opts, codes)?;
-    let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine"))?;
-    let mut buf = vec![0u8; size];
-    reader.next_frame(&mut buf).map_err(|e| png_error(opts, e))?;
-    reader.finish().map_err(|e| png_error(opts, e))?;
     let source = png_source(channels, bits, transfer, found);
-    if keep {
-        return Ok(Png::Codes(Srgb8 { width: w, height: h, channels, codes: buf, source }));
+    let interlaced = reader.info().interlaced;
+    if keep || interlaced {
+        let size = reader.output_buffer_size().ok_or_else(|| Error::decode("PNG too large for this machine"))?;
+        let mut buf = vec![0u8; size];
+        reader.next_frame(&mut buf).map_err(|e| png_error(opts, e))?;
+        reader.finish().map_err(|e| png_error(opts, e))?;
+        if keep {
+            return Ok(Png::Codes(Srgb8 { width: w, height: h, channels, codes: buf, source }));
+        }
+        let mut data = vec![0.0f32; buf.len() / usize::from(bits / 8)];
+        png_samples(&mut data, &buf, channels, bits, transfer);
+        return Ok(Png::Image(png_image(w, h, channels, transfer, data, source)));
     }
+    // bands of rows into the samples: the raw rows of a band (about 1 MiB, reused) are converted
+    // while they are in cache, and the whole raw image is never held
+    let row_samples = w as usize * channels;
+    let row_bytes = row_samples * usize::from(bits / 8);
+    let band_rows = ((1 << 20) / row_bytes.max(1)).clamp(1, h.max(1) as usize);
+    let mut band = vec![0u8; band_rows * row_bytes];
+    let mut data = vec![0.0f32; row_samples * h as usize];
+    for out in data.chunks_mut(band_rows * row_samples) {
+        let rows = out.len() / row_samples;
+        for row in band[..rows * row_bytes].chunks_exact_mut(row_bytes) {
+            if reader.read_row(row).map_err(|e| png_error(opts, e))?.is_none() {
+                return Err(Error::decode("the PNG ends before its last row"));
+            }
+        }
+        png_samples(out, &band[..rows * row_bytes], channels, bits, transfer);
+    }
+    reader.finish().map_err(|e| png_error(opts, e))?;
+    Ok(Png::Image(png_image(w, h, channels, transfer, data, source)))
+}
+
+/// A decoded PNG's image: its samples and what they are.
+fn png_image(w: u32, h: u32, channels: usize, transfer: Transfer, data: Vec<f32>, source: SourceInfo) -> Loaded {
     let alpha = channels == 2 || channels == 4;
-    let color_space = source.color_space;
+    let mut image = Image::from_vec(w, h, channels as u8, data);
+    image.color_space = source.color_space;
+    image.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
+    image.semantic = if transfer == Transfer::Linear { Semantic::Data } else { Semantic::Color };
+    Loaded { texture: Texture::single(image), source }
+}
+
+/// A PNG's whole rows of 8- or 16-bit (big-endian) codes in `codes` as
+/// linear f32 samples into `data`, through `transfer` (alpha linear).
+fn png_samples(data: &mut [f32], codes: &[u8], channels: usize, bits: u8, transfer: Transfer) {
+    let alpha = channels == 2 || channels == 4;
     let colour = |i: usize| !(alpha && i % channels == channels - 1);
     let max = if bits == 16 { 65535.0 } else { 255.0 };
     let table = srgb::decode_u8_table();
@@ -360,8 +405,7 @@ pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
     let linear = !matches!(transfer, Transfer::Srgb | Transfer::Gamma(_));
     let run = channels << 14;
     let bytes = usize::from(bits / 8);
-    let mut data = vec![0.0f32; buf.len() / bytes];
-    data.par_chunks_mut(run).zip(buf.par_chunks(run * bytes)).for_each(|(out, codes)| {
+    data.par_chunks_mut(run).zip(codes.par_chunks(run * bytes)).for_each(|(out, codes)| {
         if linear {
             // (the common case of data maps, as one loop the compiler can widen)
             if bits == 16 {
@@ -383,11 +427,6 @@ pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
             }
         }
     });
-    let mut image = Image::from_vec(w, h, channels as u8, data);
-    image.color_space = color_space;
-    image.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
-    image.semantic = if transfer == Transfer::Linear { Semantic::Data } else { Semantic::Color };
-    Ok(Png::Image(Loaded { texture: Texture::single(image), source }))
 }
 
 /// `codes` decoded as [`decode_png`] decodes an 8-bit sRGB file.

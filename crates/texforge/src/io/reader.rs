@@ -105,6 +105,17 @@ fn decode(bytes: &[u8], format: Option<FileFormat>, opts: &ReadOptions) -> Resul
 /// ([`Error::At`]); an unknown extension on a file without a magic number.
 pub fn read(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Loaded> {
     let path = path.as_ref();
+    // a PNG is decoded straight from the file, its compressed bytes never held whole
+    let mut file = std::io::BufReader::new(std::fs::File::open(path).at(path)?);
+    let head = std::io::BufRead::fill_buf(&mut file).at(path)?;
+    if FileFormat::sniff(head) == Some(FileFormat::Png) {
+        common::check_ihdr(head, opts).at(path)?;
+        return match common::decode_png(file, opts, false).at(path)? {
+            common::Png::Image(loaded) => Ok(loaded),
+            common::Png::Codes(_) => unreachable!("codes only when asked"),
+        };
+    }
+    drop(file);
     let bytes = std::fs::read(path).at(path)?;
     let mut reader = Reader::new(Cursor::new(&bytes[..]));
     if !bytes.is_empty() && FileFormat::sniff(&bytes).is_none() {

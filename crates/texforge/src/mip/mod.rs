@@ -392,8 +392,13 @@ fn chain(image: &Image, opts: &MipOptions, copy: bool) -> Result<Vec<Image>> {
         let py = axis(&opts.kernel, sh, lh, opts.address_v);
         debug_assert_eq!(src.len(), sw as usize * sh as usize * c);
         let level = resample(opts, src, c, &px, &py, border.as_deref());
-        out.push(finish(level.clone(), lw, lh, repr, image, opts, target));
-        prev = Some((level, lw, lh));
+        // each level is finished (moved, not copied) once the next one is made from it
+        if let Some((d, pw, ph)) = prev.replace((level, lw, lh)) {
+            out.push(finish(d, pw, ph, repr, image, opts, target));
+        }
+    }
+    if let Some((d, pw, ph)) = prev {
+        out.push(finish(d, pw, ph, repr, image, opts, target));
     }
     Ok(out)
 }
