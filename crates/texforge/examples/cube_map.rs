@@ -15,7 +15,7 @@ fn main() -> texforge::Result<()> {
     // a cube face of a quarter of the panorama's width keeps its resolution at the horizon
     let size = (loaded.texture.base().width() / 4).max(1);
     let cube = panorama.convert(Layout::Cube, size, Sampling::default());
-    let texture = texforge::env::to_texture(&cube.mips()?, Layout::Cube);
+    let texture = texforge::env::to_texture(cube.mips()?, Layout::Cube);
     io::write(&output, &texture, Encoding::default_for(FileFormat::Ktx2, texture.base(), &loaded.source).unwrap())?;
     println!("wrote {output}");
     Ok(())

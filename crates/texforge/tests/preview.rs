@@ -27,7 +27,7 @@ fn an_orthographic_mirror_ball_reflects_the_cube_as_the_sphere_map_lays_it_out()
     let cube = direction_cube(faces);
     let env = EnvMap::Cube(cube.clone());
     let levels = env.mips().expect("cube mips");
-    let sampled = SampledTexture::new(&env::to_texture(&levels, Layout::Cube)).expect("a cube texture");
+    let sampled = SampledTexture::new(&env::to_texture(levels, Layout::Cube)).expect("a cube texture");
     let view = MirrorView { width: n, height: n, orthographic: true, ..MirrorView::default() };
     // level 0 bilinear: the lookup env's point sampling makes at each texel centre
     let shot = preview::mirror(&sampled, &Sampler::bilinear(), &view).expect("render");

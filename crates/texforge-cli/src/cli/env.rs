@@ -215,21 +215,25 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     let irradiance = args.irradiance.as_ref().map(|_| env::irradiance_json(&map));
 
     // one texture per face (--to faces) and per level ({level}), each with its path
-    let per_level: Vec<(Option<usize>, &[EnvMap])> = if level_pattern {
-        (0..levels.len()).map(|l| (Some(l), std::slice::from_ref(&levels[l]))).collect()
-    } else {
-        vec![(None, levels.as_slice())]
-    };
     let mut jobs: Vec<(PathBuf, texforge::image::Texture)> = vec![];
-    for (l, chain) in per_level {
-        let path = l.map_or_else(|| out.clone(), |l| fill(out, LEVEL, &l.to_string()));
-        if args.to == Layout::Faces {
+    if args.to == Layout::Faces {
+        let per_level: Vec<(Option<usize>, &[EnvMap])> = if level_pattern {
+            (0..levels.len()).map(|l| (Some(l), std::slice::from_ref(&levels[l]))).collect()
+        } else {
+            vec![(None, levels.as_slice())]
+        };
+        for (l, chain) in per_level {
+            let path = l.map_or_else(|| out.clone(), |l| fill(out, LEVEL, &l.to_string()));
             for f in Face::ALL {
                 jobs.push((fill(&path, FACE_TOKEN, args.face_names.names()[f.index()]), env::face_texture(chain, f)));
             }
-        } else {
-            jobs.push((path, env::to_texture(chain, args.to)));
         }
+    } else if level_pattern {
+        for (l, level) in levels.into_iter().enumerate() {
+            jobs.push((fill(out, LEVEL, &l.to_string()), env::to_texture(vec![level], args.to)));
+        }
+    } else {
+        jobs.push((out.clone(), env::to_texture(levels, args.to)));
     }
     for (p, _) in &jobs {
         super::check_output(p)?;

@@ -361,13 +361,14 @@ pub fn panorama_width(p: Projection, h: u32) -> u32 {
 /// for `cube`, one image per level for nets and panoramas. `Faces` gives
 /// the cube texture as well (the caller writes each face).
 #[must_use]
-pub fn to_texture(levels: &[EnvMap], layout: Layout) -> Texture {
+pub fn to_texture(levels: Vec<EnvMap>, layout: Layout) -> Texture {
+    // (the faces and images moved, not copied)
     let images: Vec<Vec<Image>> = levels
-        .iter()
+        .into_iter()
         .map(|e| match (e, layout) {
-            (EnvMap::Cube(c), Layout::Net(net)) => vec![to_net(c, net)],
-            (EnvMap::Cube(c), _) => c.faces().to_vec(),
-            (EnvMap::Panorama { image, .. }, _) => vec![image.clone()],
+            (EnvMap::Cube(c), Layout::Net(net)) => vec![to_net(&c, net)],
+            (EnvMap::Cube(c), _) => c.into_faces(),
+            (EnvMap::Panorama { image, .. }, _) => vec![image],
         })
         .collect();
     let faces = images[0].len() as u32;

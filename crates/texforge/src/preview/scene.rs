@@ -115,9 +115,9 @@ pub fn bake_light_maps(
 pub fn environment(map: &crate::env::EnvMap) -> Result<SampledTexture> {
     use crate::env::{EnvMap, Layout};
     match map {
-        EnvMap::Cube(_) => SampledTexture::new(&crate::env::to_texture(&map.mips()?, Layout::Cube)),
+        EnvMap::Cube(_) => SampledTexture::new(&crate::env::to_texture(map.mips()?, Layout::Cube)),
         EnvMap::Panorama { projection, .. } => {
-            SampledTexture::new(&crate::env::to_texture(&map.mips()?, Layout::Panorama(*projection)))?
+            SampledTexture::new(&crate::env::to_texture(map.mips()?, Layout::Panorama(*projection)))?
                 .into_panorama(*projection)
         }
     }
