@@ -384,6 +384,7 @@ fn srgb8_chain_arriving(
     }
     let chain = std::thread::scope(|s| {
         let decoder = s.spawn(|| rows.decode_into(arriving.writer()));
+        s.spawn(|| arriving.prefault());
         let chain = mip::build_mip_levels_srgb8_arriving(&arriving, w, h, channels, opts);
         let decoded = decoder.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
         // a decode error first: the chain of a truncated file is of zeros

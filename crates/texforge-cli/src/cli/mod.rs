@@ -534,6 +534,8 @@ pub(crate) fn write_arriving_ktx2(
     let mut outputs = Outputs::begin();
     std::thread::scope(|s| {
         let decoder = s.spawn(|| rows.decode_into(arriving.writer()));
+        // (the rows' pages mapped while the decoder fills the first ones)
+        s.spawn(|| arriving.prefault());
         io::write_ktx2_encoded_arriving(out, size, format, count, arriving, || {
             let levels = chain();
             let decoded = decoder.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));

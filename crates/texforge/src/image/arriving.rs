@@ -45,6 +45,12 @@ impl ArrivingRows {
         }
     }
 
+    /// Map the rows' memory in ahead of the writer, on the calling thread
+    /// (another than the writer's): see [`populate`].
+    pub fn prefault(&self) {
+        populate(self.ptr.as_ptr() as usize, self.rows * self.row_len);
+    }
+
     /// The one writer of these rows. Panics when asked twice.
     pub fn writer(&self) -> RowWriter<'_> {
         assert!(!self.writer_taken.swap(true, Ordering::AcqRel), "one writer per ArrivingRows");
@@ -86,6 +92,38 @@ impl Drop for ArrivingRows {
         let len = self.rows * self.row_len;
         // SAFETY: the box made in `new`, freed once.
         drop(unsafe { Box::from_raw(std::ptr::slice_from_raw_parts_mut(self.ptr.as_ptr(), len)) });
+    }
+}
+
+/// Maps in the pages of the `len` bytes at `addr` (an allocation that
+/// outlives the call), so that the page faults of a fresh allocation (about
+/// 4 us a page on a VM) fall on the calling thread, not on the one that
+/// fills it. Linux 5.14+ (`MADV_POPULATE_WRITE` maps pages without reading
+/// or writing their bytes, so it never races with a writer); elsewhere, or
+/// on an older kernel, it does nothing and says so (false).
+pub(crate) fn populate(addr: usize, len: usize) -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        // in steps, so that a writer starting at the front meets mapped pages early
+        const STEP: usize = 1 << 21;
+        // (madvise takes a page-aligned start: a first partial page is left to the writer)
+        let mut at = addr.next_multiple_of(4096);
+        let end = addr + len;
+        while at < end {
+            let n = STEP.min(end - at);
+            // SAFETY: [at, at + n) lies in the caller's allocation; the advice maps pages in
+            // without reading or writing their bytes.
+            if unsafe { libc::madvise(at as *mut libc::c_void, n, libc::MADV_POPULATE_WRITE) } != 0 {
+                return false;
+            }
+            at += n;
+        }
+        true
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = (addr, len);
+        false
     }
 }
 
@@ -134,6 +172,48 @@ impl Drop for RowWriter<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// This thread's minor page faults so far.
+    #[cfg(target_os = "linux")]
+    fn minor_faults() -> i64 {
+        // SAFETY: getrusage fills the struct it is given.
+        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+        assert_eq!(unsafe { libc::getrusage(libc::RUSAGE_THREAD, &raw mut u) }, 0);
+        u.ru_minflt
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn populated_pages_keep_their_bytes_and_spare_the_writer_its_faults() {
+        let len = 32 << 20;
+        let pages = (len / 4096) as i64;
+        // a fresh allocation: its writer takes a fault a page
+        let mut plain = vec![0u8; len];
+        let before = minor_faults();
+        plain.iter_mut().step_by(4096).for_each(|b| *b = 1);
+        let plain_faults = minor_faults() - before;
+        // populated on another thread while this one writes the first pages
+        let mut v = vec![0u8; len];
+        v[..3 * 4096].fill(7);
+        let addr = v.as_ptr() as usize;
+        let mapped = std::thread::scope(|s| {
+            let t = s.spawn(move || populate(addr, len));
+            v[3 * 4096..4 * 4096].fill(9);
+            t.join().expect("populate")
+        });
+        if !mapped {
+            eprintln!("skipped: this kernel has no MADV_POPULATE_WRITE (Linux 5.14+)");
+            return;
+        }
+        let before = minor_faults();
+        v.iter_mut().skip(4 * 4096).step_by(4096).for_each(|b| *b = 1);
+        let faults = minor_faults() - before;
+        assert!(plain_faults > pages / 2, "the baseline took {plain_faults} faults for {pages} pages");
+        assert!(faults < pages / 20, "{faults} faults after populating {pages} pages");
+        // the bytes written before and meanwhile are still there, the rest zero but for the writes
+        assert!(v[..3 * 4096].iter().all(|&b| b == 7) && v[3 * 4096..4 * 4096].iter().all(|&b| b == 9));
+        assert!(v[4 * 4096..].iter().enumerate().all(|(i, &b)| b == u8::from(i % 4096 == 0)));
+    }
 
     #[test]
     fn readers_see_rows_as_they_arrive_and_all_once_the_writer_is_gone() {

@@ -6,6 +6,7 @@ mod arriving;
 pub mod srgb;
 mod texture;
 
+pub(crate) use arriving::populate;
 pub use arriving::{ArrivingRows, RowWriter};
 pub use texture::{Levels, Texture, full_chain_len, level_size};
 

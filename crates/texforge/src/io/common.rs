@@ -358,15 +358,23 @@ pub(super) fn decode_png<R: std::io::BufRead + std::io::Seek>(
     let band_rows = ((1 << 20) / row_bytes.max(1)).clamp(1, h.max(1) as usize);
     let mut band = vec![0u8; band_rows * row_bytes];
     let mut data = vec![0.0f32; row_samples * h as usize];
-    for out in data.chunks_mut(band_rows * row_samples) {
-        let rows = out.len() / row_samples;
-        for row in band[..rows * row_bytes].chunks_exact_mut(row_bytes) {
-            if reader.read_row(row).map_err(|e| png_error(opts, e))?.is_none() {
-                return Err(Error::decode("the PNG ends before its last row"));
-            }
+    let (addr, len) = (data.as_ptr() as usize, std::mem::size_of_val(&data[..]));
+    std::thread::scope(|s| {
+        if len >= 1 << 23 {
+            // (the samples' pages mapped on a thread of their own while the first rows decode)
+            s.spawn(move || crate::image::populate(addr, len));
         }
-        png_samples(out, &band[..rows * row_bytes], channels, bits, transfer);
-    }
+        for out in data.chunks_mut(band_rows * row_samples) {
+            let rows = out.len() / row_samples;
+            for row in band[..rows * row_bytes].chunks_exact_mut(row_bytes) {
+                if reader.read_row(row).map_err(|e| png_error(opts, e))?.is_none() {
+                    return Err(Error::decode("the PNG ends before its last row"));
+                }
+            }
+            png_samples(out, &band[..rows * row_bytes], channels, bits, transfer);
+        }
+        Ok(())
+    })?;
     reader.finish().map_err(|e| png_error(opts, e))?;
     Ok(Png::Image(png_image(w, h, channels, transfer, data, source)))
 }
