@@ -382,7 +382,7 @@ fn read_map(args: &EnvArgs, opts: &io::ReadOptions) -> Result<(EnvMap, io::Sourc
                     _ => {}
                 }
             }
-            Ok((EnvMap::from_texture(&texture, args.from, args.force).at(path)?, source, input_side))
+            Ok((EnvMap::from_texture_owned(texture, args.from, args.force).at(path)?, source, input_side))
         }
         n => Err(Error::invalid(format!(
             "got {n} input files: give one map, or six faces in the order +X -X +Y -Y +Z -Z (or a path with {{face}})"

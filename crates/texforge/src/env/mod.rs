@@ -191,13 +191,21 @@ impl EnvMap {
             return Ok(EnvMap::Cube(CubeMap::new(faces)?));
         }
         let image = texture.base().clone();
-        let (w, h) = (image.width(), image.height());
-        let layout = match layout {
-            Some(Layout::Cube) => return Err(Error::invalid("is not a cube map (KTX2 with faceCount 6)")),
-            Some(l) => l,
-            None => Layout::detect(w, h).ok_or_else(|| Error::invalid(undetected(w, h, "name the layout")))?,
-        };
+        let layout = image_layout(&image, layout)?;
         EnvMap::from_image(image, layout, force)
+    }
+
+    /// [`from_texture`](Self::from_texture) of a texture given away: a
+    /// single image is moved into the map, not copied.
+    ///
+    /// # Errors
+    /// As [`from_texture`](Self::from_texture).
+    pub fn from_texture_owned(texture: Texture, layout: Option<Layout>, force: bool) -> Result<EnvMap> {
+        if texture.is_cube() {
+            return EnvMap::from_texture(&texture, layout, force);
+        }
+        let layout = image_layout(texture.base(), layout)?;
+        EnvMap::from_image(texture.into_base(), layout, force)
     }
 
     #[must_use]
@@ -310,6 +318,16 @@ impl EnvMap {
                 .map(|image| EnvMap::Panorama { projection: *projection, image })
                 .collect(),
         })
+    }
+}
+
+/// The layout of a single image: `layout`, or the one its shape implies.
+fn image_layout(image: &Image, layout: Option<Layout>) -> Result<Layout> {
+    let (w, h) = (image.width(), image.height());
+    match layout {
+        Some(Layout::Cube) => Err(Error::invalid("is not a cube map (KTX2 with faceCount 6)")),
+        Some(l) => Ok(l),
+        None => Layout::detect(w, h).ok_or_else(|| Error::invalid(undetected(w, h, "name the layout"))),
     }
 }
 

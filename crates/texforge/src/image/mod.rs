@@ -157,19 +157,18 @@ impl Image {
     /// The number of NaN or infinite values, and the first one's (x, y, channel).
     #[must_use]
     pub fn nonfinite(&self) -> (usize, Option<(u32, u32, usize)>) {
+        use rayon::prelude::*;
+        const RUN: usize = 1 << 16;
         let c = self.channels as usize;
-        let mut count = 0;
-        let mut first = None;
-        for (i, v) in self.data.iter().enumerate() {
-            if !v.is_finite() {
-                count += 1;
-                if first.is_none() {
-                    let t = i / c;
-                    first = Some(((t % self.width as usize) as u32, (t / self.width as usize) as u32, i % c));
-                }
-            }
-        }
-        (count, first)
+        // runs counted in parallel (a count the compiler widens), the first found in order
+        let counts: Vec<usize> =
+            self.data.par_chunks(RUN).map(|run| run.iter().map(|v| usize::from(!v.is_finite())).sum()).collect();
+        let first = counts.iter().position(|&n| n > 0).map(|k| {
+            let i = k * RUN + self.data[k * RUN..].iter().position(|v| !v.is_finite()).expect("counted");
+            let t = i / c;
+            ((t % self.width as usize) as u32, (t / self.width as usize) as u32, i % c)
+        });
+        (counts.iter().sum(), first)
     }
 
     /// Per channel (min, max) over finite values; None where a channel has none.
@@ -241,6 +240,13 @@ mod tests {
         img.texel_mut(3, 2)[0] = f32::INFINITY;
         assert_eq!(img.nonfinite(), (2, Some((2, 1, 1))));
         assert_eq!(img.channel_ranges()[1], Some((0.0, 0.0)));
+        // an image of many runs: the count over all of them, the first in order
+        let mut big = Image::new(300, 700, 3);
+        for (x, y, c) in [(250, 600, 2), (7, 400, 0), (299, 699, 1), (8, 400, 0)] {
+            big.texel_mut(x, y)[c] = f32::NEG_INFINITY;
+        }
+        assert_eq!(big.nonfinite(), (4, Some((7, 400, 0))));
+        assert_eq!(Image::new(300, 700, 3).nonfinite(), (0, None));
     }
 }
 
