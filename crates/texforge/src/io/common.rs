@@ -190,7 +190,7 @@ fn read_png(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     }
 }
 
-/// The size a PNG's first bytes (`head`) announce against the limits, as
+/// The size a PNG's first bytes (`bytes`) announce against the limits, as
 /// f32 samples: the IHDR chunk comes first (8-byte signature, length,
 /// "IHDR", width, height, depth, colour type), so this comes before the
 /// decoder reads (or checks the CRC of) any chunk or sizes any buffer.
