@@ -240,27 +240,26 @@ fn best(reps: usize, mut f: impl FnMut() -> Run) -> Run {
     (0..reps.max(1)).map(|_| f()).min_by(|a, b| a.wall.total_cmp(&b.wall)).expect("a run")
 }
 
+/// The columns of both whole-command tables.
+const COLUMNS: &[&str] = &[
+    "job",
+    "input",
+    "threads",
+    "wall s",
+    "CPU s",
+    "peak MiB",
+    "estimate MiB",
+    "decode-only s",
+    "wall / decode",
+    "target",
+];
+
 /// The `e2e` section.
 #[must_use]
 pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
     let exe = std::env::current_exe().ok().filter(|p| p.file_stem().is_some_and(|s| s == "texforge"));
     let sizes: &[u32] = if cfg.quick { &[512] } else { &[4096, 16384] };
-    let mut table = Table::new(
-        "Whole commands (8-bit RGBA PNG in)",
-        "",
-        &[
-            "job",
-            "input",
-            "threads",
-            "wall s",
-            "CPU s",
-            "peak MiB",
-            "estimate MiB",
-            "decode-only s",
-            "wall / decode",
-            "target",
-        ],
-    );
+    let mut table = Table::new("Whole commands (8-bit RGBA PNG in)", "", COLUMNS);
     let Some(exe) = exe else {
         table.note = "Not measured: these jobs run the texforge binary, and this is another program.".into();
         return vec![table];
@@ -361,22 +360,7 @@ struct Job<'a> {
 /// The second table: a 16-bit height map through `normal`, an HDR panorama
 /// through `env` and `mip` (the f32 paths).
 fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
-    let mut table = Table::new(
-        "Whole commands (16-bit height map, HDR panorama)",
-        "",
-        &[
-            "job",
-            "input",
-            "threads",
-            "wall s",
-            "CPU s",
-            "peak MiB",
-            "estimate MiB",
-            "decode-only s",
-            "wall / decode",
-            "target",
-        ],
-    );
+    let mut table = Table::new("Whole commands (16-bit height map, HDR panorama)", "", COLUMNS);
     let dir = tempfile::tempdir().expect("a temporary folder");
     let n = if cfg.quick { 512 } else { 4096 };
     let height = dir.path().join(format!("height{n}.png"));
