@@ -46,7 +46,9 @@ impl ArrivingRows {
     }
 
     /// Map the rows' memory in ahead of the writer, on the calling thread
-    /// (another than the writer's): see [`populate`].
+    /// (another than the writer's), so that the writer takes no page faults
+    /// (Linux 5.14+, `MADV_POPULATE_WRITE`, which never touches the bytes;
+    /// elsewhere nothing).
     pub fn prefault(&self) {
         populate(self.ptr.as_ptr() as usize, self.rows * self.row_len);
     }
