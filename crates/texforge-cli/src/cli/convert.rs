@@ -152,8 +152,9 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     }
 
     let mut jobs: Vec<(PathBuf, Texture)> = vec![];
-    let whole_file = [&level_sel, &face_sel, &layer_sel].iter().all(|s| s[..] == [None]);
-    for &l in level_sel.iter().filter(|_| !whole_file) {
+    // nothing picked or split: the texture is written as it was read
+    let as_read = [&level_sel, &face_sel, &layer_sel].iter().all(|s| s[..] == [None]);
+    for &l in level_sel.iter().filter(|_| !as_read) {
         for &f in &face_sel {
             for &a in &layer_sel {
                 let mut path = out.clone();
@@ -170,8 +171,8 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
             }
         }
     }
-    if whole_file {
-        // (moved, not copied: the texture as read is the one written)
+    if as_read {
+        // (moved, not copied)
         jobs.push((out.clone(), loaded.texture));
     }
     for (path, _) in &jobs {

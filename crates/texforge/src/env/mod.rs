@@ -190,9 +190,8 @@ impl EnvMap {
             let faces = texture.levels.base()[..6].to_vec();
             return Ok(EnvMap::Cube(CubeMap::new(faces)?));
         }
-        let image = texture.base().clone();
-        let layout = image_layout(&image, layout)?;
-        EnvMap::from_image(image, layout, force)
+        let layout = image_layout(texture.base(), layout)?;
+        EnvMap::from_image(texture.base().clone(), layout, force)
     }
 
     /// [`from_texture`](Self::from_texture) of a texture given away: a
