@@ -5,7 +5,8 @@
 //! bars. Modules, under [`cli`]: `mod.rs` (the `Cli` type, `CliError` and the
 //! one place library errors become messages, shared input options, output
 //! sets), then one file per subcommand: `info`, `convert`, `mip`, `normal`,
-//! `env`, `lightmap`, `bench` (which calls the `texforge-bench` crate).
+//! `env`, `lightmap`, `preview`, `build` (a manifest of jobs, each this binary
+//! run again) and `bench` (which calls the `texforge-bench` crate).
 
 mod cli;
 
@@ -27,7 +28,9 @@ fn main() -> ExitCode {
     let code = match cli.run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{e}");
+            if !matches!(e, crate::cli::CliError::Failed) {
+                eprintln!("{e}");
+            }
             ExitCode::from(e.exit_code())
         }
     };

@@ -2,6 +2,7 @@
 //! here computes anything: arguments become library calls.
 
 mod bench;
+mod build;
 mod convert;
 mod env;
 mod info;
@@ -41,6 +42,14 @@ pub struct Cli {
     #[arg(long, global = true, value_enum, default_value_t = ExrCompressionArg::Zip)]
     pub exr_compression: ExrCompressionArg,
 
+    /// Also write a Make/Ninja depfile here: the files written, then every file the job read (a scene's meshes, buffers, textures and sky map included), for make, ninja and Bazel to track. Written atomically after the outputs, only on success.
+    #[arg(long, global = true, value_name = "FILE")]
+    pub depfile: Option<PathBuf>,
+
+    /// With --depfile: the one target the depfile names instead of the files written (a build system's stamp file).
+    #[arg(long, global = true, value_name = "PATH", requires = "depfile")]
+    pub depfile_target: Option<PathBuf>,
+
     #[command(subcommand)]
     pub command: Command,
 }
@@ -76,6 +85,8 @@ pub enum Command {
     Lightmap(lightmap::LightmapArgs),
     /// Render a texture on a floor receding to the horizon, through any filter or several side by side.
     Preview(preview::PreviewArgs),
+    /// Build a manifest of assets: every step's outputs, in parallel, skipping what is up to date.
+    Build(build::BuildArgs),
     /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
     Bench(bench::BenchArgs),
 }
@@ -91,6 +102,8 @@ pub enum Command {
 pub enum CliError {
     Usage(String),
     Job(texforge::Error),
+    /// Failures already printed (a build's failed jobs): exit 1, nothing more to say.
+    Failed,
 }
 
 /// What every error line starts with (clap's own errors included).
@@ -117,7 +130,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Usage(_) => 2,
-            CliError::Job(_) => 1,
+            CliError::Job(_) | CliError::Failed => 1,
         }
     }
 }
@@ -139,6 +152,7 @@ impl std::fmt::Display for CliError {
         match self {
             CliError::Usage(m) => write!(f, "{ERROR_PREFIX}{m}"),
             CliError::Job(e) => write!(f, "{ERROR_PREFIX}{}", message(e)),
+            CliError::Failed => Ok(()),
         }
     }
 }
@@ -173,6 +187,49 @@ pub(crate) fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
 }
 
 static NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// Every file this run put in place (output sets committed), for `--depfile`.
+static WRITTEN: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// A path as a Make / Ninja depfile writes it: spaces and `#` escaped with
+/// a backslash, `$` doubled (what GNU make and ninja both read back).
+fn depfile_path(p: &Path) -> String {
+    let mut out = String::new();
+    for c in p.to_string_lossy().chars() {
+        match c {
+            ' ' | '#' | '\\' => {
+                out.push('\\');
+                out.push(c);
+            }
+            '$' => out.push_str("$$"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// The depfile text: `targets: inputs`, one path a line after the first.
+pub(crate) fn depfile_text(targets: &[PathBuf], inputs: &[PathBuf]) -> String {
+    let mut text = targets.iter().map(|p| depfile_path(p)).collect::<Vec<_>>().join(" ");
+    text.push(':');
+    for input in inputs {
+        text.push_str(" \\\n  ");
+        text.push_str(&depfile_path(input));
+    }
+    text.push('\n');
+    text
+}
+
+/// Write `--depfile FILE` after a successful run: what it wrote (or `target`), what it read.
+fn write_depfile(file: &Path, target: Option<&Path>) -> Result<(), CliError> {
+    let mut targets = std::mem::take(&mut *WRITTEN.lock().expect("written"));
+    if let Some(t) = target {
+        targets = vec![t.to_path_buf()];
+    }
+    let inputs = io::recorded_reads();
+    io::write_file(file, depfile_text(&targets, &inputs).as_bytes())?;
+    Ok(())
+}
 
 /// A warning or note for stderr, printed once the command has succeeded
 /// (a failed run prints its one error line only), unless `--quiet`.
@@ -276,7 +333,8 @@ impl Outputs {
 
     /// Put every file in place, then print one line for each (unless `--quiet`).
     pub fn finish(mut self) -> Result<(), CliError> {
-        self.set.take().expect("open set").commit()?;
+        let written = self.set.take().expect("open set").commit()?;
+        WRITTEN.lock().expect("written").extend(written);
         if !quiet() {
             use std::io::Write;
             // the files are in place: a closed pipe (`| head`) is no failure
@@ -310,7 +368,18 @@ impl Cli {
             // fails only if a pool already exists, which cannot happen this early
             let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
         }
+        if let Some(depfile) = &self.depfile {
+            if matches!(self.command, Command::Info(_) | Command::Bench(_)) {
+                return Err(CliError::Usage("--depfile: info and bench write no file to depend on".into()));
+            }
+            check_output(depfile)?;
+            if !matches!(self.command, Command::Build(_)) {
+                io::record_reads();
+            }
+        }
+        let build = matches!(self.command, Command::Build(_));
         let result = match self.command {
+            Command::Build(a) => build::run(a, self.threads, self.depfile.as_deref()),
             Command::Info(a) => info::run(a),
             Command::Convert(a) => convert::run(a),
             Command::Env(a) => env::run(a),
@@ -319,6 +388,10 @@ impl Cli {
             Command::Normal(a) => normal::run(a),
             Command::Lightmap(a) => lightmap::run(a),
             Command::Preview(a) => preview::run(a),
+        };
+        let result = match (result, &self.depfile) {
+            (Ok(()), Some(depfile)) if !build => write_depfile(depfile, self.depfile_target.as_deref()),
+            (result, _) => result,
         };
         let notes = std::mem::take(&mut *NOTES.lock().expect("notes"));
         if result.is_ok() && !self.quiet {

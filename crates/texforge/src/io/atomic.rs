@@ -89,9 +89,11 @@ impl OutputSet {
     /// are undone and the old files come back: the set appears whole or not
     /// at all.
     ///
+    /// Returns the files put in place, in the order they were written.
+    ///
     /// # Errors
     /// [`Error::Io`] about the file whose rename failed (the earlier renames are undone).
-    pub fn commit(mut self) -> Result<()> {
+    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
         let staged = self.take();
         let mut backups: Vec<Option<PathBuf>> = Vec::with_capacity(staged.len());
         let mut done = 0;
@@ -118,7 +120,7 @@ impl OutputSet {
             for b in backups.into_iter().flatten() {
                 let _ = std::fs::remove_file(b);
             }
-            return Ok(());
+            return Ok(staged.into_iter().map(|(_, target)| target).collect());
         };
         // undo: the renamed targets go, their old files come back
         for (k, (tmp, target)) in staged.iter().enumerate() {

@@ -7,6 +7,7 @@
 //! - `exr`: OpenEXR through `exr` (single, mip and rip levels)
 //! - `ktx2`: KTX 2.0, read with the `ktx2` crate, written by us on its types
 //! - `probe`: [`probe`], a file's sizes and samples from its header alone
+//! - `reads`: [`record_reads`], the input files a process opened (for depfiles)
 //! - `atomic`: write to a temporary file beside the target, then rename ([`OutputSet`] for several)
 //!
 //! The decoders and encoders work on memory and name no file; [`read`] and
@@ -18,6 +19,7 @@ mod exr;
 mod ktx2;
 mod probe;
 mod reader;
+mod reads;
 mod writer;
 
 pub use atomic::{OutputSet, check_parent, write_bytes as write_file};
@@ -27,6 +29,8 @@ pub use ktx2::{
 };
 pub use probe::{Probe, probe};
 pub use reader::{Reader, open_keeping_srgb8, read, read_bytes, read_keeping_srgb8};
+pub(crate) use reads::note_read;
+pub use reads::{record_reads, recorded_reads};
 pub use writer::{
     encode, write, write_ktx2_encoded, write_ktx2_encoded_arriving, write_png_linear8, write_png_srgb8, write_to,
     write_to_with_metadata, write_with_metadata,

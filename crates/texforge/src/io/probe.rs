@@ -52,6 +52,7 @@ pub fn probe(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Probe> {
 }
 
 fn probe_file(path: &Path, opts: &ReadOptions) -> Result<Probe> {
+    super::note_read(path);
     let file_bytes = std::fs::metadata(path)?.len();
     let mut head = Vec::with_capacity(512);
     std::fs::File::open(path)?.take(512).read_to_end(&mut head)?;

@@ -106,6 +106,7 @@ fn decode(bytes: &[u8], format: Option<FileFormat>, opts: &ReadOptions) -> Resul
 pub fn read(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Loaded> {
     let path = path.as_ref();
     // a PNG is decoded straight from the file, its compressed bytes never held whole
+    super::note_read(path);
     let mut file = std::io::BufReader::new(std::fs::File::open(path).at(path)?);
     let head = std::io::BufRead::fill_buf(&mut file).at(path)?;
     if FileFormat::sniff(head) == Some(FileFormat::Png) {
@@ -133,6 +134,7 @@ pub fn read(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Loaded> {
 /// As [`read`](fn@read), for the header.
 pub fn open_keeping_srgb8(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Option<common::Srgb8Rows>> {
     let path = path.as_ref();
+    super::note_read(path);
     let mut file = std::io::BufReader::new(std::fs::File::open(path).at(path)?);
     let head = std::io::BufRead::fill_buf(&mut file).at(path)?;
     if FileFormat::sniff(head) != Some(FileFormat::Png) {
@@ -151,6 +153,7 @@ pub fn open_keeping_srgb8(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<
 /// As [`read`](fn@read).
 pub fn read_keeping_srgb8(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Decoded> {
     let path = path.as_ref();
+    super::note_read(path);
     let mut file = std::io::BufReader::new(std::fs::File::open(path).at(path)?);
     let head = std::io::BufRead::fill_buf(&mut file).at(path)?;
     if FileFormat::sniff(head) != Some(FileFormat::Png) {

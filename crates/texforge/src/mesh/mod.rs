@@ -231,6 +231,7 @@ fn load_obj(path: &Path, name: &str, uv_set: &UvSet, allow_missing: bool) -> Res
     {
         return Err(Error::invalid(format!("mesh '{name}': OBJ files hold one UV set (0), not {i}")));
     }
+    crate::io::note_read(path);
     let file = std::fs::File::open(path)?;
     let mut reader = std::io::BufReader::new(file);
     let opts = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
@@ -294,11 +295,19 @@ fn load_gltf(
     needs: material::Needs,
     read: &crate::io::ReadOptions,
 ) -> Result<(Mesh, material::FileMaterials)> {
+    crate::io::note_read(path);
     let bytes = std::fs::read(path)?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::decode(format!("glTF: {e}")))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| Error::decode(format!("glTF buffers: {e}")))?;
+    for buffer in gltf.document.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = buffer.source()
+            && !uri.starts_with("data:")
+        {
+            crate::io::note_read(&base.join(uri));
+        }
+    }
     let set = match uv_set {
         UvSet::Default => 1,
         UvSet::Index(i) => *i,

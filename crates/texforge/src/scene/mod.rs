@@ -202,6 +202,7 @@ impl Scene {
     /// # Errors
     /// As [`Scene::load`].
     pub fn load_with(path: &Path, opts: &SceneOptions) -> Result<Scene> {
+        crate::io::note_read(path);
         let text = std::fs::read_to_string(path).at(path)?;
         Scene::parse_with(&text, path, opts)
     }
