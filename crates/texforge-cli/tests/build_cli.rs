@@ -436,3 +436,35 @@ fn the_ninja_file_builds_the_same_outputs() {
     let text = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
     assert!(text.contains("[1/1]") && text.contains("room/lightmap"), "{text}");
 }
+
+#[test]
+fn the_demo_builds_every_output_then_is_all_cached_with_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let (code, stdout, err) = texforge(&["demo", "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    let first = outputs(&out);
+    for name in [
+        "stone_normal.ktx2",
+        "stone_albedo.ktx2",
+        "sky_cube.ktx2",
+        "sky_latlong.exr",
+        "room_floor_light.exr",
+        "preview_room.png",
+        "contact_sheet.png",
+        "report.json",
+    ] {
+        assert!(first.contains_key(name), "{name} missing: {first:?}");
+        assert!(stdout.contains(name), "the demo says what {name} is: {stdout}");
+    }
+    let (code, _, err) = texforge(&["demo", "--out", s(&out), "--threads", "1"]);
+    assert_eq!(code, 0);
+    assert!(err.contains("nothing to do: 10 jobs up to date"), "{err}");
+    let mut second = outputs(&out);
+    let mut first = first;
+    // the report differs in its times and statuses only
+    first.remove("report.json");
+    second.remove("report.json");
+    assert_eq!(first, second);
+    assert!(statuses(&report(&out.join("report.json"))).values().all(|s| s == "cached"));
+}

@@ -4,6 +4,7 @@
 mod bench;
 mod build;
 mod convert;
+mod demo;
 mod env;
 mod info;
 mod lightmap;
@@ -87,6 +88,8 @@ pub enum Command {
     Preview(preview::PreviewArgs),
     /// Build a manifest of assets: every step's outputs, in parallel, skipping what is up to date.
     Build(build::BuildArgs),
+    /// Make demo inputs and build every kind of output from them, with previews and a contact sheet.
+    Demo(demo::DemoArgs),
     /// Measure speed against accuracy and print (or write) the BENCHMARKS.md tables.
     Bench(bench::BenchArgs),
 }
@@ -369,8 +372,8 @@ impl Cli {
             let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
         }
         if let Some(depfile) = &self.depfile {
-            if matches!(self.command, Command::Info(_) | Command::Bench(_)) {
-                return Err(CliError::Usage("--depfile: info and bench write no file to depend on".into()));
+            if matches!(self.command, Command::Info(_) | Command::Bench(_) | Command::Demo(_)) {
+                return Err(CliError::Usage("--depfile: info, bench and demo take no depfile".into()));
             }
             check_output(depfile)?;
             if !matches!(self.command, Command::Build(_)) {
@@ -380,6 +383,7 @@ impl Cli {
         let build = matches!(self.command, Command::Build(_));
         let result = match self.command {
             Command::Build(a) => build::run(a, self.threads, self.depfile.as_deref()),
+            Command::Demo(a) => demo::run(a, self.threads),
             Command::Info(a) => info::run(a),
             Command::Convert(a) => convert::run(a),
             Command::Env(a) => env::run(a),
