@@ -115,7 +115,7 @@ pub fn normalize(path: &Path) -> PathBuf {
             c => out.push(c),
         }
     }
-    out
+    if out.as_os_str().is_empty() { PathBuf::from(".") } else { out }
 }
 
 /// The 1-based line of byte `offset` in `text`.

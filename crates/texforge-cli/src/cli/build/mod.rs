@@ -137,7 +137,7 @@ pub fn run(args: BuildArgs, threads: Option<usize>, depfile: Option<&Path>) -> R
         return Ok(());
     }
     std::fs::create_dir_all(&state_dir).map_err(|e| CliError::Job(texforge::Error::Io(e).at(&state_dir)))?;
-    remove_stale_temporaries(&manifest.out);
+    remove_stale_temporaries(&manifest);
     let cores = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
     let workers = args.jobs.unwrap_or(cores).min(manifest.jobs.len()).max(1);
     let runner = Runner {
@@ -157,17 +157,20 @@ fn exe() -> Result<PathBuf, CliError> {
 }
 
 /// Temporary files (`.NAME.texforge-PID-N.tmp`) that a killed job left in
-/// the output folder: removed where that process is gone.
-fn remove_stale_temporaries(out: &Path) {
-    let mut dirs = vec![out.to_path_buf()];
-    while let Some(dir) = dirs.pop() {
+/// the folders the jobs write to: removed where that process is gone.
+fn remove_stale_temporaries(manifest: &Manifest) {
+    let mut dirs: Vec<PathBuf> = manifest
+        .jobs
+        .iter()
+        .map(|j| j.output.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf))
+        .chain([manifest.out.join(".texforge")])
+        .collect();
+    dirs.sort();
+    dirs.dedup();
+    for dir in dirs {
         let Ok(entries) = std::fs::read_dir(&dir) else { continue };
         for e in entries.flatten() {
             let path = e.path();
-            if e.file_type().is_ok_and(|t| t.is_dir()) {
-                dirs.push(path);
-                continue;
-            }
             let name = e.file_name().to_string_lossy().into_owned();
             let pid = name
                 .strip_suffix(".tmp")
@@ -406,7 +409,7 @@ fn finish(manifest: &Manifest, outcomes: &[Outcome], args: &BuildArgs, depfile: 
         let report = report(manifest, outcomes, (built, cached, failed, skipped));
         texforge::io::write_file(file, serde_json::to_string_pretty(&report).expect("JSON").as_bytes())?;
     }
-    if let Some(file) = depfile {
+    if let Some(file) = depfile.filter(|_| failed == 0 && skipped == 0) {
         let targets: Vec<PathBuf> = outcomes.iter().flat_map(|o| o.outputs.iter().map(|f| f.path.clone())).collect();
         let mut inputs = vec![manifest.path.clone()];
         inputs.extend(outcomes.iter().flat_map(|o| o.inputs.iter().map(|f| f.path.clone())));
@@ -418,10 +421,9 @@ fn finish(manifest: &Manifest, outcomes: &[Outcome], args: &BuildArgs, depfile: 
         if built == 0 && failed == 0 && skipped == 0 {
             eprintln!("texforge: nothing to do: {cached} job{} up to date", if cached == 1 { "" } else { "s" });
         } else {
-            eprintln!(
-                "texforge: {} jobs: {built} built, {cached} up to date, {failed} failed, {skipped} skipped",
-                outcomes.len()
-            );
+            let n = outcomes.len();
+            let s = if n == 1 { "" } else { "s" };
+            eprintln!("texforge: {n} job{s}: {built} built, {cached} up to date, {failed} failed, {skipped} skipped");
         }
     }
     if failed > 0 {
