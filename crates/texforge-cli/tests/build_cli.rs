@@ -146,12 +146,25 @@ fn a_manifest_builds_once_then_is_cached_and_any_job_count_gives_the_same_bytes(
     let job = first["jobs"].as_array().unwrap().iter().find(|j| j["id"] == "card/mip").unwrap();
     assert_eq!(job["outputs"][0]["blake3"], built["card.ktx2"]);
     assert_eq!(job["options"]["filter"], "kaiser");
+    // each step's own figures, as its subcommand computed them
+    let figures =
+        |id: &str| first["jobs"].as_array().unwrap().iter().find(|j| j["id"] == id).unwrap()["figures"].clone();
+    assert_eq!(figures("card/mip")["levels"], 7);
+    let slope = figures("stone/normal")["slope_max_deg"].as_f64().unwrap();
+    assert!(slope > 1.0 && slope < 90.0, "{slope}");
+    let energy = figures("sky/env")["energy_error"].as_array().unwrap().clone();
+    assert_eq!(energy.len(), 3);
+    assert!(energy.iter().all(|e| e.as_f64().unwrap().abs() < 1e-3), "{energy:?}");
+    let floor = figures("room/lightmap")["mesh floor"].clone();
+    assert!(floor["valid"].as_u64().unwrap() > 0 && floor["samples"].as_u64().unwrap() > 0, "{floor}");
 
     // again: nothing to do, every job cached, the same files
     let (code, _, err) = build(d, &["--report", s(&rep)]);
     assert_eq!(code, 0);
     assert!(err.contains("nothing to do: 7 jobs up to date"), "{err}");
-    assert!(statuses(&report(&rep)).values().all(|s| s == "cached"));
+    let again = report(&rep);
+    assert!(statuses(&again).values().all(|s| s == "cached"));
+    assert_eq!(again["jobs"][0]["figures"], first["jobs"][0]["figures"], "a cached job reports its recorded figures");
     assert_eq!(outputs(&d.join("build")), built);
 
     // two jobs at once, into another folder: the same bytes

@@ -213,6 +213,13 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     let converted = map.convert(args.to, size, sampling);
     let levels = if args.mips { converted.mips().at(out)? } else { vec![converted] };
     let irradiance = args.irradiance.as_ref().map(|_| env::irradiance_json(&map));
+    if super::figures_wanted() {
+        // the energy error: the mean radiance (SH band 0) of the output against the input's, per channel
+        let (a, b) = (env::sh9_radiance(&map), env::sh9_radiance(&levels[0]));
+        let error = a.iter().zip(&b).map(|(a, b)| if a[0] == 0.0 { 0.0 } else { (b[0] - a[0]) / a[0] });
+        super::figure("energy_error", error.map(|e: f64| serde_json::json!(e)).collect::<Vec<_>>());
+        super::figure("levels", levels.len());
+    }
 
     // one texture per face (--to faces) and per level ({level}), each with its path
     let mut jobs: Vec<(PathBuf, texforge::image::Texture)> = vec![];

@@ -144,6 +144,14 @@ pub fn run(args: LightmapArgs) -> Result<(), CliError> {
     };
     let mut mesh_lines = vec![];
     for ((map, t), mt) in maps.iter().zip(&targets).zip(&mesh_targets) {
+        let st = map.stats;
+        super::figure(
+            &format!("mesh {}", map.name),
+            serde_json::json!({
+                "valid": st.valid, "invalid": st.invalid, "empty": st.empty, "filled": st.filled,
+                "overlapping": st.overlapping, "samples": st.samples, "rays": st.rays,
+            }),
+        );
         if !quiet {
             if let Some(u) = scene.meshes.iter().find(|m| m.mesh.name == map.name).and_then(|m| m.unwrapped) {
                 eprintln!(

@@ -295,6 +295,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
     } else {
         Levels::Mip(mip::build_mip_chain_owned(image, &opts).at(input)?)
     };
+    figure_levels(&levels, opts.coverage);
     let encoding = match encoding {
         Some(e) => e,
         None => Encoding::default_for(out_format, levels.base(), &source).expect("writable format"),
@@ -333,6 +334,18 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         }
     }
     outputs.finish()
+}
+
+/// The job's figures (`--figures`): the level count, and with `--coverage`
+/// each level's alpha-test coverage and the largest drift from level 0's.
+fn figure_levels(levels: &Levels<texforge::image::Image>, coverage: Option<f32>) {
+    super::figure("levels", levels.as_slice().len());
+    if let (Some(t), true) = (coverage, super::figures_wanted()) {
+        let per: Vec<f64> = levels.as_slice().iter().map(|l| mip::alpha_coverage(l, t, 1.0)).collect();
+        let drift = per.iter().map(|c| (c - per[0]).abs()).fold(0.0, f64::max);
+        super::figure("coverage", per);
+        super::figure("coverage_drift", drift);
+    }
 }
 
 /// The 8-bit path: an 8-bit sRGB input into an 8-bit sRGB KTX2 chain or

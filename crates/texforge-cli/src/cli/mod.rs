@@ -51,6 +51,10 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "PATH", requires = "depfile")]
     pub depfile_target: Option<PathBuf>,
 
+    /// Also write the job's own figures as JSON here (levels, coverage, slopes, energy error, light-map texel counts): what `texforge build --report` lists per job.
+    #[arg(long, global = true, value_name = "FILE", hide = true)]
+    pub figures: Option<PathBuf>,
+
     #[command(subcommand)]
     pub command: Command,
 }
@@ -190,6 +194,21 @@ pub(crate) fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
 }
 
 static NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// The job's own figures, for `--figures`.
+static FIGURES: std::sync::Mutex<Option<serde_json::Map<String, serde_json::Value>>> = std::sync::Mutex::new(None);
+
+/// Whether `--figures` asks for the job's figures (worth computing only then, or when printed).
+pub(crate) fn figures_wanted() -> bool {
+    FIGURES.lock().expect("figures").is_some()
+}
+
+/// One figure of the job (kept only with `--figures`).
+pub(crate) fn figure(key: &str, value: impl Into<serde_json::Value>) {
+    if let Some(map) = FIGURES.lock().expect("figures").as_mut() {
+        map.insert(key.to_string(), value.into());
+    }
+}
 
 /// Every file this run put in place (output sets committed), for `--depfile`.
 static WRITTEN: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
@@ -380,6 +399,10 @@ impl Cli {
                 io::record_reads();
             }
         }
+        if let Some(file) = &self.figures {
+            check_output(file)?;
+            *FIGURES.lock().expect("figures") = Some(serde_json::Map::new());
+        }
         let build = matches!(self.command, Command::Build(_));
         let result = match self.command {
             Command::Build(a) => build::run(a, self.threads, self.depfile.as_deref()),
@@ -395,6 +418,14 @@ impl Cli {
         };
         let result = match (result, &self.depfile) {
             (Ok(()), Some(depfile)) if !build => write_depfile(depfile, self.depfile_target.as_deref()),
+            (result, _) => result,
+        };
+        let result = match (result, &self.figures) {
+            (Ok(()), Some(file)) => {
+                let map = FIGURES.lock().expect("figures").take().unwrap_or_default();
+                let text = serde_json::to_string_pretty(&map).expect("JSON") + "\n";
+                io::write_file(file, text.as_bytes()).map_err(CliError::from)
+            }
             (result, _) => result,
         };
         let notes = std::mem::take(&mut *NOTES.lock().expect("notes"));
@@ -586,6 +617,7 @@ pub(crate) fn write_srgb8_ktx2(
         }
     }
     let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
+    figure("levels", levels.len());
     let mut outputs = Outputs::begin();
     io::write_ktx2_encoded(out, (w, h), format, &refs)?;
     outputs.wrote(wrote_plain(out, &ktx2_label(format), (w, h), levels.len()));
@@ -608,6 +640,7 @@ pub(crate) fn write_arriving_ktx2(
 ) -> Result<(), CliError> {
     use texforge::error::ResultExt;
     let size = (rows.width, rows.height);
+    figure("levels", count);
     let mut outputs = Outputs::begin();
     std::thread::scope(|s| {
         let decoder = s.spawn(|| rows.decode_into(arriving.writer()));

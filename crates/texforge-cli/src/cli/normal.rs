@@ -304,7 +304,7 @@ fn normal_codes(height: &Image, params: &NormalParams, encoding: NormalEncoding)
     // (a band's normals stay in the core's cache until they are encoded)
     const ROWS: usize = 8;
     let (w, h, c) = (height.width() as usize, height.height() as usize, encoding.channels());
-    let slopes = !super::quiet();
+    let slopes = !super::quiet() || super::figures_wanted();
     let mut codes = vec![0u8; w * h * c];
     let sums: Vec<(f64, f64)> = codes
         .par_chunks_mut(ROWS * w * c)
@@ -341,7 +341,7 @@ fn slope_figures(runs: Vec<(f64, f64)>, count: usize) -> (f64, f64) {
 /// result (8-bit heights at the default units) shows at once.
 fn report_slopes(input: &Path, normals: &Image) {
     use rayon::prelude::*;
-    if super::quiet() {
+    if super::quiet() && !super::figures_wanted() {
         return;
     }
     let runs = normals.data().par_chunks(3 << 16).map(slope_sums).collect();
@@ -349,6 +349,8 @@ fn report_slopes(input: &Path, normals: &Image) {
 }
 
 fn report_slope_figures(input: &Path, (max, mean): (f64, f64)) {
+    super::figure("slope_max_deg", max);
+    super::figure("slope_mean_deg", mean);
     let hint = if max < 5.0 { " (nearly flat: raise --height-range or lower --texel-size / --size)" } else { "" };
     super::note(format!("{}: slopes up to {max:.2} degrees, mean {mean:.2}{hint}", input.display()));
 }

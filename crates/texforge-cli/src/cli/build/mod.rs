@@ -64,6 +64,7 @@ struct Outcome {
     inputs: Vec<FileHash>,
     outputs: Vec<FileHash>,
     warnings: Vec<String>,
+    figures: serde_json::Value,
 }
 
 /// For each job, the jobs whose outputs it reads (by declared output path).
@@ -211,33 +212,40 @@ impl Runner {
         let command = job.command();
         let previous = self.record.lock().expect("record").jobs.get(&job.id).cloned();
         let t = Instant::now();
-        let done = |status, inputs, outputs, warnings| Outcome {
+        let done = |status, inputs, outputs, warnings, figures| Outcome {
             status,
             seconds: t.elapsed().as_secs_f64(),
             inputs,
             outputs,
             warnings,
+            figures,
         };
         if !self.force
             && let Some(r) = &previous
             && record::stale(Some(r), &command).is_none()
         {
-            return done(Status::Cached, r.inputs.clone(), r.outputs.clone(), vec![]);
+            return done(Status::Cached, r.inputs.clone(), r.outputs.clone(), vec![], r.figures.clone());
         }
-        let depfile = self.state_dir.join(format!("{}.d", job.id.replace(['/', '#', ' '], "_")));
+        let stem = job.id.replace(['/', '#', ' '], "_");
+        let (depfile, figures) =
+            (self.state_dir.join(format!("{stem}.d")), self.state_dir.join(format!("{stem}.json")));
         let _ = std::fs::remove_file(&depfile);
+        let _ = std::fs::remove_file(&figures);
         let output = Command::new(&self.exe)
             .arg("--threads")
             .arg(self.threads.to_string())
             .args(&command)
             .arg("--depfile")
             .arg(&depfile)
+            .arg("--figures")
+            .arg(&figures)
             .stdin(std::process::Stdio::null())
             .output();
         let output = match output {
             Ok(o) => o,
             Err(e) => {
-                return done(Status::Failed(format!("cannot run {}: {e}", self.exe.display())), vec![], vec![], vec![]);
+                let why = format!("cannot run {}: {e}", self.exe.display());
+                return done(Status::Failed(why), vec![], vec![], vec![], serde_json::Value::Null);
             }
         };
         let stderr = String::from_utf8_lossy(&output.stderr);
@@ -251,15 +259,17 @@ impl Runner {
                 .lines()
                 .find_map(|l| l.strip_prefix(super::ERROR_PREFIX))
                 .map_or_else(|| format!("exited with {}", output.status), str::to_string);
-            return done(Status::Failed(reason), vec![], vec![], warnings);
+            return done(Status::Failed(reason), vec![], vec![], warnings, serde_json::Value::Null);
         }
+        let figures: serde_json::Value =
+            std::fs::read(&figures).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default();
         let text = std::fs::read_to_string(&depfile).unwrap_or_default();
         let (targets, inputs) = record::parse_depfile(&text);
         let hashes = |files: &[PathBuf]| -> Option<Vec<FileHash>> {
             files.iter().map(|p| Some(FileHash { path: p.clone(), blake3: record::hash_file(p)? })).collect()
         };
         let (Some(inputs), Some(outputs)) = (hashes(&inputs), hashes(&targets)) else {
-            return done(Status::Failed("a file it read or wrote is gone".into()), vec![], vec![], warnings);
+            return done(Status::Failed("a file it read or wrote is gone".into()), vec![], vec![], warnings, figures);
         };
         let mut record = self.record.lock().expect("record");
         record.jobs.insert(
@@ -269,13 +279,14 @@ impl Runner {
                 command,
                 inputs: inputs.clone(),
                 outputs: outputs.clone(),
+                figures: figures.clone(),
             },
         );
         // saved after every job: a build killed later keeps what was done
         if let Err(e) = record.save(&self.state_dir) {
-            return done(Status::Failed(format!("record: {e}")), inputs, outputs, warnings);
+            return done(Status::Failed(format!("record: {e}")), inputs, outputs, warnings, figures);
         }
-        done(Status::Built, inputs, outputs, warnings)
+        done(Status::Built, inputs, outputs, warnings, figures)
     }
 }
 
@@ -324,6 +335,7 @@ fn schedule(
                                     inputs: vec![],
                                     outputs: vec![],
                                     warnings: vec![],
+                                    figures: serde_json::Value::Null,
                                 };
                                 if !quiet() {
                                     bar.suspend(|| println!("{}", job_line(&manifest.jobs[i], &outcome)));
@@ -470,6 +482,7 @@ fn report(
                 "status": status,
                 "error": error,
                 "warnings": o.warnings,
+                "figures": o.figures,
             })
         })
         .collect();

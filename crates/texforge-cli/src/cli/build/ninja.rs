@@ -4,7 +4,7 @@
 //! textures) and restat (an output rewritten with the same bytes stops the
 //! rebuild there; texforge's outputs are deterministic).
 //!
-//! An output pattern with `{level}`, `{face}`, `{x}` or `{y}` names files
+//! An output pattern with `{level}`, `{face}`, `{x}`, `{y}`, `{mesh}` or `{layer}` names files
 //! known only once the job has run: that edge's output is a stamp file, and
 //! its depfile names the stamp (ninja requires a depfile's targets to be the
 //! edge's own outputs).
@@ -34,7 +34,7 @@ fn shell(word: &str) -> String {
 }
 
 fn has_pattern(p: &Path) -> bool {
-    ["{level}", "{face}", "{x}", "{y}"].iter().any(|t| path_arg(p).contains(t))
+    ["{level}", "{face}", "{x}", "{y}", "{mesh}", "{layer}"].iter().any(|t| path_arg(p).contains(t))
 }
 
 /// The Ninja file for `manifest`, every path absolute, run by `exe`.

@@ -21,6 +21,9 @@ pub struct JobRecord {
     pub command: Vec<String>,
     pub inputs: Vec<FileHash>,
     pub outputs: Vec<FileHash>,
+    /// The step's own figures (`texforge --figures`): levels, coverage, slopes, energy error, texel counts.
+    #[serde(default)]
+    pub figures: serde_json::Value,
 }
 
 /// The record of every job, by id.
