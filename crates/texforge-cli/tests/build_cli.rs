@@ -470,7 +470,7 @@ fn the_demo_builds_every_output_then_is_all_cached_with_the_same_bytes() {
         assert!(first.contains_key(name), "{name} missing: {first:?}");
         assert!(stdout.contains(name), "the demo says what {name} is: {stdout}");
     }
-    let (code, _, err) = texforge(&["demo", "--out", s(&out), "--threads", "1"]);
+    let (code, _, err) = texforge(&["demo", "--out", s(&out), "--jobs", "1"]);
     assert_eq!(code, 0);
     assert!(err.contains("nothing to do: 10 jobs up to date"), "{err}");
     let mut second = outputs(&out);
@@ -480,4 +480,13 @@ fn the_demo_builds_every_output_then_is_all_cached_with_the_same_bytes() {
     second.remove("report.json");
     assert_eq!(first, second);
     assert!(statuses(&report(&out.join("report.json"))).values().all(|s| s == "cached"));
+    // from scratch with one job at a time (the first run: one per core), and with two: the same bytes
+    for jobs in ["1", "2"] {
+        let other = dir.path().join(format!("demo-jobs{jobs}"));
+        let (code, _, err) = texforge(&["demo", "--out", s(&other), "--jobs", jobs, "-q"]);
+        assert_eq!(code, 0, "{err}");
+        let mut again = outputs(&other);
+        again.remove("report.json");
+        assert_eq!(again, first, "--jobs {jobs}");
+    }
 }

@@ -17,6 +17,9 @@ pub struct DemoArgs {
     /// The folder for the inputs (DIR/src), the outputs and the contact sheet.
     #[arg(long, value_name = "DIR", default_value = "texforge-demo")]
     pub out: PathBuf,
+    /// Jobs run at once (default: one per core), as `texforge build --jobs`.
+    #[arg(long, short = 'j', value_name = "N")]
+    pub jobs: Option<usize>,
 }
 
 /// Texels of the stone textures.
@@ -266,7 +269,7 @@ pub fn run(args: DemoArgs, threads: Option<usize>) -> Result<(), CliError> {
     let report = args.out.join("report.json");
     let build = BuildArgs {
         manifest,
-        jobs: None,
+        jobs: args.jobs,
         out: Some(args.out.clone()),
         report: Some(report.clone()),
         force: false,

@@ -306,7 +306,13 @@ fn schedule(
     let n = manifest.jobs.len();
     let state = Mutex::new(State { outcomes: vec![None; n], running: vec![false; n] });
     let changed = Condvar::new();
-    let bar = super::progress_bar(n as u64, "{bar:30} {pos}/{len} jobs {msg}");
+    // on a terminal: the overall bar, and under it one line per running job
+    let bar = super::progress_bar(n as u64, "{bar:30} {pos}/{len} jobs");
+    let multi = indicatif::MultiProgress::new();
+    if bar.is_hidden() {
+        multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let bar = multi.add(bar);
     std::thread::scope(|s| {
         for _ in 0..workers {
             s.spawn(|| {
@@ -338,7 +344,7 @@ fn schedule(
                                     figures: serde_json::Value::Null,
                                 };
                                 if !quiet() {
-                                    bar.suspend(|| println!("{}", job_line(&manifest.jobs[i], &outcome)));
+                                    multi.suspend(|| println!("{}", job_line(&manifest.jobs[i], &outcome)));
                                 }
                                 st.outcomes[i] = Some(outcome);
                                 bar.inc(1);
@@ -359,11 +365,18 @@ fn schedule(
                     st.running[next] = true;
                     drop(st);
                     let job = &manifest.jobs[next];
-                    bar.set_message(job.id.clone());
+                    let line = multi.add(indicatif::ProgressBar::new_spinner());
+                    if let Ok(style) = indicatif::ProgressStyle::with_template("  {spinner} {msg} ({elapsed})") {
+                        line.set_style(style);
+                    }
+                    line.set_message(format!("{} {}", job.id, job.input.display()));
+                    line.enable_steady_tick(std::time::Duration::from_millis(200));
                     let outcome = run(job);
                     if !quiet() {
-                        bar.suspend(|| println!("{}", job_line(job, &outcome)));
+                        multi.suspend(|| println!("{}", job_line(job, &outcome)));
                     }
+                    line.finish_and_clear();
+                    multi.remove(&line);
                     bar.inc(1);
                     let mut st = state.lock().expect("build state");
                     st.running[next] = false;
