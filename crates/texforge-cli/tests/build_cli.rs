@@ -280,11 +280,32 @@ fn manifest_mistakes_name_the_file_the_line_and_the_key() {
     ] {
         std::fs::write(d.join("assets.toml"), text.replacen(from, to, 1)).unwrap();
         let (code, out, err) = build(d, &[]);
-        assert_eq!(code, 2, "{to}: {err}");
+        assert_eq!(code, 1, "{to}: {err}");
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains("assets.toml") && err.contains(says), "{to}: {err}");
         assert!(out.is_empty() && !d.join("build").exists(), "nothing runs: {out}");
     }
+    // a job that reads its own output, two jobs writing one file
+    for (steps, says) in [
+        (
+            "[[asset.step]]\nstep = \"mip\"\ninput = \"{out}/loop.ktx2\"\noutput = \"loop.ktx2\"\n",
+            "depends on its own output",
+        ),
+        (
+            "[[asset.step]]\nstep = \"mip\"\noutput = \"same.ktx2\"\n[[asset.step]]\nstep = \"convert\"\noutput = \"same.ktx2\"\n",
+            "both write",
+        ),
+    ] {
+        std::fs::write(d.join("assets.toml"), format!("[[asset]]\ninput = \"sky.exr\"\n{steps}")).unwrap();
+        let (code, _, err) = build(d, &[]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains(says) && err.lines().count() == 1, "{err}");
+    }
+    // no manifest at all
+    std::fs::remove_file(d.join("assets.toml")).unwrap();
+    let (code, _, err) = build(d, &[]);
+    assert_eq!(code, 1);
+    assert!(err.contains("assets.toml") && err.lines().count() == 1, "{err}");
 }
 
 #[cfg(unix)]

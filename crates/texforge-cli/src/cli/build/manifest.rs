@@ -118,6 +118,11 @@ pub fn normalize(path: &Path) -> PathBuf {
     if out.as_os_str().is_empty() { PathBuf::from(".") } else { out }
 }
 
+/// A mistake in the manifest: like any input file's, exit 1.
+pub(super) fn bad(msg: String) -> CliError {
+    CliError::Job(texforge::Error::invalid(msg))
+}
+
 /// The 1-based line of byte `offset` in `text`.
 fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
@@ -130,17 +135,17 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn err<T>(&self, span: std::ops::Range<usize>, msg: impl std::fmt::Display) -> Result<T, CliError> {
-        Err(CliError::Usage(format!("{}:{}: {msg}", self.path.display(), line_of(self.text, span.start))))
+        Err(bad(format!("{}:{}: {msg}", self.path.display(), line_of(self.text, span.start))))
     }
 }
 
 /// Read and check the manifest at `path`; `out` overrides its `out`.
 pub fn read(path: &Path, out: Option<&Path>) -> Result<Manifest, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
     let r = Reader { path, text: &text };
     let file: ManifestFile = toml::from_str(&text).map_err(|e| {
         let line = e.span().map_or(String::new(), |s| format!("{}: ", line_of(&text, s.start)));
-        CliError::Usage(format!("{}:{line}{}", path.display(), e.message()))
+        bad(format!("{}:{line}{}", path.display(), e.message()))
     })?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
     let out = match (out, &file.out) {
@@ -265,14 +270,10 @@ pub fn read(path: &Path, out: Option<&Path>) -> Result<Manifest, CliError> {
     let mut outputs = std::collections::HashMap::new();
     for j in &jobs {
         if !ids.insert(j.id.as_str()) {
-            return Err(CliError::Usage(format!(
-                "{}: two jobs are called '{}' (give the assets names)",
-                path.display(),
-                j.id
-            )));
+            return Err(bad(format!("{}: two jobs are called '{}' (give the assets names)", path.display(), j.id)));
         }
         if let Some(other) = outputs.insert(j.output.clone(), j.id.as_str()) {
-            return Err(CliError::Usage(format!(
+            return Err(bad(format!(
                 "{}: '{}' and '{}' both write {}",
                 path.display(),
                 other,

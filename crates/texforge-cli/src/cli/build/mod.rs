@@ -102,7 +102,7 @@ fn order(manifest: &Manifest, deps: &[Vec<usize>]) -> Result<Vec<usize>, CliErro
     }
     for i in 0..deps.len() {
         visit(i, deps, &mut state, &mut out).map_err(|k| {
-            CliError::Usage(format!(
+            manifest::bad(format!(
                 "{}: job '{}' depends on its own output",
                 manifest.path.display(),
                 manifest.jobs[k].id
