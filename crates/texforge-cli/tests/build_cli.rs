@@ -493,7 +493,7 @@ fn the_demo_builds_every_output_then_is_all_cached_with_the_same_bytes() {
     }
     let (code, _, err) = texforge(&["demo", "--out", s(&out), "--jobs", "1"]);
     assert_eq!(code, 0);
-    assert!(err.contains("nothing to do: 10 jobs up to date"), "{err}");
+    assert!(err.contains("nothing to do: 11 jobs up to date"), "{err}");
     let mut second = outputs(&out);
     let mut first = first;
     // the report differs in its times and statuses only

@@ -215,6 +215,11 @@ step = "preview"
 input = "{out}/sky_cube.ktx2"
 output = "preview_sky.png"
 options = { width = 320, height = 240 }
+[[asset.step]]
+step = "preview"
+input = "{out}/sky_latlong.exr"
+output = "preview_sky_latlong.png"
+options = { env = "latlong", width = 320, height = 240 }
 
 [[asset]]
 name = "room"
@@ -234,7 +239,7 @@ options = { width = 320, height = 240 }
 "#;
 
 /// What each output shows, for the closing lines.
-const SHOWS: [(&str, &str); 11] = [
+const SHOWS: [(&str, &str); 12] = [
     ("stone_normal.ktx2", "the stone height map's normal map with its mips (RGBA8, tiling)"),
     ("preview_stone_normal.png", "that normal map on a lit ball"),
     ("stone_albedo.ktx2", "the stone albedo's Kaiser mip chain, alpha coverage kept at 0.5 (sRGB)"),
@@ -242,6 +247,7 @@ const SHOWS: [(&str, &str); 11] = [
     ("sky_cube.ktx2", "the HDR sky as a cube map with seamless mips (RGBA16F)"),
     ("sky_latlong.exr", "the cube map back to lat-long, by exact area integration"),
     ("preview_sky.png", "the cube map on a mirror ball in front of itself"),
+    ("preview_sky_latlong.png", "the lat-long map likewise: the same sky after the round trip"),
     ("room_floor_light.exr", "the room floor's baked light map: sky, sun, point light, two bounces"),
     ("preview_room_light.png", "the light map on the floor (albedo x baked light)"),
     ("preview_room.png", "the room rendered: textured box, glossy ball, shadows, the sky behind"),
