@@ -5,7 +5,8 @@
 //! depfile names every file the job read and wrote, which the record hashes
 //! (`record`). So a build runs exactly the commands a user would type (the
 //! Ninja file and Bazel rules run them too), a job's crash or memory limit
-//! stays its own, and outputs are the subcommands' own byte-identical files.
+//! stays its own, and outputs are the subcommands' own byte-identical files
+//! (docs/build.md).
 
 mod manifest;
 mod ninja;
