@@ -37,6 +37,7 @@
 //! The design these follow (conventions, formulas, architecture) is in the
 //! repository's `docs/` folder.
 
+pub mod compress;
 pub mod env;
 pub mod error;
 pub mod filter;

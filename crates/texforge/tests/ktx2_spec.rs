@@ -49,8 +49,15 @@ fn fmt(f: PixelFormat) -> Fmt {
         R32G32_SFLOAT => (103, 8, 4, 2, 32, false, true),
         R32G32B32A32_SFLOAT => (109, 16, 4, 4, 32, false, true),
         E5B9G9R9_UFLOAT_PACK32 => (123, 4, 4, 3, 9, false, true),
+        // the block formats have their own checks (the library's io::ktx2 tests, tests/compress_cli.rs)
+        other => panic!("{other:?} is a block format: not in uncompressed()"),
     };
     Fmt { vk, block, type_size, channels, bits, srgb, float }
+}
+
+/// The uncompressed formats, which this file checks texel by texel.
+fn uncompressed() -> impl Iterator<Item = PixelFormat> {
+    PixelFormat::ALL.into_iter().filter(|f| f.codec().is_none())
 }
 
 fn lcm4(block: usize) -> usize {
@@ -467,7 +474,7 @@ fn full_round_trip(f: PixelFormat, t: &Texture, stored: &[Vec<u8>]) {
 
 #[test]
 fn format_table_matches_the_ktx2_crate() {
-    for f in PixelFormat::ALL {
+    for f in uncompressed() {
         let info = fmt(f);
         assert_eq!(f.vk_value(), info.vk, "{f:?}");
         assert_eq!(format!("{:?}", ktx2::Format::new(info.vk).unwrap()), format!("{f:?}"));
@@ -479,7 +486,7 @@ fn format_table_matches_the_ktx2_crate() {
 
 #[test]
 fn every_format_round_trips_exactly_single_level() {
-    for (i, f) in PixelFormat::ALL.into_iter().enumerate() {
+    for (i, f) in uncompressed().enumerate() {
         let (t, stored) = make_texture(f, (23, 11), 1, 1, 1, false, 100 + i as u64);
         full_round_trip(f, &t, &stored);
     }
@@ -488,7 +495,7 @@ fn every_format_round_trips_exactly_single_level() {
 #[test]
 fn mip_chain_37x20_every_format() {
     assert_eq!(full_chain_len(37, 20), 6);
-    for (i, f) in PixelFormat::ALL.into_iter().enumerate() {
+    for (i, f) in uncompressed().enumerate() {
         let (t, stored) = make_texture(f, (37, 20), 6, 1, 1, false, 200 + i as u64);
         let sizes: Vec<_> = t.levels.as_slice().iter().map(|l| (l[0].width(), l[0].height())).collect();
         assert_eq!(sizes, [(37, 20), (18, 10), (9, 5), (4, 2), (2, 1), (1, 1)]);
@@ -498,7 +505,7 @@ fn mip_chain_37x20_every_format() {
 
 #[test]
 fn cube_map_with_mips_every_format() {
-    for (i, f) in PixelFormat::ALL.into_iter().enumerate() {
+    for (i, f) in uncompressed().enumerate() {
         let (t, stored) = make_texture(f, (8, 8), 4, 6, 1, false, 300 + i as u64);
         full_round_trip(f, &t, &stored);
         let loaded = read(&write(&t, f));
@@ -508,7 +515,7 @@ fn cube_map_with_mips_every_format() {
 
 #[test]
 fn array_of_3_layers_every_format() {
-    for (i, f) in PixelFormat::ALL.into_iter().enumerate() {
+    for (i, f) in uncompressed().enumerate() {
         // with mips, and a single-level one
         let (t, stored) = make_texture(f, (11, 6), 3, 1, 3, true, 400 + i as u64);
         full_round_trip(f, &t, &stored);
@@ -725,10 +732,13 @@ fn reader_refuses_bad_files_with_errors() {
     // supercompressed (zstd = 2), with the vkFormat named
     let e = err(&patched(&good, 44, 2));
     assert!(matches!(e.cause(), Error::Unsupported { .. }) && e.to_string().contains("supercompression"), "{e}");
-    // block-compressed BC7_SRGB_BLOCK (146), unknown (1000), undefined (0)
-    let e = err(&patched(&good, 12, 146));
-    assert!(matches!(e.cause(), Error::Unsupported { .. }) && e.to_string().contains("BC7_SRGB_BLOCK"), "{e}");
+    // a block format texforge does not decode, ASTC_4x4_SRGB_BLOCK (158); unknown (1000), undefined (0)
+    let e = err(&patched(&good, 12, 158));
+    assert!(matches!(e.cause(), Error::Unsupported { .. }) && e.to_string().contains("ASTC_4x4_SRGB_BLOCK"), "{e}");
     assert!(e.to_string().contains("block-compressed"), "{e}");
+    // one it does, BC7_SRGB_BLOCK (146), over levels of RGBA8's sizes: a decode error, not a misread
+    let e = err(&patched(&good, 12, 146));
+    assert!(matches!(e.cause(), Error::Decode { .. }), "{e}");
     assert!(err(&patched(&good, 12, 1000)).to_string().contains("1000"));
     assert!(err(&patched(&good, 12, 0)).to_string().contains("UNDEFINED"));
     // 3D

@@ -43,6 +43,10 @@ pub struct Cli {
     #[arg(long, global = true, value_enum, default_value_t = ExrCompressionArg::Zip)]
     pub exr_compression: ExrCompressionArg,
 
+    /// How hard block-compressed KTX2 outputs (--format bc1 ... bc7) are searched: fast for iteration, normal, best for shipping.
+    #[arg(long, global = true, value_enum, default_value_t = QualityArg::Normal)]
+    pub quality: QualityArg,
+
     /// Also write a Make/Ninja depfile here: the files written, then every file the job read (a scene's meshes, buffers, textures and sky map included), for make, ninja and Bazel to track. Written atomically after the outputs, only on success.
     #[arg(long, global = true, value_name = "FILE")]
     pub depfile: Option<PathBuf>,
@@ -64,6 +68,13 @@ pub enum PngCompressionArg {
     Fast,
     Balanced,
     High,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum QualityArg {
+    Fast,
+    Normal,
+    Best,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -329,6 +340,76 @@ pub fn wrote_plain(path: &Path, format: &str, (w, h): (u32, u32), levels: usize)
     format!("wrote {} ({format}, {w}x{h}, {levels} level{})", path.display(), if levels == 1 { "" } else { "s" })
 }
 
+/// The error of a block-compressed output, measured on the file as written
+/// (read back through texforge's reader and decoder) against the texture
+/// that went in: per level the worst face or layer, as a note and figures.
+fn report_compression(path: &Path, texture: &Texture, format: io::PixelFormat) -> Result<(), CliError> {
+    use texforge::compress::measure;
+    let staged = io::staged_path(path);
+    let opts = ReadOptions { nonfinite: NonFinite::Allow, ..ReadOptions::default() };
+    let back = io::read(&staged, &opts).map_err(|e| CliError::Job(e.at(path)))?.texture;
+    let hdr = format == io::PixelFormat::BC6H_UFLOAT_BLOCK;
+    let normal = texture.base().semantic == texforge::image::Semantic::NormalMap;
+    let mut per_level = vec![];
+    for (l, (a, b)) in texture.levels.as_slice().iter().zip(back.levels.as_slice()).enumerate() {
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(a, b)| {
+                // against what the file holds: the channels the format takes, as the writer converts them
+                let fc = format.channels();
+                if a.channels() == fc || fc == 4 {
+                    measure(a, b, fc, hdr)
+                } else {
+                    measure(&a.to_channels(fc), b, fc, hdr)
+                }
+            })
+            .reduce(|x, y| {
+                if (x.psnr_db, -x.max_angle_deg, -x.rms_relative) <= (y.psnr_db, -y.max_angle_deg, -y.rms_relative) {
+                    x
+                } else {
+                    y
+                }
+            })
+            .unwrap_or_default();
+        per_level.push((l, worst));
+    }
+    let figures: Vec<serde_json::Value> = per_level
+        .iter()
+        .map(|(l, m)| {
+            let mut v = serde_json::to_value(m).unwrap_or_default();
+            v["level"] = (*l).into();
+            if m.psnr_db.is_infinite() {
+                v["psnr_db"] = serde_json::Value::Null;
+            }
+            v
+        })
+        .collect();
+    figure(&format!("compression {}", path.display()), figures);
+    if texture.base().has_alpha() && format.channels() == 3 {
+        note(format!(
+            "warning: {}: {} holds no alpha: the input's alpha is dropped (bc3 or bc7 keep it)",
+            path.display(),
+            format.vk_name()
+        ));
+    }
+    let Some((_, m)) = per_level.first() else { return Ok(()) };
+    let what = if normal {
+        format!("mean angle {:.3} degrees, max {:.2}", m.mean_angle_deg, m.max_angle_deg)
+    } else if hdr {
+        format!("RMS relative error {:.4}, max error {:.4}", m.rms_relative, m.max_error)
+    } else {
+        format!("PSNR {:.2} dB, max error {:.4} (linear light)", m.psnr_db, m.max_error)
+    };
+    let more = if per_level.len() > 1 {
+        format!(" ({} smaller levels measured too: texforge build --report lists each)", per_level.len() - 1)
+    } else {
+        String::new()
+    };
+    note(format!("{}: {} level 0: {what}{more}", path.display(), format.vk_name()));
+    Ok(())
+}
+
 /// The outputs of one command, written as one set (see
 /// [`io::OutputSet`]) and reported once they are all in place.
 pub(crate) struct Outputs {
@@ -341,10 +422,16 @@ impl Outputs {
         Outputs { set: Some(io::OutputSet::begin()), lines: vec![] }
     }
 
-    /// Write one texture of the set.
+    /// Write one texture of the set; a block-compressed one is read back
+    /// and its error stated (a note, and the job's figures).
     pub fn write(&mut self, path: &Path, texture: &Texture, encoding: Encoding) -> Result<(), CliError> {
         io::write(path, texture, encoding)?;
         self.lines.push(wrote_line(path, &format_label(texture, encoding), texture));
+        if let Encoding::Ktx2(format) = encoding
+            && format.codec().is_some()
+        {
+            report_compression(path, texture, format)?;
+        }
         Ok(())
     }
 
@@ -376,6 +463,11 @@ impl Cli {
             PngCompressionArg::Fast => io::PngCompression::Fast,
             PngCompressionArg::Balanced => io::PngCompression::Balanced,
             PngCompressionArg::High => io::PngCompression::High,
+        });
+        texforge::compress::set_quality(match self.quality {
+            QualityArg::Fast => texforge::compress::Quality::Fast,
+            QualityArg::Normal => texforge::compress::Quality::Normal,
+            QualityArg::Best => texforge::compress::Quality::Best,
         });
         io::set_exr_compression(match self.exr_compression {
             ExrCompressionArg::Zip => io::ExrCompression::Zip,

@@ -59,6 +59,18 @@ pub fn write_with(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Resul
     result
 }
 
+/// Where the bytes written for `target` are now: its temporary name while an
+/// [`OutputSet`] open on this thread holds it, else `target` itself (to read
+/// back what was written before the set is committed).
+#[must_use]
+pub fn staged_path(target: &Path) -> PathBuf {
+    STAGED
+        .with(|s| {
+            s.borrow().as_ref().and_then(|v| v.iter().rev().find(|(_, t)| t == target).map(|(tmp, _)| tmp.clone()))
+        })
+        .unwrap_or_else(|| target.to_path_buf())
+}
+
 /// Several output files written as one: until [`commit`](Self::commit) they
 /// exist under temporary names only; dropped without a commit (an error on
 /// the way), they are removed.

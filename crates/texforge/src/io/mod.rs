@@ -22,7 +22,7 @@ mod reader;
 mod reads;
 mod writer;
 
-pub use atomic::{OutputSet, check_parent, write_bytes as write_file};
+pub use atomic::{OutputSet, check_parent, staged_path, write_bytes as write_file};
 pub use common::Srgb8Rows;
 pub use ktx2::{
     HeaderSummary as Ktx2HeaderSummary, decode_rgb9e5, encode_rgb9e5, header_summary as ktx2_header_summary,
@@ -293,6 +293,16 @@ pub enum PixelFormat {
     R32G32_SFLOAT,
     R32G32B32A32_SFLOAT,
     E5B9G9R9_UFLOAT_PACK32,
+    // block-compressed (4x4 texels a block: `compress`)
+    BC1_RGB_UNORM_BLOCK,
+    BC1_RGB_SRGB_BLOCK,
+    BC3_UNORM_BLOCK,
+    BC3_SRGB_BLOCK,
+    BC4_UNORM_BLOCK,
+    BC5_UNORM_BLOCK,
+    BC6H_UFLOAT_BLOCK,
+    BC7_UNORM_BLOCK,
+    BC7_SRGB_BLOCK,
 }
 
 /// How hard the PNG writer compresses: the same pixels at every level, in
@@ -401,7 +411,7 @@ impl Encoding {
 
 impl PixelFormat {
     /// Every format, for `--help` and tests.
-    pub const ALL: [PixelFormat; 17] = [
+    pub const ALL: [PixelFormat; 26] = [
         PixelFormat::R8_UNORM,
         PixelFormat::R8G8_UNORM,
         PixelFormat::R8G8B8_UNORM,
@@ -419,11 +429,21 @@ impl PixelFormat {
         PixelFormat::R32G32_SFLOAT,
         PixelFormat::R32G32B32A32_SFLOAT,
         PixelFormat::E5B9G9R9_UFLOAT_PACK32,
+        PixelFormat::BC1_RGB_UNORM_BLOCK,
+        PixelFormat::BC1_RGB_SRGB_BLOCK,
+        PixelFormat::BC3_UNORM_BLOCK,
+        PixelFormat::BC3_SRGB_BLOCK,
+        PixelFormat::BC4_UNORM_BLOCK,
+        PixelFormat::BC5_UNORM_BLOCK,
+        PixelFormat::BC6H_UFLOAT_BLOCK,
+        PixelFormat::BC7_UNORM_BLOCK,
+        PixelFormat::BC7_SRGB_BLOCK,
     ];
 
     /// The short name used on the command line: r8, rg8, rgb8, rgba8,
     /// r8-srgb, rgb8-srgb, rgba8-srgb, r16, rg16, rgba16, r16f, rg16f,
-    /// rgba16f, r32f, rg32f, rgba32f, rgb9e5.
+    /// rgba16f, r32f, rg32f, rgba32f, rgb9e5; block-compressed: bc1, bc1-srgb
+    /// (RGB), bc3, bc3-srgb, bc4, bc5, bc6h, bc7, bc7-srgb.
     #[must_use]
     pub fn short_name(self) -> &'static str {
         use PixelFormat::*;
@@ -445,6 +465,15 @@ impl PixelFormat {
             R32G32_SFLOAT => "rg32f",
             R32G32B32A32_SFLOAT => "rgba32f",
             E5B9G9R9_UFLOAT_PACK32 => "rgb9e5",
+            BC1_RGB_UNORM_BLOCK => "bc1",
+            BC1_RGB_SRGB_BLOCK => "bc1-srgb",
+            BC3_UNORM_BLOCK => "bc3",
+            BC3_SRGB_BLOCK => "bc3-srgb",
+            BC4_UNORM_BLOCK => "bc4",
+            BC5_UNORM_BLOCK => "bc5",
+            BC6H_UFLOAT_BLOCK => "bc6h",
+            BC7_UNORM_BLOCK => "bc7",
+            BC7_SRGB_BLOCK => "bc7-srgb",
         }
     }
 
@@ -462,14 +491,20 @@ impl PixelFormat {
         Self::ALL.into_iter().find(|f| f.short_name().eq_ignore_ascii_case(name) || f.vk_name() == upper)
     }
 
-    /// Channels stored per texel (E5B9G9R9 stores 3).
+    /// Channels stored per texel (E5B9G9R9 stores 3; a block format the
+    /// channels it decodes to).
     #[must_use]
     pub fn channels(self) -> usize {
         use PixelFormat::*;
         match self {
-            R8_UNORM | R8_SRGB | R16_UNORM | R16_SFLOAT | R32_SFLOAT => 1,
-            R8G8_UNORM | R16G16_UNORM | R16G16_SFLOAT | R32G32_SFLOAT => 2,
-            R8G8B8_UNORM | R8G8B8_SRGB | E5B9G9R9_UFLOAT_PACK32 => 3,
+            R8_UNORM | R8_SRGB | R16_UNORM | R16_SFLOAT | R32_SFLOAT | BC4_UNORM_BLOCK => 1,
+            R8G8_UNORM | R16G16_UNORM | R16G16_SFLOAT | R32G32_SFLOAT | BC5_UNORM_BLOCK => 2,
+            R8G8B8_UNORM
+            | R8G8B8_SRGB
+            | E5B9G9R9_UFLOAT_PACK32
+            | BC1_RGB_UNORM_BLOCK
+            | BC1_RGB_SRGB_BLOCK
+            | BC6H_UFLOAT_BLOCK => 3,
             _ => 4,
         }
     }
@@ -477,7 +512,14 @@ impl PixelFormat {
     /// True for the *_SRGB formats.
     #[must_use]
     pub fn is_srgb(self) -> bool {
-        matches!(self, PixelFormat::R8_SRGB | PixelFormat::R8G8B8_SRGB | PixelFormat::R8G8B8A8_SRGB)
+        use PixelFormat::*;
+        matches!(self, R8_SRGB | R8G8B8_SRGB | R8G8B8A8_SRGB | BC1_RGB_SRGB_BLOCK | BC3_SRGB_BLOCK | BC7_SRGB_BLOCK)
+    }
+
+    /// The block codec of a block-compressed format; None for the others.
+    #[must_use]
+    pub fn codec(self) -> Option<crate::compress::Codec> {
+        crate::compress::Codec::of(self)
     }
 }
 

@@ -17,6 +17,8 @@ pub(crate) enum Samples {
     Half,
     Float,
     Rgb9e5,
+    /// 4x4 blocks (`compress`), never a row of samples.
+    Block,
 }
 
 pub(crate) fn samples(format: PixelFormat) -> Samples {
@@ -28,6 +30,7 @@ pub(crate) fn samples(format: PixelFormat) -> Samples {
         R16_SFLOAT | R16G16_SFLOAT | R16G16B16A16_SFLOAT => Samples::Half,
         R32_SFLOAT | R32G32_SFLOAT | R32G32B32A32_SFLOAT => Samples::Float,
         E5B9G9R9_UFLOAT_PACK32 => Samples::Rgb9e5,
+        _ => Samples::Block,
     }
 }
 
@@ -52,6 +55,15 @@ pub(crate) fn vk_format(format: PixelFormat) -> Format {
         R32G32_SFLOAT => Format::R32G32_SFLOAT,
         R32G32B32A32_SFLOAT => Format::R32G32B32A32_SFLOAT,
         E5B9G9R9_UFLOAT_PACK32 => Format::E5B9G9R9_UFLOAT_PACK32,
+        BC1_RGB_UNORM_BLOCK => Format::BC1_RGB_UNORM_BLOCK,
+        BC1_RGB_SRGB_BLOCK => Format::BC1_RGB_SRGB_BLOCK,
+        BC3_UNORM_BLOCK => Format::BC3_UNORM_BLOCK,
+        BC3_SRGB_BLOCK => Format::BC3_SRGB_BLOCK,
+        BC4_UNORM_BLOCK => Format::BC4_UNORM_BLOCK,
+        BC5_UNORM_BLOCK => Format::BC5_UNORM_BLOCK,
+        BC6H_UFLOAT_BLOCK => Format::BC6H_UFLOAT_BLOCK,
+        BC7_UNORM_BLOCK => Format::BC7_UNORM_BLOCK,
+        BC7_SRGB_BLOCK => Format::BC7_SRGB_BLOCK,
     }
 }
 
@@ -60,15 +72,23 @@ pub(crate) fn from_vk(value: u32) -> Option<PixelFormat> {
     PixelFormat::ALL.into_iter().find(|&f| vk_format(f).value() == value)
 }
 
-/// Bytes of one texel (the texel block of these uncompressed formats).
+/// Bytes of one texel block: a texel of the uncompressed formats, 4x4
+/// texels of the block formats.
 pub(crate) fn texel_block_size(format: PixelFormat) -> usize {
     let per_sample = match samples(format) {
         Samples::Unorm8 | Samples::Srgb8 => 1,
         Samples::Unorm16 | Samples::Half => 2,
         Samples::Float => 4,
         Samples::Rgb9e5 => return 4,
+        Samples::Block => return format.codec().map_or(16, crate::compress::Codec::block_bytes),
     };
     per_sample * format.channels()
+}
+
+/// Bytes of one w x h image in `format` (whole blocks for the block formats).
+pub(crate) fn image_bytes(format: PixelFormat, w: u64, h: u64) -> u64 {
+    let b = texel_block_size(format) as u64;
+    if format.codec().is_some() { w.div_ceil(4) * h.div_ceil(4) * b } else { w * h * b }
 }
 
 /// Bits per channel as stored (9 for E5B9G9R9's mantissas).
@@ -78,11 +98,14 @@ pub(crate) fn bits_per_channel(format: PixelFormat) -> u8 {
         Samples::Unorm16 | Samples::Half => 16,
         Samples::Float => 32,
         Samples::Rgb9e5 => 9,
+        Samples::Block if format == PixelFormat::BC6H_UFLOAT_BLOCK => 16,
+        Samples::Block => 8,
     }
 }
 
 pub(crate) fn is_float(format: PixelFormat) -> bool {
     matches!(samples(format), Samples::Half | Samples::Float | Samples::Rgb9e5)
+        || format == PixelFormat::BC6H_UFLOAT_BLOCK
 }
 
 /// The alignment of every level's offset: lcm(texel block size, 4).
@@ -119,7 +142,9 @@ pub(crate) fn default_format(image: &Image, source: &SourceInfo) -> PixelFormat 
     use PixelFormat::*;
     let srgb = image.color_space == ColorSpace::Srgb;
     let own = (source.format == FileFormat::Ktx2).then(|| PixelFormat::from_name(&source.encoding)).flatten();
+    // (a block-compressed source is not compressed again by default: its decoded texels are kept)
     if let Some(own) = own
+        && own.codec().is_none()
         && own.channels() == image.channels()
         && own.is_srgb() == srgb
     {
@@ -240,6 +265,8 @@ pub(crate) fn encode_row(src: &[f32], channels: usize, kind: Samples, out: &mut 
                 o.copy_from_slice(&encode_rgb9e5([px[0], px[1], px[2]]).to_le_bytes());
             }
         }
+        // (block formats go through `compress` a whole image at a time, never a row)
+        Samples::Block => debug_assert!(false, "a row of a block format"),
     }
 }
 
@@ -286,6 +313,8 @@ pub(crate) fn decode_row(src: &[u8], channels: usize, kind: Samples, srgb_colour
                 }
             }
         }
+        // (block formats are decoded by `compress` a whole image at a time, never a row)
+        Samples::Block => debug_assert!(false, "a row of a block format"),
     }
 }
 

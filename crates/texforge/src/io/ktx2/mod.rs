@@ -210,4 +210,127 @@ mod tests {
         opts.limits = Limits { max_side: 3, ..Limits::default() };
         assert!(matches!(read(&bytes, &opts).map_err(Error::into_cause), Err(Error::Limits { .. })));
     }
+
+    /// Block formats as the KTX 2.0 specification and the Khronos Data Format
+    /// specification lay them out, the expectations written here from those
+    /// rules (as Khronos' `createDFDCompressed` applies them): header,
+    /// level sizes in whole blocks at aligned offsets, and the DFD's model,
+    /// transfer, block dimensions, bytes and samples; then the file reads
+    /// back to the blocks' own decode.
+    #[test]
+    fn block_formats_follow_the_specification_and_read_back() {
+        use crate::compress::{Codec, Quality, compress, decompress};
+        let word = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap());
+        // (format, vkFormat, model, bytes per block, samples: (channel with qualifiers, bit offset, bit length, lower, upper))
+        type Sample = (u32, u32, u32, u32, u32);
+        let full: (u32, u32) = (0, u32::MAX);
+        let cases: Vec<(PixelFormat, u32, u32, u32, Vec<Sample>)> = vec![
+            (PixelFormat::BC1_RGB_UNORM_BLOCK, 131, 128, 8, vec![(0, 0, 63, full.0, full.1)]),
+            (PixelFormat::BC1_RGB_SRGB_BLOCK, 132, 128, 8, vec![(0, 0, 63, full.0, full.1)]),
+            (
+                PixelFormat::BC3_UNORM_BLOCK,
+                137,
+                130,
+                16,
+                vec![(15, 0, 63, full.0, full.1), (0, 64, 63, full.0, full.1)],
+            ),
+            // sRGB: the alpha sample is flagged linear
+            (
+                PixelFormat::BC3_SRGB_BLOCK,
+                138,
+                130,
+                16,
+                vec![(15 | 0x10, 0, 63, full.0, full.1), (0, 64, 63, full.0, full.1)],
+            ),
+            (PixelFormat::BC4_UNORM_BLOCK, 139, 131, 8, vec![(0, 0, 63, full.0, full.1)]),
+            (PixelFormat::BC5_UNORM_BLOCK, 141, 132, 16, vec![(0, 0, 63, full.0, full.1), (1, 64, 63, full.0, full.1)]),
+            // unsigned float: the float qualifier, bounds 0.0 and 1.0 as floats
+            (PixelFormat::BC6H_UFLOAT_BLOCK, 143, 133, 16, vec![(0x80, 0, 127, 0, 0x3F80_0000)]),
+            (PixelFormat::BC7_UNORM_BLOCK, 145, 134, 16, vec![(0, 0, 127, full.0, full.1)]),
+            (PixelFormat::BC7_SRGB_BLOCK, 146, 134, 16, vec![(0, 0, 127, full.0, full.1)]),
+        ];
+        let (w, h) = (13u32, 6u32);
+        for (format, vk, model, bytes, samples) in cases {
+            let c = if matches!(
+                format,
+                PixelFormat::BC3_UNORM_BLOCK
+                    | PixelFormat::BC3_SRGB_BLOCK
+                    | PixelFormat::BC7_UNORM_BLOCK
+                    | PixelFormat::BC7_SRGB_BLOCK
+            ) {
+                4
+            } else {
+                3
+            };
+            let mut img = Image::new(w, h, c);
+            img.alpha = if c == 4 { crate::image::AlphaMode::Straight } else { crate::image::AlphaMode::None };
+            for (i, v) in img.data_mut().iter_mut().enumerate() {
+                *v = ((i * 37) % 101) as f32 / 100.0;
+            }
+            if format.is_srgb() {
+                img.color_space = crate::image::ColorSpace::Srgb;
+            }
+            let chain = crate::mip::build_mip_chain(&img, &crate::mip::MipOptions::for_image(&img)).unwrap();
+            let levels = chain.len();
+            let texture = Texture::mip(chain.clone());
+            let b = write(&texture, format, &[]).unwrap();
+            let name = format.vk_name();
+            assert_eq!(word(&b, 12), vk, "{name}: vkFormat");
+            assert_eq!(word(&b, 16), 1, "{name}: typeSize of a block format is 1");
+            assert_eq!(word(&b, 40), levels as u32, "{name}: levelCount");
+            // levels: whole blocks, offsets at lcm(block bytes, 4), smallest level last in the index, first in the file
+            for l in 0..levels {
+                let at = 80 + l * 24;
+                let (offset, len) = (
+                    u64::from_le_bytes(b[at..at + 8].try_into().unwrap()),
+                    u64::from_le_bytes(b[at + 8..at + 16].try_into().unwrap()),
+                );
+                let (lw, lh) = (crate::image::level_size(w, l as u32), crate::image::level_size(h, l as u32));
+                assert_eq!(len, u64::from(lw.div_ceil(4) * lh.div_ceil(4) * bytes), "{name} level {l} length");
+                assert_eq!(offset % u64::from(bytes.max(4)), 0, "{name} level {l} alignment");
+            }
+            // the DFD
+            let dfd = word(&b, 48) as usize;
+            let n = samples.len();
+            assert_eq!(word(&b, dfd) as usize, 4 + 24 + 16 * n, "{name}: dfdTotalSize");
+            let d = dfd + 4;
+            assert_eq!(word(&b, d), 0, "{name}: Khronos vendor, basic descriptor");
+            assert_eq!(word(&b, d + 4), 2 | ((24 + 16 * n as u32) << 16), "{name}: version 2 and block size");
+            let transfer = if format.is_srgb() { 2 } else { 1 };
+            assert_eq!(
+                word(&b, d + 8),
+                model | (1 << 8) | (transfer << 16),
+                "{name}: model, BT.709, transfer, straight alpha"
+            );
+            assert_eq!(word(&b, d + 12), 3 | (3 << 8), "{name}: 4x4x1 texel blocks");
+            assert_eq!((word(&b, d + 16), word(&b, d + 20)), (bytes, 0), "{name}: bytesPlane0");
+            for (k, &(channel, offset, length, lower, upper)) in samples.iter().enumerate() {
+                let s = d + 24 + 16 * k;
+                assert_eq!(word(&b, s), offset | (length << 16) | (channel << 24), "{name} sample {k}");
+                assert_eq!(word(&b, s + 4), 0, "{name} sample {k} position");
+                assert_eq!((word(&b, s + 8), word(&b, s + 12)), (lower, upper), "{name} sample {k} bounds");
+            }
+            // read back: every level is the decode of its blocks
+            let opts = ReadOptions { nonfinite: crate::io::NonFinite::Allow, ..ReadOptions::default() };
+            let loaded = read(&b, &opts).unwrap();
+            assert_eq!(loaded.source.encoding, name);
+            let codec = Codec::of(format).unwrap();
+            for (l, back) in loaded.texture.levels.as_slice().iter().enumerate() {
+                // the channels the format holds, as the uncompressed formats take them
+                let fc = format.channels();
+                let src =
+                    if chain[l].channels() == fc || fc == 4 { chain[l].clone() } else { chain[l].to_channels(fc) };
+                let want = decompress(
+                    &compress(&src, codec, Quality::Normal, format.is_srgb()),
+                    back[0].width(),
+                    back[0].height(),
+                    codec,
+                    format.is_srgb(),
+                    c == 4 && codec != Codec::Bc1,
+                )
+                .unwrap();
+                assert_eq!(back[0].data(), want.data(), "{name} level {l}");
+            }
+        }
+    }
 }

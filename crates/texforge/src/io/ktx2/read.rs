@@ -147,8 +147,9 @@ fn check_level_offsets(
         if offset != expected {
             return Err(format!("level {l} byteOffset {offset} is not where the KTX2 layout puts it ({expected})"));
         }
-        let texels = level_size(width, l) as u64 * level_size(height, l) as u64;
-        expected = expected.saturating_add(texels.saturating_mul(block).saturating_mul(images)).next_multiple_of(align);
+        let bytes = super::format::image_bytes(format, level_size(width, l).into(), level_size(height, l).into());
+        let _ = block;
+        expected = expected.saturating_add(bytes.saturating_mul(images)).next_multiple_of(align);
     }
     Ok(())
 }
@@ -285,6 +286,7 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         Samples::Unorm8 | Samples::Srgb8 => 1,
         Samples::Unorm16 | Samples::Half => 2,
         Samples::Float | Samples::Rgb9e5 => 4,
+        Samples::Block => 1,
     };
     if header.type_size != expected_type_size {
         return Err(Error::decode(format!(
@@ -318,7 +320,9 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let mut levels = Vec::with_capacity(level_count as usize);
     for (l, level) in (0u32..).zip(reader.levels()) {
         let (w, h) = (level_size(width, l), level_size(height, l));
-        let image_bytes = w as usize * h as usize * block;
+        // (within the limits checked above, so it fits in memory)
+        let image_bytes = usize::try_from(super::format::image_bytes(format, w.into(), h.into()))
+            .map_err(|_| Error::decode(format!("KTX2 level {l} is too large for this machine")))?;
         let expected = image_bytes as u64 * images;
         if level.data.len() as u64 != expected || level.uncompressed_byte_length != expected {
             return Err(Error::decode(format!(
@@ -332,6 +336,16 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             .data
             .chunks_exact(image_bytes)
             .map(|src| {
+                if let Some(codec) = format.codec() {
+                    let mut img = crate::compress::decompress(src, w, h, codec, srgb_colour, channels == 4)
+                        .expect("the level's size was checked");
+                    img.color_space = color_space;
+                    img.semantic = if channels == 2 { Semantic::Data } else { Semantic::Color };
+                    if channels == 4 && premultiplied {
+                        img.alpha = AlphaMode::Premultiplied;
+                    }
+                    return img;
+                }
                 let row_src = w as usize * block;
                 let row_len = w as usize * channels;
                 let mut data = vec![0f32; row_len * h as usize];

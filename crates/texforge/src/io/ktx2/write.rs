@@ -7,7 +7,7 @@ use ktx2::dfd::{Basic, Block};
 use ktx2::{Header, Index, LevelIndex};
 use rayon::prelude::*;
 
-use super::format::{PARALLEL_SAMPLES, encode_row, level_alignment, samples, texel_block_size, vk_format};
+use super::format::{PARALLEL_SAMPLES, encode_row, image_bytes, level_alignment, samples, texel_block_size, vk_format};
 use super::{ORIENTATION, WRITER};
 use crate::error::{Error, Result};
 use crate::image::{AlphaMode, Image, Levels, Texture, full_chain_len, level_size};
@@ -141,10 +141,11 @@ fn layout(d: &Describe<'_>) -> Result<Layout> {
     let dfd_offset = Header::LENGTH + d.level_count * LevelIndex::LENGTH;
     let kvd_offset = dfd_offset + dfd_len;
     let images_per_level = u64::from(d.faces) * u64::from(d.layers);
+    let _ = block;
     let level_bytes = |l: usize| {
         let l32 = u32::try_from(l).expect("at most 33 levels");
         let (w, h) = (u64::from(level_size(d.width, l32)), u64::from(level_size(d.height, l32)));
-        w * h * block as u64 * images_per_level
+        image_bytes(d.format, w, h) * images_per_level
     };
     // Levels go into the file smallest first, each at a multiple of `align`.
     let mut index = vec![LevelIndex { byte_offset: 0, byte_length: 0, uncompressed_byte_length: 0 }; d.level_count];
@@ -231,6 +232,20 @@ pub(crate) fn write_to<W: Write>(
         std::io::copy(&mut std::io::repeat(0).take(pad), &mut w)?;
         at += pad;
         for img in &shape.levels[l] {
+            if let Some(codec) = format.codec() {
+                // a block format: the whole image's blocks (in parallel bands inside), then written
+                let converted;
+                let src = if img.channels() == channels || channels == 4 && img.channels() == 3 {
+                    img
+                } else {
+                    converted = img.to_channels(channels);
+                    &converted
+                };
+                let blocks = crate::compress::compress(src, codec, crate::compress::quality(), format.is_srgb());
+                w.write_all(&blocks)?;
+                at += blocks.len() as u64;
+                continue;
+            }
             let row_bytes = img.width() as usize * block;
             let band_rows = ((4 << 20) / row_bytes.max(1)).max(1);
             // rows of another channel count are converted one at a time (no converted copy of the level)

@@ -1,0 +1,115 @@
+//! Block-compressed KTX2 outputs (`--format bc1` ... `bc7`) through the real
+//! binary: every format writes, reads back (info, convert to PNG), and states
+//! its error, which these tests compute again from the files.
+
+mod common;
+
+use common::{arg, texforge};
+use texforge::io::{self, NonFinite, ReadOptions};
+
+fn fixture(name: &str) -> String {
+    format!("{}/../../fixtures/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn read(path: &str) -> texforge::image::Texture {
+    io::read(path, &ReadOptions { nonfinite: NonFinite::Allow, ..Default::default() }).unwrap().texture
+}
+
+/// The number after `key` in `text`.
+fn number_after(text: &str, key: &str) -> f64 {
+    let at = text.find(key).unwrap_or_else(|| panic!("'{key}' in {text}")) + key.len();
+    text[at..].trim_start().split([' ', ',', ')']).next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn every_block_format_writes_reads_back_and_states_its_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let card = fixture("card-rgba8.png");
+    let original = read(&card);
+    for (name, vk, floor) in [
+        ("bc1-srgb", "BC1_RGB_SRGB_BLOCK", 30.0),
+        ("bc3-srgb", "BC3_SRGB_BLOCK", 30.0),
+        ("bc7-srgb", "BC7_SRGB_BLOCK", 38.0),
+        ("bc7", "BC7_UNORM_BLOCK", 30.0),
+        ("bc4", "BC4_UNORM_BLOCK", 30.0),
+        ("bc5", "BC5_UNORM_BLOCK", 30.0),
+    ] {
+        let out = arg(dir.path(), &format!("card-{name}.ktx2"));
+        let (code, stdout, err) = texforge(&["convert", &card, "-o", &out, "--format", name]);
+        assert_eq!(code, 0, "{name}: {err}");
+        assert!(stdout.contains(&format!("KTX2 {vk}, 64x64")), "{stdout}");
+        assert!(err.contains(&format!("{vk} level 0: PSNR")), "{err}");
+        let stated = number_after(&err, "PSNR");
+        assert!(stated > floor, "{name}: {stated} dB");
+        // the stated PSNR is the file's: computed again here from what texforge reads back
+        let back = read(&out);
+        let (a, b) = (original.base(), back.base());
+        let c = match name {
+            "bc4" => 1,
+            "bc5" => 2,
+            "bc1-srgb" => 3,
+            _ => 4,
+        };
+        // (the channels the format holds, as the uncompressed formats of that many take them)
+        let a = if c == 4 { a.clone() } else { a.to_channels(c) };
+        let (mut sq, mut n) = (0f64, 0usize);
+        for (p, q) in a.data().chunks_exact(c).zip(b.data().chunks_exact(b.channels())) {
+            for k in 0..c {
+                let d = f64::from(q[k]) - f64::from(p[k].clamp(0.0, 1.0));
+                sq += d * d;
+                n += 1;
+            }
+        }
+        let psnr = 10.0 * (1.0 / (sq / n as f64)).log10();
+        assert!((psnr - stated).abs() < 0.01, "{name}: stated {stated}, the file gives {psnr:.3}");
+        let (code, info, _) = texforge(&["info", &out]);
+        assert_eq!(code, 0);
+        assert!(info.contains(vk), "{info}");
+        let png = arg(dir.path(), &format!("card-{name}.png"));
+        assert_eq!(texforge(&["convert", &out, "-o", &png, "-q"]).0, 0);
+    }
+}
+
+#[test]
+fn normal_maps_state_angles_hdr_states_relative_error_and_every_level_and_face_is_compressed() {
+    let dir = tempfile::tempdir().unwrap();
+    let normal = arg(dir.path(), "n.ktx2");
+    let (code, _, err) =
+        texforge(&["normal", &fixture("height-16.png"), "-o", &normal, "--size", "1", "--height-range", "0.05", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let bc5 = arg(dir.path(), "n-bc5.ktx2");
+    let (code, stdout, err) = texforge(&["mip", &normal, "--normal-map", "-o", &bc5, "--format", "bc5"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("BC5_UNORM_BLOCK") && stdout.contains("8 levels"), "{stdout}");
+    let mean = number_after(&err, "mean angle");
+    assert!(mean > 0.0 && mean < 2.0, "{err}");
+    assert_eq!(read(&bc5).levels.len(), 8);
+    // an HDR cube map with mips in BC6H: six faces a level
+    let sky = arg(dir.path(), "sky-bc6h.ktx2");
+    let (code, stdout, err) =
+        texforge(&["env", &fixture("sky-latlong.exr"), "--to", "cube", "--mips", "-o", &sky, "--format", "bc6h"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("BC6H_UFLOAT_BLOCK") && stdout.contains("6 faces"), "{stdout}");
+    assert!(number_after(&err, "RMS relative error") < 0.05, "{err}");
+    let t = read(&sky);
+    assert!(t.is_cube() && t.levels.len() == 6);
+}
+
+#[test]
+fn quality_changes_the_search_not_the_format_and_block_formats_need_ktx2() {
+    let dir = tempfile::tempdir().unwrap();
+    let card = fixture("card-rgba8.png");
+    let (fast, best) = (arg(dir.path(), "fast.ktx2"), arg(dir.path(), "best.ktx2"));
+    let (_, _, e_fast) = texforge(&["convert", &card, "-o", &fast, "--format", "bc7-srgb", "--quality", "fast"]);
+    let (_, _, e_best) = texforge(&["convert", &card, "-o", &best, "--format", "bc7-srgb", "--quality", "best"]);
+    let (a, b) = (std::fs::read(&fast).unwrap(), std::fs::read(&best).unwrap());
+    assert_eq!(a.len(), b.len(), "the same format and size");
+    assert!(number_after(&e_best, "PSNR") >= number_after(&e_fast, "PSNR") - 0.05, "{e_fast} / {e_best}");
+    // the same bytes on one thread and two
+    let one = arg(dir.path(), "one.ktx2");
+    texforge(&["--threads", "1", "convert", &card, "-o", &one, "--format", "bc7-srgb", "--quality", "best", "-q"]);
+    assert_eq!(std::fs::read(&one).unwrap(), b);
+    // a block format into a PNG is a usage error
+    let png = arg(dir.path(), "x.png");
+    common::assert_fails(&["convert", &card, "-o", &png, "--format", "bc7"], 2, "--format", "8 or 16");
+}

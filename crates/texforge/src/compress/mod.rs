@@ -1,0 +1,24 @@
+//! Block compression: BC1, BC3, BC4, BC5, BC6H and BC7, the GPU formats
+//! DirectX and Vulkan desktops sample directly, encoded through the
+//! `block_compression` crate (its CPU port of Intel's ISPC texture
+//! compressor kernels) and decoded through `bcdec_rs` (a port of bcdec,
+//! written apart from that encoder), so that texforge measures what it
+//! wrote with a decoder that shares no code with its encoder.
+//!
+//! - `codec`: [`Codec`], [`Quality`], the Vulkan formats they write
+//! - `encode`: [`compress`], an image into blocks, bands of block rows in parallel
+//! - `decode`: [`decompress`], blocks back into an image
+//! - `measure`: [`measure`], the error of a decoded image the way it is used
+
+mod codec;
+mod decode;
+mod encode;
+mod measure;
+
+pub use codec::{Codec, Quality, quality, set_quality};
+pub use decode::decompress;
+pub use encode::compress;
+pub use measure::{Measured, measure};
+
+#[cfg(test)]
+mod tests;
