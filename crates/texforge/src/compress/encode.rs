@@ -1,9 +1,11 @@
 //! An image into blocks. The image is cut into bands of block rows, each
 //! padded to whole blocks by repeating its last column and row (what the
 //! padding texels hold is never sampled) and encoded on its own, in
-//! parallel: the blocks are the same bytes on any thread count.
+//! parallel: the blocks are the same bytes on any thread count. The
+//! encoder is `intel_tex_2`: Intel's ISPC texture compressor, compiled for
+//! SSE2 to AVX-512 and chosen at run time by the CPU.
 
-use block_compression::{BC6HSettings, BC7Settings, CompressionVariant};
+use intel_tex_2::{RSurface, RgSurface, RgbaSurface, bc1, bc3, bc4, bc5, bc6h, bc7};
 use rayon::prelude::*;
 
 use super::{Codec, Quality};
@@ -11,28 +13,6 @@ use crate::image::{Image, srgb};
 
 /// Block rows per parallel task.
 const BAND_BLOCK_ROWS: usize = 4;
-
-fn variant(codec: Codec, quality: Quality, alpha: bool) -> CompressionVariant {
-    match codec {
-        Codec::Bc1 => CompressionVariant::BC1,
-        Codec::Bc3 => CompressionVariant::BC3,
-        Codec::Bc4 => CompressionVariant::BC4,
-        Codec::Bc5 => CompressionVariant::BC5,
-        Codec::Bc6h => CompressionVariant::BC6H(match quality {
-            Quality::Fast => BC6HSettings::very_fast(),
-            Quality::Normal => BC6HSettings::basic(),
-            Quality::Best => BC6HSettings::slow(),
-        }),
-        Codec::Bc7 => CompressionVariant::BC7(match (quality, alpha) {
-            (Quality::Fast, false) => BC7Settings::opaque_ultra_fast(),
-            (Quality::Normal, false) => BC7Settings::opaque_basic(),
-            (Quality::Best, false) => BC7Settings::opaque_slow(),
-            (Quality::Fast, true) => BC7Settings::alpha_ultrafast(),
-            (Quality::Normal, true) => BC7Settings::alpha_basic(),
-            (Quality::Best, true) => BC7Settings::alpha_slow(),
-        }),
-    }
-}
 
 /// A texel of `image` as the encoder's RGBA input, its alpha as stored
 /// (the KTX2 writer flags premultiplied alpha); absent channels as
@@ -51,46 +31,82 @@ fn rgba(image: &Image, x: u32, y: u32) -> [f32; 4] {
 }
 
 /// The blocks of `image` (row-major, `codec.block_bytes()` each): LDR codecs
-/// take its values as UNORM, through the sRGB curve where `srgb`; BC6H takes
-/// RGB as unsigned half floats (negatives as 0, above 65504 as 65504).
+/// take its values as UNORM, through the sRGB curve where `srgb_curve`; BC6H
+/// takes RGB as unsigned half floats (negatives as 0, above 65504 as 65504).
 #[must_use]
 pub fn compress(image: &Image, codec: Codec, quality: Quality, srgb_curve: bool) -> Vec<u8> {
     let (w, h) = (image.width() as usize, image.height() as usize);
     let (bw, bh) = (w.div_ceil(4), h.div_ceil(4));
     let alpha = image.has_alpha();
-    let v = variant(codec, quality, alpha);
     let row_bytes = bw * codec.block_bytes();
     let mut blocks = vec![0u8; row_bytes * bh];
+    let table = srgb::encode_u8_table();
     blocks.par_chunks_mut(row_bytes * BAND_BLOCK_ROWS).enumerate().for_each(|(band, out)| {
         let rows = out.len() / row_bytes * 4;
         let (pw, y0) = (bw * 4, band * BAND_BLOCK_ROWS * 4);
+        // the band's texels, padded to whole blocks with its last column and row
         let at = |x: usize, y: usize| rgba(image, x.min(w - 1) as u32, (y0 + y).min(h - 1) as u32);
+        let surface = |data: &[u8], bytes: usize| (pw as u32, rows as u32, (pw * bytes) as u32, data.len());
         if codec == Codec::Bc6h {
-            let mut texels = vec![half::f16::ZERO; pw * rows * 4];
+            let mut texels = vec![0u8; pw * rows * 8];
             for y in 0..rows {
                 for x in 0..pw {
                     let t = at(x, y);
+                    let px = &mut texels[(y * pw + x) * 8..(y * pw + x) * 8 + 8];
                     for k in 0..3 {
-                        texels[(y * pw + x) * 4 + k] = half::f16::from_f32(t[k].clamp(0.0, 65504.0));
+                        px[k * 2..k * 2 + 2]
+                            .copy_from_slice(&half::f16::from_f32(t[k].clamp(0.0, 65504.0)).to_le_bytes());
                     }
-                    texels[(y * pw + x) * 4 + 3] = half::f16::ONE;
+                    px[6..8].copy_from_slice(&half::f16::ONE.to_le_bytes());
                 }
             }
-            block_compression::encode::compress_rgba16(v, &texels, out, pw as u32, rows as u32, (pw * 4) as u32);
-        } else {
-            let (table, mut texels) = (srgb::encode_u8_table(), vec![0u8; pw * rows * 4]);
-            for y in 0..rows {
-                for x in 0..pw {
-                    let t = at(x, y);
-                    let px = &mut texels[(y * pw + x) * 4..(y * pw + x) * 4 + 4];
-                    // the codes the uncompressed formats store (`rgba8`, `rgba8-srgb`)
-                    for k in 0..3 {
-                        px[k] = if srgb_curve { table.encode(t[k]) } else { srgb::unorm_u8(t[k]) };
-                    }
-                    px[3] = srgb::unorm_u8(t[3]);
+            let (width, height, stride, _) = surface(&texels, 8);
+            let settings = match quality {
+                Quality::Fast => bc6h::very_fast_settings(),
+                Quality::Normal => bc6h::basic_settings(),
+                Quality::Best => bc6h::slow_settings(),
+            };
+            bc6h::compress_blocks_into(&settings, &RgbaSurface { data: &texels, width, height, stride }, out);
+            return;
+        }
+        // the codes the uncompressed formats store (`rgba8`, `rgba8-srgb`), as many channels as the codec takes
+        let n = match codec {
+            Codec::Bc4 => 1,
+            Codec::Bc5 => 2,
+            _ => 4,
+        };
+        let mut texels = vec![0u8; pw * rows * n];
+        for y in 0..rows {
+            for x in 0..pw {
+                let t = at(x, y);
+                let px = &mut texels[(y * pw + x) * n..(y * pw + x) * n + n];
+                for (k, p) in px.iter_mut().enumerate() {
+                    *p = if srgb_curve && k < 3 { table.encode(t[k]) } else { srgb::unorm_u8(t[k]) };
                 }
             }
-            block_compression::encode::compress_rgba8(v, &texels, out, pw as u32, rows as u32, (pw * 4) as u32);
+        }
+        let (width, height, stride, _) = surface(&texels, n);
+        match codec {
+            Codec::Bc4 => bc4::compress_blocks_into(&RSurface { data: &texels, width, height, stride }, out),
+            Codec::Bc5 => bc5::compress_blocks_into(&RgSurface { data: &texels, width, height, stride }, out),
+            _ => {
+                let surface = RgbaSurface { data: &texels, width, height, stride };
+                match codec {
+                    Codec::Bc1 => bc1::compress_blocks_into(&surface, out),
+                    Codec::Bc3 => bc3::compress_blocks_into(&surface, out),
+                    _ => {
+                        let settings = match (quality, alpha) {
+                            (Quality::Fast, false) => bc7::opaque_ultra_fast_settings(),
+                            (Quality::Normal, false) => bc7::opaque_basic_settings(),
+                            (Quality::Best, false) => bc7::opaque_slow_settings(),
+                            (Quality::Fast, true) => bc7::alpha_ultra_fast_settings(),
+                            (Quality::Normal, true) => bc7::alpha_basic_settings(),
+                            (Quality::Best, true) => bc7::alpha_slow_settings(),
+                        };
+                        bc7::compress_blocks_into(&settings, &surface, out);
+                    }
+                }
+            }
         }
     });
     blocks
