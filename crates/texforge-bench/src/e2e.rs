@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use super::{BenchConfig, Table, sig, time_best};
 
-fn hash(x: u32, y: u32, k: u32) -> u32 {
+pub(crate) fn hash(x: u32, y: u32, k: u32) -> u32 {
     let mut h = x.wrapping_mul(0x9E37_79B1) ^ y.wrapping_mul(0x85EB_CA77) ^ k.wrapping_mul(0xC2B2_AE3D);
     h ^= h >> 15;
     h = h.wrapping_mul(0x2C1B_3C6D);
@@ -23,7 +23,7 @@ fn hash(x: u32, y: u32, k: u32) -> u32 {
 }
 
 /// A hash as a number in [0, 1).
-fn unit(h: u32) -> f64 {
+pub(crate) fn unit(h: u32) -> f64 {
     f64::from(h >> 8) / f64::from(1u32 << 24)
 }
 
@@ -40,7 +40,7 @@ fn noise(x: u32, y: u32, cell: u32, k: u32) -> f64 {
 
 /// Five octaves of [`noise`] (cells of 512 to 2 pixels, amplitudes falling by
 /// 0.55), about [0, 1], stream `k`.
-fn octaves(x: u32, y: u32, k: u32) -> f64 {
+pub(crate) fn octaves(x: u32, y: u32, k: u32) -> f64 {
     let mut v = 0.0;
     let mut amp = 0.5;
     for (o, cell) in [512u32, 128, 32, 8, 2].into_iter().enumerate() {
@@ -52,7 +52,7 @@ fn octaves(x: u32, y: u32, k: u32) -> f64 {
 
 /// `n x n` RGBA codes: value noise at five octaves in each channel, grain
 /// of +-12 codes, alpha a smooth field (so that it filters as alpha does).
-fn photo(n: u32) -> Vec<u8> {
+pub(crate) fn photo(n: u32) -> Vec<u8> {
     let mut out = vec![0u8; n as usize * n as usize * 4];
     use rayon::prelude::*;
     out.par_chunks_mut(n as usize * 4).enumerate().for_each(|(y, row)| {
@@ -97,6 +97,11 @@ fn write_height_png(path: &Path, n: u32) -> std::io::Result<()> {
 /// noise over three decades (exp of the octaves), grain, and a sun (a disc
 /// of 0.5 degrees, 20000 times the sky) with its rim partly covering texels.
 fn write_panorama_exr(path: &Path, n: u32) -> texforge::Result<()> {
+    texforge::io::write(path, &texforge::Texture::single(panorama(n)), texforge::io::Encoding::Exr { half: true })
+}
+
+/// The panorama of [`write_panorama_exr`], as an f32 RGB image.
+pub(crate) fn panorama(n: u32) -> texforge::Image {
     use rayon::prelude::*;
     let (w, h) = (2 * n, n);
     let mut data = vec![0.0f32; w as usize * h as usize * 3];
@@ -120,8 +125,7 @@ fn write_panorama_exr(path: &Path, n: u32) -> texforge::Result<()> {
             }
         }
     });
-    let image = texforge::Image::from_vec(w, h, 3, data);
-    texforge::io::write(path, &texforge::Texture::single(image), texforge::io::Encoding::Exr { half: true })
+    texforge::Image::from_vec(w, h, 3, data)
 }
 
 /// `tile` (`t x t` RGBA codes) repeated to `n x n` (a multiple of t), every

@@ -16,6 +16,7 @@
 //! - [`preview`]: preview renders of the floor view per filter, against a supersampled EWA reference
 //! - [`e2e`]: whole commands as a user times them, against the time to decode their input
 
+pub mod compress;
 pub mod e2e;
 pub mod env;
 pub mod lightmap;
@@ -103,6 +104,7 @@ pub const SECTIONS: &[Section] = &[
     Section { name: "lightmap", title: "Light-map baking", run: lightmap::run },
     Section { name: "sample", title: "Texture sampling", run: sample::run },
     Section { name: "preview", title: "Preview renders", run: preview::run },
+    Section { name: "compress", title: "Block compression", run: compress::run },
     Section { name: "e2e", title: "End to end", run: e2e::run_section },
 ];
 

@@ -10,7 +10,7 @@ use texforge_bench::{BenchConfig, SECTIONS};
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Sections to run (default: all, in this order): srgb, mip, normal, env, lightmap, sample, preview, e2e.
+    /// Sections to run (default: all, in this order): srgb, mip, normal, env, lightmap, sample, preview, compress, e2e.
     #[arg(value_name = "SECTION")]
     pub sections: Vec<String>,
     /// Smaller inputs and fewer repetitions: a smoke test, not figures to quote.

@@ -75,10 +75,17 @@ pub fn compress(image: &Image, codec: Codec, quality: Quality, srgb_curve: bool)
             Codec::Bc5 => 2,
             _ => 4,
         };
+        // (BC4 and BC5 take the stored channels as they are: R, or R and G, whatever the alpha mode says)
+        let c = image.channels();
+        let raw = |x: usize, y: usize| {
+            let (x, y) = (x.min(w - 1), (y0 + y).min(h - 1) as u32);
+            let t = &image.row(y)[x * c..x * c + c];
+            [t[0], t[1.min(c - 1)], 0.0, 0.0]
+        };
         let mut texels = vec![0u8; pw * rows * n];
         for y in 0..rows {
             for x in 0..pw {
-                let t = at(x, y);
+                let t = if n < 4 { raw(x, y) } else { at(x, y) };
                 let px = &mut texels[(y * pw + x) * n..(y * pw + x) * n + n];
                 for (k, p) in px.iter_mut().enumerate() {
                     *p = if srgb_curve && k < 3 { table.encode(t[k]) } else { srgb::unorm_u8(t[k]) };

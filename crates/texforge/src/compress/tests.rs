@@ -162,3 +162,18 @@ fn measures_match_closed_forms() {
     let m = measure(&flat, &xy, 2, false);
     assert!((m.mean_angle_deg - 30.0).abs() < 1e-3, "{m:?}");
 }
+
+#[test]
+fn bc4_and_bc5_take_the_stored_channels_whatever_the_alpha_mode() {
+    // a two-channel image flagged gray + alpha: BC5 still stores channel 0 and channel 1
+    let mut img = smooth(16, 16, 2);
+    img.alpha = AlphaMode::Straight;
+    for px in img.data_mut().chunks_exact_mut(2) {
+        px[1] = 1.0 - px[0];
+    }
+    let back =
+        decompress(&compress(&img, Codec::Bc5, Quality::Normal, false), 16, 16, Codec::Bc5, false, false).unwrap();
+    for (a, b) in img.data().chunks_exact(2).zip(back.data().chunks_exact(2)) {
+        assert!((a[0] - b[0]).abs() < 0.02 && (a[1] - b[1]).abs() < 0.02, "{a:?} {b:?}");
+    }
+}
