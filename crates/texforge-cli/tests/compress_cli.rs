@@ -113,3 +113,34 @@ fn quality_changes_the_search_not_the_format_and_block_formats_need_ktx2() {
     let png = arg(dir.path(), "x.png");
     common::assert_fails(&["convert", &card, "-o", &png, "--format", "bc7"], 2, "--format", "8 or 16");
 }
+
+#[test]
+fn zstd_supercompression_keeps_the_texels_in_a_smaller_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let card = fixture("card-rgba8.png");
+    let (plain, packed) = (arg(dir.path(), "plain.ktx2"), arg(dir.path(), "packed.ktx2"));
+    assert_eq!(texforge(&["mip", &card, "-o", &plain, "-q"]).0, 0);
+    let (code, _, err) = texforge(&["mip", &card, "-o", &packed, "--zstd", "19", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let (a, b) = (std::fs::read(&plain).unwrap(), std::fs::read(&packed).unwrap());
+    assert!(b.len() < a.len(), "{} vs {}", b.len(), a.len());
+    assert_eq!(u32::from_le_bytes(b[44..48].try_into().unwrap()), 2, "KTX_SS_ZSTD");
+    let (x, y) = (read(&plain), read(&packed));
+    for (p, q) in x.levels.as_slice().iter().zip(y.levels.as_slice()) {
+        assert_eq!(p[0].data(), q[0].data());
+    }
+    let (_, info, _) = texforge(&["info", &packed]);
+    assert!(info.contains("R8G8B8A8_SRGB"), "{info}");
+    // block-compressed and supercompressed, measured after both
+    let both = arg(dir.path(), "both.ktx2");
+    let (code, _, err) = texforge(&["convert", &card, "-o", &both, "--format", "bc7-srgb", "--zstd", "3"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("BC7_SRGB_BLOCK level 0: PSNR"), "{err}");
+    // the level's range is checked before any work
+    for bad in ["0", "23", "x"] {
+        let out = arg(dir.path(), "bad.ktx2");
+        let (code, _, err) = texforge(&["mip", &card, "-o", &out, "--zstd", bad]);
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(err.contains("--zstd"), "{err}");
+    }
+}

@@ -47,6 +47,10 @@ pub struct Cli {
     #[arg(long, global = true, value_enum, default_value_t = QualityArg::Normal)]
     pub quality: QualityArg,
 
+    /// Supercompress KTX2 outputs with Zstandard at this level (1-22; KTX_SS_ZSTD, each level on its own): smaller files with the same texels, which texforge and libktx inflate on load. 3 is zstd's default; 19 and above are slow.
+    #[arg(long, global = true, value_name = "LEVEL", value_parser = clap::value_parser!(i32).range(1..=22))]
+    pub zstd: Option<i32>,
+
     /// Also write a Make/Ninja depfile here: the files written, then every file the job read (a scene's meshes, buffers, textures and sky map included), for make, ninja and Bazel to track. Written atomically after the outputs, only on success.
     #[arg(long, global = true, value_name = "FILE")]
     pub depfile: Option<PathBuf>,
@@ -464,6 +468,7 @@ impl Cli {
             PngCompressionArg::Balanced => io::PngCompression::Balanced,
             PngCompressionArg::High => io::PngCompression::High,
         });
+        io::set_ktx2_zstd(self.zstd);
         texforge::compress::set_quality(match self.quality {
             QualityArg::Fast => texforge::compress::Quality::Fast,
             QualityArg::Normal => texforge::compress::Quality::Normal,

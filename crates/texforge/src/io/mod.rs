@@ -26,6 +26,7 @@ pub use atomic::{OutputSet, check_parent, staged_path, write_bytes as write_file
 pub use common::Srgb8Rows;
 pub use ktx2::{
     HeaderSummary as Ktx2HeaderSummary, decode_rgb9e5, encode_rgb9e5, header_summary as ktx2_header_summary,
+    set_zstd as set_ktx2_zstd, zstd as ktx2_zstd,
 };
 pub use probe::{Probe, probe};
 pub use reader::{Reader, open_keeping_srgb8, read, read_bytes, read_keeping_srgb8};

@@ -38,7 +38,14 @@ pub fn write_to_with_metadata<W: Write + Seek>(
     match encoding {
         Encoding::Png { bits } => w.write_all(&common::encode_png(texture, bits)?)?,
         Encoding::Exr { half } => exr::write_to(&mut w, texture, half, metadata)?,
-        Encoding::Ktx2(pf) => ktx2::write_to(&mut w, texture, pf, metadata)?,
+        Encoding::Ktx2(pf) => match ktx2::zstd() {
+            None => ktx2::write_to(&mut w, texture, pf, metadata)?,
+            Some(level) => {
+                let mut plain = Vec::new();
+                ktx2::write_to(&mut plain, texture, pf, metadata)?;
+                w.write_all(&ktx2::supercompress(&plain, level)?)?;
+            }
+        },
     }
     Ok(())
 }
@@ -117,8 +124,19 @@ pub fn write_ktx2_encoded(path: &Path, size: (u32, u32), format: PixelFormat, le
     atomic::write_with(path, |tmp| {
         let mut file = std::io::BufWriter::new(std::fs::File::create(tmp).at(path)?);
         ktx2::write_encoded(&mut file, size, format, levels, &[]).at(path)?;
-        file.flush().at(path)
+        file.flush().at(path)?;
+        drop(file);
+        zstd_in_place(tmp).at(path)
     })
+}
+
+/// The KTX2 file at `tmp`, just written uncompressed, supercompressed in
+/// place when [`ktx2::set_zstd`](super::set_zstd) asks for it (the file is read whole).
+fn zstd_in_place(tmp: &Path) -> Result<()> {
+    let Some(level) = ktx2::zstd() else { return Ok(()) };
+    let plain = std::fs::read(tmp)?;
+    std::fs::write(tmp, ktx2::supercompress(&plain, level)?)?;
+    Ok(())
 }
 
 /// [`write_ktx2_encoded`] of a chain whose level 0 is still arriving (a
@@ -144,7 +162,9 @@ pub fn write_ktx2_encoded_arriving(
     #[cfg(unix)]
     return atomic::write_with(path, |tmp| {
         let file = std::fs::File::create(tmp).at(path)?;
-        ktx2::write_encoded_arriving(&file, size, format, level_count, level0, rest).at(path)
+        ktx2::write_encoded_arriving(&file, size, format, level_count, level0, rest).at(path)?;
+        drop(file);
+        zstd_in_place(tmp).at(path)
     });
     #[cfg(not(unix))]
     {

@@ -30,6 +30,7 @@ mod format;
 mod read;
 #[warn(clippy::cast_possible_truncation)]
 mod write;
+mod zstd;
 
 pub(crate) use format::default_format;
 pub use format::{decode_rgb9e5, encode_rgb9e5};
@@ -38,6 +39,8 @@ pub use read::{HeaderSummary, header_summary};
 #[cfg(unix)]
 pub(crate) use write::write_encoded_arriving;
 pub(crate) use write::{write_encoded, write_to};
+pub(crate) use zstd::{inflate, supercompress};
+pub use zstd::{set_zstd, zstd};
 
 /// The value of the `KTXwriter` key.
 pub(crate) const WRITER: &str = concat!("texforge ", env!("CARGO_PKG_VERSION"));
@@ -331,6 +334,53 @@ mod tests {
                 .unwrap();
                 assert_eq!(back[0].data(), want.data(), "{name} level {l}");
             }
+        }
+    }
+
+    /// Zstandard supercompression: scheme 2, every level compressed on its
+    /// own with its uncompressed length kept, the levels packed after the
+    /// key/value data (no alignment, KTX 2.0's rule for supercompressed
+    /// files); reading inflates them to the same texels; damaged data is an
+    /// error, never a panic or an allocation the header did not size.
+    #[test]
+    fn zstd_supercompression_packs_levels_and_reads_back_the_same_texels() {
+        let u32_at = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap());
+        let u64_at = |b: &[u8], at: usize| u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
+        let mut img = Image::new(37, 21, 4);
+        for (i, v) in img.data_mut().iter_mut().enumerate() {
+            *v = ((i * 13) % 29) as f32 / 28.0;
+        }
+        let chain = crate::mip::build_mip_chain(&img, &crate::mip::MipOptions::for_image(&img)).unwrap();
+        for format in [PixelFormat::R8G8B8A8_UNORM, PixelFormat::R16G16B16A16_SFLOAT, PixelFormat::BC7_UNORM_BLOCK] {
+            let plain = write(&Texture::mip(chain.clone()), format, &[]).unwrap();
+            let packed = supercompress(&plain, 3).unwrap();
+            assert_eq!(u32_at(&packed, 44), 2, "KTX_SS_ZSTD");
+            let levels = u32_at(&packed, 40) as usize;
+            let mut end = u64::from(u32_at(&packed, 56) + u32_at(&packed, 60));
+            for l in (0..levels).rev() {
+                let at = 80 + 24 * l;
+                assert_eq!(u64_at(&packed, at), end, "level {l} right after the previous section");
+                assert_eq!(u64_at(&packed, at + 16), u64_at(&plain, at + 8), "uncompressedByteLength of level {l}");
+                end += u64_at(&packed, at + 8);
+            }
+            assert_eq!(end, packed.len() as u64);
+            // the DFD and key/value data are the uncompressed file's
+            let (dfd, sections) = (u32_at(&plain, 48) as usize, (u32_at(&plain, 56) + u32_at(&plain, 60)) as usize);
+            assert_eq!(packed[48..80], plain[48..80]);
+            assert_eq!(packed[dfd..sections], plain[dfd..sections]);
+            let opts = ReadOptions::default();
+            let (a, b) = (read(&plain, &opts).unwrap(), read(&packed, &opts).unwrap());
+            for (x, y) in a.texture.levels.as_slice().iter().zip(b.texture.levels.as_slice()) {
+                assert_eq!(x[0].data(), y[0].data(), "{}", format.vk_name());
+            }
+            // damage: a flipped byte in the smallest level's stream, an uncompressedByteLength that lies
+            let first = u64_at(&packed, 80 + 24 * (levels - 1)) as usize;
+            let mut bad = packed.clone();
+            bad[first + 2] ^= 0xff;
+            assert!(read(&bad, &opts).is_err());
+            let mut bad = packed.clone();
+            bad[80 + 16..80 + 24].copy_from_slice(&(1u64 << 40).to_le_bytes());
+            assert!(matches!(read(&bad, &opts).map_err(|e| e.into_cause()), Err(Error::Decode(_))));
         }
     }
 }

@@ -232,6 +232,41 @@ fn parse_error(e: ktx2::ParseError) -> String {
 }
 
 /// Decode a KTX2 file held in `bytes`.
+/// One image of a block format, decoded (its size checked by the caller).
+fn decoded_blocks(
+    src: &[u8],
+    (w, h): (u32, u32),
+    codec: crate::compress::Codec,
+    format: PixelFormat,
+    color_space: ColorSpace,
+    premultiplied: bool,
+) -> Image {
+    let channels = format.channels();
+    let srgb_colour = color_space == ColorSpace::Srgb;
+    let mut img = crate::compress::decompress(src, w, h, codec, srgb_colour, channels == 4)
+        .expect("the level's size was checked");
+    img.color_space = color_space;
+    img.semantic = if channels == 2 { Semantic::Data } else { Semantic::Color };
+    if channels == 4 && premultiplied {
+        img.alpha = AlphaMode::Premultiplied;
+    }
+    img
+}
+
+/// A Zstandard level inflated to exactly the `expected` bytes its size and
+/// format hold (sized by the header, within the limits already checked).
+fn inflated_level<'a>(level: &ktx2::Level<'_>, l: u32, expected: u64) -> Result<std::borrow::Cow<'a, [u8]>> {
+    if level.uncompressed_byte_length != expected {
+        return Err(Error::decode(format!(
+            "KTX2 level {l} uncompressedByteLength is {}, its size and format need {expected}",
+            level.uncompressed_byte_length
+        )));
+    }
+    let expected = usize::try_from(expected).map_err(|_| Error::decode(format!("KTX2 level {l} is too large")))?;
+    let bytes = super::inflate(level.data, expected).map_err(|e| Error::decode(format!("KTX2 level {l}: {e}")))?;
+    Ok(std::borrow::Cow::Owned(bytes))
+}
+
 pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     precheck_dfd(bytes).map_err(|e| Error::decode(format!("KTX2: {e}")))?;
     let reader = ktx2::Reader::new(bytes).map_err(|e| Error::decode(parse_error(e)))?;
@@ -239,9 +274,10 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let summary = header_summary(bytes);
     let format_name =
         summary.as_ref().map_or_else(|| describe_vk(header.format.map_or(0, |f| f.value())), |s| s.encoding.clone());
-    if let Some(scheme) = header.supercompression_scheme {
+    let zstd = header.supercompression_scheme.is_some_and(|s| s.value() == 2);
+    if let Some(scheme) = header.supercompression_scheme.filter(|_| !zstd) {
         return Err(Error::unsupported(format!(
-            "KTX2 supercompression {} ({format_name}): texforge reads uncompressed KTX2 only",
+            "KTX2 supercompression {} ({format_name}): texforge reads uncompressed and Zstandard (KTX_SS_ZSTD) KTX2 only",
             supercompression_name(scheme.value())
         )));
     }
@@ -304,7 +340,10 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         acc.saturating_add(texels.saturating_mul(channels as u64 * 4).saturating_mul(images))
     });
     opts.limits.check(width as u64, height as u64, total_f32_bytes)?;
-    check_level_offsets(&header, bytes, format, level_count, images).map_err(|e| Error::decode(format!("KTX2 {e}")))?;
+    if !zstd {
+        check_level_offsets(&header, bytes, format, level_count, images)
+            .map_err(|e| Error::decode(format!("KTX2 {e}")))?;
+    }
 
     let Some(dfd) = reader.basic_dfd() else {
         return Err(Error::decode("KTX2 has no basic data format descriptor block"));
@@ -324,7 +363,8 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         let image_bytes = usize::try_from(super::format::image_bytes(format, w.into(), h.into()))
             .map_err(|_| Error::decode(format!("KTX2 level {l} is too large for this machine")))?;
         let expected = image_bytes as u64 * images;
-        if level.data.len() as u64 != expected || level.uncompressed_byte_length != expected {
+        let data = if zstd { inflated_level(&level, l, expected)? } else { std::borrow::Cow::Borrowed(level.data) };
+        if data.len() as u64 != expected || level.uncompressed_byte_length != expected {
             return Err(Error::decode(format!(
                 "KTX2 level {l} holds {} bytes ({} uncompressed), {w}x{h} x {images} image(s) of {} needs {expected}",
                 level.data.len(),
@@ -332,19 +372,11 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                 format.vk_name()
             )));
         }
-        let level_images: Vec<Image> = level
-            .data
+        let level_images: Vec<Image> = data
             .chunks_exact(image_bytes)
             .map(|src| {
                 if let Some(codec) = format.codec() {
-                    let mut img = crate::compress::decompress(src, w, h, codec, srgb_colour, channels == 4)
-                        .expect("the level's size was checked");
-                    img.color_space = color_space;
-                    img.semantic = if channels == 2 { Semantic::Data } else { Semantic::Color };
-                    if channels == 4 && premultiplied {
-                        img.alpha = AlphaMode::Premultiplied;
-                    }
-                    return img;
+                    return decoded_blocks(src, (w, h), codec, format, color_space, premultiplied);
                 }
                 let row_src = w as usize * block;
                 let row_len = w as usize * channels;
