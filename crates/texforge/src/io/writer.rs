@@ -131,7 +131,7 @@ pub fn write_ktx2_encoded(path: &Path, size: (u32, u32), format: PixelFormat, le
 }
 
 /// The KTX2 file at `tmp`, just written uncompressed, supercompressed in
-/// place when [`ktx2::set_zstd`](super::set_zstd) asks for it (the file is read whole).
+/// place when [`set_ktx2_zstd`](super::set_ktx2_zstd) asks for it (the file is read whole).
 fn zstd_in_place(tmp: &Path) -> Result<()> {
     let Some(level) = ktx2::zstd() else { return Ok(()) };
     let plain = std::fs::read(tmp)?;
