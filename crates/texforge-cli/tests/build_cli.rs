@@ -62,6 +62,10 @@ input = "sky.exr"
 step = "env"
 output = "sky_{{face}}.exr"
 options = {{ to = "faces", size = 16 }}
+[[asset.step]]
+step = "env"
+output = "sky_bc6h.ktx2"
+options = {{ to = "cube", size = 16, format = "bc6h", zstd = 3 }}
 
 [[asset]]
 name = "room"
@@ -121,7 +125,7 @@ fn a_manifest_builds_once_then_is_cached_and_any_job_count_gives_the_same_bytes(
     let (code, out, err) = build(d, &["--jobs", "1", "--report", s(&rep)]);
     assert_eq!(code, 0, "{err}");
     let first = report(&rep);
-    assert_eq!(first["summary"]["built"], 7, "{out}");
+    assert_eq!(first["summary"]["built"], 8, "{out}");
     let built = outputs(&d.join("build"));
     let names: Vec<&str> = built.keys().map(String::as_str).collect();
     for want in [
@@ -135,7 +139,7 @@ fn a_manifest_builds_once_then_is_cached_and_any_job_count_gives_the_same_bytes(
     ] {
         assert!(names.contains(&want), "{want} missing: {names:?}");
     }
-    assert_eq!(out.lines().filter(|l| l.starts_with("built ")).count(), 7, "one line a job: {out}");
+    assert_eq!(out.lines().filter(|l| l.starts_with("built ")).count(), 8, "one line a job: {out}");
     // a job's outputs are the subcommand's own bytes
     let direct = d.join("direct.ktx2");
     let (c, _, e) =
@@ -161,7 +165,7 @@ fn a_manifest_builds_once_then_is_cached_and_any_job_count_gives_the_same_bytes(
     // again: nothing to do, every job cached, the same files
     let (code, _, err) = build(d, &["--report", s(&rep)]);
     assert_eq!(code, 0);
-    assert!(err.contains("nothing to do: 7 jobs up to date"), "{err}");
+    assert!(err.contains("nothing to do: 8 jobs up to date"), "{err}");
     let again = report(&rep);
     assert!(statuses(&again).values().all(|s| s == "cached"));
     assert_eq!(again["jobs"][0]["figures"], first["jobs"][0]["figures"], "a cached job reports its recorded figures");
@@ -175,7 +179,7 @@ fn a_manifest_builds_once_then_is_cached_and_any_job_count_gives_the_same_bytes(
     // --force runs everything again, to the same bytes
     let (code, _, _) = build(d, &["--force", "--report", s(&rep), "-q"]);
     assert_eq!(code, 0);
-    assert_eq!(report(&rep)["summary"]["built"], 7);
+    assert_eq!(report(&rep)["summary"]["built"], 8);
     assert_eq!(outputs(&d.join("build")), built);
 }
 
@@ -250,7 +254,7 @@ output = "broken-preview.png"
     let st = statuses(&report(&rep));
     assert_eq!(st["broken/mip"], "failed");
     assert_eq!(st["broken/preview"], "skipped");
-    assert_eq!(st.values().filter(|s| *s == "built").count(), 7, "{st:?}");
+    assert_eq!(st.values().filter(|s| *s == "built").count(), 8, "{st:?}");
     let files = common::files_in(&d.join("build"));
     assert!(!files.iter().any(|f| f.starts_with("broken") || f.ends_with(".tmp")), "{files:?}");
     // mended, the next build does only the broken asset's jobs

@@ -351,7 +351,9 @@ fn report_compression(path: &Path, texture: &Texture, format: io::PixelFormat) -
     use texforge::compress::measure;
     let staged = io::staged_path(path);
     let opts = ReadOptions { nonfinite: NonFinite::Allow, ..ReadOptions::default() };
-    let back = io::read(&staged, &opts).map_err(|e| CliError::Job(e.at(path)))?.texture;
+    // (from memory: the temporary file is not an input of the job, for --depfile)
+    let bytes = std::fs::read(&staged).map_err(|e| CliError::Job(texforge::Error::Io(e).at(path)))?;
+    let back = io::read_bytes(&bytes, &opts).map_err(|e| CliError::Job(e.at(path)))?.texture;
     let hdr = format == io::PixelFormat::BC6H_UFLOAT_BLOCK;
     let normal = texture.base().semantic == texforge::image::Semantic::NormalMap;
     let mut per_level = vec![];
