@@ -161,16 +161,21 @@ fn bad_ktx2_files_are_refused_cleanly() {
         std::fs::write(&bad, &b).unwrap();
         refused(dir.path(), &bad, "cannot decode");
     }
-    // supercompressed (Zstandard)
+    // supercompressed with ZLIB (texforge reads Zstandard, not ZLIB)
+    let mut b = bytes.clone();
+    b[44..48].copy_from_slice(&3u32.to_le_bytes());
+    std::fs::write(&bad, &b).unwrap();
+    undecoded(dir.path(), &bad, "supercompression KTX_SS_ZLIB");
+    // flagged Zstandard over levels that are not Zstandard frames: a decode error
     let mut b = bytes.clone();
     b[44..48].copy_from_slice(&2u32.to_le_bytes());
     std::fs::write(&bad, &b).unwrap();
-    undecoded(dir.path(), &bad, "supercompression KTX_SS_ZSTD");
-    // block-compressed
+    refused(dir.path(), &bad, "Zstandard");
+    // block-compressed in a format texforge does not decode
     let mut b = bytes.clone();
-    b[12..16].copy_from_slice(&145u32.to_le_bytes());
+    b[12..16].copy_from_slice(&157u32.to_le_bytes());
     std::fs::write(&bad, &b).unwrap();
-    undecoded(dir.path(), &bad, "BC7_UNORM_BLOCK");
+    undecoded(dir.path(), &bad, "ASTC_4x4_UNORM_BLOCK");
     // an empty file
     std::fs::write(&bad, b"").unwrap();
     refused(dir.path(), &bad, "empty");

@@ -729,9 +729,12 @@ fn reader_refuses_bad_files_with_errors() {
     let good = write(&t, PixelFormat::R8G8B8A8_SRGB);
     let opts = ReadOptions::default();
     let err = |b: &[u8]| tfk_read("in.ktx2", b, &opts).expect_err("refused");
-    // supercompressed (zstd = 2), with the vkFormat named
-    let e = err(&patched(&good, 44, 2));
+    // supercompressed with ZLIB (3), which texforge does not read, with the vkFormat named
+    let e = err(&patched(&good, 44, 3));
     assert!(matches!(e.cause(), Error::Unsupported { .. }) && e.to_string().contains("supercompression"), "{e}");
+    // flagged Zstandard (2) over levels that are not Zstandard frames: a decode error
+    let e = err(&patched(&good, 44, 2));
+    assert!(matches!(e.cause(), Error::Decode { .. }) && e.to_string().contains("Zstandard"), "{e}");
     // a block format texforge does not decode, ASTC_4x4_SRGB_BLOCK (158); unknown (1000), undefined (0)
     let e = err(&patched(&good, 12, 158));
     assert!(matches!(e.cause(), Error::Unsupported { .. }) && e.to_string().contains("ASTC_4x4_SRGB_BLOCK"), "{e}");
