@@ -46,7 +46,8 @@ pub fn compress(image: &Image, codec: Codec, quality: Quality, srgb_curve: bool)
         let (pw, y0) = (bw * 4, band * BAND_BLOCK_ROWS * 4);
         // the band's texels, padded to whole blocks with its last column and row
         let at = |x: usize, y: usize| rgba(image, x.min(w - 1) as u32, (y0 + y).min(h - 1) as u32);
-        let surface = |data: &[u8], bytes: usize| (pw as u32, rows as u32, (pw * bytes) as u32, data.len());
+        // the band as intel_tex_2 takes it: width, height and row stride in bytes
+        let size = |bytes: usize| (pw as u32, rows as u32, (pw * bytes) as u32);
         if codec == Codec::Bc6h {
             let mut texels = vec![0u8; pw * rows * 8];
             for y in 0..rows {
@@ -60,7 +61,7 @@ pub fn compress(image: &Image, codec: Codec, quality: Quality, srgb_curve: bool)
                     px[6..8].copy_from_slice(&half::f16::ONE.to_le_bytes());
                 }
             }
-            let (width, height, stride, _) = surface(&texels, 8);
+            let (width, height, stride) = size(8);
             let settings = match quality {
                 Quality::Fast => bc6h::very_fast_settings(),
                 Quality::Normal => bc6h::basic_settings(),
@@ -92,7 +93,7 @@ pub fn compress(image: &Image, codec: Codec, quality: Quality, srgb_curve: bool)
                 }
             }
         }
-        let (width, height, stride, _) = surface(&texels, n);
+        let (width, height, stride) = size(n);
         match codec {
             Codec::Bc4 => bc4::compress_blocks_into(&RSurface { data: &texels, width, height, stride }, out),
             Codec::Bc5 => bc5::compress_blocks_into(&RgSurface { data: &texels, width, height, stride }, out),

@@ -84,6 +84,11 @@ pub struct Job {
 }
 
 impl Job {
+    /// The id as a file name (for the job's depfile, figures and stamp).
+    pub fn file_stem(&self) -> String {
+        self.id.replace(['/', '#', ' '], "_")
+    }
+
     /// The command after `texforge`: step, input, output, options.
     pub fn command(&self) -> Vec<String> {
         let mut c = vec![self.step.clone(), path_arg(&self.input), "-o".into(), path_arg(&self.output)];

@@ -227,7 +227,7 @@ impl Runner {
         {
             return done(Status::Cached, r.inputs.clone(), r.outputs.clone(), vec![], r.figures.clone());
         }
-        let stem = job.id.replace(['/', '#', ' '], "_");
+        let stem = job.file_stem();
         let (depfile, figures) =
             (self.state_dir.join(format!("{stem}.d")), self.state_dir.join(format!("{stem}.json")));
         let _ = std::fs::remove_file(&depfile);

@@ -53,13 +53,7 @@ pub fn emit(manifest: &Manifest, exe: &Path, deps: &[Vec<usize>]) -> String {
     let outputs: Vec<PathBuf> = manifest
         .jobs
         .iter()
-        .map(|j| {
-            if has_pattern(&j.output) {
-                state.join(format!("{}.stamp", j.id.replace(['/', '#', ' '], "_")))
-            } else {
-                abs(&j.output)
-            }
-        })
+        .map(|j| if has_pattern(&j.output) { state.join(format!("{}.stamp", j.file_stem())) } else { abs(&j.output) })
         .collect();
     for (k, job) in manifest.jobs.iter().enumerate() {
         let out = &outputs[k];

@@ -132,7 +132,6 @@ fn check_level_offsets(
     } else {
         index_end
     };
-    let block = texel_block_size(format) as u64;
     let (width, height) = (header.pixel_width, header.pixel_height.max(1));
     let mut expected = sections_end.next_multiple_of(align);
     for l in (0..level_count).rev() {
@@ -148,7 +147,6 @@ fn check_level_offsets(
             return Err(format!("level {l} byteOffset {offset} is not where the KTX2 layout puts it ({expected})"));
         }
         let bytes = super::format::image_bytes(format, level_size(width, l).into(), level_size(height, l).into());
-        let _ = block;
         expected = expected.saturating_add(bytes.saturating_mul(images)).next_multiple_of(align);
     }
     Ok(())

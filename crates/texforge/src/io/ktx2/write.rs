@@ -129,7 +129,6 @@ fn layout(d: &Describe<'_>) -> Result<Layout> {
         )));
     }
     let vk = vk_format(d.format);
-    let block = texel_block_size(d.format);
     let align = level_alignment(d.format);
     let (basic, type_size) = Basic::from_format_with(vk, d.premultiplied, None, None, None)
         .map_err(|e| Error::encode(format!("data format descriptor for {}: {e}", d.format.vk_name())))?;
@@ -141,7 +140,6 @@ fn layout(d: &Describe<'_>) -> Result<Layout> {
     let dfd_offset = Header::LENGTH + d.level_count * LevelIndex::LENGTH;
     let kvd_offset = dfd_offset + dfd_len;
     let images_per_level = u64::from(d.faces) * u64::from(d.layers);
-    let _ = block;
     let level_bytes = |l: usize| {
         let l32 = u32::try_from(l).expect("at most 33 levels");
         let (w, h) = (u64::from(level_size(d.width, l32)), u64::from(level_size(d.height, l32)));
