@@ -1,4 +1,5 @@
-//! Block-compressed KTX2 outputs (`--format bc1` ... `bc7`) through the real
+//! Block-compressed KTX2 outputs (`--format bc1` ... `bc7`, `astc4x4` ...
+//! `astc8x8`, `etc2`, `etc2a`) through the real
 //! binary: every format writes, reads back (info, convert to PNG), and states
 //! its error, which these tests compute again from the files.
 
@@ -26,6 +27,7 @@ fn every_block_format_writes_reads_back_and_states_its_error() {
     let dir = tempfile::tempdir().unwrap();
     let card = fixture("card-rgba8.png");
     let original = read(&card);
+    // (the new formats' floors 3 dB under what they gave here; the BC ones looser)
     for (name, vk, floor) in [
         ("bc1-srgb", "BC1_RGB_SRGB_BLOCK", 30.0),
         ("bc3-srgb", "BC3_SRGB_BLOCK", 30.0),
@@ -33,6 +35,11 @@ fn every_block_format_writes_reads_back_and_states_its_error() {
         ("bc7", "BC7_UNORM_BLOCK", 30.0),
         ("bc4", "BC4_UNORM_BLOCK", 30.0),
         ("bc5", "BC5_UNORM_BLOCK", 30.0),
+        ("astc4x4-srgb", "ASTC_4x4_SRGB_BLOCK", 43.0),
+        ("astc6x6", "ASTC_6x6_UNORM_BLOCK", 35.0),
+        ("astc8x8-srgb", "ASTC_8x8_SRGB_BLOCK", 34.0),
+        ("etc2-srgb", "ETC2_R8G8B8_SRGB_BLOCK", 42.0),
+        ("etc2a", "ETC2_R8G8B8A8_UNORM_BLOCK", 45.0),
     ] {
         let out = arg(dir.path(), &format!("card-{name}.ktx2"));
         let (code, stdout, err) = texforge(&["convert", &card, "-o", &out, "--format", name]);
@@ -47,7 +54,7 @@ fn every_block_format_writes_reads_back_and_states_its_error() {
         let c = match name {
             "bc4" => 1,
             "bc5" => 2,
-            "bc1-srgb" => 3,
+            "bc1-srgb" | "etc2-srgb" => 3,
             _ => 4,
         };
         // (the channels the format holds, as the uncompressed formats of that many take them)

@@ -173,9 +173,9 @@ fn bad_ktx2_files_are_refused_cleanly() {
     refused(dir.path(), &bad, "Zstandard");
     // block-compressed in a format texforge does not decode
     let mut b = bytes.clone();
-    b[12..16].copy_from_slice(&157u32.to_le_bytes());
+    b[12..16].copy_from_slice(&153u32.to_le_bytes());
     std::fs::write(&bad, &b).unwrap();
-    undecoded(dir.path(), &bad, "ASTC_4x4_UNORM_BLOCK");
+    undecoded(dir.path(), &bad, "EAC_R11_UNORM_BLOCK");
     // an empty file
     std::fs::write(&bad, b"").unwrap();
     refused(dir.path(), &bad, "empty");

@@ -735,9 +735,9 @@ fn reader_refuses_bad_files_with_errors() {
     // flagged Zstandard (2) over levels that are not Zstandard frames: a decode error
     let e = err(&patched(&good, 44, 2));
     assert!(matches!(e.cause(), Error::Decode { .. }) && e.to_string().contains("Zstandard"), "{e}");
-    // a block format texforge does not decode, ASTC_4x4_SRGB_BLOCK (158); unknown (1000), undefined (0)
-    let e = err(&patched(&good, 12, 158));
-    assert!(matches!(e.cause(), Error::Unsupported { .. }) && e.to_string().contains("ASTC_4x4_SRGB_BLOCK"), "{e}");
+    // a block format texforge does not decode, EAC_R11_UNORM_BLOCK (153); unknown (1000), undefined (0)
+    let e = err(&patched(&good, 12, 153));
+    assert!(matches!(e.cause(), Error::Unsupported { .. }) && e.to_string().contains("EAC_R11_UNORM_BLOCK"), "{e}");
     assert!(e.to_string().contains("block-compressed"), "{e}");
     // one it does, BC7_SRGB_BLOCK (146), over levels of RGBA8's sizes: a decode error, not a misread
     let e = err(&patched(&good, 12, 146));

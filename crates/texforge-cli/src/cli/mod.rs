@@ -394,7 +394,7 @@ fn report_compression(path: &Path, texture: &Texture, format: io::PixelFormat) -
     figure(&format!("compression {}", path.display()), figures);
     if texture.base().has_alpha() && format.channels() == 3 {
         note(format!(
-            "warning: {}: {} holds no alpha: the input's alpha is dropped (bc3 or bc7 keep it)",
+            "warning: {}: {} holds no alpha: the input's alpha is dropped (bc3, bc7, etc2a and astc keep it)",
             path.display(),
             format.vk_name()
         ));

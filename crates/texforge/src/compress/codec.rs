@@ -2,7 +2,7 @@
 
 use crate::io::PixelFormat;
 
-/// A block-compression scheme (4x4 texel blocks).
+/// A block-compression scheme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Codec {
     /// RGB in 8 bytes a block (opaque: the encoder makes no punch-through alpha).
@@ -17,6 +17,13 @@ pub enum Codec {
     Bc6h,
     /// RGB or RGBA at the highest LDR quality, 16 bytes.
     Bc7,
+    /// ASTC LDR, 16 bytes a block of `width` x `height` texels (4x4 to 8x8 here):
+    /// 8 to 2 bits a texel, RGBA, what mobile and Apple GPUs sample.
+    Astc { width: u8, height: u8 },
+    /// ETC2 RGB, 8 bytes (OpenGL ES 3 and Vulkan on mobile).
+    Etc2Rgb,
+    /// ETC2 RGB with EAC alpha, 16 bytes.
+    Etc2Rgba,
 }
 
 /// How long the encoder searches: `Fast` for iteration, `Best` for shipping.
@@ -29,13 +36,35 @@ pub enum Quality {
 }
 
 impl Codec {
-    /// Bytes of one 4x4 block.
+    /// Bytes of one block.
     #[must_use]
     pub fn block_bytes(self) -> usize {
         match self {
-            Codec::Bc1 | Codec::Bc4 => 8,
+            Codec::Bc1 | Codec::Bc4 | Codec::Etc2Rgb => 8,
             _ => 16,
         }
+    }
+
+    /// Texels of one block across and down.
+    #[must_use]
+    pub fn block_size(self) -> (u32, u32) {
+        match self {
+            Codec::Astc { width, height } => (u32::from(width), u32::from(height)),
+            _ => (4, 4),
+        }
+    }
+
+    /// Blocks across and down a `w` x `h` image (partial blocks count whole).
+    #[must_use]
+    pub fn blocks(self, w: u64, h: u64) -> (u64, u64) {
+        let (bw, bh) = self.block_size();
+        (w.div_ceil(u64::from(bw)), h.div_ceil(u64::from(bh)))
+    }
+
+    /// True where the codec stores an alpha channel.
+    #[must_use]
+    pub fn has_alpha(self) -> bool {
+        matches!(self, Codec::Bc3 | Codec::Bc7 | Codec::Astc { .. } | Codec::Etc2Rgba)
     }
 
     /// The codec of a block format; None for an uncompressed one.
@@ -49,6 +78,12 @@ impl Codec {
             BC5_UNORM_BLOCK => Codec::Bc5,
             BC6H_UFLOAT_BLOCK => Codec::Bc6h,
             BC7_UNORM_BLOCK | BC7_SRGB_BLOCK => Codec::Bc7,
+            ASTC_4x4_UNORM_BLOCK | ASTC_4x4_SRGB_BLOCK => Codec::Astc { width: 4, height: 4 },
+            ASTC_5x5_UNORM_BLOCK | ASTC_5x5_SRGB_BLOCK => Codec::Astc { width: 5, height: 5 },
+            ASTC_6x6_UNORM_BLOCK | ASTC_6x6_SRGB_BLOCK => Codec::Astc { width: 6, height: 6 },
+            ASTC_8x8_UNORM_BLOCK | ASTC_8x8_SRGB_BLOCK => Codec::Astc { width: 8, height: 8 },
+            ETC2_R8G8B8_UNORM_BLOCK | ETC2_R8G8B8_SRGB_BLOCK => Codec::Etc2Rgb,
+            ETC2_R8G8B8A8_UNORM_BLOCK | ETC2_R8G8B8A8_SRGB_BLOCK => Codec::Etc2Rgba,
             _ => return None,
         })
     }

@@ -1,4 +1,5 @@
-//! Blocks back into an image, through `bcdec_rs`.
+//! Blocks back into an image: BC through `bcdec_rs`, ASTC and ETC2 through
+//! `texture2ddecoder` (both pure Rust, sharing no code with the encoders).
 
 use rayon::prelude::*;
 
@@ -7,13 +8,15 @@ use crate::image::{AlphaMode, ColorSpace, Image, srgb};
 
 /// The image `blocks` hold (`w` x `h` texels of `codec`, row-major blocks as
 /// [`compress`](super::compress) writes them), in linear f32: RGBA for BC1,
-/// BC3 and BC7 (`srgb_curve`: RGB decoded through the sRGB curve; `alpha`:
-/// the alpha channel kept, else RGB), one channel for BC4, two for BC5, RGB
-/// for BC6H. None when `blocks` is not the size `w` x `h` needs.
+/// BC3, BC7, ASTC and ETC2 (`srgb_curve`: RGB decoded through the sRGB curve;
+/// `alpha`: the alpha channel kept, else RGB), one channel for BC4, two for
+/// BC5, RGB for BC6H. None when `blocks` is not the size `w` x `h` needs.
 #[must_use]
 pub fn decompress(blocks: &[u8], w: u32, h: u32, codec: Codec, srgb_curve: bool, alpha: bool) -> Option<Image> {
     let (wu, hu) = (w as usize, h as usize);
-    let (bw, bh) = (wu.div_ceil(4), hu.div_ceil(4));
+    let (tw, th) = codec.block_size();
+    let (tw, th) = (tw as usize, th as usize);
+    let (bw, bh) = (wu.div_ceil(tw), hu.div_ceil(th));
     let bytes = codec.block_bytes();
     if w == 0 || h == 0 || blocks.len() != bw * bh * bytes {
         return None;
@@ -29,12 +32,28 @@ pub fn decompress(blocks: &[u8], w: u32, h: u32, codec: Codec, srgb_curve: bool,
     image.color_space = if srgb_curve { ColorSpace::Srgb } else { ColorSpace::Linear };
     image.alpha = if c == 4 { AlphaMode::Straight } else { AlphaMode::None };
     let decode8 = srgb::decode_u8_table();
-    image.data_mut().par_chunks_mut(wu * c * 4).zip(blocks.par_chunks(bw * bytes)).for_each(|(rows, row_blocks)| {
+    image.data_mut().par_chunks_mut(wu * c * th).zip(blocks.par_chunks(bw * bytes)).for_each(|(rows, row_blocks)| {
         let n = rows.len() / (wu * c);
         for (bx, block) in row_blocks.chunks_exact(bytes).enumerate() {
-            // one block's texels, as decoded
-            let mut out = [0f32; 64];
+            // one block's texels, as decoded: RGBA, row-major, `tw` a row
+            let mut out = [0f32; 4 * 64];
             match codec {
+                Codec::Astc { .. } | Codec::Etc2Rgb | Codec::Etc2Rgba => {
+                    // texture2ddecoder's texels: u32 holding B, G, R, A from the low byte
+                    let mut t = [0u32; 64];
+                    match codec {
+                        Codec::Etc2Rgb => texture2ddecoder::decode_etc2_rgb_block(block, &mut t),
+                        Codec::Etc2Rgba => texture2ddecoder::decode_etc2_rgba8_block(block, &mut t),
+                        _ => texture2ddecoder::decode_astc_block(block, tw, th, &mut t),
+                    }
+                    for (i, texel) in t[..tw * th].iter().enumerate() {
+                        let [b, g, r, a] = texel.to_le_bytes();
+                        for (k, v) in [r, g, b, a].into_iter().enumerate() {
+                            out[i * 4 + k] =
+                                if srgb_curve && k != 3 { decode8[v as usize] } else { f32::from(v) / 255.0 };
+                        }
+                    }
+                }
                 Codec::Bc6h => {
                     let mut t = [0f32; 48];
                     bcdec_rs::bc6h_float(block, &mut t, 12, false);
@@ -71,11 +90,11 @@ pub fn decompress(blocks: &[u8], w: u32, h: u32, codec: Codec, srgb_curve: bool,
                 }
             }
             for y in 0..n {
-                for x in 0..4 {
-                    let px = bx * 4 + x;
+                for x in 0..tw {
+                    let px = bx * tw + x;
                     if px < wu {
                         let o = (y * wu + px) * c;
-                        rows[o..o + c].copy_from_slice(&out[(y * 4 + x) * 4..(y * 4 + x) * 4 + c]);
+                        rows[o..o + c].copy_from_slice(&out[(y * tw + x) * 4..(y * tw + x) * 4 + c]);
                     }
                 }
             }

@@ -80,9 +80,22 @@ fn srgb_formats_encode_the_curve_and_decode_it_back() {
 fn odd_sizes_keep_their_texels_and_padding_never_shows() {
     for (w, h) in [(1, 1), (3, 5), (5, 3), (17, 9), (4, 4), (8, 1)] {
         let img = smooth(w, h, 4);
-        for codec in [Codec::Bc1, Codec::Bc3, Codec::Bc4, Codec::Bc5, Codec::Bc6h, Codec::Bc7] {
+        for codec in [
+            Codec::Bc1,
+            Codec::Bc3,
+            Codec::Bc4,
+            Codec::Bc5,
+            Codec::Bc6h,
+            Codec::Bc7,
+            Codec::Astc { width: 4, height: 4 },
+            Codec::Astc { width: 6, height: 6 },
+            Codec::Astc { width: 8, height: 8 },
+            Codec::Etc2Rgb,
+            Codec::Etc2Rgba,
+        ] {
             let blocks = compress(&img, codec, Quality::Fast, false);
-            assert_eq!(blocks.len(), (w as usize).div_ceil(4) * (h as usize).div_ceil(4) * codec.block_bytes());
+            let (bx, by) = codec.blocks(w.into(), h.into());
+            assert_eq!(blocks.len() as u64, bx * by * codec.block_bytes() as u64, "{codec:?} {w}x{h}");
             let back = decompress(&blocks, w, h, codec, false, true).unwrap();
             assert_eq!((back.width(), back.height()), (w, h));
             let c = back.channels().min(3);
@@ -128,6 +141,13 @@ fn the_blocks_are_the_same_bytes_on_any_thread_count() {
         pool.install(|| compress(&img, Codec::Bc6h, Quality::Fast, false))
     };
     assert_eq!(on6(1), on6(4));
+    for codec in [Codec::Astc { width: 6, height: 6 }, Codec::Etc2Rgba] {
+        let on = |n: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+            pool.install(|| compress(&img, codec, Quality::Normal, true))
+        };
+        assert_eq!(on(1), on(3), "{codec:?}");
+    }
 }
 
 #[test]
@@ -175,5 +195,75 @@ fn bc4_and_bc5_take_the_stored_channels_whatever_the_alpha_mode() {
         decompress(&compress(&img, Codec::Bc5, Quality::Normal, false), 16, 16, Codec::Bc5, false, false).unwrap();
     for (a, b) in img.data().chunks_exact(2).zip(back.data().chunks_exact(2)) {
         assert!((a[0] - b[0]).abs() < 0.02 && (a[1] - b[1]).abs() < 0.02, "{a:?} {b:?}");
+    }
+}
+
+#[test]
+fn astc_and_etc2_keep_a_smooth_image_within_their_bounds() {
+    // PSNR floors 3 dB under what these encoders gave on this image (ASTC 4x4, 6x6, 8x8 at
+    // 8, 3.56 and 2 bits a texel: 47.9, 42.8, 38.3 dB; ETC2 RGBA 46.9, RGB 46.6; sRGB
+    // ASTC 4x4 47.0, ETC2 RGBA 45.1): fewer bits, lower floors
+    let img = smooth(64, 48, 4);
+    let mut got = vec![];
+    for (codec, floor) in [
+        (Codec::Astc { width: 4, height: 4 }, 44.9),
+        (Codec::Astc { width: 6, height: 6 }, 39.8),
+        (Codec::Astc { width: 8, height: 8 }, 35.3),
+        (Codec::Etc2Rgba, 43.9),
+    ] {
+        let p = psnr(codec, &img, false);
+        assert!(p > floor, "{codec:?}: PSNR {p:.2} dB, expected above {floor}");
+        got.push(p);
+    }
+    assert!(got[0] > got[1] && got[1] > got[2], "more bits a texel, less error: {got:?}");
+    let rgb = smooth(64, 48, 3);
+    let p = psnr(Codec::Etc2Rgb, &rgb, false);
+    assert!(p > 43.6, "ETC2 RGB: {p:.2} dB");
+    // sRGB: decoded back to linear values near the originals
+    let mut s = img.clone();
+    s.color_space = ColorSpace::Srgb;
+    for (codec, floor) in [(Codec::Astc { width: 4, height: 4 }, 44.0), (Codec::Etc2Rgba, 42.0)] {
+        let p = psnr(codec, &s, true);
+        assert!(p > floor, "{codec:?} sRGB: {p:.2} dB");
+    }
+}
+
+/// Two ASTC decoders that share no code, Arm's (the encoder's own) and
+/// texture2ddecoder's (the one texforge measures with), agree on every texel
+/// of every block size within one 8-bit code (the LDR decode rounds from
+/// 16-bit interpolation to 8 bits).
+#[test]
+fn the_astc_decoder_agrees_with_arms() {
+    use ctt_astcenc as astcenc;
+    let img = smooth(37, 23, 4);
+    for (bw, bh) in [(4u8, 4u8), (5, 5), (6, 6), (8, 8)] {
+        for quality in [Quality::Fast, Quality::Normal] {
+            let codec = Codec::Astc { width: bw, height: bh };
+            let blocks = compress(&img, codec, quality, false);
+            let ours = decompress(&blocks, 37, 23, codec, false, true).unwrap();
+            let config = astcenc::config_init(
+                astcenc::Profile::Ldr,
+                bw.into(),
+                bh.into(),
+                1,
+                astcenc::Preset::Fast,
+                astcenc::Flags::DECOMPRESS_ONLY,
+            )
+            .unwrap();
+            let mut context = astcenc::Context::new(&config).unwrap();
+            let mut texels = vec![0u8; 37 * 23 * 4];
+            let mut data = texels.as_mut_ptr().cast::<std::ffi::c_void>();
+            let mut out = astcenc::bindings::astcenc_image {
+                dim_x: 37,
+                dim_y: 23,
+                dim_z: 1,
+                data_type: astcenc::bindings::astcenc_type_ASTCENC_TYPE_U8,
+                data: &raw mut data,
+            };
+            context.decompress(&blocks, &mut out, astcenc::Swizzle::IDENTITY).unwrap();
+            let worst =
+                ours.data().iter().zip(&texels).map(|(&a, &b)| (a * 255.0 - f32::from(b)).abs()).fold(0f32, f32::max);
+            assert!(worst <= 1.0 + 1e-3, "ASTC {bw}x{bh} {quality:?}: decoders differ by {worst} codes");
+        }
     }
 }

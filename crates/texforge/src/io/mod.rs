@@ -294,7 +294,7 @@ pub enum PixelFormat {
     R32G32_SFLOAT,
     R32G32B32A32_SFLOAT,
     E5B9G9R9_UFLOAT_PACK32,
-    // block-compressed (4x4 texels a block: `compress`)
+    // block-compressed (`compress`; 4x4 texels a block but for ASTC's larger ones)
     BC1_RGB_UNORM_BLOCK,
     BC1_RGB_SRGB_BLOCK,
     BC3_UNORM_BLOCK,
@@ -304,6 +304,18 @@ pub enum PixelFormat {
     BC6H_UFLOAT_BLOCK,
     BC7_UNORM_BLOCK,
     BC7_SRGB_BLOCK,
+    ASTC_4x4_UNORM_BLOCK,
+    ASTC_4x4_SRGB_BLOCK,
+    ASTC_5x5_UNORM_BLOCK,
+    ASTC_5x5_SRGB_BLOCK,
+    ASTC_6x6_UNORM_BLOCK,
+    ASTC_6x6_SRGB_BLOCK,
+    ASTC_8x8_UNORM_BLOCK,
+    ASTC_8x8_SRGB_BLOCK,
+    ETC2_R8G8B8_UNORM_BLOCK,
+    ETC2_R8G8B8_SRGB_BLOCK,
+    ETC2_R8G8B8A8_UNORM_BLOCK,
+    ETC2_R8G8B8A8_SRGB_BLOCK,
 }
 
 /// How hard the PNG writer compresses: the same pixels at every level, in
@@ -412,7 +424,7 @@ impl Encoding {
 
 impl PixelFormat {
     /// Every format, for `--help` and tests.
-    pub const ALL: [PixelFormat; 26] = [
+    pub const ALL: [PixelFormat; 38] = [
         PixelFormat::R8_UNORM,
         PixelFormat::R8G8_UNORM,
         PixelFormat::R8G8B8_UNORM,
@@ -439,12 +451,26 @@ impl PixelFormat {
         PixelFormat::BC6H_UFLOAT_BLOCK,
         PixelFormat::BC7_UNORM_BLOCK,
         PixelFormat::BC7_SRGB_BLOCK,
+        PixelFormat::ASTC_4x4_UNORM_BLOCK,
+        PixelFormat::ASTC_4x4_SRGB_BLOCK,
+        PixelFormat::ASTC_5x5_UNORM_BLOCK,
+        PixelFormat::ASTC_5x5_SRGB_BLOCK,
+        PixelFormat::ASTC_6x6_UNORM_BLOCK,
+        PixelFormat::ASTC_6x6_SRGB_BLOCK,
+        PixelFormat::ASTC_8x8_UNORM_BLOCK,
+        PixelFormat::ASTC_8x8_SRGB_BLOCK,
+        PixelFormat::ETC2_R8G8B8_UNORM_BLOCK,
+        PixelFormat::ETC2_R8G8B8_SRGB_BLOCK,
+        PixelFormat::ETC2_R8G8B8A8_UNORM_BLOCK,
+        PixelFormat::ETC2_R8G8B8A8_SRGB_BLOCK,
     ];
 
     /// The short name used on the command line: r8, rg8, rgb8, rgba8,
     /// r8-srgb, rgb8-srgb, rgba8-srgb, r16, rg16, rgba16, r16f, rg16f,
     /// rgba16f, r32f, rg32f, rgba32f, rgb9e5; block-compressed: bc1, bc1-srgb
-    /// (RGB), bc3, bc3-srgb, bc4, bc5, bc6h, bc7, bc7-srgb.
+    /// (RGB), bc3, bc3-srgb, bc4, bc5, bc6h, bc7, bc7-srgb, astc4x4, astc5x5,
+    /// astc6x6, astc8x8 (each also -srgb), etc2, etc2-srgb (RGB), etc2a,
+    /// etc2a-srgb (RGBA).
     #[must_use]
     pub fn short_name(self) -> &'static str {
         use PixelFormat::*;
@@ -475,6 +501,18 @@ impl PixelFormat {
             BC6H_UFLOAT_BLOCK => "bc6h",
             BC7_UNORM_BLOCK => "bc7",
             BC7_SRGB_BLOCK => "bc7-srgb",
+            ASTC_4x4_UNORM_BLOCK => "astc4x4",
+            ASTC_4x4_SRGB_BLOCK => "astc4x4-srgb",
+            ASTC_5x5_UNORM_BLOCK => "astc5x5",
+            ASTC_5x5_SRGB_BLOCK => "astc5x5-srgb",
+            ASTC_6x6_UNORM_BLOCK => "astc6x6",
+            ASTC_6x6_SRGB_BLOCK => "astc6x6-srgb",
+            ASTC_8x8_UNORM_BLOCK => "astc8x8",
+            ASTC_8x8_SRGB_BLOCK => "astc8x8-srgb",
+            ETC2_R8G8B8_UNORM_BLOCK => "etc2",
+            ETC2_R8G8B8_SRGB_BLOCK => "etc2-srgb",
+            ETC2_R8G8B8A8_UNORM_BLOCK => "etc2a",
+            ETC2_R8G8B8A8_SRGB_BLOCK => "etc2a-srgb",
         }
     }
 
@@ -505,7 +543,9 @@ impl PixelFormat {
             | E5B9G9R9_UFLOAT_PACK32
             | BC1_RGB_UNORM_BLOCK
             | BC1_RGB_SRGB_BLOCK
-            | BC6H_UFLOAT_BLOCK => 3,
+            | BC6H_UFLOAT_BLOCK
+            | ETC2_R8G8B8_UNORM_BLOCK
+            | ETC2_R8G8B8_SRGB_BLOCK => 3,
             _ => 4,
         }
     }
@@ -514,7 +554,21 @@ impl PixelFormat {
     #[must_use]
     pub fn is_srgb(self) -> bool {
         use PixelFormat::*;
-        matches!(self, R8_SRGB | R8G8B8_SRGB | R8G8B8A8_SRGB | BC1_RGB_SRGB_BLOCK | BC3_SRGB_BLOCK | BC7_SRGB_BLOCK)
+        matches!(
+            self,
+            R8_SRGB
+                | R8G8B8_SRGB
+                | R8G8B8A8_SRGB
+                | BC1_RGB_SRGB_BLOCK
+                | BC3_SRGB_BLOCK
+                | BC7_SRGB_BLOCK
+                | ASTC_4x4_SRGB_BLOCK
+                | ASTC_5x5_SRGB_BLOCK
+                | ASTC_6x6_SRGB_BLOCK
+                | ASTC_8x8_SRGB_BLOCK
+                | ETC2_R8G8B8_SRGB_BLOCK
+                | ETC2_R8G8B8A8_SRGB_BLOCK
+        )
     }
 
     /// The block codec of a block-compressed format; None for the others.

@@ -64,6 +64,18 @@ pub(crate) fn vk_format(format: PixelFormat) -> Format {
         BC6H_UFLOAT_BLOCK => Format::BC6H_UFLOAT_BLOCK,
         BC7_UNORM_BLOCK => Format::BC7_UNORM_BLOCK,
         BC7_SRGB_BLOCK => Format::BC7_SRGB_BLOCK,
+        ASTC_4x4_UNORM_BLOCK => Format::ASTC_4x4_UNORM_BLOCK,
+        ASTC_4x4_SRGB_BLOCK => Format::ASTC_4x4_SRGB_BLOCK,
+        ASTC_5x5_UNORM_BLOCK => Format::ASTC_5x5_UNORM_BLOCK,
+        ASTC_5x5_SRGB_BLOCK => Format::ASTC_5x5_SRGB_BLOCK,
+        ASTC_6x6_UNORM_BLOCK => Format::ASTC_6x6_UNORM_BLOCK,
+        ASTC_6x6_SRGB_BLOCK => Format::ASTC_6x6_SRGB_BLOCK,
+        ASTC_8x8_UNORM_BLOCK => Format::ASTC_8x8_UNORM_BLOCK,
+        ASTC_8x8_SRGB_BLOCK => Format::ASTC_8x8_SRGB_BLOCK,
+        ETC2_R8G8B8_UNORM_BLOCK => Format::ETC2_R8G8B8_UNORM_BLOCK,
+        ETC2_R8G8B8_SRGB_BLOCK => Format::ETC2_R8G8B8_SRGB_BLOCK,
+        ETC2_R8G8B8A8_UNORM_BLOCK => Format::ETC2_R8G8B8A8_UNORM_BLOCK,
+        ETC2_R8G8B8A8_SRGB_BLOCK => Format::ETC2_R8G8B8A8_SRGB_BLOCK,
     }
 }
 
@@ -72,8 +84,8 @@ pub(crate) fn from_vk(value: u32) -> Option<PixelFormat> {
     PixelFormat::ALL.into_iter().find(|&f| vk_format(f).value() == value)
 }
 
-/// Bytes of one texel block: a texel of the uncompressed formats, 4x4
-/// texels of the block formats.
+/// Bytes of one texel block: a texel of the uncompressed formats, a block
+/// (4x4 texels, ASTC's up to 8x8) of the block formats.
 pub(crate) fn texel_block_size(format: PixelFormat) -> usize {
     let per_sample = match samples(format) {
         Samples::Unorm8 | Samples::Srgb8 => 1,
@@ -88,7 +100,13 @@ pub(crate) fn texel_block_size(format: PixelFormat) -> usize {
 /// Bytes of one w x h image in `format` (whole blocks for the block formats).
 pub(crate) fn image_bytes(format: PixelFormat, w: u64, h: u64) -> u64 {
     let b = texel_block_size(format) as u64;
-    if format.codec().is_some() { w.div_ceil(4) * h.div_ceil(4) * b } else { w * h * b }
+    match format.codec() {
+        Some(codec) => {
+            let (bx, by) = codec.blocks(w, h);
+            bx * by * b
+        }
+        None => w * h * b,
+    }
 }
 
 /// Bits per channel as stored (9 for E5B9G9R9's mantissas).

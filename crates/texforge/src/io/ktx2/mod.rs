@@ -251,20 +251,33 @@ mod tests {
             (PixelFormat::BC6H_UFLOAT_BLOCK, 143, 133, 16, vec![(0x80, 0, 127, 0, 0x3F80_0000)]),
             (PixelFormat::BC7_UNORM_BLOCK, 145, 134, 16, vec![(0, 0, 127, full.0, full.1)]),
             (PixelFormat::BC7_SRGB_BLOCK, 146, 134, 16, vec![(0, 0, 127, full.0, full.1)]),
+            // ETC2 (model 161): colour channel 2; the RGBA format's EAC alpha (15) first, colour at bit 64
+            (PixelFormat::ETC2_R8G8B8_UNORM_BLOCK, 147, 161, 8, vec![(2, 0, 63, full.0, full.1)]),
+            (PixelFormat::ETC2_R8G8B8_SRGB_BLOCK, 148, 161, 8, vec![(2, 0, 63, full.0, full.1)]),
+            (
+                PixelFormat::ETC2_R8G8B8A8_UNORM_BLOCK,
+                151,
+                161,
+                16,
+                vec![(15, 0, 63, full.0, full.1), (2, 64, 63, full.0, full.1)],
+            ),
+            (
+                PixelFormat::ETC2_R8G8B8A8_SRGB_BLOCK,
+                152,
+                161,
+                16,
+                vec![(15 | 0x10, 0, 63, full.0, full.1), (2, 64, 63, full.0, full.1)],
+            ),
+            // ASTC (model 162): one 128-bit data sample whatever the block size
+            (PixelFormat::ASTC_4x4_UNORM_BLOCK, 157, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
+            (PixelFormat::ASTC_4x4_SRGB_BLOCK, 158, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
+            (PixelFormat::ASTC_5x5_UNORM_BLOCK, 161, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
+            (PixelFormat::ASTC_6x6_SRGB_BLOCK, 166, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
+            (PixelFormat::ASTC_8x8_UNORM_BLOCK, 171, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
         ];
         let (w, h) = (13u32, 6u32);
         for (format, vk, model, bytes, samples) in cases {
-            let c = if matches!(
-                format,
-                PixelFormat::BC3_UNORM_BLOCK
-                    | PixelFormat::BC3_SRGB_BLOCK
-                    | PixelFormat::BC7_UNORM_BLOCK
-                    | PixelFormat::BC7_SRGB_BLOCK
-            ) {
-                4
-            } else {
-                3
-            };
+            let c = if Codec::of(format).unwrap().has_alpha() { 4 } else { 3 };
             let mut img = Image::new(w, h, c);
             img.alpha = if c == 4 { crate::image::AlphaMode::Straight } else { crate::image::AlphaMode::None };
             for (i, v) in img.data_mut().iter_mut().enumerate() {
@@ -289,7 +302,8 @@ mod tests {
                     u64::from_le_bytes(b[at + 8..at + 16].try_into().unwrap()),
                 );
                 let (lw, lh) = (crate::image::level_size(w, l as u32), crate::image::level_size(h, l as u32));
-                assert_eq!(len, u64::from(lw.div_ceil(4) * lh.div_ceil(4) * bytes), "{name} level {l} length");
+                let (bx, by) = Codec::of(format).unwrap().blocks(lw.into(), lh.into());
+                assert_eq!(len, bx * by * u64::from(bytes), "{name} level {l} length");
                 assert_eq!(offset % u64::from(bytes.max(4)), 0, "{name} level {l} alignment");
             }
             // the DFD
@@ -305,7 +319,8 @@ mod tests {
                 model | (1 << 8) | (transfer << 16),
                 "{name}: model, BT.709, transfer, straight alpha"
             );
-            assert_eq!(word(&b, d + 12), 3 | (3 << 8), "{name}: 4x4x1 texel blocks");
+            let (bw, bh) = Codec::of(format).unwrap().block_size();
+            assert_eq!(word(&b, d + 12), (bw - 1) | ((bh - 1) << 8), "{name}: {bw}x{bh}x1 texel blocks");
             assert_eq!((word(&b, d + 16), word(&b, d + 20)), (bytes, 0), "{name}: bytesPlane0");
             for (k, &(channel, offset, length, lower, upper)) in samples.iter().enumerate() {
                 let s = d + 24 + 16 * k;
@@ -329,7 +344,7 @@ mod tests {
                     back[0].height(),
                     codec,
                     format.is_srgb(),
-                    c == 4 && codec != Codec::Bc1,
+                    c == 4,
                 )
                 .unwrap();
                 assert_eq!(back[0].data(), want.data(), "{name} level {l}");
