@@ -134,10 +134,10 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     if kept_levels > 1 && out_format == FileFormat::Png {
         holds.push(format!("{kept_levels} levels (pick one with --level N, or write each with {LEVEL} in -o)"));
     }
-    if kept_faces > 1 && out_format != FileFormat::Ktx2 {
+    if kept_faces > 1 && !matches!(out_format, FileFormat::Ktx2 | FileFormat::Dds) {
         holds.push(format!("6 faces (pick one with --face px, or write each with {FACE_TOKEN} in -o)"));
     }
-    if kept_layers > 1 && out_format != FileFormat::Ktx2 {
+    if kept_layers > 1 && !matches!(out_format, FileFormat::Ktx2 | FileFormat::Dds) {
         holds.push(format!("{kept_layers} layers (pick one with --layer N, or write each with {LAYER} in -o)"));
     }
     if !holds.is_empty() {

@@ -173,10 +173,10 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
         return Err(usage(out, format!("{LEVEL} in -o writes one file per mip level: add --mips")));
     }
     let out_format = super::output_format(out)?;
-    if args.to == Layout::Cube && out_format != FileFormat::Ktx2 {
+    if args.to == Layout::Cube && !matches!(out_format, FileFormat::Ktx2 | FileFormat::Dds) {
         return Err(usage(
             out,
-            "--to cube writes a KTX2 cube map (.ktx2); for one image use hcross, vcross, hstrip or vstrip",
+            "--to cube writes a KTX2 or DDS cube map (.ktx2, .dds); for one image use hcross, vcross, hstrip or vstrip",
         ));
     }
     if args.mips && !args.to.has_mips() {

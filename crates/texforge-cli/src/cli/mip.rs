@@ -171,20 +171,22 @@ fn target(args: &MipArgs) -> Result<Target, CliError> {
         return Ok(Target::Pattern(format));
     }
     match format {
-        FileFormat::Ktx2 if args.rip => Err(usage(
+        FileFormat::Ktx2 | FileFormat::Dds if args.rip => Err(usage(
             out,
-            "KTX2 has no rip levels; write --rip to OpenEXR (.exr, RIPMAP) or to a per-level pattern such as out_{x}_{y}.png or .exr",
+            "KTX2 and DDS have no rip levels; write --rip to OpenEXR (.exr, RIPMAP) or to a per-level pattern such as out_{x}_{y}.png or .exr",
         )),
         FileFormat::Exr if args.levels.is_some() || args.min_size > 1 => Err(usage(
             out,
             "OpenEXR MIPMAP / RIPMAP files hold full chains only: drop --levels / --min-size, or write .ktx2 or a pattern such as out_{level}.exr",
         )),
-        FileFormat::Ktx2 | FileFormat::Exr => Ok(Target::File(format)),
+        FileFormat::Ktx2 | FileFormat::Exr | FileFormat::Dds => Ok(Target::File(format)),
         FileFormat::Png => Err(usage(
             out,
             "PNG holds one image: write .ktx2 or .exr, or a pattern such as out_{level}.png (out_{x}_{y}.png with --rip)",
         )),
-        other => Err(usage(out, format!("texforge writes .ktx2, .exr or per-level .png/.exr, not {}", other.name()))),
+        other => {
+            Err(usage(out, format!("texforge writes .ktx2, .dds, .exr or per-level .png/.exr, not {}", other.name())))
+        }
     }
 }
 

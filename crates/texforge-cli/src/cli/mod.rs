@@ -283,8 +283,8 @@ pub(crate) fn format_arg(name: Option<&str>, format: FileFormat, out: &Path) -> 
 /// The output file format from its extension, which texforge must be able to write (exit 2 otherwise).
 pub(crate) fn output_format(path: &Path) -> Result<FileFormat, CliError> {
     let f = FileFormat::from_path(path).map_err(CliError::arg)?;
-    if !matches!(f, FileFormat::Png | FileFormat::Exr | FileFormat::Ktx2) {
-        return Err(usage(path, format!("texforge writes .png, .exr and .ktx2, not {}", f.name())));
+    if !matches!(f, FileFormat::Png | FileFormat::Exr | FileFormat::Ktx2 | FileFormat::Dds) {
+        return Err(usage(path, format!("texforge writes .png, .exr, .ktx2 and .dds, not {}", f.name())));
     }
     Ok(f)
 }
@@ -312,6 +312,7 @@ pub fn format_label(texture: &Texture, encoding: Encoding) -> String {
             format!("OpenEXR {} {ch}", if half { "half" } else { "float" })
         }
         Encoding::Ktx2(pf) => ktx2_label(pf),
+        Encoding::Dds(pf) => format!("DDS {}", pf.vk_name()),
     }
 }
 
@@ -433,7 +434,7 @@ impl Outputs {
     pub fn write(&mut self, path: &Path, texture: &Texture, encoding: Encoding) -> Result<(), CliError> {
         io::write(path, texture, encoding)?;
         self.lines.push(wrote_line(path, &format_label(texture, encoding), texture));
-        if let Encoding::Ktx2(format) = encoding
+        if let Encoding::Ktx2(format) | Encoding::Dds(format) = encoding
             && format.codec().is_some()
         {
             report_compression(path, texture, format)?;

@@ -422,7 +422,7 @@ fn pick_encoding(out: &Path, format: FileFormat, arg: Option<EncodingArg>) -> Re
         Some(EncodingArg::Rgba32f) => NormalEncoding::Rgba32f,
         None => match format {
             FileFormat::Exr => NormalEncoding::Rgba16f,
-            FileFormat::Ktx2 => NormalEncoding::Rgba8,
+            FileFormat::Ktx2 | FileFormat::Dds => NormalEncoding::Rgba8,
             _ => NormalEncoding::Rgb8,
         },
     };
@@ -441,14 +441,17 @@ fn pick_encoding(out: &Path, format: FileFormat, arg: Option<EncodingArg>) -> Re
 fn io_encoding(enc: NormalEncoding, format: FileFormat) -> Encoding {
     match format {
         FileFormat::Exr => Encoding::Exr { half: enc == NormalEncoding::Rgba16f },
-        FileFormat::Ktx2 => Encoding::Ktx2(match enc {
-            NormalEncoding::Rgb8 => PixelFormat::R8G8B8_UNORM,
-            NormalEncoding::Rgba8 => PixelFormat::R8G8B8A8_UNORM,
-            NormalEncoding::Rg8 => PixelFormat::R8G8_UNORM,
-            NormalEncoding::Rg16 => PixelFormat::R16G16_UNORM,
-            NormalEncoding::Rgba16f => PixelFormat::R16G16B16A16_SFLOAT,
-            NormalEncoding::Rgba32f => PixelFormat::R32G32B32A32_SFLOAT,
-        }),
+        FileFormat::Ktx2 | FileFormat::Dds => {
+            let pf = match enc {
+                NormalEncoding::Rgb8 => PixelFormat::R8G8B8_UNORM,
+                NormalEncoding::Rgba8 => PixelFormat::R8G8B8A8_UNORM,
+                NormalEncoding::Rg8 => PixelFormat::R8G8_UNORM,
+                NormalEncoding::Rg16 => PixelFormat::R16G16_UNORM,
+                NormalEncoding::Rgba16f => PixelFormat::R16G16B16A16_SFLOAT,
+                NormalEncoding::Rgba32f => PixelFormat::R32G32B32A32_SFLOAT,
+            };
+            if format == FileFormat::Dds { Encoding::Dds(pf) } else { Encoding::Ktx2(pf) }
+        }
         _ => Encoding::Png { bits: enc.bits() },
     }
 }
@@ -460,6 +463,7 @@ fn write_height(out: &Path, format: FileFormat, height: Image, height_range: f64
     let encoding = match format {
         FileFormat::Exr => Encoding::Exr { half: false },
         FileFormat::Ktx2 => Encoding::Ktx2(PixelFormat::R32_SFLOAT),
+        FileFormat::Dds => Encoding::Dds(PixelFormat::R32_SFLOAT),
         _ => {
             if max > 1.0 {
                 return Err(Error::invalid(format!(

@@ -34,7 +34,7 @@ fn image_format(format: FileFormat) -> ImageFormat {
         FileFormat::Jpeg => ImageFormat::Jpeg,
         FileFormat::Tga => ImageFormat::Tga,
         FileFormat::Hdr => ImageFormat::Hdr,
-        FileFormat::Exr | FileFormat::Ktx2 => unreachable!("not an image-crate format"),
+        FileFormat::Exr | FileFormat::Ktx2 | FileFormat::Dds => unreachable!("not an image-crate format"),
     }
 }
 

@@ -15,6 +15,7 @@
 
 pub(crate) mod atomic;
 mod common;
+mod dds;
 mod exr;
 mod ktx2;
 mod probe;
@@ -64,6 +65,7 @@ pub enum FileFormat {
     Hdr,
     Exr,
     Ktx2,
+    Dds,
 }
 
 impl FileFormat {
@@ -80,9 +82,10 @@ impl FileFormat {
             Some("hdr") => FileFormat::Hdr,
             Some("exr") => FileFormat::Exr,
             Some("ktx2") => FileFormat::Ktx2,
+            Some("dds") => FileFormat::Dds,
             Some(other) => {
                 return Err(Error::unsupported(format!(
-                    "unknown extension '.{other}' (known: .png .jpg .jpeg .tga .hdr .exr .ktx2)"
+                    "unknown extension '.{other}' (known: .png .jpg .jpeg .tga .hdr .exr .ktx2 .dds)"
                 ))
                 .at(path));
             }
@@ -108,6 +111,8 @@ impl FileFormat {
             Some(FileFormat::Exr)
         } else if bytes.starts_with(&[0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A]) {
             Some(FileFormat::Ktx2)
+        } else if bytes.starts_with(b"DDS ") {
+            Some(FileFormat::Dds)
         } else {
             None // TGA has no magic number
         }
@@ -122,6 +127,7 @@ impl FileFormat {
             FileFormat::Hdr => "Radiance HDR",
             FileFormat::Exr => "OpenEXR",
             FileFormat::Ktx2 => "KTX2",
+            FileFormat::Dds => "DDS",
         }
     }
 }
@@ -396,6 +402,8 @@ pub enum Encoding {
     Exr { half: bool },
     /// KTX2 in the given texel format.
     Ktx2(PixelFormat),
+    /// DDS (DX10 header) in the given texel format (one that has a DXGI format).
+    Dds(PixelFormat),
 }
 
 impl Encoding {
@@ -417,6 +425,12 @@ impl Encoding {
                 Some(Encoding::Exr { half })
             }
             FileFormat::Ktx2 => Some(Encoding::Ktx2(ktx2::default_format(image, source))),
+            // (KTX2's default where DXGI has it; the sRGB gray and 3-channel ones become RGBA8)
+            FileFormat::Dds => Some(Encoding::Dds(match ktx2::default_format(image, source) {
+                f if dds::dxgi_format(f).is_some() => f,
+                f if f.is_srgb() => PixelFormat::R8G8B8A8_SRGB,
+                _ => PixelFormat::R8G8B8A8_UNORM,
+            })),
             _ => None,
         }
     }
@@ -606,8 +620,22 @@ impl Encoding {
                     refuse(format!("one of {} or a VK_FORMAT name for KTX2 output", names.join(", ")))
                 }
             },
+            FileFormat::Dds => match PixelFormat::from_name(name).filter(|&f| dds::dxgi_format(f).is_some()) {
+                Some(f) => Ok(Encoding::Dds(f)),
+                None => {
+                    let names: Vec<_> = PixelFormat::ALL
+                        .iter()
+                        .filter(|&&f| dds::dxgi_format(f).is_some())
+                        .map(|f| f.short_name())
+                        .collect();
+                    refuse(format!(
+                        "one of {} for DDS output (DXGI has no ASTC, ETC2 or 3-channel 8-bit)",
+                        names.join(", ")
+                    ))
+                }
+            },
             other => Err(crate::Error::unsupported(format!(
-                "texforge does not write {} files (write .png, .exr or .ktx2)",
+                "texforge does not write {} files (write .png, .exr, .ktx2 or .dds)",
                 other.name()
             ))),
         }

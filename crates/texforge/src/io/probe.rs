@@ -94,6 +94,32 @@ fn probe_file(path: &Path, opts: &ReadOptions) -> Result<Probe> {
                 (0..levels).map(|l| u64::from(level_size(w, l)) * u64::from(level_size(h, l))).sum::<u64>() * images;
             (w, h, channels, bits, float, texels)
         }
+        FileFormat::Dds => {
+            let word = |at: usize| head.get(at..at + 4).map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")));
+            let (h, w, mips) = (word(12).ok_or_else(short)?, word(16).ok_or_else(short)?, word(28).ok_or_else(short)?);
+            let dx10 = head.get(84..88) == Some(b"DX10");
+            let (channels, bits, float, images) = if dx10 {
+                let format = super::dds::from_dxgi_value(word(128).ok_or_else(short)?);
+                let cube = word(136).ok_or_else(short)? & 4 != 0;
+                let images = u64::from(word(140).ok_or_else(short)?.max(1)) * if cube { 6 } else { 1 };
+                match format {
+                    Some(f) => (
+                        f.channels(),
+                        super::ktx2::format::bits_per_channel(f),
+                        super::ktx2::format::is_float(f),
+                        images,
+                    ),
+                    None => (4, 32, true, images),
+                }
+            } else {
+                (4, 8, false, 1)
+            };
+            let (w, h) = (w.max(1), h.max(1));
+            let levels = mips.clamp(1, full_chain_len(w, h));
+            let texels: u64 =
+                (0..levels).map(|l| u64::from(level_size(w, l)) * u64::from(level_size(h, l))).sum::<u64>() * images;
+            (w, h, channels, bits, float, texels)
+        }
         FileFormat::Exr => {
             let meta = ::exr::meta::MetaData::read_from_file(path, false)
                 .map_err(|e| Error::decode(format!("OpenEXR header: {e}")))?;

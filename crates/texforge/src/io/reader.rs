@@ -5,7 +5,7 @@
 use std::io::{BufRead, Cursor, Read, Seek, SeekFrom};
 use std::path::Path;
 
-use super::{Decoded, FileFormat, Loaded, NonFinite, ReadOptions, common, exr, ktx2};
+use super::{Decoded, FileFormat, Loaded, NonFinite, ReadOptions, common, dds, exr, ktx2};
 use crate::error::{Error, Hint, Reason, Result, ResultExt};
 use crate::image::Texture;
 
@@ -78,7 +78,7 @@ fn decode(bytes: &[u8], format: Option<FileFormat>, opts: &ReadOptions) -> Resul
     }
     let Some(format) = format else {
         return Err(Error::unsupported(
-            "unknown format: the bytes start with no known magic number (PNG, JPEG, OpenEXR, KTX2, Radiance HDR), \
+            "unknown format: the bytes start with no known magic number (PNG, JPEG, OpenEXR, KTX2, DDS, Radiance HDR), \
              and no format was given",
         ));
     };
@@ -89,6 +89,7 @@ fn decode(bytes: &[u8], format: Option<FileFormat>, opts: &ReadOptions) -> Resul
         FileFormat::Png | FileFormat::Jpeg | FileFormat::Tga | FileFormat::Hdr => common::read(bytes, format, opts)?,
         FileFormat::Exr => exr::read(bytes, opts)?,
         FileFormat::Ktx2 => ktx2::read(bytes, opts)?,
+        FileFormat::Dds => dds::read(bytes, opts)?,
     };
     // (integer samples decode to finite values: nothing to check)
     if loaded.source.float {

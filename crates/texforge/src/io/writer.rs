@@ -5,7 +5,7 @@
 use std::io::{Cursor, Seek, Write};
 use std::path::Path;
 
-use super::{Encoding, FileFormat, PixelFormat, atomic, common, exr, ktx2};
+use super::{Encoding, FileFormat, PixelFormat, atomic, common, dds, exr, ktx2};
 use crate::error::{Error, Result, ResultExt};
 use crate::image::Texture;
 
@@ -17,6 +17,7 @@ impl Encoding {
             Encoding::Png { .. } => FileFormat::Png,
             Encoding::Exr { .. } => FileFormat::Exr,
             Encoding::Ktx2(_) => FileFormat::Ktx2,
+            Encoding::Dds(_) => FileFormat::Dds,
         }
     }
 }
@@ -46,6 +47,7 @@ pub fn write_to_with_metadata<W: Write + Seek>(
                 w.write_all(&ktx2::supercompress(&plain, level)?)?;
             }
         },
+        Encoding::Dds(pf) => dds::write_to(&mut w, texture, pf)?,
     }
     Ok(())
 }
@@ -95,7 +97,7 @@ pub fn write_with_metadata(
     // PNG encodes in memory, so a failed encode never creates the temporary file; EXR and KTX2
     // stream into it (KTX2 checks everything before its first byte), and a failure removes it
     match encoding {
-        Encoding::Exr { .. } | Encoding::Ktx2(_) => atomic::write_with(path, |tmp| {
+        Encoding::Exr { .. } | Encoding::Ktx2(_) | Encoding::Dds(_) => atomic::write_with(path, |tmp| {
             let mut file = std::io::BufWriter::new(std::fs::File::create(tmp).at(path)?);
             write_to_with_metadata(&mut file, texture, encoding, metadata).at(path)?;
             file.flush().at(path)

@@ -23,7 +23,7 @@
 //! `KTXorientation` is not "rd" is flipped into it. Supercompressed,
 //! block-compressed, 3D and other formats are refused as unsupported.
 
-mod format;
+pub(super) mod format;
 // The reader and writer move the 32- and 64-bit header, level-index and DFD
 // fields of files: a narrowing cast there must be checked, not assumed.
 #[warn(clippy::cast_possible_truncation)]
