@@ -151,3 +151,86 @@ fn zstd_supercompression_keeps_the_texels_in_a_smaller_file() {
         assert!(err.contains("--zstd"), "{err}");
     }
 }
+
+#[test]
+fn auto_picks_the_block_format_by_kind_and_dds_outputs_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let card = fixture("card-rgba8.png");
+    // (command, output, the format auto picks)
+    let normal = arg(dir.path(), "n.ktx2");
+    let (code, _, err) =
+        texforge(&["normal", &fixture("height-16.png"), "-o", &normal, "--size", "1", "--height-range", "0.05", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["convert".into(), card.clone()], "BC7_SRGB_BLOCK"),
+        (vec!["mip".into(), normal.clone(), "--normal-map".into()], "BC5_UNORM_BLOCK"),
+        (vec!["env".into(), fixture("sky-latlong.exr"), "--to".into(), "cube".into()], "BC6H_UFLOAT_BLOCK"),
+        (vec!["convert".into(), fixture("height-16.png"), "--color".into(), "linear".into()], "BC4_UNORM_BLOCK"),
+    ];
+    for (i, (cmd, want)) in cases.iter().enumerate() {
+        for ext in ["ktx2", "dds"] {
+            let out = arg(dir.path(), &format!("auto{i}.{ext}"));
+            let mut args: Vec<&str> = cmd.iter().map(String::as_str).collect();
+            args.extend(["-o", &out, "--format", "auto"]);
+            let (code, stdout, err) = texforge(&args);
+            assert_eq!(code, 0, "{args:?}: {err}");
+            assert!(stdout.contains(want), "{args:?}: {stdout}");
+            let (_, info, _) = texforge(&["info", &out]);
+            assert!(info.contains(want) && info.contains(&ext.to_uppercase()), "{info}");
+        }
+    }
+    // the DDS reads back to the same texels as the KTX2 of the same format
+    for (i, _) in cases.iter().enumerate() {
+        let (a, b) =
+            (read(&arg(dir.path(), &format!("auto{i}.ktx2"))), read(&arg(dir.path(), &format!("auto{i}.dds"))));
+        assert_eq!((a.faces, a.levels.len()), (b.faces, b.levels.len()));
+        for (x, y) in a.levels.as_slice().iter().zip(b.levels.as_slice()) {
+            for (p, q) in x.iter().zip(y) {
+                assert_eq!(p.data(), q.data(), "case {i}");
+            }
+        }
+    }
+    // auto needs a block-format container; DDS has no ASTC
+    let png = arg(dir.path(), "x.png");
+    common::assert_fails(&["convert", &card, "-o", &png, "--format", "auto"], 2, "x.png", "auto");
+    let dds = arg(dir.path(), "x.dds");
+    common::assert_fails(&["convert", &card, "-o", &dds, "--format", "astc4x4"], 2, "--format", "DXGI");
+}
+
+/// Khronos' `ktx validate` on every block format and supercompression, and
+/// an independent DDS decoder (Pillow's) on BC7, where they are installed
+/// (neither is needed: the tests above check the specifications' rules).
+#[test]
+fn peers_accept_the_files_where_they_are_installed() {
+    let dir = tempfile::tempdir().unwrap();
+    let card = fixture("card-rgba8.png");
+    let ktx = std::process::Command::new("ktx").arg("--version").output();
+    if ktx.is_ok_and(|o| o.status.success()) {
+        for (format, zstd) in
+            [("bc1-srgb", None), ("bc5", None), ("bc7-srgb", Some("5")), ("astc6x6-srgb", Some("3")), ("etc2a", None)]
+        {
+            let out = arg(dir.path(), &format!("v-{format}.ktx2"));
+            let mut args = vec!["-q", "mip", &card, "-o", &out, "--format", format];
+            if let Some(level) = zstd {
+                args.extend(["--zstd", level]);
+            }
+            assert_eq!(texforge(&args).0, 0);
+            let v = std::process::Command::new("ktx").args(["validate", &out]).output().unwrap();
+            assert!(v.status.success(), "ktx validate {format}: {}", String::from_utf8_lossy(&v.stdout));
+        }
+    } else {
+        eprintln!("skipped ktx validate: no `ktx` on PATH (KTX-Software's tool)");
+    }
+    let out = arg(dir.path(), "card.dds");
+    let png = arg(dir.path(), "card.png");
+    assert_eq!(texforge(&["-q", "convert", &card, "-o", &out, "--format", "bc7-srgb"]).0, 0);
+    assert_eq!(texforge(&["-q", "convert", &out, "-o", &png, "--format", "8"]).0, 0);
+    let script = "import sys\nfrom PIL import Image\na=Image.open(sys.argv[1]).convert('RGBA').tobytes()\nb=Image.open(sys.argv[2]).convert('RGBA').tobytes()\nprint(sum(x!=y for x,y in zip(a,b)), len(a))";
+    match std::process::Command::new("python3").args(["-c", script, &out, &png]).output() {
+        Ok(o) if o.status.success() => {
+            let text = String::from_utf8_lossy(&o.stdout);
+            assert!(text.starts_with("0 "), "Pillow's BC7 decode of the DDS differs from texforge's in bytes: {text}");
+        }
+        _ => eprintln!("skipped the Pillow DDS check: no python3 with PIL"),
+    }
+}

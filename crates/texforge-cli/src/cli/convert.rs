@@ -9,7 +9,7 @@ use super::{CliError, FACE_TOKEN, FaceNames, InputArgs, Outputs, fill, has_token
 use texforge::Error;
 use texforge::error::ResultExt;
 use texforge::image::{ArrivingRows, Image, Levels, Texture};
-use texforge::io::{self, Encoding, FileFormat};
+use texforge::io::{self, FileFormat};
 
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
@@ -22,9 +22,14 @@ pub struct ConvertArgs {
     pub output: PathBuf,
     /// Output encoding. PNG: 8 | 16. OpenEXR: half | float. KTX2: r8, rg8, rgb8,
     /// rgba8, r8-srgb, rgb8-srgb, rgba8-srgb, r16, rg16, rgba16, r16f, rg16f,
-    /// rgba16f, r32f, rg32f, rgba32f, rgb9e5 (or a VK_FORMAT name). Default:
-    /// PNG 8-bit (16 from float input), EXR half, KTX2 RGBA8 sRGB for sRGB
-    /// colour, RGBA8 for linear, RGBA16F for float input.
+    /// rgba16f, r32f, rg32f, rgba32f, rgb9e5 (or a VK_FORMAT name), and
+    /// block-compressed: bc1, bc3, bc4, bc5, bc6h, bc7, astc4x4, astc5x5,
+    /// astc6x6, astc8x8, etc2 (RGB), etc2a (RGBA), each colour one also
+    /// -srgb; or auto: BC7 for colour, BC5 for normal maps, BC6H for float
+    /// input, BC4 / BC5 for one- and two-channel data. DDS takes the formats
+    /// DXGI has (no ASTC, ETC2 or 3-channel 8-bit). Default: PNG 8-bit (16
+    /// from float input), EXR half, KTX2 and DDS RGBA8 sRGB for sRGB colour,
+    /// RGBA8 for linear, RGBA16F for float input.
     #[arg(long, value_name = "F")]
     pub format: Option<String>,
     /// Take only this mip level (0 is the largest; rip levels count in storage order).
@@ -50,7 +55,8 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     let out = &args.output;
     let out_format = super::output_format(out)?;
     // every refusal the command line shows comes before the read
-    let encoding = super::format_arg(args.format.as_deref(), out_format, out)?;
+    let choice = super::format_arg(args.format.as_deref(), out_format, out)?;
+    let encoding = choice.given();
     for (token, picked, option) in [
         (LEVEL, args.level.is_some(), "--level"),
         (FACE_TOKEN, args.face.is_some(), "--face"),
@@ -67,6 +73,7 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     let read = args.input_args.read_options();
     // an 8-bit sRGB PNG into an 8-bit sRGB KTX2: the codes, never f32
     let whole = out_format == FileFormat::Ktx2
+        && choice != super::FormatChoice::Auto
         && args.level.is_none()
         && args.face.is_none()
         && args.layer.is_none()
@@ -178,10 +185,7 @@ pub fn run(args: ConvertArgs) -> Result<(), CliError> {
     for (path, _) in &jobs {
         super::check_output(path)?;
     }
-    let encoding = match encoding {
-        Some(e) => e,
-        None => Encoding::default_for(out_format, jobs[0].1.base(), &loaded.source).expect("writable format"),
-    };
+    let encoding = choice.resolve(out_format, jobs[0].1.base(), &loaded.source);
     let mut outputs = Outputs::begin();
     for (path, tex) in &jobs {
         outputs.write(path, tex, encoding)?;

@@ -8,7 +8,7 @@ use clap::Args;
 use super::{CliError, FACE_TOKEN, FaceNames, InputArgs, OutputArg, Outputs, fill, has_token, usage};
 use texforge::env::{self, ConvertOptions, CubeMap, EnvMap, Face, Layout, Net, Projection, Sampling};
 use texforge::error::{Error, ResultExt};
-use texforge::io::{self, Encoding, FileFormat, Loaded};
+use texforge::io::{self, FileFormat, Loaded};
 
 fn parse_layout(s: &str) -> Result<Layout, String> {
     Layout::parse(s).ok_or_else(|| {
@@ -59,7 +59,8 @@ pub struct EnvArgs {
     /// minifying). See BENCHMARKS.md for their speed and error.
     #[arg(long, value_enum, default_value_t = SamplingArg::Area)]
     pub sampling: SamplingArg,
-    /// Output encoding, as for `convert` (PNG 8 | 16, EXR half | float, KTX2 rgba16f, rgba32f, rgb9e5, ...).
+    /// Output encoding, as for `convert` (PNG 8 | 16, EXR half | float, KTX2 and
+    /// DDS rgba16f, rgba32f, rgb9e5, bc6h, auto, ...).
     #[arg(long, value_name = "F")]
     pub format: Option<String>,
     /// The names `{face}` becomes in -o (--to faces), +X -X +Y -Y +Z -Z. On
@@ -190,7 +191,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     };
     let convert = ConvertOptions { to: args.to, size: args.size, sampling };
     convert.check()?;
-    let encoding = super::format_arg(args.format.as_deref(), out_format, out)?;
+    let choice = super::format_arg(args.format.as_deref(), out_format, out)?;
     if let Some(n) = args.size {
         // the channel count is not known yet: one channel is the least the output holds
         check_output_size(&args, n, 1, false)?;
@@ -245,10 +246,7 @@ pub fn run(args: EnvArgs) -> Result<(), CliError> {
     for (p, _) in &jobs {
         super::check_output(p)?;
     }
-    let encoding = match encoding {
-        Some(e) => e,
-        None => Encoding::default_for(out_format, jobs[0].1.base(), &source).expect("writable format"),
-    };
+    let encoding = choice.resolve(out_format, jobs[0].1.base(), &source);
     let mut outputs = Outputs::begin();
     for (path, tex) in &jobs {
         outputs.write(path, tex, encoding)?;

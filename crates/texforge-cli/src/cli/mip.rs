@@ -138,7 +138,8 @@ pub struct MipArgs {
     /// Stop before levels whose longer side (per axis with --rip) is below S.
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub min_size: u32,
-    /// Output encoding, as for `convert`: PNG 8 | 16, OpenEXR half | float, KTX2 a texel format.
+    /// Output encoding, as for `convert`: PNG 8 | 16, OpenEXR half | float, KTX2
+    /// and DDS a texel format, block formats (bc7, astc4x4, ...) or auto.
     #[arg(long, value_name = "F")]
     pub format: Option<String>,
     #[command(flatten)]
@@ -240,7 +241,8 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
     let out_format = match target {
         Target::File(f) | Target::Pattern(f) => f,
     };
-    let encoding = super::format_arg(args.format.as_deref(), out_format, &args.output)?;
+    let choice = super::format_arg(args.format.as_deref(), out_format, &args.output)?;
+    let encoding = choice.given();
     if !args.output.to_string_lossy().contains('{') || matches!(target, Target::File(_)) {
         super::check_output(&args.output)?;
     }
@@ -251,6 +253,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         read.assume = Some(texforge::image::ColorSpace::Linear);
     }
     let eligible = !args.rip
+        && choice != super::FormatChoice::Auto
         && matches!(target, Target::File(FileFormat::Ktx2) | Target::Pattern(FileFormat::Png))
         && !args.normal_map
         && !args.data
@@ -298,10 +301,7 @@ pub fn run(args: MipArgs) -> Result<(), CliError> {
         Levels::Mip(mip::build_mip_chain_owned(image, &opts).at(input)?)
     };
     figure_levels(&levels, opts.coverage);
-    let encoding = match encoding {
-        Some(e) => e,
-        None => Encoding::default_for(out_format, levels.base(), &source).expect("writable format"),
-    };
+    let encoding = choice.resolve(out_format, levels.base(), &source);
     let out = &args.output;
     let mut outputs = Outputs::begin();
     match target {

@@ -274,10 +274,52 @@ pub(crate) fn note(msg: impl std::fmt::Display) {
     NOTES.lock().expect("notes").push(format!("texforge: {msg}"));
 }
 
-/// The encoding `--format` names for an output of `format` at `out` (None
-/// without `--format`): a name the format does not take is exit 2.
-pub(crate) fn format_arg(name: Option<&str>, format: FileFormat, out: &Path) -> Result<Option<Encoding>, CliError> {
-    name.map(|f| Encoding::parse(f, format)).transpose().map_err(|e| CliError::arg(e.at(out)))
+/// What `--format` asked for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum FormatChoice {
+    /// No `--format`: the format's default for the source ([`Encoding::default_for`]).
+    Default,
+    /// `--format auto`: the block format by the image's kind ([`Encoding::auto`]).
+    Auto,
+    Given(Encoding),
+}
+
+impl FormatChoice {
+    /// The encoding named on the command line, if one was.
+    pub fn given(self) -> Option<Encoding> {
+        match self {
+            FormatChoice::Given(e) => Some(e),
+            _ => None,
+        }
+    }
+
+    /// The encoding to write `image` (read from `source`) into a `format` file.
+    pub fn resolve(self, format: FileFormat, image: &texforge::Image, source: &io::SourceInfo) -> Encoding {
+        match self {
+            FormatChoice::Given(e) => e,
+            FormatChoice::Auto => Encoding::auto(format, image, source).expect("auto is checked for KTX2 and DDS"),
+            FormatChoice::Default => Encoding::default_for(format, image, source).expect("writable format"),
+        }
+    }
+}
+
+/// The encoding `--format` names for an output of `format` at `out`: a
+/// name the format does not take is exit 2, as is `auto` for a PNG or EXR.
+pub(crate) fn format_arg(name: Option<&str>, format: FileFormat, out: &Path) -> Result<FormatChoice, CliError> {
+    match name {
+        None => Ok(FormatChoice::Default),
+        Some(n) if n.eq_ignore_ascii_case("auto") => {
+            if matches!(format, FileFormat::Ktx2 | FileFormat::Dds) {
+                Ok(FormatChoice::Auto)
+            } else {
+                Err(usage(
+                    out,
+                    format!("--format auto picks a block format: write .ktx2 or .dds, not {}", format.name()),
+                ))
+            }
+        }
+        Some(n) => Encoding::parse(n, format).map(FormatChoice::Given).map_err(|e| CliError::arg(e.at(out))),
+    }
 }
 
 /// The output file format from its extension, which texforge must be able to write (exit 2 otherwise).

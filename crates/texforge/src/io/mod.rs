@@ -593,6 +593,31 @@ impl PixelFormat {
 }
 
 impl Encoding {
+    /// The block format an asset of this kind ships in (`--format auto`),
+    /// for KTX2 and DDS outputs (None for others): normal maps BC5 (x and y;
+    /// the shader rebuilds z), float sources BC6H (HDR colour), data and
+    /// heights BC4 (one channel) or BC5 (two), colour BC7 (`_SRGB` for sRGB
+    /// colour). These are the desktop GPU formats every DirectX and Vulkan
+    /// driver samples; ASTC or ETC2 for mobile are named with `--format`.
+    #[must_use]
+    pub fn auto(format: FileFormat, image: &Image, source: &SourceInfo) -> Option<Self> {
+        use PixelFormat::*;
+        let pf = match image.semantic {
+            Semantic::NormalMap => BC5_UNORM_BLOCK,
+            Semantic::Data | Semantic::Height if image.channels() == 1 => BC4_UNORM_BLOCK,
+            Semantic::Data | Semantic::Height if image.channels() == 2 && !image.has_alpha() => BC5_UNORM_BLOCK,
+            _ if source.float => BC6H_UFLOAT_BLOCK,
+            Semantic::Data | Semantic::Height => BC7_UNORM_BLOCK,
+            Semantic::Color if image.color_space == ColorSpace::Srgb => BC7_SRGB_BLOCK,
+            Semantic::Color => BC7_UNORM_BLOCK,
+        };
+        match format {
+            FileFormat::Ktx2 => Some(Encoding::Ktx2(pf)),
+            FileFormat::Dds => Some(Encoding::Dds(pf)),
+            _ => None,
+        }
+    }
+
     /// The encoding called `name` for an output of `format`: PNG `8` / `16`,
     /// EXR `half` / `float`, KTX2 any [`PixelFormat`] name.
     ///
