@@ -477,7 +477,7 @@ impl Outputs {
         io::write(path, texture, encoding)?;
         self.lines.push(wrote_line(path, &format_label(texture, encoding), texture));
         if let Encoding::Ktx2(format) | Encoding::Dds(format) = encoding
-            && format.codec().is_some()
+            && (format.codec().is_some() || format.is_etc1s())
         {
             report_compression(path, texture, format)?;
         }

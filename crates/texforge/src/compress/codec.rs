@@ -24,6 +24,9 @@ pub enum Codec {
     Etc2Rgb,
     /// ETC2 RGB with EAC alpha, 16 bytes.
     Etc2Rgba,
+    /// Basis Universal UASTC, 16 bytes: RGBA, transcoded on load to the
+    /// GPU's own format (BC7, ASTC, ETC2...).
+    Uastc,
 }
 
 /// How long the encoder searches: `Fast` for iteration, `Best` for shipping.
@@ -64,7 +67,7 @@ impl Codec {
     /// True where the codec stores an alpha channel.
     #[must_use]
     pub fn has_alpha(self) -> bool {
-        matches!(self, Codec::Bc3 | Codec::Bc7 | Codec::Astc { .. } | Codec::Etc2Rgba)
+        matches!(self, Codec::Bc3 | Codec::Bc7 | Codec::Astc { .. } | Codec::Etc2Rgba | Codec::Uastc)
     }
 
     /// The codec of a block format; None for an uncompressed one.
@@ -84,6 +87,7 @@ impl Codec {
             ASTC_8x8_UNORM_BLOCK | ASTC_8x8_SRGB_BLOCK => Codec::Astc { width: 8, height: 8 },
             ETC2_R8G8B8_UNORM_BLOCK | ETC2_R8G8B8_SRGB_BLOCK => Codec::Etc2Rgb,
             ETC2_R8G8B8A8_UNORM_BLOCK | ETC2_R8G8B8A8_SRGB_BLOCK => Codec::Etc2Rgba,
+            UASTC_4x4_UNORM | UASTC_4x4_SRGB => Codec::Uastc,
             _ => return None,
         })
     }

@@ -38,6 +38,16 @@ pub fn decompress(blocks: &[u8], w: u32, h: u32, codec: Codec, srgb_curve: bool,
             // one block's texels, as decoded: RGBA, row-major, `tw` a row
             let mut out = [0f32; 4 * 64];
             match codec {
+                Codec::Uastc => {
+                    // (an invalid block decodes to magenta, as the reference transcoder does)
+                    let t = super::basis::uastc_texels(block).unwrap_or([[255, 0, 255, 255]; 16]);
+                    for (i, texel) in t.iter().enumerate() {
+                        for (k, &v) in texel.iter().enumerate() {
+                            out[i * 4 + k] =
+                                if srgb_curve && k != 3 { decode8[v as usize] } else { f32::from(v) / 255.0 };
+                        }
+                    }
+                }
                 Codec::Astc { .. } | Codec::Etc2Rgb | Codec::Etc2Rgba => {
                     // texture2ddecoder's texels: u32 holding B, G, R, A from the low byte
                     let mut t = [0u32; 64];

@@ -21,7 +21,7 @@ const BAND_BLOCK_ROWS: usize = 4;
 /// (the KTX2 writer flags premultiplied alpha); absent channels as
 /// `Image::to_channels` fills them (gray to RGB, alpha opaque), and the
 /// two channels of a normal or data map as R and G.
-fn rgba(image: &Image, x: u32, y: u32) -> [f32; 4] {
+pub(super) fn rgba(image: &Image, x: u32, y: u32) -> [f32; 4] {
     let c = image.channels();
     let t = &image.row(y)[x as usize * c..x as usize * c + c];
     match c {
@@ -40,6 +40,9 @@ fn rgba(image: &Image, x: u32, y: u32) -> [f32; 4] {
 pub fn compress(image: &Image, codec: Codec, quality: Quality, srgb_curve: bool) -> Vec<u8> {
     if let Codec::Astc { width, height } = codec {
         return astc(image, (width, height), quality, srgb_curve);
+    }
+    if codec == Codec::Uastc {
+        return super::basis::uastc_blocks(image, quality, srgb_curve);
     }
     let (w, h) = (image.width() as usize, image.height() as usize);
     let (bw, bh) = (w.div_ceil(4), h.div_ceil(4));

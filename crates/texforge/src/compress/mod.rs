@@ -12,11 +12,13 @@
 //! - `decode`: [`decompress`], blocks back into an image
 //! - `measure`: [`measure`], the error of a decoded image the way it is used
 
+mod basis;
 mod codec;
 mod decode;
 mod encode;
 mod measure;
 
+pub(crate) use basis::etc1s;
 pub use codec::{Codec, Quality, quality, set_quality};
 pub use decode::decompress;
 pub use encode::compress;

@@ -322,6 +322,12 @@ pub enum PixelFormat {
     ETC2_R8G8B8_SRGB_BLOCK,
     ETC2_R8G8B8A8_UNORM_BLOCK,
     ETC2_R8G8B8A8_SRGB_BLOCK,
+    // Basis Universal (no vkFormat: KTX2's DFD names them): UASTC 4x4 blocks,
+    // and ETC1S with BasisLZ supercompression (codebooks shared by every image)
+    UASTC_4x4_UNORM,
+    UASTC_4x4_SRGB,
+    ETC1S_UNORM,
+    ETC1S_SRGB,
 }
 
 /// How hard the PNG writer compresses: the same pixels at every level, in
@@ -438,7 +444,7 @@ impl Encoding {
 
 impl PixelFormat {
     /// Every format, for `--help` and tests.
-    pub const ALL: [PixelFormat; 38] = [
+    pub const ALL: [PixelFormat; 42] = [
         PixelFormat::R8_UNORM,
         PixelFormat::R8G8_UNORM,
         PixelFormat::R8G8B8_UNORM,
@@ -477,6 +483,10 @@ impl PixelFormat {
         PixelFormat::ETC2_R8G8B8_SRGB_BLOCK,
         PixelFormat::ETC2_R8G8B8A8_UNORM_BLOCK,
         PixelFormat::ETC2_R8G8B8A8_SRGB_BLOCK,
+        PixelFormat::UASTC_4x4_UNORM,
+        PixelFormat::UASTC_4x4_SRGB,
+        PixelFormat::ETC1S_UNORM,
+        PixelFormat::ETC1S_SRGB,
     ];
 
     /// The short name used on the command line: r8, rg8, rgb8, rgba8,
@@ -484,7 +494,7 @@ impl PixelFormat {
     /// rgba16f, r32f, rg32f, rgba32f, rgb9e5; block-compressed: bc1, bc1-srgb
     /// (RGB), bc3, bc3-srgb, bc4, bc5, bc6h, bc7, bc7-srgb, astc4x4, astc5x5,
     /// astc6x6, astc8x8 (each also -srgb), etc2, etc2-srgb (RGB), etc2a,
-    /// etc2a-srgb (RGBA).
+    /// etc2a-srgb (RGBA); Basis Universal: uastc, uastc-srgb, etc1s, etc1s-srgb.
     #[must_use]
     pub fn short_name(self) -> &'static str {
         use PixelFormat::*;
@@ -527,6 +537,10 @@ impl PixelFormat {
             ETC2_R8G8B8_SRGB_BLOCK => "etc2-srgb",
             ETC2_R8G8B8A8_UNORM_BLOCK => "etc2a",
             ETC2_R8G8B8A8_SRGB_BLOCK => "etc2a-srgb",
+            UASTC_4x4_UNORM => "uastc",
+            UASTC_4x4_SRGB => "uastc-srgb",
+            ETC1S_UNORM => "etc1s",
+            ETC1S_SRGB => "etc1s-srgb",
         }
     }
 
@@ -582,7 +596,24 @@ impl PixelFormat {
                 | ASTC_8x8_SRGB_BLOCK
                 | ETC2_R8G8B8_SRGB_BLOCK
                 | ETC2_R8G8B8A8_SRGB_BLOCK
+                | UASTC_4x4_SRGB
+                | ETC1S_SRGB
         )
+    }
+
+    /// True for the Basis Universal formats (UASTC, ETC1S): no vkFormat, a
+    /// transcoder reads them on the GPU's side.
+    #[must_use]
+    pub fn is_basis(self) -> bool {
+        use PixelFormat::*;
+        matches!(self, UASTC_4x4_UNORM | UASTC_4x4_SRGB | ETC1S_UNORM | ETC1S_SRGB)
+    }
+
+    /// True for ETC1S, whose images share BasisLZ codebooks: the whole
+    /// texture is encoded at once, so it has no [`codec`](Self::codec).
+    #[must_use]
+    pub fn is_etc1s(self) -> bool {
+        matches!(self, PixelFormat::ETC1S_UNORM | PixelFormat::ETC1S_SRGB)
     }
 
     /// The block codec of a block-compressed format; None for the others.

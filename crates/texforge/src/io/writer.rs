@@ -39,7 +39,8 @@ pub fn write_to_with_metadata<W: Write + Seek>(
     match encoding {
         Encoding::Png { bits } => w.write_all(&common::encode_png(texture, bits)?)?,
         Encoding::Exr { half } => exr::write_to(&mut w, texture, half, metadata)?,
-        Encoding::Ktx2(pf) => match ktx2::zstd() {
+        // (ETC1S is supercompressed by BasisLZ already: Zstandard does not apply)
+        Encoding::Ktx2(pf) => match ktx2::zstd().filter(|_| !pf.is_etc1s()) {
             None => ktx2::write_to(&mut w, texture, pf, metadata)?,
             Some(level) => {
                 let mut plain = Vec::new();

@@ -34,10 +34,11 @@ pub(crate) fn samples(format: PixelFormat) -> Samples {
     }
 }
 
-/// The Vulkan `VkFormat` of a texel format.
-pub(crate) fn vk_format(format: PixelFormat) -> Format {
+/// The Vulkan `VkFormat` of a texel format; None for the Basis Universal
+/// ones (VK_FORMAT_UNDEFINED, the DFD describes them).
+pub(crate) fn vk_format(format: PixelFormat) -> Option<Format> {
     use PixelFormat::*;
-    match format {
+    Some(match format {
         R8_UNORM => Format::R8_UNORM,
         R8G8_UNORM => Format::R8G8_UNORM,
         R8G8B8_UNORM => Format::R8G8B8_UNORM,
@@ -76,12 +77,13 @@ pub(crate) fn vk_format(format: PixelFormat) -> Format {
         ETC2_R8G8B8_SRGB_BLOCK => Format::ETC2_R8G8B8_SRGB_BLOCK,
         ETC2_R8G8B8A8_UNORM_BLOCK => Format::ETC2_R8G8B8A8_UNORM_BLOCK,
         ETC2_R8G8B8A8_SRGB_BLOCK => Format::ETC2_R8G8B8A8_SRGB_BLOCK,
-    }
+        UASTC_4x4_UNORM | UASTC_4x4_SRGB | ETC1S_UNORM | ETC1S_SRGB => return None,
+    })
 }
 
 /// The texel format of a `VkFormat` value, if texforge handles it.
 pub(crate) fn from_vk(value: u32) -> Option<PixelFormat> {
-    PixelFormat::ALL.into_iter().find(|&f| vk_format(f).value() == value)
+    PixelFormat::ALL.into_iter().find(|&f| vk_format(f).is_some_and(|v| v.value() == value))
 }
 
 /// Bytes of one texel block: a texel of the uncompressed formats, a block
@@ -343,7 +345,7 @@ impl PixelFormat {
     /// The `VkFormat` value of this format, as stored in a KTX2 header.
     #[must_use]
     pub fn vk_value(self) -> u32 {
-        vk_format(self).value()
+        vk_format(self).map_or(0, |v| v.value())
     }
 
     /// The texel format of a `VkFormat` value, if texforge handles it.

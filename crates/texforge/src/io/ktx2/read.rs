@@ -265,6 +265,105 @@ fn inflated_level<'a>(level: &ktx2::Level<'_>, l: u32, expected: u64) -> Result<
     Ok(std::borrow::Cow::Owned(bytes))
 }
 
+/// What the DFD of a file with no vkFormat says of a Basis Universal encoding.
+#[derive(Debug, Clone, Copy)]
+struct BasisModel {
+    uastc: bool,
+    srgb: bool,
+    /// The first sample's channel: UASTC RGBA (3) rather than RGB (0).
+    alpha: bool,
+}
+
+/// The Basis Universal model of a file with vkFormat 0 (UASTC 166 or ETC1S
+/// 163 in its first DFD block), read from the bytes.
+fn basis_model(bytes: &[u8], vk: u32) -> Option<BasisModel> {
+    if vk != 0 {
+        return None;
+    }
+    let dfd = u32::from_le_bytes(bytes.get(48..52)?.try_into().ok()?) as usize;
+    let model = *bytes.get(dfd.checked_add(12)?)?;
+    let transfer = *bytes.get(dfd + 14)?;
+    let channel = *bytes.get(dfd + 31)? & 0x0F;
+    match model {
+        166 => Some(BasisModel { uastc: true, srgb: transfer == 2, alpha: channel == 3 }),
+        163 => Some(BasisModel { uastc: false, srgb: transfer == 2, alpha: false }),
+        _ => None,
+    }
+}
+
+/// An ETC1S file (BasisLZ), transcoded to RGBA8 by `basisu` (the pure-Rust
+/// port of the reference transcoder), image by image.
+fn read_etc1s(bytes: &[u8], header: &ktx2::Header, srgb: bool, opts: &ReadOptions) -> Result<Loaded> {
+    if header.supercompression_scheme.map(|s| s.value()) != Some(1) {
+        return Err(Error::decode("KTX2 ETC1S without BasisLZ supercompression"));
+    }
+    let (width, height) = (header.pixel_width, header.pixel_height.max(1));
+    let faces = header.face_count;
+    let layers = header.layer_count.max(1);
+    let level_count = header.level_count.max(1);
+    if width == 0 || (faces != 1 && faces != 6) || level_count > full_chain_len(width, height) {
+        return Err(Error::decode(format!(
+            "KTX2 ETC1S of {width}x{height}, {faces} faces, {level_count} levels"
+        )));
+    }
+    let images = u64::from(faces) * u64::from(layers);
+    let total_f32_bytes = (0..level_count).fold(0u64, |acc, l| {
+        let texels = u64::from(level_size(width, l)) * u64::from(level_size(height, l));
+        acc.saturating_add(texels.saturating_mul(16).saturating_mul(images))
+    });
+    opts.limits.check(width.into(), height.into(), total_f32_bytes)?;
+    let t = basisu::Transcoder::new(bytes).map_err(|e| Error::decode(format!("KTX2 ETC1S: {e:?}")))?;
+    let alpha = t.has_alpha();
+    let color_space = opts.assume.unwrap_or(if srgb { ColorSpace::Srgb } else { ColorSpace::Linear });
+    let table = crate::image::srgb::decode_u8_table();
+    let mut levels = Vec::with_capacity(level_count as usize);
+    for l in 0..level_count {
+        let (w, h) = (level_size(width, l), level_size(height, l));
+        let mut level = Vec::with_capacity(images as usize);
+        for layer in 0..layers {
+            for face in 0..faces {
+                let rgba = t
+                    .transcode_image(l, layer, face, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE)
+                    .map_err(|e| Error::decode(format!("KTX2 ETC1S level {l} layer {layer} face {face}: {e:?}")))?;
+                if rgba.len() != w as usize * h as usize * 4 {
+                    return Err(Error::decode(format!("KTX2 ETC1S level {l}: {} bytes for {w}x{h}", rgba.len())));
+                }
+                let c = if alpha { 4 } else { 3 };
+                let data: Vec<f32> = rgba
+                    .chunks_exact(4)
+                    .flat_map(|px| {
+                        (0..c).map(move |k| {
+                            if color_space == ColorSpace::Srgb && k < 3 {
+                                table[px[k] as usize]
+                            } else {
+                                f32::from(px[k]) / 255.0
+                            }
+                        })
+                    })
+                    .collect();
+                let mut img = Image::from_vec(w, h, c as u8, data);
+                img.color_space = color_space;
+                img.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
+                level.push(img);
+            }
+        }
+        levels.push(level);
+    }
+    let format = if srgb { PixelFormat::ETC1S_SRGB } else { PixelFormat::ETC1S_UNORM };
+    let levels =
+        if levels.len() == 1 { Levels::Singular(levels.pop().expect("one level")) } else { Levels::Mip(levels) };
+    let texture = Texture { faces, layers, is_array: header.layer_count > 0, levels };
+    let source = SourceInfo {
+        format: FileFormat::Ktx2,
+        encoding: format.vk_name(),
+        bits_per_channel: 8,
+        float: false,
+        color_space,
+        color_source: None,
+    };
+    Ok(Loaded { texture, source })
+}
+
 pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     precheck_dfd(bytes).map_err(|e| Error::decode(format!("KTX2: {e}")))?;
     let reader = ktx2::Reader::new(bytes).map_err(|e| Error::decode(parse_error(e)))?;
@@ -273,6 +372,10 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let format_name =
         summary.as_ref().map_or_else(|| describe_vk(header.format.map_or(0, |f| f.value())), |s| s.encoding.clone());
     let zstd = header.supercompression_scheme.is_some_and(|s| s.value() == 2);
+    let basis = basis_model(bytes, header.format.map_or(0, |f| f.value()));
+    if let Some(BasisModel { uastc: false, srgb, .. }) = basis {
+        return read_etc1s(bytes, &header, srgb, opts);
+    }
     if let Some(scheme) = header.supercompression_scheme.filter(|_| !zstd) {
         return Err(Error::unsupported(format!(
             "KTX2 supercompression {} ({format_name}): texforge reads uncompressed and Zstandard (KTX_SS_ZSTD) KTX2 only",
@@ -280,7 +383,10 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         )));
     }
     let vk_value = header.format.map_or(0, |f| f.value());
-    let Some(format) = from_vk(vk_value) else {
+    let uastc = basis.filter(|b| b.uastc);
+    let Some(format) = from_vk(vk_value).or(uastc.map(|b| {
+        if b.srgb { PixelFormat::UASTC_4x4_SRGB } else { PixelFormat::UASTC_4x4_UNORM }
+    })) else {
         let what = if vk_value == 0 {
             "is a transcodable or custom encoding (no vkFormat)"
         } else if format_name.contains("_BLOCK") {
@@ -397,6 +503,12 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
                 img
             })
             .collect();
+        // UASTC declared RGB: its blocks decode to opaque RGBA, the alpha is not the file's
+        let level_images = if uastc.is_some_and(|b| !b.alpha) {
+            level_images.iter().map(|i| i.to_channels(3)).collect()
+        } else {
+            level_images
+        };
         levels.push(level_images);
     }
     // Our images have row 0 at the top, x to the right ("rd"); a 2D file that

@@ -119,7 +119,44 @@ struct Describe<'a> {
     level_count: usize,
     format: PixelFormat,
     premultiplied: bool,
+    /// The images hold alpha (a Basis Universal DFD says RGB or RGBA).
+    alpha: bool,
     metadata: &'a [(&'a str, &'a str)],
+}
+
+/// The DFD's Basic block (after dfdTotalSize) of a Basis Universal format, as
+/// the Khronos Data Format specification's UASTC (166) and ETC1S (163)
+/// models and basisu's own writer lay it out: 4x4 blocks; UASTC one 128-bit
+/// sample, RGB (0) or RGBA (3), 16 bytes a block; ETC1S an RGB sample of 64
+/// bits and, with alpha, an AAA one (15) after it, bytesPlane0 and 1 the 8
+/// bytes of each slice's block (KTX 2.0.4 sizes them; `ktx validate` warns
+/// of unsized ones).
+fn basis_dfd(format: PixelFormat, alpha: bool, premultiplied: bool) -> Vec<u8> {
+    let uastc = !format.is_etc1s();
+    let samples: Vec<(u32, u32, u32)> = match (uastc, alpha) {
+        (true, false) => vec![(0, 127, 0)],
+        (true, true) => vec![(0, 127, 3)],
+        (false, false) => vec![(0, 63, 0)],
+        (false, true) => vec![(0, 63, 0), (64, 63, 15)],
+    };
+    let model: u32 = if uastc { 166 } else { 163 };
+    let transfer: u32 = if format.is_srgb() { 2 } else { 1 };
+    let mut words = vec![
+        0,
+        2 | ((24 + 16 * samples.len() as u32) << 16),
+        model | (1 << 8) | (transfer << 16) | (u32::from(premultiplied) << 24),
+        3 | (3 << 8),
+        match (uastc, alpha) {
+            (true, _) => 16,
+            (false, false) => 8,
+            (false, true) => 8 | (8 << 8),
+        },
+        0,
+    ];
+    for (offset, length, channel) in samples {
+        words.extend([offset | (length << 16) | (channel << 24), 0, 0, u32::MAX]);
+    }
+    words.iter().flat_map(|w| w.to_le_bytes()).collect()
 }
 
 fn layout(d: &Describe<'_>) -> Result<Layout> {
@@ -130,9 +167,14 @@ fn layout(d: &Describe<'_>) -> Result<Layout> {
     }
     let vk = vk_format(d.format);
     let align = level_alignment(d.format);
-    let (basic, type_size) = Basic::from_format_with(vk, d.premultiplied, None, None, None)
-        .map_err(|e| Error::encode(format!("data format descriptor for {}: {e}", d.format.vk_name())))?;
-    let dfd_block = Block::Basic(basic).to_vec();
+    let (dfd_block, type_size) = match vk {
+        Some(vk) => {
+            let (basic, type_size) = Basic::from_format_with(vk, d.premultiplied, None, None, None)
+                .map_err(|e| Error::encode(format!("data format descriptor for {}: {e}", d.format.vk_name())))?;
+            (Block::Basic(basic).to_vec(), type_size)
+        }
+        None => (basis_dfd(d.format, d.alpha, d.premultiplied), 1),
+    };
     let dfd_len = 4 + dfd_block.len();
     let kvd = key_value_data(d.metadata)?;
 
@@ -156,7 +198,7 @@ fn layout(d: &Describe<'_>) -> Result<Layout> {
     }
 
     let header = Header {
-        format: Some(vk),
+        format: vk,
         type_size,
         pixel_width: d.width,
         pixel_height: d.height,
@@ -205,6 +247,9 @@ pub(crate) fn write_to<W: Write>(
     metadata: &[(&str, &str)],
 ) -> Result<()> {
     let shape = check_shape(texture)?;
+    if format.is_etc1s() {
+        return write_etc1s(w, texture, &shape, format, metadata);
+    }
     let kind = samples(format);
     let channels = format.channels();
     let block = texel_block_size(format);
@@ -217,6 +262,7 @@ pub(crate) fn write_to<W: Write>(
         level_count: shape.levels.len(),
         format,
         premultiplied: channels == 4 && texture.base().alpha == AlphaMode::Premultiplied,
+        alpha: texture.base().has_alpha(),
         metadata,
     })?;
     usize::try_from(layout.total).map_err(|_| Error::encode("texture too large for this machine"))?;
@@ -277,6 +323,69 @@ pub(crate) fn write_to<W: Write>(
         }
     }
     debug_assert_eq!(at, layout.total);
+    Ok(())
+}
+
+/// ETC1S with BasisLZ supercompression (KTX 2.0 §3.12): the whole texture
+/// encoded at once (its codebooks are shared by every image), the global data
+/// after the key/value data at a multiple of 8, the levels smallest first,
+/// packed (a supercompressed file's levels need no alignment), each with an
+/// uncompressed length of 0 as BasisLZ requires.
+fn write_etc1s<W: Write>(
+    mut w: W,
+    texture: &Texture,
+    shape: &Shape<'_>,
+    format: PixelFormat,
+    metadata: &[(&str, &str)],
+) -> Result<()> {
+    let etc1s = crate::compress::etc1s(shape.levels, crate::compress::quality(), format.is_srgb())
+        .map_err(|e| Error::encode(format!("ETC1S: {e}")))?;
+    let base = texture.base();
+    let dfd_block = basis_dfd(format, etc1s.alpha, base.alpha == AlphaMode::Premultiplied && etc1s.alpha);
+    let dfd_len = 4 + dfd_block.len();
+    let kvd = key_value_data(metadata)?;
+    let level_count = shape.levels.len();
+    let dfd_offset = Header::LENGTH + level_count * LevelIndex::LENGTH;
+    let kvd_offset = dfd_offset + dfd_len;
+    let sgd_offset = (kvd_offset + kvd.len()).next_multiple_of(8);
+    let mut index = vec![LevelIndex { byte_offset: 0, byte_length: 0, uncompressed_byte_length: 0 }; level_count];
+    let mut end = (sgd_offset + etc1s.global.len()) as u64;
+    for l in (0..level_count).rev() {
+        let len = etc1s.levels[l].len() as u64;
+        index[l] = LevelIndex { byte_offset: end, byte_length: len, uncompressed_byte_length: 0 };
+        end += len;
+    }
+    let header = Header {
+        format: None,
+        type_size: 1,
+        pixel_width: shape.width,
+        pixel_height: shape.height,
+        pixel_depth: 0,
+        layer_count: if texture.is_array || texture.layers > 1 { texture.layers } else { 0 },
+        face_count: texture.faces,
+        level_count: u32_field(level_count, "the level count")?,
+        supercompression_scheme: ktx2::SupercompressionScheme::new(1),
+        index: Index {
+            dfd_byte_offset: u32_field(dfd_offset, "the DFD offset")?,
+            dfd_byte_length: u32_field(dfd_len, "the DFD length")?,
+            kvd_byte_offset: u32_field(kvd_offset, "the key/value data offset")?,
+            kvd_byte_length: u32_field(kvd.len(), "the key/value data length")?,
+            sgd_byte_offset: sgd_offset as u64,
+            sgd_byte_length: etc1s.global.len() as u64,
+        },
+    };
+    w.write_all(&header.as_bytes())?;
+    for entry in &index {
+        w.write_all(&entry.as_bytes())?;
+    }
+    w.write_all(&u32_field(dfd_len, "the DFD length")?.to_le_bytes())?;
+    w.write_all(&dfd_block)?;
+    w.write_all(&kvd)?;
+    w.write_all(&vec![0u8; sgd_offset - kvd_offset - kvd.len()])?;
+    w.write_all(&etc1s.global)?;
+    for level in etc1s.levels.iter().rev() {
+        w.write_all(level)?;
+    }
     Ok(())
 }
 
@@ -390,6 +499,7 @@ fn chain_layout(
         level_count,
         format,
         premultiplied: false,
+        alpha: format.channels() == 4,
         metadata,
     })
 }
