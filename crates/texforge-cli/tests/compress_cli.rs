@@ -40,6 +40,8 @@ fn every_block_format_writes_reads_back_and_states_its_error() {
         ("astc8x8-srgb", "ASTC_8x8_SRGB_BLOCK", 34.0),
         ("etc2-srgb", "ETC2_R8G8B8_SRGB_BLOCK", 42.0),
         ("etc2a", "ETC2_R8G8B8A8_UNORM_BLOCK", 45.0),
+        ("uastc-srgb", "UASTC_4x4_SRGB", 41.0),
+        ("etc1s-srgb", "ETC1S_SRGB", 33.0),
     ] {
         let out = arg(dir.path(), &format!("card-{name}.ktx2"));
         let (code, stdout, err) = texforge(&["convert", &card, "-o", &out, "--format", name]);

@@ -392,8 +392,8 @@ fn info_describes_the_header_of_ktx2_files_it_does_not_decode() {
     for (vk, model, scheme, format, sc) in [
         (153u32, None, 0u32, "VK_FORMAT_EAC_R11_UNORM_BLOCK (153)", "KTX_SS_NONE (0)"),
         (41, None, 0, "VK_FORMAT_R8G8B8A8_UINT (41)", "KTX_SS_NONE (0)"),
-        (0, Some(166u8), 0, "VK_FORMAT_UNDEFINED (0), KHR_DF_MODEL_UASTC (166)", "KTX_SS_NONE (0)"),
-        (0, Some(163), 1, "VK_FORMAT_UNDEFINED (0), KHR_DF_MODEL_ETC1S (163)", "KTX_SS_BASIS_LZ (1)"),
+        (0, Some(164u8), 0, "VK_FORMAT_UNDEFINED (0), KHR_DF_MODEL_PVRTC (164)", "KTX_SS_NONE (0)"),
+        (0, Some(164), 1, "VK_FORMAT_UNDEFINED (0), KHR_DF_MODEL_PVRTC (164)", "KTX_SS_BASIS_LZ (1)"),
         (37, None, 3, "VK_FORMAT_R8G8B8A8_UNORM (37)", "KTX_SS_ZLIB (3)"),
     ] {
         let mut b = bytes.clone();

@@ -60,3 +60,20 @@ fn ktx2_reader_survives_damage() {
         mutate_all(dir.path(), &bytes);
     }
 }
+
+/// The Basis Universal readers too: an ETC1S file (BasisLZ global data,
+/// image descriptors, Huffman-coded slices) and a UASTC one, damaged the
+/// same ways.
+#[test]
+fn basis_universal_readers_survive_damage() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = Image::from_fn(12, 8, 4, |x, y, c| ((x * 7 + y * 3 + c as u32) % 11) as f32 / 10.0);
+    let chain = texforge::mip::build_mip_chain(&base, &texforge::mip::MipOptions::for_image(&base)).unwrap();
+    for f in [PixelFormat::ETC1S_SRGB, PixelFormat::UASTC_4x4_UNORM] {
+        let good = dir.path().join("good.ktx2");
+        io::write(&good, &Texture::mip(chain.clone()), Encoding::Ktx2(f)).unwrap();
+        let bytes = std::fs::read(&good).unwrap();
+        assert!(io::read(&good, &ReadOptions::default()).is_ok(), "the undamaged {f:?} file reads");
+        mutate_all(dir.path(), &bytes);
+    }
+}

@@ -57,7 +57,7 @@ fn fmt(f: PixelFormat) -> Fmt {
 
 /// The uncompressed formats, which this file checks texel by texel.
 fn uncompressed() -> impl Iterator<Item = PixelFormat> {
-    PixelFormat::ALL.into_iter().filter(|f| f.codec().is_none())
+    PixelFormat::ALL.into_iter().filter(|f| f.codec().is_none() && !f.is_basis())
 }
 
 fn lcm4(block: usize) -> usize {

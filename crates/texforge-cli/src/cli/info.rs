@@ -141,34 +141,43 @@ fn header_report(args: &InfoArgs, err: &CliError) -> Option<HeaderReport> {
     })
 }
 
+/// A line of the report, to stdout: a closed pipe (`texforge info f | head`) ends the
+/// report quietly, as it ends any reader's interest in it.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 pub fn run(args: InfoArgs) -> Result<(), CliError> {
     let r = match report(&args) {
         Ok(r) => r,
         Err(e) => {
             let Some(h) = header_report(&args, &e) else { return Err(e) };
             if args.json {
-                println!("{}", serde_json::to_string_pretty(&h).expect("report serializes"));
+                outln!("{}", serde_json::to_string_pretty(&h).expect("report serializes"));
                 return Ok(());
             }
             let x = &h.header;
-            println!("file:        {}", h.file);
-            println!("format:      KTX2 ({})", x.encoding);
-            println!(
+            outln!("file:        {}", h.file);
+            outln!("format:      KTX2 ({})", x.encoding);
+            outln!(
                 "size:        {} x {}{}",
                 x.width,
                 x.height,
                 if x.depth > 0 { format!(" x {}", x.depth) } else { String::new() }
             );
-            println!("levels:      {}", x.levels.max(1));
-            println!("faces:       {}{}", x.faces, if x.faces == 6 { " (cube map)" } else { "" });
-            println!("layers:      {}{}", x.layers.max(1), if x.layers > 0 { " (array)" } else { "" });
-            println!("supercompression: {}", x.supercompression);
-            println!("texels:      not decoded: {}", h.reason);
+            outln!("levels:      {}", x.levels.max(1));
+            outln!("faces:       {}{}", x.faces, if x.faces == 6 { " (cube map)" } else { "" });
+            outln!("layers:      {}{}", x.layers.max(1), if x.layers > 0 { " (array)" } else { "" });
+            outln!("supercompression: {}", x.supercompression);
+            outln!("texels:      not decoded: {}", h.reason);
             return Ok(());
         }
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&r).expect("report serializes"));
+        outln!("{}", serde_json::to_string_pretty(&r).expect("report serializes"));
         return Ok(());
     }
     let names: &[&str] = match (r.channels, r.alpha) {
@@ -178,19 +187,19 @@ pub fn run(args: InfoArgs) -> Result<(), CliError> {
         (3, _) => &["R", "G", "B"],
         _ => &["R", "G", "B", "A"],
     };
-    println!("file:        {}", r.file);
-    println!("format:      {} ({})", r.format.name(), r.encoding);
-    println!("size:        {} x {}", r.width, r.height);
-    println!("channels:    {} (alpha: {:?})", r.channels, r.alpha);
-    println!("bit depth:   {} ({})", r.bits_per_channel, if r.float { "float" } else { "integer" });
+    outln!("file:        {}", r.file);
+    outln!("format:      {} ({})", r.format.name(), r.encoding);
+    outln!("size:        {} x {}", r.width, r.height);
+    outln!("channels:    {} (alpha: {:?})", r.channels, r.alpha);
+    outln!("bit depth:   {} ({})", r.bits_per_channel, if r.float { "float" } else { "integer" });
     match &r.color_source {
-        Some(found) => println!("color space: {:?} ({found})", r.color_space),
-        None => println!("color space: {:?}", r.color_space),
+        Some(found) => outln!("color space: {:?} ({found})", r.color_space),
+        None => outln!("color space: {:?}", r.color_space),
     }
     let sizes: Vec<String> = r.levels.iter().map(|[w, h]| format!("{w}x{h}")).collect();
-    println!("levels:      {} {}: {}", r.levels.len(), r.level_mode, sizes.join(" "));
-    println!("faces:       {}{}", r.faces, if r.faces == 6 { " (cube map)" } else { "" });
-    println!("layers:      {}{}", r.layers, if r.is_array { " (array)" } else { "" });
+    outln!("levels:      {} {}: {}", r.levels.len(), r.level_mode, sizes.join(" "));
+    outln!("faces:       {}{}", r.faces, if r.faces == 6 { " (cube map)" } else { "" });
+    outln!("layers:      {}{}", r.layers, if r.is_array { " (array)" } else { "" });
     let ranges: Vec<String> = names
         .iter()
         .zip(&r.range)
@@ -199,11 +208,11 @@ pub fn run(args: InfoArgs) -> Result<(), CliError> {
             None => format!("{n} (no finite values)"),
         })
         .collect();
-    println!("range:       {}", ranges.join("  "));
+    outln!("range:       {}", ranges.join("  "));
     if r.nan_count + r.inf_count == 0 {
-        println!("non-finite:  none");
+        outln!("non-finite:  none");
     } else {
-        println!("non-finite:  {} NaN, {} Inf", r.nan_count, r.inf_count);
+        outln!("non-finite:  {} NaN, {} Inf", r.nan_count, r.inf_count);
     }
     Ok(())
 }

@@ -43,7 +43,7 @@ pub struct Cli {
     #[arg(long, global = true, value_enum, default_value_t = ExrCompressionArg::Zip)]
     pub exr_compression: ExrCompressionArg,
 
-    /// How hard block-compressed KTX2 outputs (--format bc1 ... bc7) are searched: fast for iteration, normal, best for shipping.
+    /// How hard block-compressed outputs (--format bc7, astc4x4, uastc, etc1s, ...) are searched: fast for iteration, normal, best for shipping.
     #[arg(long, global = true, value_enum, default_value_t = QualityArg::Normal)]
     pub quality: QualityArg,
 
@@ -476,6 +476,12 @@ impl Outputs {
     pub fn write(&mut self, path: &Path, texture: &Texture, encoding: Encoding) -> Result<(), CliError> {
         io::write(path, texture, encoding)?;
         self.lines.push(wrote_line(path, &format_label(texture, encoding), texture));
+        if let Encoding::Ktx2(format) = encoding
+            && format.is_etc1s()
+            && io::ktx2_zstd().is_some()
+        {
+            note(format!("{}: --zstd does not apply to ETC1S, which BasisLZ supercompresses", path.display()));
+        }
         if let Encoding::Ktx2(format) | Encoding::Dds(format) = encoding
             && (format.codec().is_some() || format.is_etc1s())
         {

@@ -210,6 +210,20 @@ pub(crate) fn etc1s(levels: &[Vec<Image>], quality: Quality, srgb_curve: bool) -
     Ok(Etc1s { levels: out, global, alpha })
 }
 
+/// The 16 RGBA8 texels of a UASTC block (row-major), or None for a block
+/// that is not valid UASTC: the codes the reference transcoder's RGBA32
+/// target gives (and libktx's, which wraps it), whatever the transfer
+/// function (an sRGB format's codes are decoded by the caller).
+pub(crate) fn uastc_texels(block: &[u8]) -> Option<[[u8; 4]; 16]> {
+    let block: &[u8; 16] = block.try_into().ok()?;
+    let texels = basisu::uastc::unpack::unpack_uastc(block, false)?;
+    let mut out = [[0u8; 4]; 16];
+    for (o, t) in out.iter_mut().zip(texels.iter()) {
+        *o = t.c;
+    }
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -221,7 +235,8 @@ mod tests {
         for y in 0..h {
             for x in 0..w {
                 let (u, v) = (x as f32 / 9.0, (y + seed) as f32 / 7.0);
-                let t = [0.5 + 0.4 * u.sin(), 0.5 + 0.4 * (u + v).cos(), 0.5 + 0.3 * (v * 1.3).sin(), 0.6 + 0.3 * u.cos()];
+                let t =
+                    [0.5 + 0.4 * u.sin(), 0.5 + 0.4 * (u + v).cos(), 0.5 + 0.3 * (v * 1.3).sin(), 0.6 + 0.3 * u.cos()];
                 img.data_mut()[((y * w + x) * 4) as usize..((y * w + x) * 4 + 4) as usize].copy_from_slice(&t);
             }
         }
@@ -296,9 +311,7 @@ mod tests {
         assert!(t.has_alpha());
         for l in 0..3u32 {
             for i in 0..2u32 {
-                let ours = t
-                    .transcode_image(l, i, 0, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE)
-                    .unwrap();
+                let ours = t.transcode_image(l, i, 0, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE).unwrap();
                 assert_eq!(ours, reference(&file, i, l), "level {l} layer {i}");
             }
         }
@@ -314,18 +327,4 @@ mod tests {
         assert_eq!(on(1, true), on(3, true), "UASTC");
         assert_eq!(on(1, false), on(3, false), "ETC1S");
     }
-}
-
-/// The 16 RGBA8 texels of a UASTC block (row-major), or None for a block
-/// that is not valid UASTC: the codes the reference transcoder's RGBA32
-/// target gives (and libktx's, which wraps it), whatever the transfer
-/// function (an sRGB format's codes are decoded by the caller).
-pub(crate) fn uastc_texels(block: &[u8]) -> Option<[[u8; 4]; 16]> {
-    let block: &[u8; 16] = block.try_into().ok()?;
-    let texels = basisu::uastc::unpack::unpack_uastc(block, false)?;
-    let mut out = [[0u8; 4]; 16];
-    for (o, t) in out.iter_mut().zip(texels.iter()) {
-        *o = t.c;
-    }
-    Some(out)
 }

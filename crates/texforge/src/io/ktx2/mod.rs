@@ -352,6 +352,105 @@ mod tests {
         }
     }
 
+    /// Basis Universal files as KTX 2.0 and the Data Format specification lay
+    /// them out (the rules `ktx validate` checks, written here from the
+    /// specification): vkFormat 0, typeSize 1; UASTC a 4x4 model-166 DFD with
+    /// one 128-bit sample, RGB or RGBA, 16 bytes a block, levels of raw
+    /// blocks; ETC1S a model-163 DFD with an RGB and (with alpha) an AAA
+    /// sample of 64 bits, bytesPlane0/1 of 8, BasisLZ (scheme 1) with its
+    /// global data 8-aligned after the key/value data: the header's counts
+    /// and lengths add up to the data's length, one image descriptor per
+    /// level, layer and face whose slices lie inside their level, and levels
+    /// whose uncompressedByteLength is 0, packed smallest first.
+    #[test]
+    fn basis_universal_files_follow_the_specification() {
+        let word = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap());
+        let u64_at = |b: &[u8], at: usize| u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
+        for alpha in [false, true] {
+            let c = if alpha { 4 } else { 3 };
+            let mut img = Image::new(13, 6, c);
+            img.alpha = if alpha { crate::image::AlphaMode::Straight } else { crate::image::AlphaMode::None };
+            for (i, v) in img.data_mut().iter_mut().enumerate() {
+                *v = ((i * 37) % 101) as f32 / 100.0;
+            }
+            let chain = crate::mip::build_mip_chain(&img, &crate::mip::MipOptions::for_image(&img)).unwrap();
+            let levels = chain.len();
+            // a 2-layer array, so that image descriptors count layers too
+            let two: Vec<Vec<Image>> = chain.iter().map(|l| vec![l.clone(), l.clone()]).collect();
+            let texture = Texture { faces: 1, layers: 2, is_array: true, levels: crate::image::Levels::Mip(two) };
+            for format in [PixelFormat::UASTC_4x4_SRGB, PixelFormat::ETC1S_SRGB] {
+                let b = write(&texture, format, &[]).unwrap();
+                let name = format.vk_name();
+                assert_eq!((word(&b, 12), word(&b, 16)), (0, 1), "{name}: vkFormat, typeSize");
+                let dfd = word(&b, 48) as usize + 4;
+                let samples = (word(&b, dfd + 4) >> 16) as usize;
+                let etc1s = format == PixelFormat::ETC1S_SRGB;
+                let model = if etc1s { 163 } else { 166 };
+                assert_eq!(word(&b, dfd + 8), model | (1 << 8) | (2 << 16), "{name}: model, BT.709, sRGB");
+                assert_eq!(word(&b, dfd + 12), 3 | (3 << 8), "{name}: 4x4 blocks");
+                let n = if etc1s && alpha { 2 } else { 1 };
+                assert_eq!(samples, 24 + 16 * n, "{name} alpha {alpha}: samples");
+                let planes = if etc1s { 8 | if alpha { 8 << 8 } else { 0 } } else { 16 };
+                assert_eq!(word(&b, dfd + 16), planes, "{name}: bytesPlane0-3");
+                let first = word(&b, dfd + 24);
+                if etc1s {
+                    assert_eq!(first, 63 << 16, "{name}: RGB sample, 64 bits at 0");
+                    if alpha {
+                        assert_eq!(word(&b, dfd + 40), 64 | (63 << 16) | (15 << 24), "{name}: AAA sample at 64");
+                    }
+                } else {
+                    let channel = if alpha { 3 } else { 0 };
+                    assert_eq!(first, (127 << 16) | (channel << 24), "{name}: one 128-bit sample");
+                }
+                assert_eq!((word(&b, dfd + 32), word(&b, dfd + 36)), (0, u32::MAX), "{name}: sample bounds");
+                let index = |l: usize| (u64_at(&b, 80 + l * 24), u64_at(&b, 88 + l * 24), u64_at(&b, 96 + l * 24));
+                let (sgd_offset, sgd_len) = (u64_at(&b, 64) as usize, u64_at(&b, 72) as usize);
+                if !etc1s {
+                    assert_eq!((word(&b, 44), sgd_len), (0, 0), "{name}: no supercompression, no global data");
+                    for l in 0..levels {
+                        let (lw, lh) = (crate::image::level_size(13, l as u32), crate::image::level_size(6, l as u32));
+                        let len = u64::from(lw.div_ceil(4) * lh.div_ceil(4) * 16 * 2);
+                        assert_eq!((index(l).1, index(l).2), (len, len), "{name} level {l}");
+                        assert_eq!(index(l).0 % 16, 0, "{name} level {l} alignment");
+                    }
+                    continue;
+                }
+                assert_eq!(word(&b, 44), 1, "{name}: KTX_SS_BASIS_LZ");
+                assert_eq!(sgd_offset % 8, 0, "{name}: global data 8-aligned");
+                let g = &b[sgd_offset..sgd_offset + sgd_len];
+                let (endpoints, selectors, tables, extended) = (word(g, 4), word(g, 8), word(g, 12), word(g, 16));
+                assert!(u16::from_le_bytes([g[0], g[1]]) > 0 && u16::from_le_bytes([g[2], g[3]]) > 0);
+                let images = levels * 2;
+                assert_eq!(extended, 0);
+                assert_eq!(
+                    sgd_len,
+                    20 + 20 * images + (endpoints + selectors + tables) as usize,
+                    "{name}: the global data's parts add up"
+                );
+                let mut end = sgd_offset + sgd_len;
+                for l in (0..levels).rev() {
+                    let (offset, len, uncompressed) = index(l);
+                    assert_eq!((offset as usize, uncompressed), (end, 0), "{name} level {l}: packed, length 0");
+                    end += len as usize;
+                    for i in 0..2 {
+                        let d = 20 + 20 * (l * 2 + i);
+                        let (flags, rgb_at, rgb_len, a_at, a_len) =
+                            (word(g, d), word(g, d + 4), word(g, d + 8), word(g, d + 12), word(g, d + 16));
+                        assert_eq!(flags, 0);
+                        assert!(rgb_len > 0 && u64::from(rgb_at + rgb_len) <= len, "{name} level {l} image {i}");
+                        assert_eq!(a_len > 0, alpha, "{name} level {l} image {i}: alpha slice");
+                        assert!(u64::from(a_at + a_len) <= len);
+                    }
+                }
+                assert_eq!(end, b.len(), "{name}: the levels end the file");
+                // and the file reads back: every level and layer, alpha as stored
+                let back = read(&b, &ReadOptions::default()).unwrap();
+                assert_eq!((back.texture.levels.len(), back.texture.layers), (levels, 2));
+                assert_eq!(back.texture.base().channels(), c as usize, "{name}");
+            }
+        }
+    }
+
     /// Zstandard supercompression: scheme 2, every level compressed on its
     /// own with its uncompressed length kept, the levels packed after the
     /// key/value data (no alignment, KTX 2.0's rule for supercompressed

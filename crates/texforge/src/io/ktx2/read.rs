@@ -302,9 +302,7 @@ fn read_etc1s(bytes: &[u8], header: &ktx2::Header, srgb: bool, opts: &ReadOption
     let layers = header.layer_count.max(1);
     let level_count = header.level_count.max(1);
     if width == 0 || (faces != 1 && faces != 6) || level_count > full_chain_len(width, height) {
-        return Err(Error::decode(format!(
-            "KTX2 ETC1S of {width}x{height}, {faces} faces, {level_count} levels"
-        )));
+        return Err(Error::decode(format!("KTX2 ETC1S of {width}x{height}, {faces} faces, {level_count} levels")));
     }
     let images = u64::from(faces) * u64::from(layers);
     let total_f32_bytes = (0..level_count).fold(0u64, |acc, l| {
@@ -319,20 +317,20 @@ fn read_etc1s(bytes: &[u8], header: &ktx2::Header, srgb: bool, opts: &ReadOption
     let mut levels = Vec::with_capacity(level_count as usize);
     for l in 0..level_count {
         let (w, h) = (level_size(width, l), level_size(height, l));
-        let mut level = Vec::with_capacity(images as usize);
+        let mut level = Vec::new();
         for layer in 0..layers {
             for face in 0..faces {
-                let rgba = t
-                    .transcode_image(l, layer, face, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE)
-                    .map_err(|e| Error::decode(format!("KTX2 ETC1S level {l} layer {layer} face {face}: {e:?}")))?;
+                let rgba =
+                    t.transcode_image(l, layer, face, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE)
+                        .map_err(|e| Error::decode(format!("KTX2 ETC1S level {l} layer {layer} face {face}: {e:?}")))?;
                 if rgba.len() != w as usize * h as usize * 4 {
                     return Err(Error::decode(format!("KTX2 ETC1S level {l}: {} bytes for {w}x{h}", rgba.len())));
                 }
-                let c = if alpha { 4 } else { 3 };
+                let c: u8 = if alpha { 4 } else { 3 };
                 let data: Vec<f32> = rgba
                     .chunks_exact(4)
                     .flat_map(|px| {
-                        (0..c).map(move |k| {
+                        (0..usize::from(c)).map(move |k| {
                             if color_space == ColorSpace::Srgb && k < 3 {
                                 table[px[k] as usize]
                             } else {
@@ -341,7 +339,7 @@ fn read_etc1s(bytes: &[u8], header: &ktx2::Header, srgb: bool, opts: &ReadOption
                         })
                     })
                     .collect();
-                let mut img = Image::from_vec(w, h, c as u8, data);
+                let mut img = Image::from_vec(w, h, c, data);
                 img.color_space = color_space;
                 img.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
                 level.push(img);
@@ -364,42 +362,45 @@ fn read_etc1s(bytes: &[u8], header: &ktx2::Header, srgb: bool, opts: &ReadOption
     Ok(Loaded { texture, source })
 }
 
+/// The texel format of a file texforge decodes (UASTC by its DFD), or why
+/// it does not, with the format named as `ktx info` names it.
+fn texel_format(bytes: &[u8], header: &ktx2::Header, zstd: bool, uastc: Option<BasisModel>) -> Result<PixelFormat> {
+    let summary = header_summary(bytes);
+    let format_name =
+        summary.as_ref().map_or_else(|| describe_vk(header.format.map_or(0, |f| f.value())), |s| s.encoding.clone());
+    if let Some(scheme) = header.supercompression_scheme.filter(|_| !zstd) {
+        return Err(Error::unsupported(format!(
+            "KTX2 supercompression {} ({format_name}): texforge reads uncompressed and Zstandard (KTX_SS_ZSTD) KTX2, and BasisLZ for ETC1S",
+            supercompression_name(scheme.value())
+        )));
+    }
+    let vk_value = header.format.map_or(0, |f| f.value());
+    from_vk(vk_value)
+        .or(uastc.map(|b| if b.srgb { PixelFormat::UASTC_4x4_SRGB } else { PixelFormat::UASTC_4x4_UNORM }))
+        .ok_or_else(|| {
+            let what = if vk_value == 0 {
+                "is a transcodable or custom encoding (no vkFormat)"
+            } else if format_name.contains("_BLOCK") {
+                "is block-compressed"
+            } else {
+                "is not one texforge reads"
+            };
+            let known: Vec<String> = PixelFormat::ALL.iter().map(|f| f.vk_name()).collect();
+            Error::unsupported(format!("KTX2 {format_name} {what} (formats read: {})", known.join(", ")))
+        })
+}
+
 pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     precheck_dfd(bytes).map_err(|e| Error::decode(format!("KTX2: {e}")))?;
     let reader = ktx2::Reader::new(bytes).map_err(|e| Error::decode(parse_error(e)))?;
     let header = reader.header();
-    let summary = header_summary(bytes);
-    let format_name =
-        summary.as_ref().map_or_else(|| describe_vk(header.format.map_or(0, |f| f.value())), |s| s.encoding.clone());
     let zstd = header.supercompression_scheme.is_some_and(|s| s.value() == 2);
     let basis = basis_model(bytes, header.format.map_or(0, |f| f.value()));
     if let Some(BasisModel { uastc: false, srgb, .. }) = basis {
         return read_etc1s(bytes, &header, srgb, opts);
     }
-    if let Some(scheme) = header.supercompression_scheme.filter(|_| !zstd) {
-        return Err(Error::unsupported(format!(
-            "KTX2 supercompression {} ({format_name}): texforge reads uncompressed and Zstandard (KTX_SS_ZSTD) KTX2 only",
-            supercompression_name(scheme.value())
-        )));
-    }
-    let vk_value = header.format.map_or(0, |f| f.value());
     let uastc = basis.filter(|b| b.uastc);
-    let Some(format) = from_vk(vk_value).or(uastc.map(|b| {
-        if b.srgb { PixelFormat::UASTC_4x4_SRGB } else { PixelFormat::UASTC_4x4_UNORM }
-    })) else {
-        let what = if vk_value == 0 {
-            "is a transcodable or custom encoding (no vkFormat)"
-        } else if format_name.contains("_BLOCK") {
-            "is block-compressed"
-        } else {
-            "is not one texforge reads"
-        };
-        let known: Vec<String> = PixelFormat::ALL.iter().map(|f| f.vk_name()).collect();
-        return Err(Error::unsupported(format!(
-            "KTX2 {format_name} {what} (uncompressed formats read: {})",
-            known.join(", ")
-        )));
-    };
+    let format = texel_format(bytes, &header, zstd, uastc)?;
     if header.pixel_depth > 0 {
         return Err(Error::unsupported(format!(
             "KTX2 3D texture (pixelDepth {}) is not supported",

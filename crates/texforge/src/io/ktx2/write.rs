@@ -143,7 +143,7 @@ fn basis_dfd(format: PixelFormat, alpha: bool, premultiplied: bool) -> Vec<u8> {
     let transfer: u32 = if format.is_srgb() { 2 } else { 1 };
     let mut words = vec![
         0,
-        2 | ((24 + 16 * samples.len() as u32) << 16),
+        2 | ((24 + 16 * u32::try_from(samples.len()).expect("1 or 2 samples")) << 16),
         model | (1 << 8) | (transfer << 16) | (u32::from(premultiplied) << 24),
         3 | (3 << 8),
         match (uastc, alpha) {
