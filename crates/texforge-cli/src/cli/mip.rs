@@ -174,7 +174,10 @@ fn target(args: &MipArgs) -> Result<Target, CliError> {
     match format {
         FileFormat::Ktx2 | FileFormat::Dds if args.rip => Err(usage(
             out,
-            "KTX2 and DDS have no rip levels; write --rip to OpenEXR (.exr, RIPMAP) or to a per-level pattern such as out_{x}_{y}.png or .exr",
+            format!(
+                "{} has no rip levels; write --rip to OpenEXR (.exr, RIPMAP) or to a per-level pattern such as out_{{x}}_{{y}}.png or .exr",
+                format.name()
+            ),
         )),
         FileFormat::Exr if args.levels.is_some() || args.min_size > 1 => Err(usage(
             out,
