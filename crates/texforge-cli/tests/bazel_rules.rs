@@ -3,7 +3,7 @@
 //! and every output equals `texforge build`'s. Skips, saying so, where no
 //! `bazel` runs (Debian: bazel-bootstrap, Bazel 4.2, works offline).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! `texforge bench --quick` runs every section and fills every table (a smoke
 //! test: the figures themselves belong in BENCHMARKS.md, never in asserts).
 
-mod common;
+use crate::common;
 
 #[test]
 fn quick_bench_runs_every_section() {

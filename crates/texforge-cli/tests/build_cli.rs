@@ -4,7 +4,7 @@
 //! job leaves the others built; a killed build leaves no partial output; a
 //! depfile lists every file a scene reads; the Ninja file builds the same.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

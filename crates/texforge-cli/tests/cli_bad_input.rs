@@ -1,7 +1,7 @@
 //! Bad input through the real binary: one line on stderr naming the file and
 //! the reason, exit 1 (2 for bad arguments), and no output file left behind.
 
-mod common;
+use crate::common;
 
 use common::{arg, assert_fails, files_in, texforge};
 

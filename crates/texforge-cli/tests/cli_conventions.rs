@@ -4,7 +4,7 @@
 //! sets that appear whole, `{level}` / `{face}` patterns and face naming
 //! schemes, level / face / layer selection, and the normal map's notes.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -3,7 +3,7 @@
 //! binary: every format writes, reads back (info, convert to PNG), and states
 //! its error, which these tests compute again from the files.
 
-mod common;
+use crate::common;
 
 use common::{arg, texforge};
 use texforge::io::{self, NonFinite, ReadOptions};

@@ -2,7 +2,7 @@
 //! every stored bit, --nonfinite clamp, truncated files, KTX2 level offsets
 //! and headers of files texforge does not decode, size-limit messages.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

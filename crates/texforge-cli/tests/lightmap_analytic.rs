@@ -2,7 +2,7 @@
 //! count: a point light over a plane, a constant sky over an open plane, a
 //! rectangle light over a parallel plane, and a closed emissive furnace box.
 
-mod lightmap_util;
+use crate::lightmap_util;
 
 use std::f64::consts::PI;
 

@@ -2,7 +2,7 @@
 //! there, the zero-variance scenes (open sky, furnace box) come out exact,
 //! and sampling the HDR sun sky's map beats cosine rays alone.
 
-mod lightmap_util;
+use crate::lightmap_util;
 
 #[test]
 fn quick_lightmap_bench_runs() {

@@ -2,7 +2,7 @@
 //! non-finite vertices, UVs outside [0, 1], meshes without light-map UVs,
 //! glTF UV sets, unknown scene keys, output naming.
 
-mod lightmap_util;
+use crate::lightmap_util;
 
 use lightmap_util::*;
 

@@ -3,7 +3,7 @@
 //! a texel split between two triangles of different normals, and
 //! byte-identical output on 1 and 2 threads.
 
-mod lightmap_util;
+use crate::lightmap_util;
 
 use std::f64::consts::PI;
 use std::path::Path;

@@ -2,7 +2,7 @@
 //! lookups on the two sides of every cube edge must agree much better after
 //! stitching, and texels away from the seams must not move at all.
 
-mod lightmap_util;
+use crate::lightmap_util;
 
 use std::collections::HashMap;
 

@@ -2,7 +2,7 @@
 //! shapes under a constant sky see the sky over their whole hemisphere, so
 //! every valid texel must hold L, and the charts must not overlap.
 
-mod lightmap_util;
+use crate::lightmap_util;
 
 use lightmap_util::*;
 

@@ -1,7 +1,7 @@
 //! `texforge mip` through the real binary: every output kind read back and
 //! compared with the library's chain, and the bad inputs.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

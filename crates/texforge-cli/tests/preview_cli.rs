@@ -2,7 +2,7 @@
 //! mip chain, the debug views, contact sheets, and bad arguments (one line,
 //! exit 2, nothing written).
 
-mod common;
+use crate::common;
 
 use common::{arg, assert_fails, files_in, texforge};
 

@@ -2,7 +2,7 @@
 //! a mip chain and its preview, a normal map with mips, a cube map with mips from the HDR sky,
 //! the light map of the demo scene and its preview, and the shapes scene's preview. Checks what each output holds.
 
-mod common;
+use crate::common;
 
 use common::{arg, texforge};
 use texforge::io::{self, NonFinite, ReadOptions};

@@ -5,7 +5,7 @@
 //! coordinates, far coordinates, border bleeding, degenerate and non-finite
 //! derivatives, anisotropy ratios, sRGB, refused states, determinism.
 
-mod sample_reference;
+use crate::sample_reference;
 
 use sample_reference::{self as reference, RefLevel, RefTexture};
 use texforge::Error;

@@ -210,8 +210,13 @@ mod tests {
         let before = minor_faults();
         v.iter_mut().skip(4 * 4096).step_by(4096).for_each(|b| *b = 1);
         let faults = minor_faults() - before;
-        assert!(plain_faults > pages / 2, "the baseline took {plain_faults} faults for {pages} pages");
-        assert!(faults < pages / 20, "{faults} faults after populating {pages} pages");
+        // Where the baseline takes no fault a page (transparent huge pages, a sandboxed kernel
+        // that does not count them), fault counts say nothing of populating: only the bytes are checked.
+        if plain_faults > pages / 2 {
+            assert!(faults < pages / 20, "{faults} faults after populating {pages} pages");
+        } else {
+            eprintln!("fault counts not checked: a fresh allocation took {plain_faults} faults for {pages} pages here");
+        }
         // the bytes written before and meanwhile are still there, the rest zero but for the writes
         assert!(v[..3 * 4096].iter().all(|&b| b == 7) && v[3 * 4096..4 * 4096].iter().all(|&b| b == 9));
         assert!(v[4 * 4096..].iter().enumerate().all(|(i, &b)| b == u8::from(i % 4096 == 0)));

@@ -451,6 +451,32 @@ mod tests {
         }
     }
 
+    /// An ETC1S file is read as the other formats are: the DFD's
+    /// premultiplied flag gives premultiplied alpha, and a `KTXorientation`
+    /// other than "rd" is flipped into it (the rows of "ru" are "rd"'s upside down).
+    #[test]
+    fn etc1s_reading_honours_premultiplied_alpha_and_orientation() {
+        let mut img = Image::new(8, 8, 4);
+        img.alpha = crate::image::AlphaMode::Premultiplied;
+        for (i, v) in img.data_mut().iter_mut().enumerate() {
+            // a vertical ramp, the same across each row: the flip is visible, the codebook small
+            *v = ((i / 32) as f32 / 8.0) * if i % 4 == 3 { 1.0 } else { 0.5 };
+        }
+        let b = write(&Texture::single(img), PixelFormat::ETC1S_UNORM, &[]).unwrap();
+        let rd = read(&b, &ReadOptions::default()).unwrap();
+        assert_eq!(rd.texture.base().alpha, crate::image::AlphaMode::Premultiplied);
+        let at = b.windows(17).position(|w| w == b"KTXorientation\0rd").unwrap() + 15;
+        let mut ru = b.clone();
+        ru[at..at + 2].copy_from_slice(b"ru");
+        let ru = read(&ru, &ReadOptions::default()).unwrap();
+        let row = 8 * 4;
+        let (a, f) = (rd.texture.base().data(), ru.texture.base().data());
+        assert!(a[..row] != a[7 * row..], "the ramp survives the encoding");
+        for y in 0..8 {
+            assert_eq!(f[y * row..(y + 1) * row], a[(7 - y) * row..(8 - y) * row], "row {y}");
+        }
+    }
+
     /// Zstandard supercompression: scheme 2, every level compressed on its
     /// own with its uncompressed length kept, the levels packed after the
     /// key/value data (no alignment, KTX 2.0's rule for supercompressed

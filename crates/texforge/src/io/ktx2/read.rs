@@ -293,7 +293,8 @@ fn basis_model(bytes: &[u8], vk: u32) -> Option<BasisModel> {
 
 /// An ETC1S file (BasisLZ), transcoded to RGBA8 by `basisu` (the pure-Rust
 /// port of the reference transcoder), image by image.
-fn read_etc1s(bytes: &[u8], header: &ktx2::Header, srgb: bool, opts: &ReadOptions) -> Result<Loaded> {
+fn read_etc1s(bytes: &[u8], reader: &ktx2::Reader<&[u8]>, srgb: bool, opts: &ReadOptions) -> Result<Loaded> {
+    let header = reader.header();
     if header.supercompression_scheme.map(|s| s.value()) != Some(1) {
         return Err(Error::decode("KTX2 ETC1S without BasisLZ supercompression"));
     }
@@ -312,6 +313,7 @@ fn read_etc1s(bytes: &[u8], header: &ktx2::Header, srgb: bool, opts: &ReadOption
     opts.limits.check(width.into(), height.into(), total_f32_bytes)?;
     let t = basisu::Transcoder::new(bytes).map_err(|e| Error::decode(format!("KTX2 ETC1S: {e:?}")))?;
     let alpha = t.has_alpha();
+    let premultiplied = reader.basic_dfd().is_some_and(|d| d.flags.contains(DataFormatFlags::ALPHA_PREMULTIPLIED));
     let color_space = opts.assume.unwrap_or(if srgb { ColorSpace::Srgb } else { ColorSpace::Linear });
     let table = crate::image::srgb::decode_u8_table();
     let mut levels = Vec::with_capacity(level_count as usize);
@@ -341,11 +343,22 @@ fn read_etc1s(bytes: &[u8], header: &ktx2::Header, srgb: bool, opts: &ReadOption
                     .collect();
                 let mut img = Image::from_vec(w, h, c, data);
                 img.color_space = color_space;
-                img.alpha = if alpha { AlphaMode::Straight } else { AlphaMode::None };
+                img.alpha = match (alpha, premultiplied) {
+                    (true, true) => AlphaMode::Premultiplied,
+                    (true, false) => AlphaMode::Straight,
+                    (false, _) => AlphaMode::None,
+                };
                 level.push(img);
             }
         }
         levels.push(level);
+    }
+    // as in `read`: a 2D file is brought to "rd"
+    if faces == 1 {
+        let (flip_x, flip_y) = orientation_flips(reader);
+        if flip_x || flip_y {
+            levels.iter_mut().flatten().for_each(|img| flip(img, flip_x, flip_y));
+        }
     }
     let format = if srgb { PixelFormat::ETC1S_SRGB } else { PixelFormat::ETC1S_UNORM };
     let levels =
@@ -397,7 +410,7 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
     let zstd = header.supercompression_scheme.is_some_and(|s| s.value() == 2);
     let basis = basis_model(bytes, header.format.map_or(0, |f| f.value()));
     if let Some(BasisModel { uastc: false, srgb, .. }) = basis {
-        return read_etc1s(bytes, &header, srgb, opts);
+        return read_etc1s(bytes, &reader, srgb, opts);
     }
     let uastc = basis.filter(|b| b.uastc);
     let format = texel_format(bytes, &header, zstd, uastc)?;
