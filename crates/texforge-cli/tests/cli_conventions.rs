@@ -476,3 +476,25 @@ fn normal_reports_slopes_and_warns_on_a_wrap_seam() {
     let (_, err) = ok(&["normal", &tile.to_string_lossy(), "-o", &arg(d, "t.png"), "--quiet"]);
     assert!(err.is_empty(), "{err}");
 }
+
+/// Stdout a pipe whose reader is gone (`texforge info f | head` after head
+/// has quit): the job still succeeds, with no panic, and its files are written.
+#[test]
+fn a_closed_stdout_ends_the_output_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = rgba_png(dir.path(), "in.png", 8, 8);
+    let out = arg(dir.path(), "out.ktx2");
+    for args in [vec!["info", png.as_str()], vec!["mip", png.as_str(), "-o", out.as_str()]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let r = std::process::Command::new(env!("CARGO_BIN_EXE_texforge"))
+            .args(&args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(r.status.success() && err.is_empty(), "{args:?}: {:?} {err}", r.status);
+    }
+    assert!(Path::new(&out).exists());
+}

@@ -50,9 +50,11 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         json.insert(section.name.into(), serde_json::to_value(&tables).expect("tables serialize"));
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&json).expect("json"));
+        outln!("{}", serde_json::to_string_pretty(&json).expect("json"));
     } else {
-        print!("{md}");
+        // (as outln!: a closed pipe is no failure)
+        use std::io::Write;
+        let _ = std::io::stdout().lock().write_all(md.as_bytes());
     }
     if let Some(path) = &args.write {
         texforge::io::write_file(path, md.as_bytes())?;

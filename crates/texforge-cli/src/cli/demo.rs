@@ -270,7 +270,7 @@ pub fn run(args: DemoArgs, threads: Option<usize>) -> Result<(), CliError> {
     let manifest = src.join("assets.toml");
     io::write_file(&manifest, MANIFEST.as_bytes())?;
     if !quiet() {
-        println!("wrote the demo's inputs and manifest in {}", src.display());
+        outln!("wrote the demo's inputs and manifest in {}", src.display());
     }
     let report = args.out.join("report.json");
     let build = BuildArgs {
@@ -286,11 +286,11 @@ pub fn run(args: DemoArgs, threads: Option<usize>) -> Result<(), CliError> {
     let sheet = args.out.join("contact_sheet.png");
     write_sheet(&args.out, &sheet)?;
     if !quiet() {
-        println!("wrote {} (the build's report: every job's inputs, outputs, hashes and time)", report.display());
-        println!("wrote {} (the previews side by side)", sheet.display());
-        println!("\nwhat each output shows (in {}):", args.out.display());
+        outln!("wrote {} (the build's report: every job's inputs, outputs, hashes and time)", report.display());
+        outln!("wrote {} (the previews side by side)", sheet.display());
+        outln!("\nwhat each output shows (in {}):", args.out.display());
         for (file, shows) in SHOWS {
-            println!("  {file:<26} {shows}");
+            outln!("  {file:<26} {shows}");
         }
     }
     Ok(())

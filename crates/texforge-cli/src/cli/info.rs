@@ -141,15 +141,6 @@ fn header_report(args: &InfoArgs, err: &CliError) -> Option<HeaderReport> {
     })
 }
 
-/// A line of the report, to stdout: a closed pipe (`texforge info f | head`) ends the
-/// report quietly, as it ends any reader's interest in it.
-macro_rules! outln {
-    ($($arg:tt)*) => {{
-        use std::io::Write;
-        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
-    }};
-}
-
 pub fn run(args: InfoArgs) -> Result<(), CliError> {
     let r = match report(&args) {
         Ok(r) => r,

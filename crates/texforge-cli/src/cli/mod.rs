@@ -1,6 +1,15 @@
 //! Command-line definitions (clap derive), one file per subcommand. Nothing
 //! here computes anything: arguments become library calls.
 
+/// A line to stdout: a closed pipe (`texforge info f | head`) ends the output
+/// quietly, as it ends the reader's interest in it (println! would panic).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 mod bench;
 mod build;
 mod convert;

@@ -9,10 +9,10 @@
 use ddsfile::{AlphaMode as DdsAlpha, Caps2, D3D10ResourceDimension, D3DFormat, Dds, DxgiFormat, NewDxgiParams};
 use rayon::prelude::*;
 
-use super::ktx2::format::{bits_per_channel, decode_row, encode_row, image_bytes, is_float, samples};
-use super::{FileFormat, Loaded, PixelFormat, ReadOptions, SourceInfo};
+use super::ktx2::format::{decode_row, encode_row, image_bytes, samples, source_info, stored_levels};
+use super::{FileFormat, Loaded, PixelFormat, ReadOptions};
 use crate::error::{Error, Result};
-use crate::image::{AlphaMode, ColorSpace, Image, Levels, Semantic, Texture, full_chain_len, level_size};
+use crate::image::{AlphaMode, ColorSpace, Image, Semantic, Texture, full_chain_len, level_size};
 
 /// The DXGI format of `format`; None where DXGI has none (3-channel 8-bit,
 /// R8 sRGB, ASTC, ETC2).
@@ -220,17 +220,9 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             level.push(img);
         }
     }
-    let levels =
-        if levels.len() == 1 { Levels::Singular(levels.pop().expect("one level")) } else { Levels::Mip(levels) };
+    let levels = stored_levels(levels);
     let is_array = dds.header10.as_ref().is_some_and(|h| h.array_size > 1) && layers > 1;
     let texture = Texture { faces, layers, is_array, levels };
-    let source = SourceInfo {
-        format: FileFormat::Dds,
-        encoding: format.vk_name(),
-        bits_per_channel: bits_per_channel(format),
-        float: is_float(format),
-        color_space,
-        color_source: None,
-    };
+    let source = source_info(FileFormat::Dds, format, color_space);
     Ok(Loaded { texture, source })
 }

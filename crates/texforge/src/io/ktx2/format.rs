@@ -128,6 +128,28 @@ pub(crate) fn is_float(format: PixelFormat) -> bool {
         || format == PixelFormat::BC6H_UFLOAT_BLOCK
 }
 
+/// How a container (KTX2, DDS) stored texels of `format` in `color_space`:
+/// the format's name, bits and sample type.
+pub(crate) fn source_info(file: FileFormat, format: PixelFormat, color_space: ColorSpace) -> SourceInfo {
+    SourceInfo {
+        format: file,
+        encoding: format.vk_name(),
+        bits_per_channel: bits_per_channel(format),
+        float: is_float(format),
+        color_space,
+        color_source: None,
+    }
+}
+
+/// A container's levels as read, level 0 first: one level is a singular texture.
+pub(crate) fn stored_levels(mut levels: Vec<Vec<Image>>) -> crate::image::Levels<Vec<Image>> {
+    if levels.len() == 1 {
+        crate::image::Levels::Singular(levels.pop().expect("one level"))
+    } else {
+        crate::image::Levels::Mip(levels)
+    }
+}
+
 /// The alignment of every level's offset: lcm(texel block size, 4).
 pub(crate) fn level_alignment(format: PixelFormat) -> usize {
     let b = texel_block_size(format);

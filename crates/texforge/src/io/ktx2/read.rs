@@ -7,12 +7,12 @@ use ktx2::{Format, Header, LevelIndex};
 use rayon::prelude::*;
 
 use super::format::{
-    PARALLEL_SAMPLES, Samples, bits_per_channel, decode_row, from_vk, is_float, level_alignment, samples,
+    PARALLEL_SAMPLES, Samples, decode_row, from_vk, level_alignment, samples, source_info, stored_levels,
     texel_block_size,
 };
 use crate::error::{Error, Result};
-use crate::image::{AlphaMode, ColorSpace, Image, Levels, Semantic, Texture, full_chain_len, level_size};
-use crate::io::{FileFormat, Loaded, PixelFormat, ReadOptions, SourceInfo};
+use crate::image::{AlphaMode, ColorSpace, Image, Semantic, Texture, full_chain_len, level_size};
+use crate::io::{FileFormat, Loaded, PixelFormat, ReadOptions};
 
 fn describe_vk(value: u32) -> String {
     match Format::new(value) {
@@ -361,17 +361,9 @@ fn read_etc1s(bytes: &[u8], reader: &ktx2::Reader<&[u8]>, srgb: bool, opts: &Rea
         }
     }
     let format = if srgb { PixelFormat::ETC1S_SRGB } else { PixelFormat::ETC1S_UNORM };
-    let levels =
-        if levels.len() == 1 { Levels::Singular(levels.pop().expect("one level")) } else { Levels::Mip(levels) };
+    let levels = stored_levels(levels);
     let texture = Texture { faces, layers, is_array: header.layer_count > 0, levels };
-    let source = SourceInfo {
-        format: FileFormat::Ktx2,
-        encoding: format.vk_name(),
-        bits_per_channel: 8,
-        float: false,
-        color_space,
-        color_source: None,
-    };
+    let source = source_info(FileFormat::Ktx2, format, color_space);
     Ok(Loaded { texture, source })
 }
 
@@ -534,16 +526,8 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
             levels.iter_mut().flatten().for_each(|img| flip(img, flip_x, flip_y));
         }
     }
-    let levels =
-        if levels.len() == 1 { Levels::Singular(levels.pop().expect("one level")) } else { Levels::Mip(levels) };
+    let levels = stored_levels(levels);
     let texture = Texture { faces, layers, is_array: header.layer_count > 0, levels };
-    let source = SourceInfo {
-        format: FileFormat::Ktx2,
-        encoding: format.vk_name(),
-        bits_per_channel: bits_per_channel(format),
-        float: is_float(format),
-        color_space,
-        color_source: None,
-    };
+    let source = source_info(FileFormat::Ktx2, format, color_space);
     Ok(Loaded { texture, source })
 }
