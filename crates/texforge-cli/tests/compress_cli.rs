@@ -1,5 +1,5 @@
 //! Block-compressed KTX2 outputs (`--format bc1` ... `bc7`, `astc4x4` ...
-//! `astc8x8`, `etc2`, `etc2a`) through the real
+//! `astc12x12`, `etc2`, `etc2a`) through the real
 //! binary: every format writes, reads back (info, convert to PNG), and states
 //! its error, which these tests compute again from the files.
 
@@ -38,6 +38,9 @@ fn every_block_format_writes_reads_back_and_states_its_error() {
         ("astc4x4-srgb", "ASTC_4x4_SRGB_BLOCK", 43.0),
         ("astc6x6", "ASTC_6x6_UNORM_BLOCK", 35.0),
         ("astc8x8-srgb", "ASTC_8x8_SRGB_BLOCK", 34.0),
+        ("astc5x4", "ASTC_5x4_UNORM_BLOCK", 40.0),
+        ("astc10x6", "ASTC_10x6_UNORM_BLOCK", 30.0),
+        ("astc12x12-srgb", "ASTC_12x12_SRGB_BLOCK", 22.0),
         ("etc2-srgb", "ETC2_R8G8B8_SRGB_BLOCK", 42.0),
         ("etc2a", "ETC2_R8G8B8A8_UNORM_BLOCK", 45.0),
         ("uastc-srgb", "UASTC_4x4_SRGB", 41.0),

@@ -23,8 +23,9 @@ pub struct ConvertArgs {
     /// Output encoding. PNG: 8 | 16. OpenEXR: half | float. KTX2: r8, rg8, rgb8,
     /// rgba8, r8-srgb, rgb8-srgb, rgba8-srgb, r16, rg16, rgba16, r16f, rg16f,
     /// rgba16f, r32f, rg32f, rgba32f, rgb9e5 (or a VK_FORMAT name), and
-    /// block-compressed: bc1, bc3, bc4, bc5, bc6h, bc7, astc4x4, astc5x5,
-    /// astc6x6, astc8x8, etc2 (RGB), etc2a (RGBA), each colour one also
+    /// block-compressed: bc1, bc3, bc4, bc5, bc6h, bc7, astcWxH (every ASTC
+    /// block size: 4x4, 5x4, 5x5, 6x5, 6x6, 8x5, 8x6, 8x8, 10x5, 10x6, 10x8,
+    /// 10x10, 12x10, 12x12), etc2 (RGB), etc2a (RGBA), each colour one also
     /// -srgb; or auto: BC7 for colour, BC5 for normal maps, BC6H for float
     /// input, BC4 / BC5 for one- and two-channel data. DDS takes the formats
     /// DXGI has (no ASTC, ETC2 or 3-channel 8-bit). Default: PNG 8-bit (16

@@ -17,8 +17,8 @@ pub enum Codec {
     Bc6h,
     /// RGB or RGBA at the highest LDR quality, 16 bytes.
     Bc7,
-    /// ASTC LDR, 16 bytes a block of `width` x `height` texels (4x4 to 8x8 here):
-    /// 8 to 2 bits a texel, RGBA, what mobile and Apple GPUs sample.
+    /// ASTC LDR, 16 bytes a block of `width` x `height` texels (every 2D size, 4x4 to 12x12):
+    /// 8 to 0.89 bits a texel, RGBA, what mobile and Apple GPUs sample.
     Astc { width: u8, height: u8 },
     /// ETC2 RGB, 8 bytes (OpenGL ES 3 and Vulkan on mobile).
     Etc2Rgb,
@@ -82,9 +82,19 @@ impl Codec {
             BC6H_UFLOAT_BLOCK => Codec::Bc6h,
             BC7_UNORM_BLOCK | BC7_SRGB_BLOCK => Codec::Bc7,
             ASTC_4x4_UNORM_BLOCK | ASTC_4x4_SRGB_BLOCK => Codec::Astc { width: 4, height: 4 },
+            ASTC_5x4_UNORM_BLOCK | ASTC_5x4_SRGB_BLOCK => Codec::Astc { width: 5, height: 4 },
             ASTC_5x5_UNORM_BLOCK | ASTC_5x5_SRGB_BLOCK => Codec::Astc { width: 5, height: 5 },
+            ASTC_6x5_UNORM_BLOCK | ASTC_6x5_SRGB_BLOCK => Codec::Astc { width: 6, height: 5 },
             ASTC_6x6_UNORM_BLOCK | ASTC_6x6_SRGB_BLOCK => Codec::Astc { width: 6, height: 6 },
+            ASTC_8x5_UNORM_BLOCK | ASTC_8x5_SRGB_BLOCK => Codec::Astc { width: 8, height: 5 },
+            ASTC_8x6_UNORM_BLOCK | ASTC_8x6_SRGB_BLOCK => Codec::Astc { width: 8, height: 6 },
             ASTC_8x8_UNORM_BLOCK | ASTC_8x8_SRGB_BLOCK => Codec::Astc { width: 8, height: 8 },
+            ASTC_10x5_UNORM_BLOCK | ASTC_10x5_SRGB_BLOCK => Codec::Astc { width: 10, height: 5 },
+            ASTC_10x6_UNORM_BLOCK | ASTC_10x6_SRGB_BLOCK => Codec::Astc { width: 10, height: 6 },
+            ASTC_10x8_UNORM_BLOCK | ASTC_10x8_SRGB_BLOCK => Codec::Astc { width: 10, height: 8 },
+            ASTC_10x10_UNORM_BLOCK | ASTC_10x10_SRGB_BLOCK => Codec::Astc { width: 10, height: 10 },
+            ASTC_12x10_UNORM_BLOCK | ASTC_12x10_SRGB_BLOCK => Codec::Astc { width: 12, height: 10 },
+            ASTC_12x12_UNORM_BLOCK | ASTC_12x12_SRGB_BLOCK => Codec::Astc { width: 12, height: 12 },
             ETC2_R8G8B8_UNORM_BLOCK | ETC2_R8G8B8_SRGB_BLOCK => Codec::Etc2Rgb,
             ETC2_R8G8B8A8_UNORM_BLOCK | ETC2_R8G8B8A8_SRGB_BLOCK => Codec::Etc2Rgba,
             UASTC_4x4_UNORM | UASTC_4x4_SRGB => Codec::Uastc,

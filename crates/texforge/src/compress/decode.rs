@@ -6,6 +6,9 @@ use rayon::prelude::*;
 use super::Codec;
 use crate::image::{AlphaMode, ColorSpace, Image, srgb};
 
+/// Texels of the largest block (ASTC 12x12).
+const MAX_BLOCK_TEXELS: usize = 144;
+
 /// The image `blocks` hold (`w` x `h` texels of `codec`, row-major blocks as
 /// [`compress`](super::compress) writes them), in linear f32: RGBA for BC1,
 /// BC3, BC7, ASTC and ETC2 (`srgb_curve`: RGB decoded through the sRGB curve;
@@ -36,7 +39,7 @@ pub fn decompress(blocks: &[u8], w: u32, h: u32, codec: Codec, srgb_curve: bool,
         let n = rows.len() / (wu * c);
         for (bx, block) in row_blocks.chunks_exact(bytes).enumerate() {
             // one block's texels, as decoded: RGBA, row-major, `tw` a row
-            let mut out = [0f32; 4 * 64];
+            let mut out = [0f32; 4 * MAX_BLOCK_TEXELS];
             match codec {
                 Codec::Uastc => {
                     // (an invalid block decodes to magenta, as the reference transcoder does)
@@ -50,7 +53,7 @@ pub fn decompress(blocks: &[u8], w: u32, h: u32, codec: Codec, srgb_curve: bool,
                 }
                 Codec::Astc { .. } | Codec::Etc2Rgb | Codec::Etc2Rgba => {
                     // texture2ddecoder's texels: u32 holding B, G, R, A from the low byte
-                    let mut t = [0u32; 64];
+                    let mut t = [0u32; MAX_BLOCK_TEXELS];
                     match codec {
                         Codec::Etc2Rgb => texture2ddecoder::decode_etc2_rgb_block(block, &mut t),
                         Codec::Etc2Rgba => texture2ddecoder::decode_etc2_rgba8_block(block, &mut t),

@@ -90,6 +90,8 @@ fn odd_sizes_keep_their_texels_and_padding_never_shows() {
             Codec::Astc { width: 4, height: 4 },
             Codec::Astc { width: 6, height: 6 },
             Codec::Astc { width: 8, height: 8 },
+            Codec::Astc { width: 10, height: 5 },
+            Codec::Astc { width: 12, height: 12 },
             Codec::Etc2Rgb,
             Codec::Etc2Rgba,
         ] {
@@ -99,9 +101,11 @@ fn odd_sizes_keep_their_texels_and_padding_never_shows() {
             let back = decompress(&blocks, w, h, codec, false, true).unwrap();
             assert_eq!((back.width(), back.height()), (w, h));
             let c = back.channels().min(3);
+            // (ASTC 12x12 has 0.89 bits a texel: a block spans most of this image's gradients)
+            let bound = if codec.block_size().0 > 8 { 0.2 } else { 0.1 };
             for (a, b) in img.data().chunks_exact(4).zip(back.data().chunks_exact(back.channels())) {
                 for k in 0..c.min(if codec == Codec::Bc4 { 1 } else { 3 }) {
-                    assert!((a[k] - b[k]).abs() < 0.1, "{codec:?} {w}x{h}: {} vs {}", a[k], b[k]);
+                    assert!((a[k] - b[k]).abs() < bound, "{codec:?} {w}x{h}: {} vs {}", a[k], b[k]);
                 }
             }
         }
@@ -200,22 +204,24 @@ fn bc4_and_bc5_take_the_stored_channels_whatever_the_alpha_mode() {
 
 #[test]
 fn astc_and_etc2_keep_a_smooth_image_within_their_bounds() {
-    // PSNR floors 3 dB under what these encoders gave on this image (ASTC 4x4, 6x6, 8x8 at
-    // 8, 3.56 and 2 bits a texel: 47.9, 42.8, 38.3 dB; ETC2 RGBA 46.9, RGB 46.6; sRGB
-    // ASTC 4x4 47.0, ETC2 RGBA 45.1): fewer bits, lower floors
+    // PSNR floors 3 dB under what these encoders gave on this image (ASTC 4x4, 6x6, 8x8,
+    // 10x10, 12x12 at 8, 3.56, 2, 1.28 and 0.89 bits a texel: 47.9, 42.8, 38.3, 35.4, 32.6 dB;
+    // ETC2 RGBA 46.9, RGB 46.6; sRGB ASTC 4x4 47.0, ETC2 RGBA 45.1): fewer bits, lower floors
     let img = smooth(64, 48, 4);
     let mut got = vec![];
     for (codec, floor) in [
         (Codec::Astc { width: 4, height: 4 }, 44.9),
         (Codec::Astc { width: 6, height: 6 }, 39.8),
         (Codec::Astc { width: 8, height: 8 }, 35.3),
+        (Codec::Astc { width: 10, height: 10 }, 32.4),
+        (Codec::Astc { width: 12, height: 12 }, 29.6),
         (Codec::Etc2Rgba, 43.9),
     ] {
         let p = psnr(codec, &img, false);
         assert!(p > floor, "{codec:?}: PSNR {p:.2} dB, expected above {floor}");
         got.push(p);
     }
-    assert!(got[0] > got[1] && got[1] > got[2], "more bits a texel, less error: {got:?}");
+    assert!(got[..5].is_sorted_by(|a, b| a > b), "more bits a texel, less error: {got:?}");
     let rgb = smooth(64, 48, 3);
     let p = psnr(Codec::Etc2Rgb, &rgb, false);
     assert!(p > 43.6, "ETC2 RGB: {p:.2} dB");
@@ -236,7 +242,23 @@ fn astc_and_etc2_keep_a_smooth_image_within_their_bounds() {
 fn the_astc_decoder_agrees_with_arms() {
     use ctt_astcenc as astcenc;
     let img = smooth(37, 23, 4);
-    for (bw, bh) in [(4u8, 4u8), (5, 5), (6, 6), (8, 8)] {
+    // every 2D block size ASTC has
+    for (bw, bh) in [
+        (4u8, 4u8),
+        (5, 4),
+        (5, 5),
+        (6, 5),
+        (6, 6),
+        (8, 5),
+        (8, 6),
+        (8, 8),
+        (10, 5),
+        (10, 6),
+        (10, 8),
+        (10, 10),
+        (12, 10),
+        (12, 12),
+    ] {
         for quality in [Quality::Fast, Quality::Normal] {
             let codec = Codec::Astc { width: bw, height: bh };
             let blocks = compress(&img, codec, quality, false);

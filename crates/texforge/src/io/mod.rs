@@ -312,12 +312,32 @@ pub enum PixelFormat {
     BC7_SRGB_BLOCK,
     ASTC_4x4_UNORM_BLOCK,
     ASTC_4x4_SRGB_BLOCK,
+    ASTC_5x4_UNORM_BLOCK,
+    ASTC_5x4_SRGB_BLOCK,
     ASTC_5x5_UNORM_BLOCK,
     ASTC_5x5_SRGB_BLOCK,
+    ASTC_6x5_UNORM_BLOCK,
+    ASTC_6x5_SRGB_BLOCK,
     ASTC_6x6_UNORM_BLOCK,
     ASTC_6x6_SRGB_BLOCK,
+    ASTC_8x5_UNORM_BLOCK,
+    ASTC_8x5_SRGB_BLOCK,
+    ASTC_8x6_UNORM_BLOCK,
+    ASTC_8x6_SRGB_BLOCK,
     ASTC_8x8_UNORM_BLOCK,
     ASTC_8x8_SRGB_BLOCK,
+    ASTC_10x5_UNORM_BLOCK,
+    ASTC_10x5_SRGB_BLOCK,
+    ASTC_10x6_UNORM_BLOCK,
+    ASTC_10x6_SRGB_BLOCK,
+    ASTC_10x8_UNORM_BLOCK,
+    ASTC_10x8_SRGB_BLOCK,
+    ASTC_10x10_UNORM_BLOCK,
+    ASTC_10x10_SRGB_BLOCK,
+    ASTC_12x10_UNORM_BLOCK,
+    ASTC_12x10_SRGB_BLOCK,
+    ASTC_12x12_UNORM_BLOCK,
+    ASTC_12x12_SRGB_BLOCK,
     ETC2_R8G8B8_UNORM_BLOCK,
     ETC2_R8G8B8_SRGB_BLOCK,
     ETC2_R8G8B8A8_UNORM_BLOCK,
@@ -444,7 +464,7 @@ impl Encoding {
 
 impl PixelFormat {
     /// Every format, for `--help` and tests.
-    pub const ALL: [PixelFormat; 42] = [
+    pub const ALL: [PixelFormat; 62] = [
         PixelFormat::R8_UNORM,
         PixelFormat::R8G8_UNORM,
         PixelFormat::R8G8B8_UNORM,
@@ -473,12 +493,32 @@ impl PixelFormat {
         PixelFormat::BC7_SRGB_BLOCK,
         PixelFormat::ASTC_4x4_UNORM_BLOCK,
         PixelFormat::ASTC_4x4_SRGB_BLOCK,
+        PixelFormat::ASTC_5x4_UNORM_BLOCK,
+        PixelFormat::ASTC_5x4_SRGB_BLOCK,
         PixelFormat::ASTC_5x5_UNORM_BLOCK,
         PixelFormat::ASTC_5x5_SRGB_BLOCK,
+        PixelFormat::ASTC_6x5_UNORM_BLOCK,
+        PixelFormat::ASTC_6x5_SRGB_BLOCK,
         PixelFormat::ASTC_6x6_UNORM_BLOCK,
         PixelFormat::ASTC_6x6_SRGB_BLOCK,
+        PixelFormat::ASTC_8x5_UNORM_BLOCK,
+        PixelFormat::ASTC_8x5_SRGB_BLOCK,
+        PixelFormat::ASTC_8x6_UNORM_BLOCK,
+        PixelFormat::ASTC_8x6_SRGB_BLOCK,
         PixelFormat::ASTC_8x8_UNORM_BLOCK,
         PixelFormat::ASTC_8x8_SRGB_BLOCK,
+        PixelFormat::ASTC_10x5_UNORM_BLOCK,
+        PixelFormat::ASTC_10x5_SRGB_BLOCK,
+        PixelFormat::ASTC_10x6_UNORM_BLOCK,
+        PixelFormat::ASTC_10x6_SRGB_BLOCK,
+        PixelFormat::ASTC_10x8_UNORM_BLOCK,
+        PixelFormat::ASTC_10x8_SRGB_BLOCK,
+        PixelFormat::ASTC_10x10_UNORM_BLOCK,
+        PixelFormat::ASTC_10x10_SRGB_BLOCK,
+        PixelFormat::ASTC_12x10_UNORM_BLOCK,
+        PixelFormat::ASTC_12x10_SRGB_BLOCK,
+        PixelFormat::ASTC_12x12_UNORM_BLOCK,
+        PixelFormat::ASTC_12x12_SRGB_BLOCK,
         PixelFormat::ETC2_R8G8B8_UNORM_BLOCK,
         PixelFormat::ETC2_R8G8B8_SRGB_BLOCK,
         PixelFormat::ETC2_R8G8B8A8_UNORM_BLOCK,
@@ -492,8 +532,9 @@ impl PixelFormat {
     /// The short name used on the command line: r8, rg8, rgb8, rgba8,
     /// r8-srgb, rgb8-srgb, rgba8-srgb, r16, rg16, rgba16, r16f, rg16f,
     /// rgba16f, r32f, rg32f, rgba32f, rgb9e5; block-compressed: bc1, bc1-srgb
-    /// (RGB), bc3, bc3-srgb, bc4, bc5, bc6h, bc7, bc7-srgb, astc4x4, astc5x5,
-    /// astc6x6, astc8x8 (each also -srgb), etc2, etc2-srgb (RGB), etc2a,
+    /// (RGB), bc3, bc3-srgb, bc4, bc5, bc6h, bc7, bc7-srgb, astcWxH for
+    /// every ASTC 2D block size (4x4, 5x4, 5x5, 6x5, 6x6, 8x5, 8x6, 8x8,
+    /// 10x5, 10x6, 10x8, 10x10, 12x10, 12x12; each also -srgb), etc2, etc2-srgb (RGB), etc2a,
     /// etc2a-srgb (RGBA); Basis Universal: uastc, uastc-srgb, etc1s, etc1s-srgb.
     #[must_use]
     pub fn short_name(self) -> &'static str {
@@ -527,12 +568,32 @@ impl PixelFormat {
             BC7_SRGB_BLOCK => "bc7-srgb",
             ASTC_4x4_UNORM_BLOCK => "astc4x4",
             ASTC_4x4_SRGB_BLOCK => "astc4x4-srgb",
+            ASTC_5x4_UNORM_BLOCK => "astc5x4",
+            ASTC_5x4_SRGB_BLOCK => "astc5x4-srgb",
             ASTC_5x5_UNORM_BLOCK => "astc5x5",
             ASTC_5x5_SRGB_BLOCK => "astc5x5-srgb",
+            ASTC_6x5_UNORM_BLOCK => "astc6x5",
+            ASTC_6x5_SRGB_BLOCK => "astc6x5-srgb",
             ASTC_6x6_UNORM_BLOCK => "astc6x6",
             ASTC_6x6_SRGB_BLOCK => "astc6x6-srgb",
+            ASTC_8x5_UNORM_BLOCK => "astc8x5",
+            ASTC_8x5_SRGB_BLOCK => "astc8x5-srgb",
+            ASTC_8x6_UNORM_BLOCK => "astc8x6",
+            ASTC_8x6_SRGB_BLOCK => "astc8x6-srgb",
             ASTC_8x8_UNORM_BLOCK => "astc8x8",
             ASTC_8x8_SRGB_BLOCK => "astc8x8-srgb",
+            ASTC_10x5_UNORM_BLOCK => "astc10x5",
+            ASTC_10x5_SRGB_BLOCK => "astc10x5-srgb",
+            ASTC_10x6_UNORM_BLOCK => "astc10x6",
+            ASTC_10x6_SRGB_BLOCK => "astc10x6-srgb",
+            ASTC_10x8_UNORM_BLOCK => "astc10x8",
+            ASTC_10x8_SRGB_BLOCK => "astc10x8-srgb",
+            ASTC_10x10_UNORM_BLOCK => "astc10x10",
+            ASTC_10x10_SRGB_BLOCK => "astc10x10-srgb",
+            ASTC_12x10_UNORM_BLOCK => "astc12x10",
+            ASTC_12x10_SRGB_BLOCK => "astc12x10-srgb",
+            ASTC_12x12_UNORM_BLOCK => "astc12x12",
+            ASTC_12x12_SRGB_BLOCK => "astc12x12-srgb",
             ETC2_R8G8B8_UNORM_BLOCK => "etc2",
             ETC2_R8G8B8_SRGB_BLOCK => "etc2-srgb",
             ETC2_R8G8B8A8_UNORM_BLOCK => "etc2a",
@@ -591,9 +652,19 @@ impl PixelFormat {
                 | BC3_SRGB_BLOCK
                 | BC7_SRGB_BLOCK
                 | ASTC_4x4_SRGB_BLOCK
+                | ASTC_5x4_SRGB_BLOCK
                 | ASTC_5x5_SRGB_BLOCK
+                | ASTC_6x5_SRGB_BLOCK
                 | ASTC_6x6_SRGB_BLOCK
+                | ASTC_8x5_SRGB_BLOCK
+                | ASTC_8x6_SRGB_BLOCK
                 | ASTC_8x8_SRGB_BLOCK
+                | ASTC_10x5_SRGB_BLOCK
+                | ASTC_10x6_SRGB_BLOCK
+                | ASTC_10x8_SRGB_BLOCK
+                | ASTC_10x10_SRGB_BLOCK
+                | ASTC_12x10_SRGB_BLOCK
+                | ASTC_12x12_SRGB_BLOCK
                 | ETC2_R8G8B8_SRGB_BLOCK
                 | ETC2_R8G8B8A8_SRGB_BLOCK
                 | UASTC_4x4_SRGB

@@ -67,12 +67,32 @@ pub(crate) fn vk_format(format: PixelFormat) -> Option<Format> {
         BC7_SRGB_BLOCK => Format::BC7_SRGB_BLOCK,
         ASTC_4x4_UNORM_BLOCK => Format::ASTC_4x4_UNORM_BLOCK,
         ASTC_4x4_SRGB_BLOCK => Format::ASTC_4x4_SRGB_BLOCK,
+        ASTC_5x4_UNORM_BLOCK => Format::ASTC_5x4_UNORM_BLOCK,
+        ASTC_5x4_SRGB_BLOCK => Format::ASTC_5x4_SRGB_BLOCK,
         ASTC_5x5_UNORM_BLOCK => Format::ASTC_5x5_UNORM_BLOCK,
         ASTC_5x5_SRGB_BLOCK => Format::ASTC_5x5_SRGB_BLOCK,
+        ASTC_6x5_UNORM_BLOCK => Format::ASTC_6x5_UNORM_BLOCK,
+        ASTC_6x5_SRGB_BLOCK => Format::ASTC_6x5_SRGB_BLOCK,
         ASTC_6x6_UNORM_BLOCK => Format::ASTC_6x6_UNORM_BLOCK,
         ASTC_6x6_SRGB_BLOCK => Format::ASTC_6x6_SRGB_BLOCK,
+        ASTC_8x5_UNORM_BLOCK => Format::ASTC_8x5_UNORM_BLOCK,
+        ASTC_8x5_SRGB_BLOCK => Format::ASTC_8x5_SRGB_BLOCK,
+        ASTC_8x6_UNORM_BLOCK => Format::ASTC_8x6_UNORM_BLOCK,
+        ASTC_8x6_SRGB_BLOCK => Format::ASTC_8x6_SRGB_BLOCK,
         ASTC_8x8_UNORM_BLOCK => Format::ASTC_8x8_UNORM_BLOCK,
         ASTC_8x8_SRGB_BLOCK => Format::ASTC_8x8_SRGB_BLOCK,
+        ASTC_10x5_UNORM_BLOCK => Format::ASTC_10x5_UNORM_BLOCK,
+        ASTC_10x5_SRGB_BLOCK => Format::ASTC_10x5_SRGB_BLOCK,
+        ASTC_10x6_UNORM_BLOCK => Format::ASTC_10x6_UNORM_BLOCK,
+        ASTC_10x6_SRGB_BLOCK => Format::ASTC_10x6_SRGB_BLOCK,
+        ASTC_10x8_UNORM_BLOCK => Format::ASTC_10x8_UNORM_BLOCK,
+        ASTC_10x8_SRGB_BLOCK => Format::ASTC_10x8_SRGB_BLOCK,
+        ASTC_10x10_UNORM_BLOCK => Format::ASTC_10x10_UNORM_BLOCK,
+        ASTC_10x10_SRGB_BLOCK => Format::ASTC_10x10_SRGB_BLOCK,
+        ASTC_12x10_UNORM_BLOCK => Format::ASTC_12x10_UNORM_BLOCK,
+        ASTC_12x10_SRGB_BLOCK => Format::ASTC_12x10_SRGB_BLOCK,
+        ASTC_12x12_UNORM_BLOCK => Format::ASTC_12x12_UNORM_BLOCK,
+        ASTC_12x12_SRGB_BLOCK => Format::ASTC_12x12_SRGB_BLOCK,
         ETC2_R8G8B8_UNORM_BLOCK => Format::ETC2_R8G8B8_UNORM_BLOCK,
         ETC2_R8G8B8_SRGB_BLOCK => Format::ETC2_R8G8B8_SRGB_BLOCK,
         ETC2_R8G8B8A8_UNORM_BLOCK => Format::ETC2_R8G8B8A8_UNORM_BLOCK,
@@ -87,7 +107,7 @@ pub(crate) fn from_vk(value: u32) -> Option<PixelFormat> {
 }
 
 /// Bytes of one texel block: a texel of the uncompressed formats, a block
-/// (4x4 texels, ASTC's up to 8x8) of the block formats.
+/// (4x4 texels, ASTC's up to 12x12) of the block formats.
 pub(crate) fn texel_block_size(format: PixelFormat) -> usize {
     let per_sample = match samples(format) {
         Samples::Unorm8 | Samples::Srgb8 => 1,

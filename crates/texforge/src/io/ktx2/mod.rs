@@ -274,6 +274,8 @@ mod tests {
             (PixelFormat::ASTC_5x5_UNORM_BLOCK, 161, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
             (PixelFormat::ASTC_6x6_SRGB_BLOCK, 166, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
             (PixelFormat::ASTC_8x8_UNORM_BLOCK, 171, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
+            (PixelFormat::ASTC_10x5_SRGB_BLOCK, 174, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
+            (PixelFormat::ASTC_12x12_UNORM_BLOCK, 183, 162, 16, vec![(0, 0, 127, full.0, full.1)]),
         ];
         let (w, h) = (13u32, 6u32);
         for (format, vk, model, bytes, samples) in cases {
