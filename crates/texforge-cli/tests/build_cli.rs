@@ -515,3 +515,57 @@ fn the_demo_builds_every_output_then_is_all_cached_with_the_same_bytes() {
         assert_eq!(again, first, "--jobs {jobs}");
     }
 }
+
+/// Outputs of jobs the manifest no longer has are removed (an input gone from
+/// a glob, a step taken out), one line each; a file changed since the build
+/// wrote it is kept; `--dry-run` and `--keep-stale` remove nothing; the rest
+/// stays as it was, up to date.
+#[test]
+fn outputs_of_jobs_no_longer_in_the_manifest_are_removed() {
+    let dir = project("");
+    let d = dir.path();
+    let out = d.join("build");
+    assert_eq!(build(d, &["-q"]).0, 0);
+    let before = outputs(&out);
+    for f in ["tile.ktx2", "tile-preview.png", "sky_bc6h.ktx2"] {
+        assert!(before.contains_key(f), "{f}: {before:?}");
+    }
+    // the tile albedo leaves the glob, the cube step leaves the manifest, one of its files is edited
+    std::fs::remove_file(d.join("textures/tile_albedo.png")).unwrap();
+    let manifest = std::fs::read_to_string(d.join("assets.toml")).unwrap();
+    let cube = "[[asset.step]]\nstep = \"env\"\noutput = \"sky_bc6h.ktx2\"\n\
+                options = { to = \"cube\", size = 16, format = \"bc6h\", zstd = 3 }\n";
+    assert!(manifest.contains(cube));
+    std::fs::write(d.join("assets.toml"), manifest.replace(cube, "")).unwrap();
+    std::fs::write(out.join("tile-preview.png"), b"edited by hand").unwrap();
+    // a dry run and --keep-stale say or do nothing to them
+    let (code, stdout, err) = build(d, &["--dry-run"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("would remove") && stdout.contains("tile.ktx2"), "{stdout}");
+    assert!(out.join("tile.ktx2").exists());
+    let (code, stdout, err) = build(d, &["--keep-stale"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!stdout.contains("remove"), "{stdout}");
+    assert!(out.join("tile.ktx2").exists() && out.join("sky_bc6h.ktx2").exists());
+    // the build removes them: one line a file, the edited one kept
+    let (code, stdout, err) = build(d, &[]);
+    assert_eq!(code, 0, "{err}");
+    for (file, job) in [("tile.ktx2", "tile/mip"), ("sky_bc6h.ktx2", "sky/env#1")] {
+        let line = format!("removed {} (job {job} is no longer in the manifest)", out.join(file).display());
+        assert!(stdout.lines().any(|l| l == line), "{line}\n{stdout}");
+        assert!(!out.join(file).exists(), "{file}");
+    }
+    assert!(stdout.contains(&format!("kept {}: job tile/preview", out.join("tile-preview.png").display())), "{stdout}");
+    assert!(out.join("tile-preview.png").exists());
+    assert!(err.contains("nothing to do"), "{err}");
+    let mut after = outputs(&out);
+    after.remove("tile-preview.png");
+    let mut kept = before.clone();
+    for f in ["tile.ktx2", "tile-preview.png", "sky_bc6h.ktx2"] {
+        kept.remove(f);
+    }
+    assert_eq!(after, kept, "the other outputs are as they were");
+    // once removed, they leave the record: the next build says nothing of them
+    let (_, stdout, _) = build(d, &[]);
+    assert!(!stdout.contains("removed") && !stdout.contains("kept"), "{stdout}");
+}

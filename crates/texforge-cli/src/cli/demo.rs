@@ -281,6 +281,7 @@ pub fn run(args: DemoArgs, threads: Option<usize>) -> Result<(), CliError> {
         force: false,
         dry_run: false,
         emit_ninja: None,
+        keep_stale: false,
     };
     build::run(build, threads, None)?;
     let sheet = args.out.join("contact_sheet.png");

@@ -46,6 +46,10 @@ pub struct BuildArgs {
     /// Write the jobs as a Ninja file instead of running them: one edge per job, depfiles, restat.
     #[arg(long, value_name = "FILE")]
     pub emit_ninja: Option<PathBuf>,
+    /// Leave the outputs of jobs the manifest no longer has (by default a build removes
+    /// them where they still hold the bytes it wrote, one `removed` line each).
+    #[arg(long)]
+    pub keep_stale: bool,
 }
 
 /// How a job ended.
@@ -133,13 +137,19 @@ pub fn run(args: BuildArgs, threads: Option<usize>, depfile: Option<&Path>) -> R
         super::check_output(file)?;
     }
     let state_dir = manifest.out.join(".texforge");
-    let record = Record::load(&state_dir);
+    let mut record = Record::load(&state_dir);
     if args.dry_run {
+        if !args.keep_stale {
+            remove_stale_outputs(&manifest, &mut record, true);
+        }
         dry_run(&manifest, &deps, &order, &record, args.force);
         return Ok(());
     }
     std::fs::create_dir_all(&state_dir).map_err(|e| CliError::Job(texforge::Error::Io(e).at(&state_dir)))?;
     remove_stale_temporaries(&manifest);
+    if !args.keep_stale && remove_stale_outputs(&manifest, &mut record, false) {
+        record.save(&state_dir)?;
+    }
     let cores = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
     let workers = args.jobs.unwrap_or(cores).min(manifest.jobs.len()).max(1);
     let runner = Runner {
@@ -151,6 +161,58 @@ pub fn run(args: BuildArgs, threads: Option<usize>, depfile: Option<&Path>) -> R
     };
     let outcomes = schedule(&manifest, &deps, &order, workers, |job| runner.execute(job));
     finish(&manifest, &outcomes, &args, depfile)
+}
+
+/// The outputs of jobs in the record that the manifest no longer has (an
+/// asset or step taken out, an input gone from a glob), removed where each
+/// still holds the bytes the build wrote and lies in the output folder; a
+/// file changed since is kept, and said so; a path a current job writes is
+/// left to it. One line per file (`would remove` with `dry`); the jobs leave
+/// the record. True when the record changed.
+fn remove_stale_outputs(manifest: &Manifest, record: &mut Record, dry: bool) -> bool {
+    let current: std::collections::HashSet<&str> = manifest.jobs.iter().map(|j| j.id.as_str()).collect();
+    let gone: Vec<String> = record.jobs.keys().filter(|id| !current.contains(id.as_str())).cloned().collect();
+    if gone.is_empty() {
+        return false;
+    }
+    // what the current jobs write: declared paths, and the files their last runs wrote
+    let mut live: std::collections::HashSet<PathBuf> =
+        manifest.jobs.iter().map(|j| manifest::normalize(&j.output)).collect();
+    for id in &current {
+        if let Some(r) = record.jobs.get(*id) {
+            live.extend(r.outputs.iter().map(|f| manifest::normalize(&f.path)));
+        }
+    }
+    let out = manifest::normalize(&manifest.out);
+    for id in &gone {
+        let job = if dry { record.jobs[id].clone() } else { record.jobs.remove(id).expect("a recorded job") };
+        for f in &job.outputs {
+            let path = manifest::normalize(&f.path);
+            if live.contains(&path) || !path.starts_with(&out) || !path.is_file() {
+                continue;
+            }
+            let line = if record::hash_file(&path).as_deref() != Some(f.blake3.as_str()) {
+                format!(
+                    "kept {}: job {id} is no longer in the manifest, but the file changed since it wrote it",
+                    path.display()
+                )
+            } else if dry {
+                format!("would remove {} (job {id} is no longer in the manifest)", path.display())
+            } else {
+                match std::fs::remove_file(&path) {
+                    Ok(()) => format!("removed {} (job {id} is no longer in the manifest)", path.display()),
+                    Err(e) => format!(
+                        "kept {}: job {id} is no longer in the manifest, but removing it failed: {e}",
+                        path.display()
+                    ),
+                }
+            };
+            if !quiet() {
+                outln!("{line}");
+            }
+        }
+    }
+    !dry
 }
 
 /// This binary, which every job runs.
