@@ -295,6 +295,13 @@ impl Image {
     /// [`to_channels`](Self::to_channels)' rules.
     fn texels_to_channels(&self, src: &[f32], n: usize, out: &mut [f32]) {
         let c = self.channels();
+        if c == 3 && n == 4 {
+            // RGB into RGBA, the common case of the writers (alpha 1): the rules below, without their branches
+            for (px, o) in src.chunks_exact(3).zip(out.chunks_exact_mut(4)) {
+                o.copy_from_slice(&[px[0], px[1], px[2], 1.0]);
+            }
+            return;
+        }
         let colour = self.semantic == Semantic::Color;
         let src_alpha = self.has_alpha();
         let gray_alpha = c == 2 && src_alpha;

@@ -689,11 +689,19 @@ fn build(texture: &Texture, half: bool, metadata: &[(&str, &str)]) -> Result<Exr
 fn channel_samples(img: &Image, ch: usize, premultiply: bool, half: bool) -> FlatSamples {
     let c = img.channels();
     let scale = premultiply && ch != c - 1;
-    let values = img.data().chunks_exact(c).map(|px| if scale { px[ch] * px[c - 1] } else { px[ch] });
-    if half { FlatSamples::F16(values.map(to_half).collect()) } else { FlatSamples::F32(values.collect()) }
+    let values: Vec<f32> =
+        img.data().chunks_exact(c).map(|px| if scale { px[ch] * px[c - 1] } else { px[ch] }).collect();
+    if half {
+        let mut halves = vec![f16::ZERO; values.len()];
+        super::halves_saturating(&values, &mut halves);
+        FlatSamples::F16(halves)
+    } else {
+        FlatSamples::F32(values)
+    }
 }
 
 /// f32 -> half, saturating finite values at +-65504 instead of overflowing to infinity.
+#[cfg(test)]
 fn to_half(v: f32) -> f16 {
     f16::from_bits(super::half_saturating(v))
 }

@@ -46,13 +46,35 @@ use crate::image::{ColorSpace, Image, Semantic, Texture};
 /// The largest finite half value.
 const HALF_MAX: f32 = 65504.0;
 
-/// f32 -> IEEE half bits, round to nearest even; finite values beyond the
-/// half range saturate to +-65504 instead of overflowing to infinity (an
-/// asset pipeline should not turn a bright texel into Inf). Inf and NaN stay.
-/// Shared by the KTX2 and OpenEXR writers.
+/// f32 -> IEEE half, round to nearest even; finite values beyond the half
+/// range saturate to +-65504 instead of overflowing to infinity (an asset
+/// pipeline should not turn a bright texel into Inf). Inf and NaN stay.
+/// Shared by the KTX2 and OpenEXR writers: every value of `src` into `out`,
+/// a chunk at a time by `half`'s slice conversion (F16C, eight lanes at once,
+/// where the CPU has it; its portable conversion elsewhere).
+pub(crate) fn halves_saturating(src: &[f32], out: &mut [half::f16]) {
+    use half::slice::HalfFloatSliceExt;
+    const CHUNK: usize = 256;
+    let mut clamped = [0f32; CHUNK];
+    for (s, o) in src.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+        let c = &mut clamped[..s.len()];
+        for (c, &v) in c.iter_mut().zip(s) {
+            *c = half_clamp(v);
+        }
+        o.convert_from_f32_slice(c);
+    }
+}
+
+#[inline]
+fn half_clamp(v: f32) -> f32 {
+    if v.is_finite() { v.clamp(-HALF_MAX, HALF_MAX) } else { v }
+}
+
+/// One value as [`halves_saturating`] converts it, a value at a time (the
+/// reference the slice conversion is tested against).
+#[cfg(test)]
 pub(crate) fn half_saturating(v: f32) -> u16 {
-    let v = if v.is_finite() { v.clamp(-HALF_MAX, HALF_MAX) } else { v };
-    half::f16::from_f32(v).to_bits()
+    half::f16::from_f32(half_clamp(v)).to_bits()
 }
 
 /// The container formats texforge knows.

@@ -4,7 +4,7 @@
 
 use ktx2::Format;
 
-use super::super::half_saturating;
+use super::super::halves_saturating;
 use crate::image::{ColorSpace, Image, srgb};
 use crate::io::{FileFormat, PixelFormat, SourceInfo};
 
@@ -313,8 +313,13 @@ pub(crate) fn encode_row(src: &[f32], channels: usize, kind: Samples, out: &mut 
             }
         }
         Samples::Half => {
-            for (o, &v) in out.chunks_exact_mut(2).zip(src) {
-                o.copy_from_slice(&half_saturating(v).to_le_bytes());
+            let mut halves = [half::f16::ZERO; 256];
+            for (o, s) in out.chunks_mut(2 * halves.len()).zip(src.chunks(halves.len())) {
+                let h = &mut halves[..s.len()];
+                halves_saturating(s, h);
+                for (o, h) in o.chunks_exact_mut(2).zip(h.iter()) {
+                    o.copy_from_slice(&h.to_bits().to_le_bytes());
+                }
             }
         }
         Samples::Float => {

@@ -115,6 +115,28 @@ mod tests {
         assert!(half::f16::from_bits(half_saturating(f32::INFINITY)).to_f32().is_infinite());
         assert!(half::f16::from_bits(half_saturating(f32::NAN)).to_f32().is_nan());
         assert_eq!(half_saturating(0.5), 0x3800);
+        // the slice conversion gives the same bits for every kind of value: a spread of bit
+        // patterns (NaNs, infinities, subnormals, values past the half range, halfway cases)
+        let mut x = 0x9E37_79B9u32;
+        let values: Vec<f32> = (0..100_003)
+            .map(|i| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                match i % 4 {
+                    0 => f32::from_bits(x),
+                    // near the half range and its rounding boundaries
+                    1 => f32::from_bits(0x4700_0000 + (x >> 9)) * if x & 1 == 0 { 1.0 } else { -1.0 },
+                    2 => f32::from_bits(0x3300_0000 + (x >> 7)),
+                    _ => (x % 70_000) as f32 + 0.5,
+                }
+            })
+            .collect();
+        let mut halves = vec![half::f16::ZERO; values.len()];
+        crate::io::halves_saturating(&values, &mut halves);
+        for (v, h) in values.iter().zip(&halves) {
+            assert_eq!(h.to_bits(), half_saturating(*v), "{v:e} ({:#x})", v.to_bits());
+        }
     }
 
     #[test]
