@@ -211,9 +211,15 @@ fn peers_accept_the_files_where_they_are_installed() {
     let card = fixture("card-rgba8.png");
     let ktx = std::process::Command::new("ktx").arg("--version").output();
     if ktx.is_ok_and(|o| o.status.success()) {
-        for (format, zstd) in
-            [("bc1-srgb", None), ("bc5", None), ("bc7-srgb", Some("5")), ("astc6x6-srgb", Some("3")), ("etc2a", None)]
-        {
+        for (format, zstd) in [
+            ("bc1-srgb", None),
+            ("bc5", None),
+            ("bc7-srgb", Some("5")),
+            ("astc6x6-srgb", Some("3")),
+            ("astc10x5", None),
+            ("astc12x12-srgb", Some("3")),
+            ("etc2a", None),
+        ] {
             let out = arg(dir.path(), &format!("v-{format}.ktx2"));
             let mut args = vec!["-q", "mip", &card, "-o", &out, "--format", format];
             if let Some(level) = zstd {
