@@ -185,8 +185,7 @@ fn remove_stale_outputs(manifest: &Manifest, record: &mut Record, dry: bool) -> 
     }
     let out = manifest::normalize(&manifest.out);
     for id in &gone {
-        let job = if dry { record.jobs[id].clone() } else { record.jobs.remove(id).expect("a recorded job") };
-        for f in &job.outputs {
+        for f in &record.jobs[id].outputs {
             let path = manifest::normalize(&f.path);
             if live.contains(&path) || !path.starts_with(&out) || !path.is_file() {
                 continue;
@@ -211,6 +210,9 @@ fn remove_stale_outputs(manifest: &Manifest, record: &mut Record, dry: bool) -> 
                 outln!("{line}");
             }
         }
+    }
+    if !dry {
+        record.jobs.retain(|id, _| current.contains(id.as_str()));
     }
     !dry
 }

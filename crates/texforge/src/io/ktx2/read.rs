@@ -196,6 +196,19 @@ fn orientation_flips<D: AsRef<[u8]>>(reader: &ktx2::Reader<D>) -> (bool, bool) {
     }
 }
 
+/// Our images have row 0 at the top, x to the right ("rd"); the levels of a
+/// 2D file that declares another orientation are flipped into it. (Cube
+/// faces have a fixed orientation in KTX2, whatever the key says.)
+fn orient<D: AsRef<[u8]>>(levels: &mut [Vec<Image>], reader: &ktx2::Reader<D>, faces: u32) {
+    if faces != 1 {
+        return;
+    }
+    let (flip_x, flip_y) = orientation_flips(reader);
+    if flip_x || flip_y {
+        levels.iter_mut().flatten().for_each(|img| flip(img, flip_x, flip_y));
+    }
+}
+
 fn flip(img: &mut Image, flip_x: bool, flip_y: bool) {
     let (w, h, c) = (img.width() as usize, img.height() as usize, img.channels());
     let data = img.data_mut();
@@ -353,13 +366,7 @@ fn read_etc1s(bytes: &[u8], reader: &ktx2::Reader<&[u8]>, srgb: bool, opts: &Rea
         }
         levels.push(level);
     }
-    // as in `read`: a 2D file is brought to "rd"
-    if faces == 1 {
-        let (flip_x, flip_y) = orientation_flips(reader);
-        if flip_x || flip_y {
-            levels.iter_mut().flatten().for_each(|img| flip(img, flip_x, flip_y));
-        }
-    }
+    orient(&mut levels, reader, faces);
     let format = if srgb { PixelFormat::ETC1S_SRGB } else { PixelFormat::ETC1S_UNORM };
     let levels = stored_levels(levels);
     let texture = Texture { faces, layers, is_array: header.layer_count > 0, levels };
@@ -517,15 +524,7 @@ pub(crate) fn read(bytes: &[u8], opts: &ReadOptions) -> Result<Loaded> {
         };
         levels.push(level_images);
     }
-    // Our images have row 0 at the top, x to the right ("rd"); a 2D file that
-    // declares another orientation is flipped into it. (Cube faces have a
-    // fixed orientation in KTX2, whatever the key says.)
-    if faces == 1 {
-        let (flip_x, flip_y) = orientation_flips(&reader);
-        if flip_x || flip_y {
-            levels.iter_mut().flatten().for_each(|img| flip(img, flip_x, flip_y));
-        }
-    }
+    orient(&mut levels, &reader, faces);
     let levels = stored_levels(levels);
     let texture = Texture { faces, layers, is_array: header.layer_count > 0, levels };
     let source = source_info(FileFormat::Ktx2, format, color_space);
