@@ -380,10 +380,11 @@ impl Corners {
 }
 
 /// Eight queries, wrap x wrap, all finite: the portable `iso_prepare` in
-/// lanes; `None` when one is not finite (then `iso_prepare` refuses it).
+/// lanes (the derivatives only where `D`, else zeros); `None` when one is
+/// not finite (then `iso_prepare` refuses it).
 #[target_feature(enable = "avx2")]
 #[inline]
-fn prepare_wrap(queries: &[Query; 8], scale: [f32; 2]) -> Option<(__m256, __m256, [__m256; 4])> {
+fn prepare_wrap<const D: bool>(queries: &[Query; 8], scale: [f32; 2]) -> Option<(__m256, __m256, [__m256; 4])> {
     let q = queries.as_ptr().cast::<f64>();
     // SAFETY: a `Query` is 32 bytes (`repr(C)`): uv (2 f64), then 4 f32 of derivatives.
     let uv = |k: usize| unsafe { _mm_loadu_pd(q.add(4 * k)) };
@@ -419,6 +420,9 @@ fn prepare_wrap(queries: &[Query; 8], scale: [f32; 2]) -> Option<(__m256, __m256
     let order = |x: __m256| _mm256_castpd_ps(_mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_castps_pd(x)));
     let u = order(_mm256_shuffle_ps::<0x88>(a, b));
     let v = order(_mm256_shuffle_ps::<0xDD>(a, b));
+    if !D {
+        return Some((u, v, [_mm256_setzero_ps(); 4]));
+    }
     // derivatives: two queries' [dx0 dx1 dy0 dy1] per vector, transposed to lanes
     let (t0, t1) = (_mm256_unpacklo_ps(d01, d23), _mm256_unpackhi_ps(d01, d23));
     let (t2, t3) = (_mm256_unpacklo_ps(d45, d67), _mm256_unpackhi_ps(d45, d67));
@@ -567,9 +571,11 @@ const fn taps<U: Axis, V: Axis>() -> bool {
     (U::WRAP || U::CLAMP) && (V::WRAP || V::CLAMP)
 }
 
-/// One chunk of eight lookups worked out up to the texel reads.
+/// One chunk of eight lookups worked out up to the texel reads, a stage at a time.
 #[derive(Default)]
 struct Stage {
+    /// The chunk's queries as lanes.
+    query: IsoLanes,
     fine: Corners,
     coarse: Corners,
     /// In place of the corners where both axes wrap or clamp.
@@ -586,32 +592,48 @@ struct Stage {
 }
 
 impl Stage {
-    /// `qs` (at most 8): prepared, lambda, levels, corners and weights.
+    /// `qs` (at most 8) prepared: (u, v) reduced and the derivatives in texels, into `self`.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn set<U: Axis, V: Axis>(&mut self, p: &Iso<'_, U, V>, qs: &[Query], lanes: &mut IsoLanes) {
+    fn prepare<U: Axis, V: Axis>(&mut self, p: &Iso<'_, U, V>, qs: &[Query]) {
         let wide = match <&[Query; 8]>::try_from(qs) {
-            Ok(qs) if U::WRAP && V::WRAP => prepare_wrap(qs, p.scale),
+            // (no level of detail: no derivatives to transpose)
+            Ok(qs) if U::WRAP && V::WRAP && p.lod.is_some() => prepare_wrap::<true>(qs, p.scale),
+            Ok(qs) if U::WRAP && V::WRAP => prepare_wrap::<false>(qs, p.scale),
             _ => None,
         };
-        let (u, v, d) = match wide {
-            Some(lanes) => {
+        let st = |dst: &mut [f32; 8], v: __m256| {
+            // SAFETY: `dst` holds 8 f32.
+            unsafe { _mm256_storeu_ps(dst.as_mut_ptr(), v) }
+        };
+        match wide {
+            Some((u, v, d)) => {
                 self.refused = 0;
-                lanes
+                st(&mut self.query.u, u);
+                st(&mut self.query.v, v);
+                for (dst, d) in self.query.d.iter_mut().zip(d) {
+                    st(dst, d);
+                }
             }
             None => {
-                self.refused = iso_prepare::<U, V, Avx2>(p, qs, lanes);
-                // SAFETY: every array holds 8 f32.
-                let ld = |a: &[f32; 8]| unsafe { _mm256_loadu_ps(a.as_ptr()) };
-                (ld(&lanes.u), ld(&lanes.v), [ld(&lanes.d[0]), ld(&lanes.d[1]), ld(&lanes.d[2]), ld(&lanes.d[3])])
+                self.refused = iso_prepare::<U, V, Avx2>(p, qs, &mut self.query);
             }
-        };
-        let base = (p.levels[0].w, p.levels[0].h);
+        }
+    }
+
+    /// The level of detail and the levels of the prepared lanes.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn levels<U: Axis, V: Axis>(&mut self, p: &Iso<'_, U, V>) {
+        // SAFETY: every array holds 8 f32.
+        let ld = |a: &[f32; 8]| unsafe { _mm256_loadu_ps(a.as_ptr()) };
+        let q = &self.query;
         let zero = _mm256_setzero_si256();
         let (hi, lo, delta) = match &p.lod {
             None => (zero, zero, _mm256_setzero_ps()),
             Some(lod) => {
                 let mip = if lod.linear { MipMode::Linear } else { MipMode::Nearest };
+                let d = [ld(&q.d[0]), ld(&q.d[1]), ld(&q.d[2]), ld(&q.d[3])];
                 select(mip, iso_lambda(lod, d), p.levels.len())
             }
         };
@@ -626,6 +648,18 @@ impl Stage {
             _mm256_storeu_ps(self.delta.as_mut_ptr(), delta);
             _mm256_storeu_ps(self.keep.as_mut_ptr(), _mm256_sub_ps(_mm256_set1_ps(1.0), delta));
         }
+    }
+
+    /// The blocks' corners (or taps) and weights in the lanes' levels.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn corners<U: Axis, V: Axis>(&mut self, p: &Iso<'_, U, V>) {
+        // SAFETY: every array holds 8 lanes.
+        let ld = |a: &[f32; 8]| unsafe { _mm256_loadu_ps(a.as_ptr()) };
+        let ldi = |a: &[i32; 8]| unsafe { _mm256_loadu_si256(a.as_ptr().cast()) };
+        let (u, v) = (ld(&self.query.u), ld(&self.query.v));
+        let (hi, lo) = (ldi(&self.hi), ldi(&self.lo));
+        let base = (p.levels[0].w, p.levels[0].h);
         if taps::<U, V>() {
             self.fine_taps.set::<U, V>(u, v, hi, base);
             if self.blends != 0 {
@@ -735,35 +769,38 @@ impl Stage {
     }
 }
 
+/// Chunks of eight worked out before their texels are read ([`iso_batch`]).
+const STAGES: usize = 8;
+
 /// The portable `iso_batch` (`super::iso_lane` of every lane), eight queries
-/// at a time: one chunk worked out in lanes ([`Stage::set`]) while the
-/// previous one's texels are read, so that the two overlap.
+/// at a time: [`STAGES`] chunks prepared, then their levels, then their
+/// taps, then their texels read (docs/sampling.md, "Batches"). One loop a
+/// stage lets the core overlap the chunks' long level-of-detail chains;
+/// one chunk taken through every stage in turn waited for each (a trilinear
+/// lookup 10.0 ns against 8.8 on this 2-vCPU Zen 4 VM).
 #[target_feature(enable = "avx2")]
 #[inline]
 pub(super) fn iso_batch<U: Axis, V: Axis>(p: &Iso<'_, U, V>, queries: &[Query], out: &mut [Texel]) -> u64 {
-    let mut lanes = IsoLanes::default();
-    let mut stages = [Stage::default(), Stage::default()];
+    let mut stages: [Stage; STAGES] = std::array::from_fn(|_| Stage::default());
     // each level's texels (level 0's past the chain, which holds at most 32 levels: `Iso::levels`)
     let level0 = p.levels[0].texels.as_ptr().cast::<f32>();
     let bases: [*const f32; 32] =
         std::array::from_fn(|l| p.levels.get(l).map_or(level0, |v| v.texels.as_ptr().cast::<f32>()));
     let mut refused = 0;
-    let mut pending: Option<&mut [Texel]> = None;
-    for (k, (qs, os)) in queries.chunks(8).zip(out.chunks_mut(8)).enumerate() {
-        let [a, b] = &mut stages;
-        let (this, last) = if k % 2 == 0 { (a, &*b) } else { (b, &*a) };
-        this.set(p, qs, &mut lanes);
-        if this.refused != 0 {
-            refused += u64::from(this.refused.count_ones());
+    for (qs, os) in queries.chunks(8 * STAGES).zip(out.chunks_mut(8 * STAGES)) {
+        for (stage, qs) in stages.iter_mut().zip(qs.chunks(8)) {
+            stage.prepare(p, qs);
+            refused += u64::from(stage.refused.count_ones());
         }
-        if let Some(prev) = pending.take() {
-            last.read(p, &bases, prev);
+        for stage in stages.iter_mut().take(qs.len().div_ceil(8)) {
+            stage.levels(p);
         }
-        pending = Some(os);
-    }
-    if let Some(prev) = pending {
-        let n = queries.len().div_ceil(8);
-        stages[(n - 1) % 2].read(p, &bases, prev);
+        for stage in stages.iter_mut().take(qs.len().div_ceil(8)) {
+            stage.corners(p);
+        }
+        for (stage, os) in stages.iter().zip(os.chunks_mut(8)) {
+            stage.read(p, &bases, os);
+        }
     }
     refused
 }
