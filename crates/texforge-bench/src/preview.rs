@@ -94,7 +94,10 @@ fn target(name: &str, ms: f64) -> String {
 #[must_use]
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     // frames are short and the machine is shared: the best of many is the least disturbed
-    let (w, h, n, stride, reps) = if cfg.quick { (320, 180, 256, 16, 1) } else { (1920, 1080, 1024, 16, 9) };
+    // rounds over all the filters: the host's slow spells last seconds, and a filter timed
+    // only within one of them would read slow
+    let (w, h, n, stride, reps, rounds) =
+        if cfg.quick { (320, 180, 256, 16, 1, 1) } else { (1920, 1080, 1024, 16, 5, 3) };
     let image = Separable::busy(n).image();
     let opts = MipOptions { address_u: Address::Wrap, address_v: Address::Wrap, ..MipOptions::for_image(&image) };
     let mips = SampledTexture::with_mips(&image, &opts).expect("mip chain");
@@ -112,34 +115,51 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let mut table = Table::new(
         format!("Preview renders of the floor view ({w}x{h}, a {n}² texture)"),
         format!(
-            "texforge::preview::floor (the view `texforge preview` renders: 1 m above an endless floor, 15° down, 60° of vertical view, the texture once per metre) of the bench's high-frequency RGB image with Kaiser mips (MipOptions::for_image, wrap), for each filter: ms per frame, whole render (rasterization, lookups in the sampler's batches, resolve), best of {reps}, on 1 thread and on all ({}). Error: linear RGB against a 16x16-supersampled EWA 16 reference of the same view, computed apart from the rasterizer (each sample the closed-form ray-floor intersection, its derivatives by central differences) on every {stride}th pixel across and down whose 256 samples all land on the floor ({on_floor} pixels; {:.1} s on all threads).",
-            cfg.threads, reference_s
+            "texforge::preview::floor (the view `texforge preview` renders: 1 m above an endless floor, 15° down, 60° of vertical view, the texture once per metre) of the bench's high-frequency RGB image with Kaiser mips (MipOptions::for_image, wrap), for each filter: ms per frame, whole render (rasterization, lookups in the sampler's batches, resolve), best of {} ({rounds} rounds over the filters, {reps} frames each; EWA one frame), on 1 thread and on all ({}). Error: linear RGB against a 16x16-supersampled EWA 16 reference of the same view, computed apart from the rasterizer (each sample the closed-form ray-floor intersection, its derivatives by central differences) on every {stride}th pixel across and down whose 256 samples all land on the floor ({on_floor} pixels; {:.1} s on all threads).",
+            rounds * reps,
+            cfg.threads,
+            reference_s
         ),
         &["filter", "1 thread ms", "all threads ms", "target (all threads)", "RMS err", "max err", "identical"],
     );
-    for (name, flag) in FILTERS {
-        let sampler = preview::sampler_named(flag).expect("a filter name");
-        let tex = if sampler.footprint == Footprint::Rip { &rips } else { &mips };
-        // EWA's frame takes seconds: once is enough
-        let reps = if sampler.footprint == Footprint::Ewa { 1 } else { reps };
-        let render = || preview::floor(tex, &sampler, &view).expect("render").image;
-        let (s1, one) = on_threads(1, || time_best(reps, render));
-        let (sn, all) = on_threads(cfg.threads, || time_best(reps, render));
-        let identical = one.data().iter().zip(all.data()).all(|(a, b)| a.to_bits() == b.to_bits());
-        let (mut sq, mut max, mut count) = (0f64, 0f64, 0usize);
-        for (&(x, y), r) in pixels.iter().zip(&reference) {
-            let Some(r) = r else { continue };
-            let got = one.texel(x, y);
-            for k in 0..3 {
-                let d = f64::from(got[k]) - r[k];
-                sq += d * d;
-                max = max.max(d.abs());
+    let samplers: Vec<_> =
+        FILTERS.iter().map(|(_, flag)| preview::sampler_named(flag).expect("a filter name")).collect();
+    let texture = |s: &texforge::sample::Sampler| if s.footprint == Footprint::Rip { &rips } else { &mips };
+    let mut best = vec![(f64::INFINITY, f64::INFINITY); FILTERS.len()];
+    // (identical, RMS, max) by filter, from its first round's frames
+    let mut quality = vec![];
+    for round in 0..rounds {
+        for (k, sampler) in samplers.iter().enumerate() {
+            // EWA's frame takes seconds: once is enough
+            if sampler.footprint == Footprint::Ewa && round > 0 {
+                continue;
             }
-            count += 3;
+            let reps = if sampler.footprint == Footprint::Ewa { 1 } else { reps };
+            let render = || preview::floor(texture(sampler), sampler, &view).expect("render").image;
+            let (s1, one) = on_threads(1, || time_best(reps, render));
+            let (sn, all) = on_threads(cfg.threads, || time_best(reps, render));
+            best[k] = (best[k].0.min(s1), best[k].1.min(sn));
+            if round > 0 {
+                continue;
+            }
+            let identical = one.data().iter().zip(all.data()).all(|(a, b)| a.to_bits() == b.to_bits());
+            let (mut sq, mut max, mut count) = (0f64, 0f64, 0usize);
+            for (&(x, y), r) in pixels.iter().zip(&reference) {
+                let Some(r) = r else { continue };
+                let got = one.texel(x, y);
+                for k in 0..3 {
+                    let d = f64::from(got[k]) - r[k];
+                    sq += d * d;
+                    max = max.max(d.abs());
+                }
+                count += 3;
+            }
+            quality.push((identical, (sq / count.max(1) as f64).sqrt(), max));
         }
-        let rms = (sq / count.max(1) as f64).sqrt();
+    }
+    for (((name, _), (identical, rms, max)), (s1, sn)) in FILTERS.iter().zip(quality).zip(best) {
         table.row(vec![
-            name.into(),
+            (*name).into(),
             sig(s1 * 1e3, 3),
             sig(sn * 1e3, 3),
             target(name, sn * 1e3),

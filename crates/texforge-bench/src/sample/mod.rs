@@ -208,8 +208,9 @@ fn by_distance(scene: &Scene, queries: &[Query], n: usize, rows: &[Row]) -> Tabl
 #[must_use]
 pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let (screen, n, k) = if cfg.quick { (128, 128, 4) } else { (512, 512, 8) };
-    // many short runs: the best is the one least disturbed on a shared machine
-    let (reps, min_run) = if cfg.quick { (1, 0.0) } else { (15, 0.02) };
+    // many short runs, in rounds over all the filters: the best is the one least disturbed on a
+    // shared machine, whose slow spells last seconds
+    let (reps, min_run, rounds) = if cfg.quick { (1, 0.0, 1) } else { (5, 0.02, 3) };
     let scene = Scene::new(screen);
     let queries = scene.queries();
     let count = queries.len() as f64;
@@ -224,7 +225,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let mut main = Table::new(
         format!("Texture sampling of a plane receding to the horizon ({}x{} pixels, {n}² textures)", scene.w, scene.h),
         format!(
-            "A level camera {} tiles above the plane, focal length {} px, the horizon {} px above the top row (grazing angles {:.2}° to {:.0}°): up to {} texels per pixel across and {} down in the top row, {:.2} at the bottom; the texture repeats {:.0} times across the top row. One lookup per pixel at its centre with the exact derivatives. Textures: a high-frequency RGB image (three rank-1 terms of sinusoids up to 0.94 Nyquist plus white noise, values in [0, 1], linear) and a checkerboard of {k}-texel cells (0 and 1). Levels by MipOptions::for_image (for a colour image: {:?}) with wrap; rip levels likewise. Msamples/s: only the lookups (Lookup::sample_many over precomputed queries, {CHUNK} per rayon task), best of {reps} runs of at least {} ms, on the image; all threads = {}. Error: RGB of every pixel against the exact mean of the continuous texture over the pixel's screen box (image: level 0 reconstructed bilinearly with wrap; checker: sharp edges), a closed form in x and Gauss-Legendre between the breaks in y (2 to 8 nodes per piece by its width; the reference's own error, against 12 nodes on every piece of every 64th pixel: image {}, checker {}; computed in {:.1} s on all threads). Identical: the image's output on 1 and all threads has the same bits.",
+            "A level camera {} tiles above the plane, focal length {} px, the horizon {} px above the top row (grazing angles {:.2}° to {:.0}°): up to {} texels per pixel across and {} down in the top row, {:.2} at the bottom; the texture repeats {:.0} times across the top row. One lookup per pixel at its centre with the exact derivatives. Textures: a high-frequency RGB image (three rank-1 terms of sinusoids up to 0.94 Nyquist plus white noise, values in [0, 1], linear) and a checkerboard of {k}-texel cells (0 and 1). Levels by MipOptions::for_image (for a colour image: {:?}) with wrap; rip levels likewise. Msamples/s: only the lookups (Lookup::sample_many over precomputed queries, {CHUNK} per rayon task), best of {} runs of at least {} ms ({rounds} rounds over the filters, {reps} runs each; EWA one round of 2 runs), on the image; all threads = {}. Error: RGB of every pixel against the exact mean of the continuous texture over the pixel's screen box (image: level 0 reconstructed bilinearly with wrap; checker: sharp edges), a closed form in x and Gauss-Legendre between the breaks in y (2 to 8 nodes per piece by its width; the reference's own error, against 12 nodes on every piece of every 64th pixel: image {}, checker {}; computed in {:.1} s on all threads). Identical: the image's output on 1 and all threads has the same bits.",
             scene.alpha,
             scene.f,
             scene.y_top,
@@ -235,6 +236,7 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
             n as f64 * f64::from(queries[queries.len() - 1].duv_dx[0]),
             queries[scene.w as usize - 1].uv[0] - queries[0].uv[0],
             busy_tex.kernel,
+            rounds * reps,
             min_run * 1e3,
             cfg.threads,
             sig(busy_own, 2),
@@ -257,10 +259,23 @@ pub fn run(cfg: &BenchConfig) -> Vec<Table> {
     let mut out1 = vec![[0f32; 4]; queries.len()];
     let mut outn = vec![[0f32; 4]; queries.len()];
     let mut rows = vec![];
-    for (name, sampler, rip) in filters() {
+    let mut best = vec![(f64::INFINITY, f64::INFINITY); filters().len()];
+    for _ in 1..rounds {
+        for ((name, sampler, rip), best) in filters().into_iter().zip(&mut best) {
+            // EWA's runs are long enough to be stable: one round
+            if name.starts_with("EWA") {
+                continue;
+            }
+            let tex = busy_tex.for_filter(rip);
+            let s1 = seconds_per_call(1, reps, min_run, || pass(tex, &sampler, &queries, &mut out1));
+            let sn = seconds_per_call(cfg.threads, reps, min_run, || pass(tex, &sampler, &queries, &mut outn));
+            *best = (best.0.min(s1), best.1.min(sn));
+        }
+    }
+    for ((name, sampler, rip), (b1, bn)) in filters().into_iter().zip(best) {
         let tex = busy_tex.for_filter(rip);
-        let s1 = seconds_per_call(1, reps, min_run, || pass(tex, &sampler, &queries, &mut out1));
-        let sn = seconds_per_call(cfg.threads, reps, min_run, || pass(tex, &sampler, &queries, &mut outn));
+        let s1 = seconds_per_call(1, reps, min_run, || pass(tex, &sampler, &queries, &mut out1)).min(b1);
+        let sn = seconds_per_call(cfg.threads, reps, min_run, || pass(tex, &sampler, &queries, &mut outn)).min(bn);
         let (img_rms, img_max) = errors(&out1, &busy_exact);
         let identical = out1 == outn;
         on_threads(cfg.threads, || pass(checker_tex.for_filter(rip), &sampler, &queries, &mut outn));
@@ -309,19 +324,23 @@ fn where_the_time_goes(
     n: usize,
     measured: &std::collections::HashMap<&str, f64>,
 ) -> Table {
-    // many short runs: the best is the one least disturbed on a shared machine
-    let (reps, min_run) = if cfg.quick { (1, 0.0) } else { (15, 0.02) };
+    // as the main table: rounds of short runs, the best of all
+    let (reps, min_run, rounds) = if cfg.quick { (1, 0.0, 1) } else { (5, 0.02, 3) };
     let count = queries.len() as f64;
     let mut out = vec![[0f32; 4]; queries.len()];
     let mut time = |s: Sampler| seconds_per_call(1, reps, min_run, || pass(tex, &s, queries, &mut out));
-    let lambda_only = seconds_per_call(1, reps, min_run, || {
-        let l = tex.lookup(&Sampler::trilinear()).expect("trilinear");
-        let sum: f32 = queries.iter().map(|q| l.lambda(q.duv_dx, q.duv_dy)).sum();
-        std::hint::black_box(sum);
-    });
-    let tri_nearest = time(Sampler { mip: MipMode::Nearest, ..Sampler::trilinear() });
-    let aniso_level0 = time(Sampler { mip: MipMode::None, ..Sampler::aniso(16.0) });
-    let aniso_nearest = time(Sampler { mip: MipMode::Nearest, ..Sampler::aniso(16.0) });
+    let (mut lambda_only, mut tri_nearest, mut aniso_level0, mut aniso_nearest) =
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for _ in 0..rounds {
+        lambda_only = lambda_only.min(seconds_per_call(1, reps, min_run, || {
+            let l = tex.lookup(&Sampler::trilinear()).expect("trilinear");
+            let sum: f32 = queries.iter().map(|q| l.lambda(q.duv_dx, q.duv_dy)).sum();
+            std::hint::black_box(sum);
+        }));
+        tri_nearest = tri_nearest.min(time(Sampler { mip: MipMode::Nearest, ..Sampler::trilinear() }));
+        aniso_level0 = aniso_level0.min(time(Sampler { mip: MipMode::None, ..Sampler::aniso(16.0) }));
+        aniso_nearest = aniso_nearest.min(time(Sampler { mip: MipMode::Nearest, ..Sampler::aniso(16.0) }));
+    }
     let probes = mean_probes(queries, n as f64, 16.0);
     let ns = |s: f64| s / count * 1e9;
     let rows: Vec<(&str, f64, Option<f64>)> = vec![
