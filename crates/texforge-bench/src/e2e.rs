@@ -239,11 +239,6 @@ fn row(job: &str, input: &str, threads: usize, r: &Run, decode: f64, target: Str
     ]
 }
 
-/// The best of `reps` runs by wall time.
-fn best(reps: usize, mut f: impl FnMut() -> Run) -> Run {
-    (0..reps.max(1)).map(|_| f()).min_by(|a, b| a.wall.total_cmp(&b.wall)).expect("a run")
-}
-
 /// The columns of both whole-command tables.
 const COLUMNS: &[&str] = &[
     "job",
@@ -285,9 +280,6 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
             png_bytes as f64 / f64::from(n) / f64::from(n),
             t.elapsed().as_secs_f64()
         ));
-        let (decode, _) = time_best(reps, || {
-            texforge::io::read_keeping_srgb8(&input, &texforge::io::ReadOptions::default()).expect("decode")
-        });
         let output = dir.path().join("out.ktx2");
         // 16k: one run each (a run takes seconds and its figures are stable)
         let reps = if n > 4096 { 1 } else { reps };
@@ -296,35 +288,51 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
             ("mip, Kaiser chain -> KTX2", "mip", "kaiser"),
             ("convert -> KTX2", "convert", "-"),
         ];
-        for (job, command, filter) in jobs {
-            for threads in [1, cfg.threads] {
-                let r = best(reps, || {
-                    let mut cmd = Command::new(&exe);
-                    cmd.args(["--threads", &threads.to_string(), "-q", command]).arg(&input).arg("-o").arg(&output);
-                    if command == "mip" {
-                        cmd.args(["--filter", filter]);
-                    }
-                    run(&mut cmd)
-                });
-                let ratio = r.wall / decode;
-                let target = match (filter, n) {
-                    _ if threads != cfg.threads => "-".to_string(),
-                    ("box", 4096) => format!(
-                        "< 0.7 s and < 1.3x decode: {}",
-                        if r.wall < 0.7 && ratio < 1.3 { "met" } else { "not met" }
-                    ),
-                    ("box", 16384) => format!(
-                        "< 12 s, < 2 GB: {}",
-                        if r.wall < 12.0 && r.peak < 2_000_000_000 { "met" } else { "not met" }
-                    ),
-                    _ => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
-                };
-                table.row(row(job, &format!("{n}²"), threads, &r, decode, target));
+        let runs: Vec<(&str, &str, &str, usize)> = jobs
+            .iter()
+            .flat_map(|&(job, command, filter)| [1, cfg.threads].map(|t| (job, command, filter, t)))
+            .collect();
+        // rounds over every job and the decode: the host's slow spells last seconds, and a job
+        // timed three times inside one would read slow
+        let mut decode = f64::INFINITY;
+        let mut bests: Vec<Option<Run>> = runs.iter().map(|_| None).collect();
+        for _ in 0..reps {
+            let (d, _) = time_best(1, || {
+                texforge::io::read_keeping_srgb8(&input, &texforge::io::ReadOptions::default()).expect("decode")
+            });
+            decode = decode.min(d);
+            for (&(_, command, filter, threads), best) in runs.iter().zip(&mut bests) {
+                let mut cmd = Command::new(&exe);
+                cmd.args(["--threads", &threads.to_string(), "-q", command]).arg(&input).arg("-o").arg(&output);
+                if command == "mip" {
+                    cmd.args(["--filter", filter]);
+                }
+                let r = run(&mut cmd);
+                if best.as_ref().is_none_or(|b| r.wall < b.wall) {
+                    *best = Some(r);
+                }
             }
+        }
+        for (&(job, _, filter, threads), r) in runs.iter().zip(bests) {
+            let r = r.expect("at least one round");
+            let ratio = r.wall / decode;
+            let target = match (filter, n) {
+                _ if threads != cfg.threads => "-".to_string(),
+                ("box", 4096) => format!(
+                    "< 0.7 s and < 1.3x decode: {}",
+                    if r.wall < 0.7 && ratio < 1.3 { "met" } else { "not met" }
+                ),
+                ("box", 16384) => format!(
+                    "< 12 s, < 2 GB: {}",
+                    if r.wall < 12.0 && r.peak < 2_000_000_000 { "met" } else { "not met" }
+                ),
+                _ => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
+            };
+            table.row(row(job, &format!("{n}²"), threads, &r, decode, target));
         }
     }
     table.note = format!(
-        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` (and `convert IN -o OUT.ktx2`) as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set) beside the memory the job stated its images need, from the input's header before it started (the estimate --max-bytes is checked against: README, Memory; the peak also counts the program itself, about 10 MiB, and a cell says so where the peak passes the estimate by more than 16 MiB), best of {reps} by wall time (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of {reps}, on one thread (PNG inflation is serial). Every job takes the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB, codes in and out).",
+        "`texforge --threads T -q mip IN -o OUT.ktx2 --filter F` (and `convert IN -o OUT.ktx2`) as a child process of this binary: wall time, CPU time (user + system, from wait4) and peak resident memory of the process (its own VmHWM, which it reports with TEXFORGE_REPORT_PEAK_MEMORY set) beside the memory the job stated its images need, from the input's header before it started (the estimate --max-bytes is checked against: README, Memory; the peak also counts the program itself, about 10 MiB, and a cell says so where the peak passes the estimate by more than 16 MiB), best of {reps} by wall time, in {reps} rounds over the jobs, each round every job once and the decode-only once (one run at 16384²). The input is made here: a photograph-like RGBA image (value noise at five scales and per-pixel grain, alpha smooth; 16384² is the 4096² image mirrored across and down), written as an sRGB PNG at zlib's default level: {}. Decode-only: `io::read_keeping_srgb8` of the same file in this process (the 8-bit path's decode, codes out), best of the rounds, on one thread (PNG inflation is serial). Every job takes the 8-bit path (an 8-bit sRGB PNG into R8G8B8A8_SRGB, codes in and out).",
         made.join("; ")
     );
     let other = other_inputs(cfg, &exe, reps);
@@ -349,13 +357,14 @@ pub fn run_section(cfg: &BenchConfig) -> Vec<Table> {
 }
 
 /// One command of [`other_inputs`]: its row's name, input file and label,
-/// the input's decode-only seconds, the arguments before `-o`, the output's
-/// extension, and a target in seconds (else 1.3x the decode, except for PNG output).
+/// which decode-only time is its floor (0 the height map, 1 the panorama),
+/// the arguments before `-o`, the output's extension, and a target in
+/// seconds (else 1.3x the decode, except for PNG output).
 struct Job<'a> {
     name: &'a str,
     input: &'a Path,
     label: &'a str,
-    decode: f64,
+    decode: usize,
     args: Vec<&'a str>,
     ext: &'a str,
     seconds: Option<f64>,
@@ -372,20 +381,17 @@ fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
     let pano = dir.path().join(format!("panorama{}x{}.exr", n, n / 2));
     write_panorama_exr(&pano, n / 2).expect("write the panorama");
     let sizes = [&height, &pano].map(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0) as f64 / 1e6);
-    let decode =
-        |p: &Path| time_best(reps, || texforge::io::read(p, &texforge::io::ReadOptions::default()).expect("decode")).0;
-    let (height_decode, pano_decode) = (decode(&height), decode(&pano));
     let face = (n / 4).to_string();
     let (height_label, pano_label) = (format!("{n}² L16"), format!("{}x{} RGB half", n, n / 2));
     let job = |name, input, label, decode, args, ext, seconds| Job { name, input, label, decode, args, ext, seconds };
     let jobs = [
-        job("normal -> KTX2 (rgba8)", &*height, &*height_label, height_decode, vec!["normal"], "ktx2", None),
-        job("normal -> PNG (rgb8)", &*height, &*height_label, height_decode, vec!["normal"], "png", None),
+        job("normal -> KTX2 (rgba8)", &*height, &*height_label, 0, vec!["normal"], "ktx2", None),
+        job("normal -> PNG (rgb8)", &*height, &*height_label, 0, vec!["normal"], "png", None),
         job(
             "normal -> PNG (rgb8), --png-compression fast",
             &*height,
             &*height_label,
-            height_decode,
+            0,
             vec!["normal", "--png-compression", "fast"],
             "png",
             None,
@@ -394,39 +400,53 @@ fn other_inputs(cfg: &BenchConfig, exe: &Path, reps: usize) -> Table {
             "env latlong -> cube (area) -> KTX2",
             &*pano,
             &*pano_label,
-            pano_decode,
+            1,
             vec!["env", "--to", "cube", "--size", &face],
             "ktx2",
             Some(1.5),
         ),
-        job("mip, Kaiser chain -> KTX2 (rgba16f)", &*pano, &*pano_label, pano_decode, vec!["mip"], "ktx2", None),
+        job("mip, Kaiser chain -> KTX2 (rgba16f)", &*pano, &*pano_label, 1, vec!["mip"], "ktx2", None),
     ];
-    for Job { name, input, label, decode, args, ext, seconds } in jobs {
-        let output = dir.path().join(format!("out.{ext}"));
-        for threads in [1, cfg.threads] {
-            let r = best(reps, || {
-                let mut cmd = Command::new(exe);
-                cmd.args(["--threads", &threads.to_string(), "-q"])
-                    .arg(args[0])
-                    .arg(input)
-                    .args(&args[1..])
-                    .arg("-o")
-                    .arg(&output);
-                run(&mut cmd)
-            });
-            let ratio = r.wall / decode;
-            let target = match seconds {
-                _ if threads != cfg.threads => "-".to_string(),
-                Some(limit) if !cfg.quick => format!("< {limit} s: {}", if r.wall < limit { "met" } else { "not met" }),
-                Some(_) => "-".to_string(),
-                None if ext == "png" && !args.contains(&"fast") => "- (zlib's default level, serial)".to_string(),
-                None => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
-            };
-            table.row(row(name, label, threads, &r, decode, target));
+    let runs: Vec<(usize, usize)> = (0..jobs.len()).flat_map(|k| [1, cfg.threads].map(|t| (k, t))).collect();
+    // rounds over every job and both decodes, as the first table
+    let mut decodes = [f64::INFINITY; 2];
+    let mut bests: Vec<Option<Run>> = runs.iter().map(|_| None).collect();
+    for _ in 0..reps {
+        for (d, p) in decodes.iter_mut().zip([&height, &pano]) {
+            let (s, _) = time_best(1, || texforge::io::read(p, &texforge::io::ReadOptions::default()).expect("decode"));
+            *d = d.min(s);
+        }
+        for (&(k, threads), best) in runs.iter().zip(&mut bests) {
+            let Job { input, args, ext, .. } = &jobs[k];
+            let output = dir.path().join(format!("out.{ext}"));
+            let mut cmd = Command::new(exe);
+            cmd.args(["--threads", &threads.to_string(), "-q"])
+                .arg(args[0])
+                .arg(input)
+                .args(&args[1..])
+                .arg("-o")
+                .arg(&output);
+            let r = run(&mut cmd);
+            if best.as_ref().is_none_or(|b| r.wall < b.wall) {
+                *best = Some(r);
+            }
         }
     }
+    for (&(k, threads), r) in runs.iter().zip(bests) {
+        let Job { name, label, decode, args, ext, seconds, .. } = &jobs[k];
+        let (r, decode) = (r.expect("at least one round"), decodes[*decode]);
+        let ratio = r.wall / decode;
+        let target = match seconds {
+            _ if threads != cfg.threads => "-".to_string(),
+            Some(limit) if !cfg.quick => format!("< {limit} s: {}", if r.wall < *limit { "met" } else { "not met" }),
+            Some(_) => "-".to_string(),
+            None if *ext == "png" && !args.contains(&"fast") => "- (zlib's default level, serial)".to_string(),
+            None => format!("< 1.3x decode: {}", if ratio < 1.3 { "met" } else { "not met" }),
+        };
+        table.row(row(name, label, threads, &r, decode, target));
+    }
     table.note = format!(
-        "As the table above: `texforge --threads T -q normal IN -o OUT` (default Sobel, wrap, rgba8 for KTX2, rgb8 for PNG), `env IN --to cube --size {face} -o OUT.ktx2` (area sampling, rgba16f) and `mip IN -o OUT.ktx2` (Kaiser, rgba16f), best of {reps} by wall time. The inputs are made here: a {n}² 16-bit gray PNG height map (five octaves of value noise over the full range plus grain of +-40 codes; {:.1} MB) and a {}x{} lat-long panorama as a half-float EXR (ZIP; a sky of noise over three decades and a 0.5-degree sun 20000 times brighter, its rim partly covering texels; {:.1} MB). Decode-only: `io::read` of the same file in this process (f32 out, the precision these jobs work in), best of {reps}. The PNG output rows are the same job as the KTX2 one with the output's compression added: at the default `--png-compression balanced` (zlib's default level, serial; not held to the decode) and at `fast` (the same pixels in a file 10-20% larger).",
+        "As the table above: `texforge --threads T -q normal IN -o OUT` (default Sobel, wrap, rgba8 for KTX2, rgb8 for PNG), `env IN --to cube --size {face} -o OUT.ktx2` (area sampling, rgba16f) and `mip IN -o OUT.ktx2` (Kaiser, rgba16f), best of {reps} by wall time in {reps} rounds over the jobs (each round every job and both decode-only times once). The inputs are made here: a {n}² 16-bit gray PNG height map (five octaves of value noise over the full range plus grain of +-40 codes; {:.1} MB) and a {}x{} lat-long panorama as a half-float EXR (ZIP; a sky of noise over three decades and a 0.5-degree sun 20000 times brighter, its rim partly covering texels; {:.1} MB). Decode-only: `io::read` of the same file in this process (f32 out, the precision these jobs work in), best of the rounds. The PNG output rows are the same job as the KTX2 one with the output's compression added: at the default `--png-compression balanced` (zlib's default level, serial; not held to the decode) and at `fast` (the same pixels in a file 10-20% larger).",
         sizes[0],
         n,
         n / 2,
