@@ -277,8 +277,10 @@ fn run<U: Axis, V: Axis, K: Kernels>(
 ) {
     let s = l.sampler;
     let texels = PlaneTexels::new(l.texture, address, l.border, kernels, queries.len() >= 8);
-    if matches!(s.footprint, Footprint::Isotropic | Footprint::Aniso)
+    let point = s.footprint == Footprint::Isotropic && s.mip == MipMode::None && s.mag == s.min;
+    if (matches!(s.footprint, Footprint::Isotropic | Footprint::Aniso)
         && (s.mag, s.min) == (Filter::Linear, Filter::Linear)
+        || point && s.mag == Filter::Nearest)
         && texels.cached > 0
         && texels.cached == l.chain.mip_levels
         && let Some(levels) = Iso::<U, V>::levels(&texels.views[..texels.cached])
@@ -294,7 +296,9 @@ fn run<U: Axis, V: Axis, K: Kernels>(
             max_anisotropy: s.max_anisotropy,
         };
         l.stats.samples += queries.len() as u64;
-        l.stats.nonfinite += if s.footprint == Footprint::Isotropic {
+        l.stats.nonfinite += if s.mag == Filter::Nearest {
+            K::nearest_batch(&iso, queries, out)
+        } else if s.footprint == Footprint::Isotropic {
             K::iso_batch(&iso, queries, out)
         } else {
             aniso_batch(&s, &l.chain, &texels, &iso, queries, out)

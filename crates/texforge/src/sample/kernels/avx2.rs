@@ -805,6 +805,80 @@ pub(super) fn iso_batch<U: Axis, V: Axis>(p: &Iso<'_, U, V>, queries: &[Query], 
     refused
 }
 
+/// The portable `nearest_batch`: eight queries prepared at a time (in lanes
+/// where both axes wrap), and where both axes wrap or clamp the texel
+/// indices in lanes, one load a lookup.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) fn nearest_batch<U: Axis, V: Axis>(p: &Iso<'_, U, V>, queries: &[Query], out: &mut [Texel]) -> u64 {
+    let mut lanes = IsoLanes::default();
+    let level = p.levels[0];
+    let texels = level.texels.as_ptr().cast::<f32>();
+    let (w, h) = (_mm256_set1_epi32(level.w as i32), _mm256_set1_epi32(level.h as i32));
+    // (the sizes as f32 are exact: below 2^24, `Iso::levels`)
+    let (wf, hf) = (_mm256_set1_ps(level.w as f32), _mm256_set1_ps(level.h as f32));
+    let mut refused_all = 0;
+    for (qs, os) in queries.chunks(8).zip(out.chunks_mut(8)) {
+        let wide = match <&[Query; 8]>::try_from(qs) {
+            Ok(qs) if U::WRAP && V::WRAP => prepare_wrap::<false>(qs, p.scale),
+            _ => None,
+        };
+        let (u, v, refused) = match wide {
+            Some((u, v, _)) => (u, v, 0),
+            None => {
+                let refused = iso_prepare::<U, V, Avx2>(p, qs, &mut lanes);
+                // SAFETY: both arrays hold 8 f32.
+                unsafe { (_mm256_loadu_ps(lanes.u.as_ptr()), _mm256_loadu_ps(lanes.v.as_ptr()), refused) }
+            }
+        };
+        refused_all += u64::from(refused.count_ones());
+        if !taps::<U, V>() {
+            for (j, o) in os.iter_mut().enumerate() {
+                *o = if refused & (1 << j) != 0 {
+                    *p.border
+                } else {
+                    super::nearest::<U, V, Avx2>(&p.level(0), lanes.u[j], lanes.v[j])
+                };
+            }
+            continue;
+        }
+        // `super::nearest`: floor(u w), floor(v h), mapped as `WrapAxis` / `ClampAxis` map them
+        let x = nearest_index::<U>(block_index(_mm256_floor_ps(_mm256_mul_ps(u, wf))), w);
+        let y = nearest_index::<V>(block_index(_mm256_floor_ps(_mm256_mul_ps(v, hf))), h);
+        let mut offsets = [0i32; 8];
+        // SAFETY: `offsets` holds 8 i32.
+        unsafe {
+            let at = _mm256_slli_epi32::<2>(_mm256_add_epi32(_mm256_mullo_epi32(y, w), x));
+            _mm256_storeu_si256(offsets.as_mut_ptr().cast(), at);
+        }
+        for (j, o) in os.iter_mut().enumerate() {
+            // SAFETY: the offset is 4 (y w + x) with x, y held in the level (`nearest_index`), below
+            // 2^31 f32 (`Iso::levels`); `o` is 4 f32.
+            unsafe { _mm_storeu_ps(o.as_mut_ptr(), _mm_loadu_ps(texels.add(offsets[j] as usize))) };
+            if refused & (1 << j) != 0 {
+                *o = *p.border;
+            }
+        }
+    }
+    refused_all
+}
+
+/// A nearest texel's index `i` on an axis of `n` texels as `WrapAxis::map`
+/// (a reduced coordinate's index is 0..=n: n is 0) or `ClampAxis::map` maps
+/// it, then held in [0, n - 1] whatever it was, so that every read lies in the level.
+#[target_feature(enable = "avx2")]
+#[inline]
+fn nearest_index<A: Axis>(i: __m256i, n: __m256i) -> __m256i {
+    let last = _mm256_sub_epi32(n, _mm256_set1_epi32(1));
+    let i = if A::WRAP {
+        let i = _mm256_add_epi32(i, _mm256_and_si256(_mm256_cmpgt_epi32(_mm256_setzero_si256(), i), n));
+        _mm256_sub_epi32(i, _mm256_and_si256(_mm256_cmpgt_epi32(i, last), n))
+    } else {
+        i
+    };
+    _mm256_min_epi32(_mm256_max_epi32(i, _mm256_setzero_si256()), last)
+}
+
 /// `footprint::aniso_plan` in lanes: rho of each derivative (`Rho::Exact`:
 /// the length in f64, rounded once), N, lambda = log2(Pmax / N), the levels.
 #[target_feature(enable = "avx2")]

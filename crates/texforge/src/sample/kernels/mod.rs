@@ -329,6 +329,12 @@ pub(crate) trait Kernels: Copy {
 
     /// `footprint::aniso_plan` of eight prepared lanes (`iso_prepare`) into `plans`.
     fn aniso_plans(s: &Sampler, chain: &Chain, lanes: &IsoLanes, plans: &mut AnisoPlans);
+
+    /// Every query's nearest texel of level 0 ([`nearest`] of its
+    /// [`iso_prepare`]d coordinates; the border colour where refused) into
+    /// `out`; the count refused. The sampler's nearest filter without mip
+    /// levels: what point sampling is.
+    fn nearest_batch<U: Axis, V: Axis>(p: &Iso<'_, U, V>, queries: &[Query], out: &mut [Texel]) -> u64;
 }
 
 /// Eight anisotropic lookups' plans by lane: N, the finer and coarser
@@ -446,6 +452,23 @@ impl Kernels for Portable {
             plans.along_x |= u32::from(along_x) << j;
         }
     }
+    #[inline(always)]
+    fn nearest_batch<U: Axis, V: Axis>(p: &Iso<'_, U, V>, queries: &[Query], out: &mut [Texel]) -> u64 {
+        let mut lanes = IsoLanes::default();
+        let mut refused_all = 0;
+        for (qs, os) in queries.chunks(8).zip(out.chunks_mut(8)) {
+            let refused = iso_prepare::<U, V, Portable>(p, qs, &mut lanes);
+            for (j, o) in os.iter_mut().enumerate() {
+                *o = if refused & (1 << j) != 0 {
+                    *p.border
+                } else {
+                    nearest::<U, V, Portable>(&p.level(0), lanes.u[j], lanes.v[j])
+                };
+            }
+            refused_all += u64::from(refused.count_ones());
+        }
+        refused_all
+    }
 }
 
 /// AVX2 kernels; exists only where the CPU has AVX2.
@@ -484,6 +507,11 @@ impl Kernels for Avx2 {
     fn aniso_plans(s: &Sampler, chain: &Chain, lanes: &IsoLanes, plans: &mut AnisoPlans) {
         // SAFETY: as above.
         unsafe { avx2::aniso_plans(s, chain, lanes, plans) }
+    }
+    #[inline(always)]
+    fn nearest_batch<U: Axis, V: Axis>(p: &Iso<'_, U, V>, queries: &[Query], out: &mut [Texel]) -> u64 {
+        // SAFETY: as above.
+        unsafe { avx2::nearest_batch(p, queries, out) }
     }
 }
 

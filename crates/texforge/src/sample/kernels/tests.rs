@@ -381,7 +381,7 @@ fn coherent_chunks_match_the_footprint_definitions() {
         (Address::Clamp, Address::Clamp),
         (Address::Mirror, Address::Border(Border::OpaqueWhite)),
     ] {
-        for s in [Sampler::bilinear(), Sampler::trilinear(), Sampler::aniso(4.0)] {
+        for s in [Sampler::nearest(), Sampler::bilinear(), Sampler::trilinear(), Sampler::aniso(4.0)] {
             let sampler = Sampler { address_u: u, address_v: v, ..s };
             let reference = mips.lookup(&sampler).expect("lookup");
             let want: Vec<[f32; 4]> = qs.iter().map(|q| plain_sample(&reference, q)).collect();
@@ -402,7 +402,7 @@ fn batches_of_any_length_match_single_lookups() {
     let image = Image::from_fn(29, 31, 4, |x, y, c| ((x * 3 + y * 7 + c as u32) % 9) as f32 / 8.0);
     let mips = SampledTexture::with_mips(&image, &MipOptions::for_image(&image)).expect("mips");
     let qs = queries(40, 21);
-    for s in [Sampler::bilinear(), Sampler::trilinear(), Sampler::aniso(8.0)] {
+    for s in [Sampler::nearest(), Sampler::bilinear(), Sampler::trilinear(), Sampler::aniso(8.0)] {
         for cpu in CpuExtensions::supported() {
             let mut l = mips.lookup(&Sampler { cpu, ..s }).expect("lookup");
             let one: Vec<[f32; 4]> = qs.iter().map(|q| l.sample(q.uv, q.duv_dx, q.duv_dy)).collect();
@@ -451,6 +451,33 @@ fn saturated_indices_read_the_clamped_edge() {
             let edge = if sampler.mip == super::super::MipMode::None { [1.0, 1.0, 1.0, 1.0] } else { last };
             assert!(same(&got, &want), "{} {sampler:?}: {got:?} != {want:?}", cpu.name());
             assert_eq!(got, edge, "{} {sampler:?}", cpu.name());
+        }
+    }
+}
+
+/// Point sampling where the reduced coordinate rounds up to 1 in f32 (u = -1e-9 wraps to
+/// 0.999999999, which f32 holds as 1.0): index w, which wrap maps to texel 0, in lanes as in
+/// the generic path; and just inside both edges, and far out.
+#[test]
+fn nearest_lanes_map_a_coordinate_rounded_up_to_one() {
+    let image = Image::from_fn(5, 3, 4, |x, y, c| (x * 10 + y * 100 + c as u32) as f32);
+    let mips = SampledTexture::with_mips(&image, &MipOptions::for_image(&image)).expect("mips");
+    let edge = [-1e-9, 1e-9, 1.0 - 1e-9, 1.0 + 1e-9, 2.0 - 1e-12, -3.0 + 1e-12, 1e5 - 1e-9, -0.5];
+    let qs: Vec<Query> = edge
+        .iter()
+        .flat_map(|&u| edge.iter().map(move |&v| Query { uv: [u, v], duv_dx: [0.1, 0.0], duv_dy: [0.0, 0.1] }))
+        .collect();
+    for a in [Address::Wrap, Address::Clamp] {
+        let s = Sampler { address_u: a, address_v: a, ..Sampler::nearest() };
+        for cpu in CpuExtensions::supported() {
+            let mut l = mips.lookup(&Sampler { cpu, ..s }).expect("lookup");
+            let one: Vec<[f32; 4]> = qs.iter().map(|q| l.sample(q.uv, q.duv_dx, q.duv_dy)).collect();
+            let mut got = vec![[0f32; 4]; qs.len()];
+            l.sample_many(&qs, &mut got);
+            assert!(same(got.as_flattened(), one.as_flattened()), "{} {a:?}", cpu.name());
+            // u = -1e-9: wrap reads column 0 (1.0 in f32 is index 5, one period out); clamp column 0
+            let x = got[0][0] as usize / 10 % 10;
+            assert_eq!(x, 0, "{} {a:?}: {:?}", cpu.name(), got[0]);
         }
     }
 }
