@@ -402,6 +402,28 @@ pub(crate) fn iso_lane<U: Axis, V: Axis, K: Kernels>(p: &Iso<'_, U, V>, u: f32, 
     if delta == 0.0 || hi == lo { a } else { mix(a, bilinear::<U, V, K>(&p.level(lo), u, v), delta) }
 }
 
+/// The portable batches: eight queries prepared at a time ([`iso_prepare`]),
+/// then `lookup(lanes, j)` of each lane (the border colour where refused)
+/// into `out`; the count refused.
+#[inline(always)]
+fn lane_by_lane<U: Axis, V: Axis>(
+    p: &Iso<'_, U, V>,
+    queries: &[Query],
+    out: &mut [Texel],
+    lookup: impl Fn(&IsoLanes, usize) -> Texel,
+) -> u64 {
+    let mut lanes = IsoLanes::default();
+    let mut refused_all = 0;
+    for (qs, os) in queries.chunks(8).zip(out.chunks_mut(8)) {
+        let refused = iso_prepare::<U, V, Portable>(p, qs, &mut lanes);
+        for (j, o) in os.iter_mut().enumerate() {
+            *o = if refused & (1 << j) != 0 { *p.border } else { lookup(&lanes, j) };
+        }
+        refused_all += u64::from(refused.count_ones());
+    }
+    refused_all
+}
+
 /// Portable code only.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Portable;
@@ -425,21 +447,10 @@ impl Kernels for Portable {
     }
     #[inline(always)]
     fn iso_batch<U: Axis, V: Axis>(p: &Iso<'_, U, V>, queries: &[Query], out: &mut [Texel]) -> u64 {
-        let mut lanes = IsoLanes::default();
-        let mut refused_all = 0;
-        for (qs, os) in queries.chunks(8).zip(out.chunks_mut(8)) {
-            let refused = iso_prepare::<U, V, Portable>(p, qs, &mut lanes);
-            for (j, o) in os.iter_mut().enumerate() {
-                let d = [lanes.d[0][j], lanes.d[1][j], lanes.d[2][j], lanes.d[3][j]];
-                *o = if refused & (1 << j) != 0 {
-                    *p.border
-                } else {
-                    iso_lane::<U, V, Portable>(p, lanes.u[j], lanes.v[j], d)
-                };
-            }
-            refused_all += u64::from(refused.count_ones());
-        }
-        refused_all
+        lane_by_lane(p, queries, out, |lanes, j| {
+            let d = [lanes.d[0][j], lanes.d[1][j], lanes.d[2][j], lanes.d[3][j]];
+            iso_lane::<U, V, Portable>(p, lanes.u[j], lanes.v[j], d)
+        })
     }
     #[inline(always)]
     fn aniso_plans(s: &Sampler, chain: &Chain, lanes: &IsoLanes, plans: &mut AnisoPlans) {
@@ -454,20 +465,7 @@ impl Kernels for Portable {
     }
     #[inline(always)]
     fn nearest_batch<U: Axis, V: Axis>(p: &Iso<'_, U, V>, queries: &[Query], out: &mut [Texel]) -> u64 {
-        let mut lanes = IsoLanes::default();
-        let mut refused_all = 0;
-        for (qs, os) in queries.chunks(8).zip(out.chunks_mut(8)) {
-            let refused = iso_prepare::<U, V, Portable>(p, qs, &mut lanes);
-            for (j, o) in os.iter_mut().enumerate() {
-                *o = if refused & (1 << j) != 0 {
-                    *p.border
-                } else {
-                    nearest::<U, V, Portable>(&p.level(0), lanes.u[j], lanes.v[j])
-                };
-            }
-            refused_all += u64::from(refused.count_ones());
-        }
-        refused_all
+        lane_by_lane(p, queries, out, |lanes, j| nearest::<U, V, Portable>(&p.level(0), lanes.u[j], lanes.v[j]))
     }
 }
 
