@@ -277,10 +277,13 @@ fn run<U: Axis, V: Axis, K: Kernels>(
 ) {
     let s = l.sampler;
     let texels = PlaneTexels::new(l.texture, address, l.border, kernels, queries.len() >= 8);
-    let point = s.footprint == Footprint::Isotropic && s.mip == MipMode::None && s.mag == s.min;
+    // point sampling: the nearest texel of level 0
+    let point = s.footprint == Footprint::Isotropic
+        && s.mip == MipMode::None
+        && (s.mag, s.min) == (Filter::Nearest, Filter::Nearest);
     if (matches!(s.footprint, Footprint::Isotropic | Footprint::Aniso)
         && (s.mag, s.min) == (Filter::Linear, Filter::Linear)
-        || point && s.mag == Filter::Nearest)
+        || point)
         && texels.cached > 0
         && texels.cached == l.chain.mip_levels
         && let Some(levels) = Iso::<U, V>::levels(&texels.views[..texels.cached])
@@ -296,7 +299,7 @@ fn run<U: Axis, V: Axis, K: Kernels>(
             max_anisotropy: s.max_anisotropy,
         };
         l.stats.samples += queries.len() as u64;
-        l.stats.nonfinite += if s.mag == Filter::Nearest {
+        l.stats.nonfinite += if point {
             K::nearest_batch(&iso, queries, out)
         } else if s.footprint == Footprint::Isotropic {
             K::iso_batch(&iso, queries, out)
